@@ -1,0 +1,5 @@
+import sys
+
+from trunkrs.cli import main
+
+sys.exit(main())

@@ -1,0 +1,11 @@
+//! trunkrs-core: simulation and planning of flexible, underactuated multilink ("elephant-trunk")
+//! manipulators among circular obstacles. Pure Rust; the Python bindings and the `trunk-plan` binary
+//! are thin layers over this crate.
+//!
+//! Conventions (design notes §1): absolute link angles from +x, CCW positive; base joint at the
+//! origin; SI units everywhere.
+
+pub mod error;
+pub mod params;
+
+pub use error::{Result, TrunkError};
