@@ -6,6 +6,7 @@
 //! origin; SI units everywhere.
 
 pub mod error;
+pub mod geometry;
 pub mod params;
 
 pub use error::{Result, TrunkError};
