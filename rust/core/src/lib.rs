@@ -8,14 +8,6 @@
 pub mod error;
 pub mod ga;
 pub mod geometry;
+pub mod params;
 
 pub use error::{Result, TrunkError};
-pub mod aba;
-pub mod contact;
-pub mod model;
-pub mod newton;
-pub mod params;
-pub mod radau;
-pub mod scalar;
-pub mod simulate;
-pub mod trajectory;
