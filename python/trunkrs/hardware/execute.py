@@ -1,0 +1,102 @@
+"""Run a torque profile on a started :class:`~trunkrs.hardware.session.DriveSession` at a fixed
+control rate, logging every sample.
+
+Each cycle: evaluate the profile, command the clamped current (``TC``), read ``IQ``, ``PX`` and
+``VX``, write a log row; every ``status_every`` cycles read ``SR`` and stop with a
+:class:`~trunkrs.hardware.errors.DriveFault` if the drive switched the motor off or reports a fault.
+Cycles start on a fixed grid ``k / rate_hz``; a late cycle is counted as an overrun and the grid is
+not caught up (no bursts). At the end the torque is set to zero and a last row is logged, so a
+replayed log ends as the real run did. The motor itself is switched off by the session."""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+from trunkrs.hardware.log import DriveLogWriter
+from trunkrs.hardware.profile import TorqueProfile
+from trunkrs.hardware.session import DriveSession, Sample
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """Result of :func:`run_profile`: sample count, wall time (s), achieved rate (Hz, samples per
+    second of wall time), cycles that started late, the largest |current command| sent (A), and
+    the log path (or ``None``)."""
+
+    samples: int
+    wall_time_s: float
+    achieved_rate_hz: float
+    overruns: int
+    max_abs_current_command_a: float
+    log_path: Path | None
+
+
+def run_profile(
+    session: DriveSession,
+    profile: TorqueProfile,
+    duration_s: float,
+    rate_hz: float | None = 200.0,
+    log_path: str | Path | None = None,
+    status_every: int = 10,
+    on_sample: Callable[[Sample], None] | None = None,
+) -> RunSummary:
+    """Execute ``profile`` for ``duration_s`` seconds at ``rate_hz`` (``None``: as fast as the link
+    allows). Any exception (drive error, time-out, fault, watchdog, Ctrl-C) propagates after the log
+    has been closed; the session's exit then switches the motor off."""
+    if not (duration_s > 0 and math.isfinite(duration_s)):
+        raise ValueError(f"duration_s must be positive, got {duration_s!r}")
+    if rate_hz is not None and not (rate_hz > 0 and math.isfinite(rate_hz)):
+        raise ValueError(f"rate_hz must be positive, got {rate_hz!r}")
+    if status_every < 1:
+        raise ValueError(f"status_every must be >= 1, got {status_every!r}")
+    period = 0.0 if rate_hz is None else 1.0 / rate_hz
+    writer = DriveLogWriter(log_path) if log_path is not None else None
+    samples = overruns = 0
+    max_abs = 0.0
+    with writer if writer is not None else contextlib.nullcontext():
+        t0 = time.perf_counter()
+        k = 0
+        while True:
+            t = time.perf_counter() - t0
+            if t > duration_s:
+                break
+            sample = session.step(profile(t), t)
+            max_abs = max(max_abs, abs(sample.current_command_a))
+            if k % status_every == 0:
+                session.check_status()
+            if writer is not None:
+                writer.write(sample)
+            if on_sample is not None:
+                on_sample(sample)
+            samples += 1
+            k += 1
+            if period:
+                next_start = k * period
+                wait = next_start - (time.perf_counter() - t0)
+                if wait > 0:
+                    time.sleep(wait)
+                else:
+                    overruns += 1
+                    skipped = math.floor(-wait / period)
+                    k += skipped
+        wall = time.perf_counter() - t0
+        final = session.step(0.0, wall)
+        if writer is not None:
+            writer.write(final)
+        session.check_status()
+    return RunSummary(
+        samples=samples,
+        wall_time_s=wall,
+        achieved_rate_hz=samples / wall if wall > 0 else 0.0,
+        overruns=overruns,
+        max_abs_current_command_a=max_abs,
+        log_path=Path(log_path) if log_path is not None else None,
+    )
+
+
+__all__ = ["RunSummary", "run_profile"]

@@ -1,0 +1,148 @@
+"""The drive log: one CSV row per control-loop sample, written crash-safe, and its replay as a
+piecewise-linear torque profile for the simulator.
+
+Columns (SI units, named in the header)::
+
+    t_s, torque_request_nm, current_command_a, current_measured_a, torque_command_nm,
+    torque_measured_nm, position_counts, velocity_counts_per_s, angle_rad, omega_rad_per_s
+
+Every row is flushed to the operating system as soon as it is written (a crash or an exception
+never loses the rows written so far) and the file is fsync'ed every ``fsync_every_s`` and on close
+(against power loss). A torn last line, if any, is skipped when reading."""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import sys
+import time
+from pathlib import Path
+from typing import TextIO
+
+import numpy as np
+
+from trunkrs.hardware.errors import ProfileError
+from trunkrs.hardware.session import Sample
+
+COLUMNS = (
+    "t_s",
+    "torque_request_nm",
+    "current_command_a",
+    "current_measured_a",
+    "torque_command_nm",
+    "torque_measured_nm",
+    "position_counts",
+    "velocity_counts_per_s",
+    "angle_rad",
+    "omega_rad_per_s",
+)
+SOURCES = {"measured": "torque_measured_nm", "commanded": "torque_command_nm"}
+
+
+class DriveLogWriter:
+    """Append samples to a CSV file; a context manager that closes (and fsyncs) it."""
+
+    def __init__(self, path: str | Path, fsync_every_s: float = 0.5) -> None:
+        self.path = Path(path)
+        self.rows = 0
+        self._fsync_every_s = fsync_every_s
+        self._last_sync = time.monotonic()
+        self._file: TextIO = open(self.path, "w", encoding="utf-8", newline="")  # noqa: SIM115
+        self._file.write(",".join(COLUMNS) + "\n")
+        self._file.flush()
+
+    def write(self, sample: Sample) -> None:
+        """Write one row and flush it."""
+        s = sample
+        self._file.write(
+            f"{s.t_s:.6f},{s.torque_request_nm!r},{s.current_command_a!r},"
+            f"{s.current_measured_a!r},{s.torque_command_nm!r},{s.torque_measured_nm!r},"
+            f"{s.position_counts},{s.velocity_counts_per_s},{s.angle_rad!r},{s.omega_rad_per_s!r}\n"
+        )
+        self._file.flush()
+        self.rows += 1
+        now = time.monotonic()
+        if now - self._last_sync >= self._fsync_every_s:
+            os.fsync(self._file.fileno())
+            self._last_sync = now
+
+    def close(self) -> None:
+        """Flush, fsync and close (idempotent)."""
+        if self._file.closed:
+            return
+        self._file.flush()
+        try:
+            os.fsync(self._file.fileno())
+        finally:
+            self._file.close()
+
+    def __enter__(self) -> DriveLogWriter:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def read_drive_log(path: str | Path) -> dict[str, np.ndarray]:
+    """Read a drive log into one float array per column. Rows that are incomplete or unparsable
+    (a torn last line after a crash) are skipped."""
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ProfileError(f"cannot read drive log {str(path)!r}: {exc}") from None
+    reader = csv.reader(io.StringIO(text))
+    header = next(reader, None)
+    if header is None or tuple(header) != COLUMNS:
+        raise ProfileError(f"{path} is not a trunkrs drive log (header {header!r})")
+    rows = []
+    for row in reader:
+        if len(row) != len(COLUMNS):
+            continue
+        try:
+            rows.append([float(x) for x in row])
+        except ValueError:
+            continue
+    data = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
+    return {name: data[:, i] for i, name in enumerate(COLUMNS)}
+
+
+def profile_from_log(path: str | Path, source: str = "measured") -> tuple[np.ndarray, np.ndarray]:
+    """Turn a drive log into a piecewise-linear torque profile ``(times_s, torques_nm)``.
+
+    ``source="measured"`` (default) uses the torque from the measured current ``IQ`` (what the
+    chain actually received); ``"commanded"`` the torque of the clamped current command. Rows with
+    non-increasing time are dropped so the times are strictly increasing, as the simulator's
+    ``[torque] kind = "piecewise"`` requires."""
+    if source not in SOURCES:
+        raise ProfileError(f"source must be one of {sorted(SOURCES)}, got {source!r}")
+    log = read_drive_log(path)
+    times, torques = log["t_s"], log[SOURCES[source]]
+    if len(times) == 0:
+        raise ProfileError(f"drive log {path} has no samples")
+    keep = np.ones(len(times), dtype=bool)
+    last = -np.inf
+    for i, t in enumerate(times):
+        keep[i] = t > last
+        last = max(last, t)
+    return times[keep].copy(), torques[keep].copy()
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m trunkrs.hardware.log RUN.csv [measured|commanded]``: print the scenario
+    ``[torque]`` table that replays the log in the simulator."""
+    from trunkrs.hardware.profile import piecewise_toml
+
+    args = sys.argv[1:] if argv is None else argv
+    if not args or len(args) > 2:
+        print(main.__doc__, file=sys.stderr)
+        return 2
+    times, values = profile_from_log(args[0], args[1] if len(args) > 1 else "measured")
+    sys.stdout.write(piecewise_toml(times, values))
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
+
+__all__ = ["COLUMNS", "DriveLogWriter", "profile_from_log", "read_drive_log"]
