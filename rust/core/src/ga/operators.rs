@@ -139,7 +139,7 @@ mod tests {
             hi = hi.max(c);
         }
         assert!(
-            lo >= 0.5 && lo < 0.52 && hi <= 2.5 && hi > 2.48,
+            (0.5..0.52).contains(&lo) && (2.48..=2.5).contains(&hi),
             "{lo} {hi}"
         );
         let c = crossover(Crossover::Scattered, &[1.0; 8], &[2.0; 8], &mut rng);

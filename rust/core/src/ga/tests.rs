@@ -224,7 +224,7 @@ fn band_constraint_converges_to_its_edge() {
             );
             assert_eq!(r.best_violation, 0.0);
             assert!(
-                (r.best_x[0] - BAND).abs() < 1e-4 && (r.best_x[1] - 0.3).abs() < 1e-2,
+                (r.best_x[0] - BAND).abs() < 1e-5 && (r.best_x[1] - 0.3).abs() < 5e-3,
                 "repair {repair}, seed {seed}: {:?}",
                 r.best_x
             );
@@ -329,11 +329,11 @@ fn finds_known_optima() {
         .zip([0.7, -1.2, 2.5])
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
-    assert!(err < 1e-3, "sphere {:?}", r.best_x);
+    assert!(err < 1e-5, "sphere {:?}", r.best_x);
 
     let r = run(&ShiftedRosenbrock, &GaSettings::default());
     assert!(
-        (r.best_x[0] - 1.3).abs() < 2e-2 && (r.best_x[1] - 0.5).abs() < 4e-2,
+        (r.best_x[0] - 1.3).abs() < 5e-3 && (r.best_x[1] - 0.5).abs() < 1e-2,
         "rosenbrock {:?} cost {:?}",
         r.best_x,
         r.best_cost
@@ -348,7 +348,7 @@ fn finds_known_optima() {
             },
         );
         assert!(
-            r.best_x.iter().all(|v| v.abs() < 1e-3),
+            r.best_x.iter().all(|v| v.abs() < 1e-6),
             "rastrigin seed {seed}: {:?} cost {:?}",
             r.best_x,
             r.best_cost
@@ -635,4 +635,20 @@ fn bad_bounds_name_the_field() {
     // Equal bounds fix a variable; that is allowed and respected.
     let r = run(&BadBounds(vec![0.0, 0.25], vec![1.0, 0.25]), &quick());
     assert_eq!(r.best_x[1], 0.25);
+}
+
+#[test]
+fn full_budget_rastrigin_run() {
+    // The paper's budget with the stall rule out of the way: 50 initial evaluations plus 47 per
+    // generation for 500 generations. Run with --nocapture to see the wall time.
+    let s = GaSettings {
+        stall_generations: 10_000,
+        ..GaSettings::default()
+    };
+    let t = std::time::Instant::now();
+    let r = run(&Rastrigin, &s);
+    eprintln!("2-D Rastrigin, 50 x 500: {:?}", t.elapsed());
+    assert_eq!(r.stop_reason, StopReason::Generations);
+    assert_eq!((r.generations, r.evaluations), (500, 50 + 500 * 47));
+    assert!(r.best_cost.unwrap() < 1e-12);
 }
