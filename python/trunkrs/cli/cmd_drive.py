@@ -148,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
     if args.log is not None:
         print(
             f"log: {args.log} — replay in the simulator with: "
-            f"python -m trunkrs.hardware.log {args.log}"
+            f"python -m trunkrs.hardware.replay {args.log}"
         )
     return 0
 

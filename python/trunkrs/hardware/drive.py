@@ -403,21 +403,21 @@ class ElmoDrive:
                 raise _GarbledError(f"echo {echoed!r} does not match {data!r}", echoed)
             del self._rx[: len(data)]
         body = self._read_reply_body(deadline)
-        failed = protocol.looks_like_error_body(body, protocol.is_assignment(command))
-        if not failed and self._rx[:1] == protocol.ERROR_MARK:
-            # Manual framing with a printable code byte: the "?" came with the reply.
-            failed = True
-            del self._rx[0]
-        if failed and not body.endswith(protocol.ERROR_MARK):
-            # Manual framing "<code>;?": consume the "?" if it comes (short peek).
-            peek = time.monotonic() + self.config.manual_error_peek_s
-            try:
-                while not self._rx:
-                    self._fill(peek)
-                if self._rx[:1] == protocol.ERROR_MARK:
-                    del self._rx[0]
-            except _NoReplyError:
-                pass
+        failed = body.endswith(protocol.ERROR_MARK)
+        if not failed:
+            suspicious = protocol.looks_like_error_body(body, protocol.is_assignment(command))
+            if suspicious and not self._rx:
+                # Manual framing "<code>;?": the "?" should follow at once (short peek).
+                peek = time.monotonic() + self.config.manual_error_peek_s
+                try:
+                    self._fill(min(peek, deadline))
+                except _NoReplyError:
+                    pass
+            if self._rx[:1] == protocol.ERROR_MARK:
+                failed = True
+                del self._rx[0]
+            elif suspicious:
+                raise _GarbledError("reply body is neither a value nor an error", body)
         if not failed and any(b < 0x20 or b >= 0x7F for b in body):
             raise _GarbledError("non-printable byte in reply", body)
         return body, failed

@@ -15,7 +15,6 @@ from __future__ import annotations
 import csv
 import io
 import os
-import sys
 import time
 from pathlib import Path
 from typing import TextIO
@@ -127,22 +126,5 @@ def profile_from_log(path: str | Path, source: str = "measured") -> tuple[np.nda
         last = max(last, t)
     return times[keep].copy(), torques[keep].copy()
 
-
-def main(argv: list[str] | None = None) -> int:
-    """``python -m trunkrs.hardware.log RUN.csv [measured|commanded]``: print the scenario
-    ``[torque]`` table that replays the log in the simulator."""
-    from trunkrs.hardware.profile import piecewise_toml
-
-    args = sys.argv[1:] if argv is None else argv
-    if not args or len(args) > 2:
-        print(main.__doc__, file=sys.stderr)
-        return 2
-    times, values = profile_from_log(args[0], args[1] if len(args) > 1 else "measured")
-    sys.stdout.write(piecewise_toml(times, values))
-    return 0
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
 
 __all__ = ["COLUMNS", "DriveLogWriter", "profile_from_log", "read_drive_log"]
