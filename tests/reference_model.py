@@ -470,10 +470,15 @@ def simulate_ref(
     rtol: float = 1e-8,
     atol: float = 1e-10,
     method: str = "Radau",
+    max_step: float | None = None,
 ) -> RefResult:
     """Integrate the model with solve_ivp, restarting at every located contact event.
 
-    Pairs already touching (g > 0) at t = 0 start active, with an "onset" event at t = 0."""
+    Pairs already touching (g > 0) at t = 0 start active, with an "onset" event at t = 0.
+
+    ``max_step`` (default: ``output_dt``) caps the solver's step. Events are only looked for
+    between step ends, so without a cap a smooth free motion (e.g. a rigid rotation, which an
+    implicit method integrates in one huge step) can carry a link through an obstacle unseen."""
     wall0 = time.perf_counter()
     law = contact if contact is not None else RefContact()
     n = chain.n
@@ -565,6 +570,7 @@ def simulate_ref(
             dense_output=True,
             events=evs or None,
             vectorized=True,
+            max_step=output_dt if max_step is None else max_step,
         )
         if sol.status == -1:
             raise RuntimeError(f"solve_ivp failed at t = {sol.t[-1]:.9g}: {sol.message}")
