@@ -118,7 +118,9 @@ class PlaneMaps:
     valid: np.ndarray
 
     def sub(self, sl: tuple[slice, slice]) -> PlaneMaps:
-        return PlaneMaps(*(getattr(self, k)[sl] for k in ("X", "Y", "Xu", "Xv", "Yu", "Yv", "valid")))
+        return PlaneMaps(
+            *(getattr(self, k)[sl] for k in ("X", "Y", "Xu", "Xv", "Yu", "Yv", "valid"))
+        )
 
 
 def _ramp(d_px: np.ndarray) -> np.ndarray:
@@ -134,8 +136,15 @@ def _grad_norm(m: PlaneMaps, ax: float, ay: float) -> np.ndarray:
 def paint_board(img: np.ndarray, m: PlaneMaps, bx0: float, by0: float, sy: float) -> None:
     """Paint a checkerboard whose corner 0 is at plane (bx0, by0); ``j`` runs along sy·Y."""
     nx, ny = BOARD
+    mg = BOARD_MARGIN / SQUARE
     bx = (m.X - bx0) / SQUARE
     by = sy * (m.Y - by0) / SQUARE
+    near = m.valid & (bx > -2 - mg) & (bx < nx + 1 + mg) & (by > -2 - mg) & (by < ny + 1 + mg)
+    rows, cols = np.nonzero(near.any(axis=1))[0], np.nonzero(near.any(axis=0))[0]
+    if rows.size == 0:
+        return
+    sl = (slice(rows[0], rows[-1] + 1), slice(cols[0], cols[-1] + 1))
+    m, bx, by, img = m.sub(sl), bx[sl], by[sl], img[sl]
     gx = _grad_norm(m, 1 / SQUARE, 0.0)
     gy = _grad_norm(m, 0.0, sy / SQUARE)
     # Checker pattern: dark where floor(bx)+floor(by) is even.
@@ -148,7 +157,6 @@ def paint_board(img: np.ndarray, m: PlaneMaps, bx0: float, by0: float, sy: float
     white, black = 225.0, 28.0
     checker = white - (white - black) * dark
     # Squares region [-1, nx] x [-1, ny] (in squares), and the board with its margin.
-    mg = BOARD_MARGIN / SQUARE
     d_sq = np.minimum.reduce([(bx + 1) / gx, (nx - bx) / gx, (by + 1) / gy, (ny - by) / gy])
     d_bd = np.minimum.reduce(
         [(bx + 1 + mg) / gx, (nx + mg - bx) / gx, (by + 1 + mg) / gy, (ny + mg - by) / gy]
@@ -203,14 +211,30 @@ def paint_capsule(img, cam, m, p, q, half_width, bgr) -> None:
     img[sl] = img[sl] * (1 - a) + np.asarray(bgr) * a
 
 
+_GAIN: np.ndarray | None = None
+_NOISE: dict[float, list[np.ndarray]] = {}
+
+
 def finish(img: np.ndarray, rng: np.random.Generator, noise: float = 2.5, blur: float = 0.7):
-    """Lighting gradient, optical blur and sensor noise; returns uint8 BGR."""
-    vv, uu = np.mgrid[0:H, 0:W]
-    gain = 0.78 + 0.34 * uu / W + 0.08 * vv / H
-    out = img * gain[..., None].astype(np.float32)
-    out = cv2.GaussianBlur(out.astype(np.float32), (0, 0), blur)
-    out += rng.normal(0.0, noise, out.shape).astype(np.float32)
-    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+    """Lighting gradient, optical blur and sensor noise; returns uint8 BGR.
+
+    The noise of each frame is one of four fields drawn once from ``rng`` (cheap per frame).
+    """
+    global _GAIN
+    if _GAIN is None:
+        vv, uu = np.mgrid[0:H, 0:W].astype(np.float32)
+        g = 0.78 + 0.34 * uu / W + 0.08 * vv / H
+        _GAIN = np.repeat(g[..., None], 3, axis=2).astype(np.float32)
+    if noise not in _NOISE:
+        _NOISE[noise] = [
+            rng.standard_normal((H, W, 3), dtype=np.float32) * np.float32(noise) + np.float32(0.5)
+            for _ in range(4)
+        ]
+    out = cv2.multiply(img.astype(np.float32, copy=False), _GAIN)
+    out = cv2.GaussianBlur(out, (0, 0), blur)
+    out = cv2.add(out, _NOISE[noise][int(rng.integers(4))])
+    np.clip(out, 0, 255, out=out)
+    return out.astype(np.uint8)  # truncation after the +0.5 above = rounding
 
 
 def table(m: PlaneMaps) -> np.ndarray:
@@ -251,7 +275,9 @@ def render_world(
         # The arm: a gently curved chain of dark links from the origin to the tip.
         o, t = np.array(scene.origin), np.array(tip)
         normal = np.array([-(t - o)[1], (t - o)[0]])
-        pts = [o + (t - o) * s + 0.08 * math.sin(math.pi * s) * normal for s in np.linspace(0, 1, 9)]
+        pts = [
+            o + (t - o) * s + 0.08 * math.sin(math.pi * s) * normal for s in np.linspace(0, 1, 9)
+        ]
         for a, b in zip(pts[:-1], pts[1:], strict=True):
             paint_capsule(img, cam, maps, a, b, 0.009, ARM_BGR)
         if show_markers:
@@ -310,7 +336,7 @@ def tilted_board_image(cam: Camera, pose, rng: np.random.Generator) -> np.ndarra
 
 
 def tip_path(n: int, rest: int = 4) -> np.ndarray:
-    """A known tip path (n×2, metres): at rest for ``rest`` frames, then a sweep around the origin."""
+    """A known tip path (n×2, metres): at rest for ``rest`` frames, then a sweep."""
     s = np.clip((np.arange(n) - rest) / max(n - rest - 1, 1), 0, 1)
     theta = np.radians(-78.0) + np.radians(95.0) * s**1.3
     r = 0.40 - 0.06 * np.sin(np.pi * s)

@@ -144,7 +144,10 @@ class Calibration:
         if pts.shape[0] == 0:
             return np.zeros((0, 2))
         out = cv2.undistortPoints(
-            pts, self.camera_matrix, self.dist_coeffs, P=self.camera_matrix,
+            pts,
+            self.camera_matrix,
+            self.dist_coeffs,
+            P=self.camera_matrix,
             criteria=_UNDISTORT_CRITERIA,
         )
         return out.reshape(-1, 2)
@@ -240,7 +243,7 @@ class Calibration:
         """Build from a dictionary as produced by :meth:`to_dict` (validated)."""
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise CalibrationError(
-                f"{source} is not a trunkrs calibration (expected \"format\": \"{FORMAT}\")"
+                f'{source} is not a trunkrs calibration (expected "format": "{FORMAT}")'
             )
         if data.get("version") != VERSION:
             raise CalibrationError(
@@ -266,7 +269,9 @@ class Calibration:
             k = arr("camera_matrix", (3, 3))
             d = arr("dist_coeffs", None).ravel()
             if d.size not in (4, 5, 8, 12, 14):
-                raise CalibrationError(f"{source}: 'dist_coeffs' must have 4, 5, 8, 12 or 14 values")
+                raise CalibrationError(
+                    f"{source}: 'dist_coeffs' must have 4, 5, 8, 12 or 14 values"
+                )
             size = arr("image_size_px", (2,))
             hmg = arr("homography_world_to_undistorted_px", (3, 3))
             wfb = arr("world_from_board", (3, 3))
@@ -340,7 +345,9 @@ def calibrate(
         raise CalibrationError(f"board must have at least 2x2 inner corners, got {board}")
     views = list(images)
     if names is None:
-        names = [str(x) if not isinstance(x, np.ndarray) else f"image{i}" for i, x in enumerate(views)]
+        names = [
+            str(x) if not isinstance(x, np.ndarray) else f"image{i}" for i, x in enumerate(views)
+        ]
     names = list(names)
     if plane_image is not None:
         views = [*views, plane_image]
@@ -388,7 +395,9 @@ def calibrate(
         per_image.append(_rms(proj, ip))
 
     # Plane pose from the plane image alone (planar PnP, then Levenberg–Marquardt refinement).
-    ok, rvec, tvec = cv2.solvePnP(objp, plane_corners.astype(np.float32), k, d, flags=cv2.SOLVEPNP_IPPE)
+    ok, rvec, tvec = cv2.solvePnP(
+        objp, plane_corners.astype(np.float32), k, d, flags=cv2.SOLVEPNP_IPPE
+    )
     if not ok:
         raise CalibrationError("could not compute the pose of the board in the plane image")
     rvec, tvec = cv2.solvePnPRefineLM(objp, plane_corners.astype(np.float32), k, d, rvec, tvec)
@@ -408,7 +417,8 @@ def calibrate(
         if blob is None:
             raise CalibrationError(
                 f"no green origin marker found in the plane image {plane_name}; put it in view "
-                "or give the world coordinates of board corner 0 (origin_offset_m / --origin-offset)"
+                "or give the world coordinates of board corner 0 "
+                "(origin_offset_m / --origin-offset)"
             )
         und = cv2.undistortPoints(
             np.array([[[blob.u_px, blob.v_px]]]), k, d, P=k, criteria=_UNDISTORT_CRITERIA

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
@@ -137,13 +137,63 @@ def _shape(mask_roi: np.ndarray) -> tuple[float, float, float, float, float]:
     return cx, cy, area, aspect, fill
 
 
-def blobs_in_mask(mask: np.ndarray, spec: MarkerSpec, offset: tuple[int, int] = (0, 0)) -> list[Blob]:
+def blobs_in_mask(
+    mask: np.ndarray,
+    spec: MarkerSpec,
+    offset: tuple[int, int] = (0, 0),
+    image_bgr: np.ndarray | None = None,
+) -> list[Blob]:
     """Connected components of ``mask`` that pass the spec's size and shape filters.
 
-    Returns blobs sorted by decreasing area; ``offset`` (x, y) is added to the centroids (for ROIs).
+    Returns blobs sorted by decreasing area; ``offset`` (x, y) is added to the centroids (for
+    ROIs). With ``image_bgr`` (the image the mask was computed from) the centroids are refined
+    with sub-pixel coverage weights (see :func:`coverage_weights`).
     """
+    return [b for b, _, _ in blob_components(mask, spec, offset, image_bgr, with_pixels=False)]
+
+
+def coverage_weights(image_bgr: np.ndarray, comp: np.ndarray, others: np.ndarray) -> np.ndarray:
+    """Per-pixel marker coverage α ∈ [0, 1] around a segmented blob.
+
+    The thresholded mask's edge moves with the background colour (a dark arm under one side of
+    the marker shifts it by a fraction of a pixel). Instead, each pixel's chroma (colour minus
+    its grey level) is projected on the marker's own chroma, measured inside the blob: for an
+    achromatic background this is the fraction of the pixel the marker covers, independent of
+    the background's brightness and of lighting. The weights are kept within 2 px of the blob
+    and away from other blobs (``others``: nonzero where other components lie).
+    """
+    f = image_bgr.astype(np.float32)
+    chroma = f - f.mean(axis=2, keepdims=True)
+    inner = cv2.erode(comp, _K3)
+    if int(inner.sum()) < 3:
+        inner = comp
+    ref = np.median(chroma[inner > 0], axis=0)
+    n2 = float(ref @ ref)
+    if n2 < 1.0:  # marker has (almost) no chroma: fall back to the binary mask
+        return comp.astype(np.float32)
+    alpha = np.clip((chroma @ ref) / n2, 0.0, 1.0)
+    support = cv2.dilate(comp, _K5)
+    support[others > 0] = 0
+    return alpha * support
+
+
+_K3 = np.ones((3, 3), np.uint8)
+_K5 = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (5, 5))
+
+
+def blob_components(
+    mask: np.ndarray,
+    spec: MarkerSpec,
+    offset: tuple[int, int] = (0, 0),
+    image_bgr: np.ndarray | None = None,
+    *,
+    with_pixels: bool = True,
+) -> list[tuple[Blob, np.ndarray | None, np.ndarray | None]]:
+    """Like :func:`blobs_in_mask`, also returning each blob's pixel coordinates (N×2, u/v) and
+    their weights (coverage α with ``image_bgr``, else 1)."""
     n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
-    out: list[Blob] = []
+    H, W = mask.shape[:2]
+    out: list[tuple[Blob, np.ndarray | None, np.ndarray | None]] = []
     for i in range(1, n):
         area = float(stats[i, cv2.CC_STAT_AREA])
         if area < spec.min_area_px or area > spec.max_area_px:
@@ -153,14 +203,33 @@ def blobs_in_mask(mask: np.ndarray, spec: MarkerSpec, offset: tuple[int, int] = 
         cx, cy, area, aspect, fill = _shape(comp)
         if aspect > spec.max_aspect or fill < spec.min_fill:
             continue
-        out.append(Blob(cx + x + offset[0], cy + y + offset[1], area, aspect, fill))
-    out.sort(key=lambda b: -b.area_px)
+        x0, y0 = x, y
+        weights = comp.astype(np.float32)
+        if image_bgr is not None:
+            x0, y0 = max(x - 3, 0), max(y - 3, 0)
+            x1, y1 = min(x + w + 3, W), min(y + h + 3, H)
+            lab = labels[y0:y1, x0:x1]
+            comp = (lab == i).astype(np.uint8)
+            others = ((lab != i) & (lab != 0)).astype(np.uint8)
+            weights = coverage_weights(image_bgr[y0:y1, x0:x1], comp, others)
+            m = cv2.moments(weights)
+            if m["m00"] > 0:
+                cx, cy = m["m10"] / m["m00"], m["m01"] / m["m00"]
+            else:
+                cx, cy = cx + x - x0, cy + y - y0
+        pix = wts = None
+        if with_pixels:
+            vv, uu = np.nonzero(weights > 0)
+            pix = np.column_stack([uu + x0 + offset[0], vv + y0 + offset[1]]).astype(np.float64)
+            wts = weights[vv, uu].astype(np.float64)
+        out.append((Blob(cx + x0 + offset[0], cy + y0 + offset[1], area, aspect, fill), pix, wts))
+    out.sort(key=lambda bp: -bp[0].area_px)
     return out
 
 
 def detect_blobs(image_bgr: np.ndarray, spec: MarkerSpec) -> list[Blob]:
     """All blobs of one marker kind in a full image, largest first (empty list if none)."""
-    return blobs_in_mask(marker_mask(image_bgr, spec), spec)
+    return blobs_in_mask(marker_mask(image_bgr, spec), spec, image_bgr=image_bgr)
 
 
 def detect_one(image_bgr: np.ndarray, spec: MarkerSpec) -> Blob | None:
@@ -205,15 +274,21 @@ def propose_hsv_range(
     if h_hi_i - h_lo_i >= 179:
         return (((0, s_lo, v_lo), (179, s_hi, v_hi)),)
     if h_lo_i < 0:
-        return (((0, s_lo, v_lo), (h_hi_i, s_hi, v_hi)), ((h_lo_i + 180, s_lo, v_lo), (179, s_hi, v_hi)))
+        return (
+            ((0, s_lo, v_lo), (h_hi_i, s_hi, v_hi)),
+            ((h_lo_i + 180, s_lo, v_lo), (179, s_hi, v_hi)),
+        )
     if h_hi_i > 179:
-        return (((h_lo_i, s_lo, v_lo), (179, s_hi, v_hi)), ((0, s_lo, v_lo), (h_hi_i - 180, s_hi, v_hi)))
+        return (
+            ((h_lo_i, s_lo, v_lo), (179, s_hi, v_hi)),
+            ((0, s_lo, v_lo), (h_hi_i - 180, s_hi, v_hi)),
+        )
     return (((h_lo_i, s_lo, v_lo), (h_hi_i, s_hi, v_hi)),)
 
 
 @dataclass
 class MarkerConfig:
-    """The marker specs in use, keyed by role; missing roles fall back to :data:`DEFAULT_MARKERS`."""
+    """The marker specs in use, keyed by role; unset roles use :data:`DEFAULT_MARKERS`."""
 
     specs: dict[str, MarkerSpec] = field(default_factory=lambda: dict(DEFAULT_MARKERS))
 
@@ -241,7 +316,9 @@ class MarkerConfig:
             if unknown:
                 raise MarkerError(f"marker {role!r}: unknown keys {sorted(unknown)}")
             base = specs.get(role, MarkerSpec(role, DEFAULT_MARKERS["tip"].hsv_ranges))
-            kw: dict[str, object] = {k: v for k, v in raw.items() if k not in ("name", "hsv_ranges")}
+            kw: dict[str, object] = {
+                k: v for k, v in raw.items() if k not in ("name", "hsv_ranges")
+            }
             ranges = base.hsv_ranges
             if "hsv_ranges" in raw:
                 try:
@@ -281,7 +358,3 @@ def as_config(markers: MarkerConfig | Mapping[str, MarkerSpec] | None) -> Marker
     specs = dict(DEFAULT_MARKERS)
     specs.update(markers)
     return MarkerConfig(specs)
-
-
-def _blob_list(blobs: Sequence[Blob]) -> list[tuple[float, float]]:
-    return [(b.u_px, b.v_px) for b in blobs]

@@ -1,0 +1,79 @@
+"""``trunkrs track``: track the tip marker through a video into world metres."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``track`` sub-command."""
+    p = subparsers.add_parser(
+        "track",
+        help="track the tip (blue) marker through a video; write a CSV in world metres",
+        description=(
+            "Track the end-effector marker frame by frame. Columns: frame, time_s, x_m, y_m, "
+            "u_px, v_px, area_px, status (ok / missing / gated); x_m, y_m are nan when missing."
+        ),
+    )
+    p.add_argument("video", metavar="VIDEO")
+    p.add_argument("--calib", required=True, metavar="JSON", help="file from `trunkrs calibrate`")
+    p.add_argument("--out", required=True, metavar="CSV", help="trajectory file to write")
+    p.add_argument(
+        "--plot",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="PNG",
+        help="also draw the path over the first frame (default name: OUT with .png)",
+    )
+    p.add_argument(
+        "--fps", type=float, metavar="HZ", help="recording frame rate (default: the container's)"
+    )
+    p.add_argument(
+        "--container-time",
+        action="store_true",
+        help="use the container's timestamps instead of frame / fps",
+    )
+    p.add_argument(
+        "--max-speed",
+        type=float,
+        metavar="M_PER_S",
+        help="gate jumps faster than this (marks them 'gated')",
+    )
+    p.add_argument("--markers", metavar="JSON", help="marker configuration (HSV ranges)")
+    p.add_argument("--max-frames", type=int, metavar="N", help="stop after N frames")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Track, write the CSV (and the plot); returns the exit code."""
+    from trunkrs.vision.calibration import Calibration
+    from trunkrs.vision.markers import MarkerConfig
+    from trunkrs.vision.tracking import track_video
+
+    calib = Calibration.load(args.calib)
+    markers = MarkerConfig.load(args.markers) if args.markers else None
+    traj = track_video(
+        args.video,
+        calib,
+        markers=markers,
+        fps=args.fps,
+        time_source="container" if args.container_time else "fps",
+        max_speed_m_s=args.max_speed,
+        max_frames=args.max_frames,
+    )
+    traj.to_csv(args.out)
+    n = len(traj)
+    n_ok = int(traj.valid.sum())
+    msg = (
+        f"tracked {n_ok}/{n} frames ({n - n_ok} missing or gated) at {traj.fps:g} fps -> {args.out}"
+    )
+    if args.plot is not None:
+        from trunkrs.vision.plots import plot_track
+
+        png = Path(args.plot) if args.plot else Path(args.out).with_suffix(".png")
+        plot_track(traj, png, calib=calib)
+        msg += f", plot -> {png}"
+    print(msg)
+    return 0

@@ -1,0 +1,91 @@
+"""Camera calibration, colour-marker tracking and scene extraction for trunkrs experiments.
+
+Typical use::
+
+    from trunkrs.vision import calibrate, Calibration, track_video, extract_scene
+
+    cal = calibrate(["b1.png", "b2.png", "b3.png", "plane.png"], board=(9, 6), square_m=0.025)
+    cal.save("calib.json")
+    tip = track_video("run.avi", Calibration.load("calib.json"), fps=120.0)
+    tip.to_csv("tip.csv")
+
+See docs/vision.md for the calibration convention (world frame, board orientation).
+"""
+
+from __future__ import annotations
+
+from trunkrs.vision.calibration import Calibration, calibrate, find_board_corners
+from trunkrs.vision.compare import (
+    Comparison,
+    align_start,
+    closest_approach,
+    compare_trajectories,
+    detect_start,
+    resample_arclength,
+    rms_deviation_arclength,
+    rms_deviation_time,
+)
+from trunkrs.vision.errors import (
+    CalibrationError,
+    MarkerError,
+    SceneError,
+    TrackingError,
+    VisionError,
+)
+from trunkrs.vision.markers import (
+    DEFAULT_MARKERS,
+    Blob,
+    MarkerConfig,
+    MarkerSpec,
+    detect_blobs,
+    detect_one,
+    marker_mask,
+    propose_hsv_range,
+)
+from trunkrs.vision.plots import plot_comparison, plot_track
+from trunkrs.vision.scene import (
+    DEFAULT_SCENARIO,
+    Obstacle,
+    Scene,
+    extract_scene,
+    scenario_toml,
+    write_scenario,
+)
+from trunkrs.vision.tracking import TipTrajectory, track_video
+
+__all__ = [
+    "DEFAULT_MARKERS",
+    "DEFAULT_SCENARIO",
+    "Blob",
+    "Calibration",
+    "CalibrationError",
+    "Comparison",
+    "MarkerConfig",
+    "MarkerError",
+    "MarkerSpec",
+    "Obstacle",
+    "Scene",
+    "SceneError",
+    "TipTrajectory",
+    "TrackingError",
+    "VisionError",
+    "align_start",
+    "calibrate",
+    "closest_approach",
+    "compare_trajectories",
+    "detect_blobs",
+    "detect_one",
+    "detect_start",
+    "extract_scene",
+    "find_board_corners",
+    "marker_mask",
+    "plot_comparison",
+    "plot_track",
+    "propose_hsv_range",
+    "resample_arclength",
+    "rms_deviation_arclength",
+    "rms_deviation_time",
+    "scenario_toml",
+    "track_video",
+    "write_scenario",
+]

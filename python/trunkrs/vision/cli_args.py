@@ -1,0 +1,44 @@
+"""Argument parsing helpers shared by the vision CLI commands."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from trunkrs.vision.errors import VisionError
+
+
+def parse_board(text: str) -> tuple[int, int]:
+    """Parse ``COLSxROWS`` inner-corner counts, e.g. ``9x6``."""
+    try:
+        a, b = text.lower().split("x")
+        cols, rows = int(a), int(b)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected COLSxROWS such as 9x6, got {text!r}") from None
+    if cols < 2 or rows < 2:
+        raise argparse.ArgumentTypeError(f"a board needs at least 2x2 inner corners, got {text!r}")
+    return cols, rows
+
+
+def parse_pair(text: str) -> tuple[float, float]:
+    """Parse ``X,Y`` (metres)."""
+    try:
+        a, b = text.split(",")
+        return float(a), float(b)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected X,Y such as 0.1,-0.2, got {text!r}") from None
+
+
+def read_template(path: str | Path) -> dict:
+    """Read a scenario TOML whose settings the extracted scene keeps."""
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        raise VisionError("--template needs Python >= 3.11 (tomllib)") from None
+    p = Path(path)
+    try:
+        return tomllib.loads(p.read_text())
+    except FileNotFoundError:
+        raise VisionError(f"template {p} does not exist") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise VisionError(f"template {p} is not valid TOML: {exc}") from None
