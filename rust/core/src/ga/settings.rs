@@ -27,7 +27,8 @@ pub struct GaSettings {
     /// Individuals per generation (≥ 2). Default 50.
     pub population: usize,
     /// Most generations after the initial population (0 = only evaluate the initial
-    /// population). Default 500.
+    /// population). Default 500. Also read as `generations` (the scenario's `[plan]` key).
+    #[serde(alias = "generations")]
     pub max_generations: usize,
     /// Stop after this many consecutive generations without a significant improvement of the
     /// best (≥ 1). Default 50.

@@ -652,3 +652,40 @@ fn full_budget_rastrigin_run() {
     assert_eq!((r.generations, r.evaluations), (500, 50 + 500 * 47));
     assert!(r.best_cost.unwrap() < 1e-12);
 }
+
+#[test]
+fn settings_deserialise_with_defaults_and_reject_unknown_keys() {
+    let s: GaSettings = serde_json::from_str(
+        r#"{"population": 20, "generations": 40, "crossover": {"kind": "scattered"}}"#,
+    )
+    .unwrap();
+    assert_eq!(
+        s,
+        GaSettings {
+            population: 20,
+            max_generations: 40,
+            crossover: Crossover::Scattered,
+            ..GaSettings::default()
+        }
+    );
+    let round: GaSettings =
+        serde_json::from_str(&serde_json::to_string(&GaSettings::default()).unwrap()).unwrap();
+    assert_eq!(round, GaSettings::default());
+    let err = serde_json::from_str::<GaSettings>(r#"{"populaton": 20}"#).unwrap_err();
+    assert!(err.to_string().contains("populaton"), "{err}");
+}
+
+#[test]
+fn observer_runs_on_the_calling_thread() {
+    in_pool(2, || {
+        let caller = std::thread::current().id();
+        let mut calls = 0;
+        minimize(&Rastrigin, &quick(), &mut |_| {
+            assert_eq!(std::thread::current().id(), caller);
+            calls += 1;
+            ControlFlow::Continue(())
+        })
+        .map(|r| assert_eq!(calls, r.generations + 1))
+        .unwrap();
+    });
+}
