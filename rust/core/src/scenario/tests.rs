@@ -585,6 +585,17 @@ fn unknown_key_names_its_path() {
         &["chain.foo"],
     );
     expect_parse(&with("obstacles = []\n"), &["obstacles", "unknown field"]);
+    // Dotted keys and inline tables are located too.
+    expect_parse(
+        "chain.links = 3\nchain.lenght = 0.3\n",
+        &["chain.lenght", "line 2"],
+    );
+    expect_parse(
+        &format!(
+            "obstacle = [{{ x = 0, y = 0.2, radius = 0.05 }}, {{ x = 0, y = 0.3, r = 1 }}]\n{CHAIN}"
+        ),
+        &["obstacle[1].r", "unknown field `r`"],
+    );
 }
 
 #[test]
