@@ -77,7 +77,8 @@ def find_board_corners(image: ImageLike, board: tuple[int, int]) -> np.ndarray |
     """
     img = read_image(image)
     gray = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
-    flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
+    # FAST_CHECK rejects views without a board quickly (the full search can take seconds).
+    flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE | cv2.CALIB_CB_FAST_CHECK
     ok, corners = cv2.findChessboardCorners(gray, board, flags=flags)
     if not ok or corners is None:
         return None

@@ -156,6 +156,13 @@ def closest_approach(
     return ClosestApproach(float(d[k]), time, (float(q[k, 0]), float(q[k, 1])), float(s))
 
 
+def _cut(t: np.ndarray, xy: np.ndarray, lo: float, hi: float) -> np.ndarray:
+    """The path between times lo and hi, with end points interpolated exactly at lo and hi."""
+    inside = (t > lo) & (t < hi)
+    ends = [np.array([np.interp(x, t, xy[:, k]) for k in range(2)]) for x in (lo, hi)]
+    return np.vstack([ends[0], xy[inside], ends[1]])
+
+
 @dataclass(frozen=True)
 class Comparison:
     """Result of :func:`compare_trajectories`.
@@ -197,9 +204,9 @@ def compare_trajectories(
     lo, hi = max(te[0], ts[0]), min(te[-1], ts[-1])
     if not hi > lo:
         raise VisionError("the aligned trajectories do not overlap in time")
-    me, ms = (te >= lo) & (te <= hi), (ts >= lo) & (ts <= hi)
+    me = (te >= lo) & (te <= hi)
     rms_t = rms_deviation_time(te[me], xe[me], ts, xs)
-    rms_s = rms_deviation_arclength(xe[me], xs[ms], n)
+    rms_s = rms_deviation_arclength(_cut(te, xe, lo, hi), _cut(ts, xs, lo, hi), n)
     ce = cs = None
     if target_xy_m is not None:
         ce = closest_approach(te, xe, target_xy_m)

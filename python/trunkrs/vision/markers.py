@@ -262,7 +262,7 @@ def propose_hsv_range(
     hue = hsv[:, 0]
     # Unwrap hue around its circular mean so that red (near 0/179) is contiguous.
     ang = hue / 180.0 * 2 * math.pi
-    mean = math.atan2(np.sin(ang).mean(), np.cos(ang).mean()) / (2 * math.pi) * 180.0
+    mean = (math.atan2(np.sin(ang).mean(), np.cos(ang).mean()) / (2 * math.pi) * 180.0) % 180.0
     d = (hue - mean + 90.0) % 180.0 - 90.0
     h_lo = mean + np.percentile(d, lo_p) - margin[0]
     h_hi = mean + np.percentile(d, hi_p) + margin[0]
