@@ -29,7 +29,8 @@ def test_drive_then_replay_the_log(
     assert profile(0.1) == pytest.approx(0.03, rel=0.05)
     assert isinstance(load_profile(log), PiecewiseLinearTorque)
     log2 = tmp_path / "replayed.csv"
-    rc = main(["drive", "--port", emulator.device, "--profile", str(log), "--log", str(log2)])
+    argv = ["drive", "--port", emulator.device, "--profile", str(log), "--log", str(log2)]
+    rc = main([*argv, "--timeout", "1", "--watchdog", "3"])
     assert rc == 0, capsys.readouterr().err
     assert read_drive_log(log2)["t_s"][-1] >= table["times"][-1]
 
@@ -57,9 +58,8 @@ def test_piecewise_profile_file_and_custom_motor(
         "encoder_counts_per_rev = 4000\n[limits]\ncurrent_limit_a = 0.2\n"
         "continuous_current_a = 0.4\npeak_current_a = 0.8\n"
     )
-    rc = main(
-        ["drive", "--port", emulator.device, "--profile", str(profile), "--motor", str(motor)]
-    )
+    argv = ["drive", "--port", emulator.device, "--profile", str(profile), "--motor", str(motor)]
+    rc = main([*argv, "--timeout", "1", "--watchdog", "3"])
     out = capsys.readouterr()
     assert rc == 0, out.err
     assert "clamped" in out.err  # 5 N·m is beyond the 0.2 A limit

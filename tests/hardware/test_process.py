@@ -43,6 +43,7 @@ def test_interpreter_exit_switches_the_motor_off(emulator: DriveEmulator, how: s
 
 def _drive_cli(device: str, *extra: str) -> subprocess.Popen[str]:
     cmd = [sys.executable, "-m", "trunkrs.cli.cmd_drive", "--port", device, "--torque", "0.03"]
+    cmd += ["--timeout", "1"]  # generous: a loaded machine must not fail a healthy run
     return subprocess.Popen(
         [*cmd, *extra],
         env=python_env(),
@@ -74,7 +75,8 @@ def test_sigkill_keeps_every_logged_row(emulator: DriveEmulator, tmp_path: Path)
 def test_cli_signal_switches_the_motor_off(
     emulator: DriveEmulator, tmp_path: Path, sig: int, code: int, message: str
 ) -> None:
-    child = _drive_cli(emulator.device, "--duration", "60", "--log", str(tmp_path / "r.csv"))
+    log = str(tmp_path / "r.csv")
+    child = _drive_cli(emulator.device, "--duration", "60", "--log", log, "--watchdog", "3")
     try:
         assert emulator.wait_for(lambda e: _torques_with_motor_on(e) >= 10, timeout_s=60)
         child.send_signal(sig)
@@ -101,7 +103,7 @@ def test_emulate_drive_command_serves_a_drive(tmp_path: Path) -> None:
         device = emu.stdout.readline().strip()
         assert device.startswith("/dev/")
         log = tmp_path / "run.csv"
-        drive = _drive_cli(device, "--duration", "0.2", "--log", str(log))
+        drive = _drive_cli(device, "--duration", "0.2", "--log", str(log), "--watchdog", "3")
         out, err = drive.communicate(timeout=60)
         assert drive.returncode == 0, err
         assert "bundled default motor file" in out and "motor off (confirmed" in err

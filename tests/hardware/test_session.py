@@ -139,10 +139,12 @@ def test_silent_or_slow_drive_leaves_the_motor_off(make_emulator, open_drive, mo
 
 def test_dead_drive_raises_and_reports_unconfirmed_stop(make_emulator, open_drive, motor) -> None:
     emu = make_emulator()
-    drive = open_drive(emu, config=FAST_FAIL_DRIVE)
+    # generous until the drive dies, so that only the hang can end the run
+    drive = open_drive(emu, config=DriveConfig(command_timeout_s=1.0, retries=1))
     emu.schedule_fault("hang", after_torque_commands=5)
+    config = SessionConfig(watchdog_s=1.0, motor_on_timeout_s=0.3, stop_timeout_s=0.05)
     with pytest.raises(DriveTimeout) as info:
-        with DriveSession(drive, motor, FAST_FAIL_SESSION) as session:
+        with DriveSession(drive, motor, config) as session:
             run_profile(session, ConstantTorque(0.03), 30.0, rate_hz=None)
     report = session.stop_report
     assert report is not None and not report.motor_off_confirmed and report.errors

@@ -89,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
         load_profile,
         run_profile,
     )
+    from trunkrs.hardware.execute import estimated_max_rate_hz
 
     motor = load_motor(args.motor)
     limits = (
@@ -134,6 +135,14 @@ def run(args: argparse.Namespace) -> int:
                 f"drive: {drive.version!r} on {drive.port_name} at {drive.baudrate} baud, "
                 f"MC {session.max_current_a:g} A; motor on"
             )
+            wire_hz = estimated_max_rate_hz(drive.baudrate, drive.echo)
+            if args.rate > wire_hz:
+                print(
+                    f"note: at {drive.baudrate} baud (echo {'on' if drive.echo else 'off'}) a "
+                    f"real RS-232 line carries at most about {wire_hz:.0f} cycles/s; --rate "
+                    f"{args.rate:g} is reachable only on a faster line (or the emulator's pty)",
+                    file=sys.stderr,
+                )
             summary = run_profile(session, profile, duration, args.rate, args.log)
     except (HardwareError, KeyboardInterrupt):
         _print_stop(session)

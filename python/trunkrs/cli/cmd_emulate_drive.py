@@ -40,6 +40,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--accept-lf", action="store_true", help="accept LF as a terminator too")
     p.add_argument("--latency", type=float, default=0.0002, help="reply delay, s (default 0.0002)")
+    p.add_argument(
+        "--line-baud",
+        type=int,
+        default=None,
+        help="send bytes no faster than a real RS-232 line at this baud rate (default: pty speed)",
+    )
     p.add_argument("--max-current", type=float, default=20.0, help="the drive's MC, A (default 20)")
     p.add_argument(
         "--motor", type=Path, default=None, help="motor.toml for torque and encoder conversion"
@@ -74,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
         error_framing=args.error_framing,
         accept_lf=args.accept_lf,
         latency_s=args.latency,
+        line_baud=args.line_baud,
         model=DriveModelConfig(max_current_a=args.max_current, motor=load_motor(args.motor)),
     )
     plant = InertiaDampingPlant(args.inertia, args.damping)

@@ -219,6 +219,7 @@ class ElmoDrive:
         attempts = 1 + (self.config.retries if retries is None else retries)
         with self._lock:
             last: Exception | None = None
+            timeout_error: DriveTimeout | None = None
             for attempt in range(attempts):
                 self._raise_if_aborted()
                 if attempt:
@@ -238,18 +239,21 @@ class ElmoDrive:
                     )
                     continue
                 except _NoReplyError:
-                    last = DriveTimeout(
+                    timeout_error = DriveTimeout(
                         f"no reply to {command!r} within {timeout_s:g} s "
                         f"({attempts} attempt(s)) on {self.port_name}",
                         command,
                     )
+                    last = timeout_error
                     continue
                 self.last_success_s = time.monotonic()
                 self.transactions += 1
                 return value
             self._raise_if_aborted()
-            assert last is not None
-            raise last
+            # Garbage after a time-out is most likely the late reply: report the time-out.
+            error = timeout_error or last
+            assert error is not None
+            raise error
 
     def query(self, mnemonic: str, index: int | None = None) -> str:
         """Query a parameter; returns the raw reply text."""

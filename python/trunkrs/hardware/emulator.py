@@ -69,6 +69,9 @@ class EmulatorConfig:
     corrupt_count: int = 3
     """Replies corrupted after a ``corrupt`` fault."""
     seed: int = 0
+    line_baud: int | None = None
+    """If set, delay every byte sent by 10 bit times at this baud rate (8N1), so the emulator is
+    as slow as a real RS-232 line; ``None`` (default) sends at pseudo-terminal speed."""
     model: DriveModelConfig = field(default_factory=DriveModelConfig)
 
 
@@ -247,9 +250,8 @@ class DriveEmulator:
                     continue
                 break
             out = bytearray()
+            hang, echo = self._byte_mode()
             for byte in data:
-                with self._cond:
-                    hang, echo = self.hang, self.model.eo == 1 and not self.mute
                 if hang:
                     continue
                 if echo:
@@ -262,6 +264,7 @@ class DriveEmulator:
                     line_error = False
                     if reply:
                         self._send(reply)
+                    hang, echo = self._byte_mode()  # the command may have changed EO
                 elif byte >= 0x80:
                     line_error = True
                     with self._cond:
@@ -271,6 +274,11 @@ class DriveEmulator:
                 else:
                     line_error = True
             self._flush(out)
+
+    def _byte_mode(self) -> tuple[bool, bool]:
+        """(hang, echo) for the next received bytes."""
+        with self._cond:
+            return self.hang, self.model.eo == 1 and not self.mute
 
     def _finish_line(self, raw: bytes, uart_error: bool) -> bytes:
         """Execute one received line; returns the framed reply (empty for no reply)."""
@@ -327,6 +335,8 @@ class DriveEmulator:
     def _flush(self, data: bytes | bytearray) -> None:
         if not data:
             return
+        if self.config.line_baud:
+            time.sleep(len(data) * 10.0 / self.config.line_baud)
         try:
             os.write(self._master, bytes(data))
         except (BlockingIOError, OSError):

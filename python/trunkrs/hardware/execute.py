@@ -36,6 +36,16 @@ class RunSummary:
     log_path: Path | None
 
 
+def estimated_max_rate_hz(baudrate: int, echo: bool) -> float:
+    """Rough upper bound of the control rate (Hz) that an RS-232 line at ``baudrate`` (8N1, 10 bits
+    per byte) can carry with one ``TC`` + ``IQ`` + ``PX`` + ``VX`` exchange per cycle and an ``SR``
+    poll every 10 cycles: about 20 bytes sent, 23 received, and 20 more echoed when echo is on.
+    Drive processing time is not included, so the real limit is lower."""
+    sent, replies = 20 + 0.4, 23 + 0.7
+    per_cycle = sent + replies + (sent if echo else 0.0)
+    return baudrate / (10.0 * per_cycle)
+
+
 def run_profile(
     session: DriveSession,
     profile: TorqueProfile,
@@ -99,4 +109,4 @@ def run_profile(
     )
 
 
-__all__ = ["RunSummary", "run_profile"]
+__all__ = ["RunSummary", "estimated_max_rate_hz", "run_profile"]
