@@ -7,6 +7,8 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import threading
+import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -35,6 +37,21 @@ def make_emulator() -> Iterator[Callable[..., DriveEmulator]]:
     yield make
     for emu in started:
         emu.stop()
+        assert not emu.internal_errors, emu.internal_errors
+
+
+@pytest.fixture(scope="session", autouse=True)
+def no_leftover_threads() -> Iterator[None]:
+    """After the whole run, no emulator or watchdog thread may still be alive."""
+    yield
+    names = ("drive-emulator", "drive-watchdog")
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        alive = [t.name for t in threading.enumerate() if t.name in names and t.is_alive()]
+        if not alive:
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"threads left running: {alive}")
 
 
 @pytest.fixture

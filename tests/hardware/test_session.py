@@ -177,9 +177,20 @@ def test_ctrl_c_during_execution(emulator, open_drive, motor, tmp_path: Path) ->
     assert len(read_drive_log(tmp_path / "r.csv")["t_s"]) >= 9
 
 
-def test_sigterm_during_execution(emulator, open_drive, motor) -> None:
+def _sentinel_handler(signum, frame) -> None:
+    raise AssertionError("the session's SIGTERM handler was not installed")
+
+
+@pytest.fixture
+def sentinel_sigterm():
+    """A known SIGTERM handler before the test; the original one is restored after."""
+    original = signal.signal(signal.SIGTERM, _sentinel_handler)
+    yield
+    signal.signal(signal.SIGTERM, original)
+
+
+def test_sigterm_during_execution(emulator, open_drive, motor, sentinel_sigterm) -> None:
     drive = open_drive(emulator)
-    before = signal.getsignal(signal.SIGTERM)
 
     def terminate(sample) -> None:
         if len(emulator.torque_commands_a()) >= 10:
@@ -189,7 +200,37 @@ def test_sigterm_during_execution(emulator, open_drive, motor) -> None:
         with DriveSession(drive, motor, SLOW_OK_SESSION) as session:
             run_profile(session, ConstantTorque(0.03), 30.0, None, on_sample=terminate)
     assert emulator.safe_stop_received()
-    assert signal.getsignal(signal.SIGTERM) is before  # handler restored
+    assert signal.getsignal(signal.SIGTERM) is _sentinel_handler  # handler restored
+
+
+def test_signal_handlers_restored_after_a_clean_session(
+    emulator, open_drive, motor, sentinel_sigterm
+) -> None:
+    drive = open_drive(emulator)
+    sigint = signal.getsignal(signal.SIGINT)
+    with DriveSession(drive, motor, SLOW_OK_SESSION):
+        assert signal.getsignal(signal.SIGTERM) is not _sentinel_handler
+    assert signal.getsignal(signal.SIGTERM) is _sentinel_handler
+    assert signal.getsignal(signal.SIGINT) is sigint
+
+
+def test_ctrl_c_during_the_stop_sequence_is_deferred(
+    emulator, open_drive, motor, monkeypatch
+) -> None:
+    drive = open_drive(emulator)
+    session = DriveSession(drive, motor, SLOW_OK_SESSION)
+    original = drive.transact
+
+    def interrupted(command, *args, **kwargs):
+        if command == "TC=0":  # the stop sequence's first command
+            signal.raise_signal(signal.SIGINT)
+        return original(command, *args, **kwargs)
+
+    with pytest.raises(KeyboardInterrupt):
+        with session:
+            monkeypatch.setattr(drive, "transact", interrupted)
+    # the Ctrl-C did not cut the stop sequence short; it was raised after it
+    assert emulator.safe_stop_received() and session.stop_report.motor_off_confirmed
 
 
 def test_exception_in_user_code_stops_the_motor(emulator, open_drive, motor) -> None:

@@ -84,6 +84,7 @@ def run(args: argparse.Namespace) -> int:
         DriveSession,
         ElmoDrive,
         PiecewiseLinearTorque,
+        ProfileError,
         SessionConfig,
         load_motor,
         load_profile,
@@ -121,6 +122,8 @@ def run(args: argparse.Namespace) -> int:
             f"{motor.max_output_torque_nm:.4g} N·m by the current limit",
             file=sys.stderr,
         )
+    if args.log is not None and not args.log.parent.resolve().is_dir():
+        raise ProfileError(f"cannot write the log: directory {str(args.log.parent)!r} is missing")
     drive_config = DriveConfig(command_timeout_s=args.timeout)
     session_config = SessionConfig(
         watchdog_s=args.watchdog if args.watchdog > 0 else None,

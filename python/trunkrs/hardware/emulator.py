@@ -90,6 +90,9 @@ class DriveEmulator:
         self.model.eo = int(self.config.echo)
         self.received: list[Received] = []
         self.bare_terminators = 0
+        self.internal_errors: list[str] = []
+        """Exceptions raised by the model or the plant while executing a command (answered as
+        error 19); empty in a healthy emulator."""
         self.uart_errors = 0
         self.mute = False
         self.hang = False
@@ -295,7 +298,11 @@ class DriveEmulator:
                 self.model.ec = code
                 body = None
             else:
-                body, code = self.model.execute(text, now)
+                try:
+                    body, code = self.model.execute(text, now)
+                except Exception as exc:  # noqa: BLE001 - a plant or model bug must not kill serving
+                    self.internal_errors.append(f"{text!r}: {exc!r}")
+                    body, code = None, 19
             self.received.append(Received(text, now, motor_on, code))
             if text.upper().startswith("TC=") and motor_on:
                 self._tc_with_motor_on += 1

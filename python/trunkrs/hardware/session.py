@@ -217,7 +217,7 @@ class DriveSession:
             self.active = False
             self.stop_report = report
             atexit.unregister(self._atexit_stop)
-            self._signals.restore()
+        self._signals.restore()  # after deferred_signals has put its own handlers back
         self._pending_signals = pending
         return report
 
