@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -296,7 +297,7 @@ class Calibration:
             )
         except KeyError as exc:
             raise CalibrationError(f"{source}: missing key {exc}") from None
-        except (TypeError, ValueError, IndexError) as exc:
+        except (TypeError, ValueError, IndexError, AttributeError) as exc:
             raise CalibrationError(f"{source}: malformed value ({exc})") from None
         except np.linalg.LinAlgError:
             raise CalibrationError(f"{source}: the homography is singular") from None
@@ -319,6 +320,7 @@ def calibrate(
     force: bool = False,
     fix_k3: bool = True,
     names: Sequence[str] | None = None,
+    progress: bool | None = None,
 ) -> Calibration:
     """Calibrate the camera and the motion plane from checkerboard images.
 
@@ -335,6 +337,7 @@ def calibrate(
         force: accept a calibration above ``max_rms_px`` anyway.
         fix_k3: keep the 6th-order radial term at 0 (recommended unless the lens is wide-angle).
         names: names of the images recorded in the file (defaults to the paths or indices).
+        progress: show a progress bar (default: when stderr is a terminal).
 
     Raises:
         CalibrationError: too few usable views, board not found in the plane image, no origin,
@@ -362,7 +365,12 @@ def calibrate(
     size: tuple[int, int] | None = None
     plane_corners: np.ndarray | None = None
     plane_img: np.ndarray | None = None
-    for idx, (view, name) in enumerate(zip(views, names, strict=True)):
+    items = list(enumerate(zip(views, names, strict=True)))
+    if progress or (progress is None and sys.stderr.isatty() and len(items) > 3):
+        from tqdm import tqdm
+
+        items = tqdm(items, desc="finding board corners", unit="image", leave=False)
+    for idx, (view, name) in items:
         img = read_image(view)
         s = (img.shape[1], img.shape[0])
         if size is None:

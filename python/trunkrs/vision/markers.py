@@ -162,16 +162,17 @@ def coverage_weights(image_bgr: np.ndarray, comp: np.ndarray, others: np.ndarray
     the background's brightness and of lighting. The weights are kept within 2 px of the blob
     and away from other blobs (``others``: nonzero where other components lie).
     """
-    f = image_bgr.astype(np.float32)
-    chroma = f - f.mean(axis=2, keepdims=True)
     inner = cv2.erode(comp, _K3)
-    if int(inner.sum()) < 3:
+    if cv2.countNonZero(inner) < 3:
         inner = comp
-    ref = np.median(chroma[inner > 0], axis=0)
+    mean = np.array(cv2.mean(image_bgr, mask=inner)[:3])
+    ref = mean - mean.mean()  # the marker's chroma
     n2 = float(ref @ ref)
     if n2 < 1.0:  # marker has (almost) no chroma: fall back to the binary mask
         return comp.astype(np.float32)
-    alpha = np.clip((chroma @ ref) / n2, 0.0, 1.0)
+    # ref is orthogonal to grey (1, 1, 1), so c·ref / |ref|² ignores each pixel's grey level.
+    alpha = cv2.transform(image_bgr.astype(np.float32), (ref / n2).reshape(1, 3))
+    np.clip(alpha, 0.0, 1.0, out=alpha)
     support = cv2.dilate(comp, _K5)
     support[others > 0] = 0
     return alpha * support
@@ -315,7 +316,9 @@ class MarkerConfig:
             unknown = set(raw) - allowed
             if unknown:
                 raise MarkerError(f"marker {role!r}: unknown keys {sorted(unknown)}")
-            base = specs.get(role, MarkerSpec(role, DEFAULT_MARKERS["tip"].hsv_ranges))
+            if role not in specs and "hsv_ranges" not in raw:
+                raise MarkerError(f"marker {role!r} is not a default role: give its hsv_ranges")
+            base = specs.get(role, MarkerSpec(role, (((0, 0, 0), (179, 255, 255)),)))
             kw: dict[str, object] = {
                 k: v for k, v in raw.items() if k not in ("name", "hsv_ranges")
             }

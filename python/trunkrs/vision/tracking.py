@@ -180,10 +180,12 @@ def track_video(
         first = None
         last_ok: tuple[float, float, float] | None = None  # (t, x, y) of last accepted
         i = 0
+        buf = None  # decoding into the same buffer avoids a fresh 2.4 MB allocation per frame
         while max_frames is None or i < max_frames:
-            ok, frame = cap.read()
+            ok, frame = cap.read(buf) if buf is not None else cap.read()
             if not ok:
                 break
+            buf = frame
             if first is None:
                 first = frame.copy()
                 if (frame.shape[1], frame.shape[0]) != tuple(calib.image_size):
