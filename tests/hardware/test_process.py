@@ -115,3 +115,28 @@ def test_emulate_drive_command_serves_a_drive(tmp_path: Path) -> None:
         if emu.poll() is None:
             emu.kill()
             emu.communicate()
+
+
+def test_emulate_drive_fault_option_makes_drive_fail_safely(tmp_path: Path) -> None:
+    emu = subprocess.Popen(
+        [sys.executable, "-m", "trunkrs.cli.cmd_emulate_drive"]
+        + ["--fault", "peak-current", "--fault-after", "5", "--no-echo"],
+        env=python_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert emu.stdout is not None
+        device = emu.stdout.readline().strip()
+        drive = _drive_cli(device, "--duration", "30", "--watchdog", "3")
+        _, err = drive.communicate(timeout=60)
+        assert drive.returncode == 2, err
+        assert "peak_current_exceeded" in err and "motor off (confirmed by the drive)" in err
+        emu.send_signal(signal.SIGTERM)
+        _, emu_err = emu.communicate(timeout=30)
+        assert "motor off" in emu_err
+    finally:
+        if emu.poll() is None:
+            emu.kill()
+            emu.communicate()

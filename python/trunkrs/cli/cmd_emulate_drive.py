@@ -89,7 +89,8 @@ def run(args: argparse.Namespace) -> int:
     def on_term(signum: int, frame: FrameType | None) -> None:
         stop.set()
 
-    previous = signal.signal(signal.SIGTERM, on_term)
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, on_term) if main_thread else None
     emulator = DriveEmulator(config, plant)
     try:
         device = emulator.start()
@@ -111,7 +112,8 @@ def run(args: argparse.Namespace) -> int:
             pass
     finally:
         emulator.stop()
-        signal.signal(signal.SIGTERM, previous)
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)
     print(
         f"trunkrs emulate-drive: stopped after {len(emulator.received)} commands; "
         f"motor {'ON' if emulator.model.mo else 'off'}",

@@ -14,8 +14,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-import tomllib
-
+from trunkrs.hardware import _toml
 from trunkrs.hardware.errors import MotorConfigError
 
 DEFAULT_MOTOR_FILE = "default_motor.toml"
@@ -182,10 +181,7 @@ def load_motor(path: str | Path | None = None) -> MotorModel:
         except OSError as exc:
             raise MotorConfigError(f"cannot read motor file {str(path)!r}: {exc}") from None
         source = str(path)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise MotorConfigError(f"{source} is not valid TOML: {exc}") from None
+    data = _toml.loads(text, MotorConfigError, source)
     return motor_from_dict(data, source=source)
 
 

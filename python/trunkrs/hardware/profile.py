@@ -15,8 +15,8 @@ from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
-import tomllib
 
+from trunkrs.hardware import _toml
 from trunkrs.hardware.errors import ProfileError
 
 
@@ -123,11 +123,10 @@ def load_profile(path: str | Path) -> ConstantTorque | PiecewiseLinearTorque:
         times, values = profile_from_log(path)
         return PiecewiseLinearTorque(times, values)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ProfileError(f"cannot read profile {str(path)!r}: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ProfileError(f"{path} is not valid TOML: {exc}") from None
+    data = _toml.loads(text, ProfileError, str(path))
     table = data.get("torque")
     if not isinstance(table, dict):
         raise ProfileError(f"{path} has no [torque] table")
