@@ -282,6 +282,70 @@ def test_frictionless_elastic_contact_conserves_energy():
     )
 
 
+@pytest.mark.parametrize("mu", [1.0, math.inf])
+def test_contact_with_friction_only_dissipates(mu):
+    """No torque, no joint damping: kinetic + contact spring energy never increases (the normal
+    and tangential dampers and the Coulomb cap all oppose motion; a wrong sign pumps energy)."""
+    chain = RefChain.uniform(3, 0.3, 0.03, "center")
+    a = 0.3
+    obstacle = [0.25 * math.cos(a), 0.25 * math.sin(a), 0.02]
+    res = simulate_ref(
+        chain,
+        np.zeros(3),
+        np.array([4.0, 5.0, 6.0]),
+        0.0,
+        [obstacle],
+        RefContact(friction=mu),
+        t_end=0.06,
+        output_dt=5e-4,
+        rtol=1e-6,
+        atol=1e-8,
+    )
+    assert any(e[3] == "onset" for e in res.events)
+    e = np.array([kinetic_energy(chain, th, w) for th, w in zip(res.theta, res.omega, strict=True)])
+    e = e + res.contact_energy
+    assert np.max(np.diff(e)) < 1e-9 * e[0]
+    assert e[-1] < 0.5 * e[0]  # the plastic contact took out most of the energy
+
+
+@pytest.mark.parametrize("mu", [0.0, math.inf])
+def test_sticking_contact_holds_the_material_point(mu):
+    """Gravity pulls link 2 along its axis while it lies on an obstacle: with mu = inf the
+    tangential spring on the accumulated slip holds the material point (micrometres at most);
+    frictionless, the link slides along the obstacle."""
+    chain = RefChain.uniform(2, 0.2, 0.02, "center", damping=2e-3)
+    chain.stiffness = np.array([5.0, 0.0])  # a stiff base joint, a free middle joint
+    theta0 = np.array([0.0, -math.pi / 4])
+    p = joint_positions(chain, theta0)
+    u = (p[2] - p[1]) / np.linalg.norm(p[2] - p[1])
+    below = np.array([u[1], -u[0]])
+    radius = 0.01
+    obstacle = [*(0.5 * (p[1] + p[2]) + (radius + 1e-5) * below), radius]
+    res = simulate_ref(
+        chain,
+        theta0,
+        np.zeros(2),
+        0.0,
+        [obstacle],
+        RefContact(friction=mu),
+        gravity=(0.0, -9.81),
+        t_end=0.1,
+        output_dt=1e-3,
+        rtol=1e-6,
+        atol=1e-8,
+    )
+    assert len(res.events) == 1 and res.events[0][1:4] == (1, 0, "onset")
+    t_on, _, _, _, s = res.events[0]
+    after = res.t >= t_on
+    joints = np.array([joint_positions(chain, th) for th in res.theta[after]])
+    material = joints[:, 1] + s * (joints[:, 2] - joints[:, 1])
+    slide = np.max(np.linalg.norm(material - material[0], axis=1))
+    if math.isinf(mu):
+        assert slide < 1e-6
+    else:
+        assert slide > 2e-5
+
+
 def test_chain_swung_into_obstacle_makes_plastic_contact():
     """Default (paper) contact law: the chain strikes, penetration stays ~F/k (<< 1 mm)."""
     chain = RefChain.uniform(3, 0.3, 0.03, "center", damping=5e-3)
