@@ -292,3 +292,26 @@ def test_stop_is_idempotent_and_session_not_reusable_while_active(emulator, open
         session.step(0.01, 0.0)
     time.sleep(0)  # nothing left running: the watchdog thread is closed
     assert session.watchdog is not None and session.watchdog._thread is None
+
+
+@pytest.mark.parametrize("at", ["UM=1", "TC=0.00000", "MO"])
+def test_ctrl_c_during_the_start_sequence(emulator, open_drive, motor, monkeypatch, at) -> None:
+    drive = open_drive(emulator)
+    original = drive.transact
+    fired = []
+
+    def interrupted(command, *args, **kwargs):
+        if command == at and not fired and (at != "MO" or "MO=1" in emulator.commands()):
+            fired.append(command)
+            signal.raise_signal(signal.SIGINT)
+        return original(command, *args, **kwargs)
+
+    monkeypatch.setattr(drive, "transact", interrupted)
+    session = DriveSession(drive, motor, SLOW_OK_SESSION)
+    with pytest.raises(KeyboardInterrupt):
+        with session:
+            pytest.fail("the session must not start")
+    assert fired and not session.active and not emulator.motor_on
+    cmds = emulator.commands()
+    # the stop sequence ran: TC=0 (refused with error 12 before UM=1, harmlessly), MO=0, MO
+    assert "TC=0" in cmds[-6:] and cmds[-2:] == ["MO=0", "MO"]
