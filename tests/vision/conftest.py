@@ -11,9 +11,7 @@ import numpy as np
 import pytest
 import vision_render as vr
 
-N_FRAMES = 36
-FPS = 120.0
-HIDDEN = frozenset({14, 15, 16, 17, 27})
+N_FRAMES, FPS, HIDDEN = vr.N_FRAMES, vr.FPS, vr.HIDDEN
 
 
 @dataclass

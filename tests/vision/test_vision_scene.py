@@ -130,3 +130,21 @@ keys = st.text(min_size=1, max_size=10)
 )
 def test_toml_writer_round_trips(doc):
     assert tomllib.loads(toml_writer.dumps(doc, "a comment\nover two lines")) == doc
+
+
+def test_origin_marker_absent_uses_calibrated_origin(synth, cal, tmp_path):
+    import cv2
+
+    img = cv2.imread(str(synth.snapshot))
+    hsv = cv2.cvtColor(img, cv2.COLOR_BGR2HSV)
+    img[cv2.inRange(hsv, (40, 60, 30), (90, 255, 255)) > 0] = (100, 104, 110)
+    sc = extract_scene(img, cal)
+    assert sc.origin_shift_m == (0.0, 0.0)
+    assert any("origin marker not visible" in w for w in sc.warnings)
+    tx, ty = synth.scene.target
+    assert math.hypot(sc.target_xy_m[0] - tx, sc.target_xy_m[1] - ty) < 2e-3
+
+
+def test_snapshot_size_must_match_calibration(cal):
+    with pytest.raises(SceneError, match="calibration is for"):
+        extract_scene(np.zeros((240, 320, 3), np.uint8), cal)

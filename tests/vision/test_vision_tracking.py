@@ -6,7 +6,6 @@ import cv2
 import numpy as np
 import pytest
 import vision_render as vr
-from conftest import FPS
 from trunkrs.vision import Calibration, TipTrajectory, TrackingError, plot_track, track_video
 
 
@@ -38,12 +37,12 @@ def test_hidden_frames_reported_missing(synth, traj):
 
 
 def test_time_from_fps_and_container(synth, cal, traj):
-    np.testing.assert_allclose(traj.time_s, np.arange(len(traj)) / FPS)
-    assert traj.fps == pytest.approx(FPS)
+    np.testing.assert_allclose(traj.time_s, np.arange(len(traj)) / vr.FPS)
+    assert traj.fps == pytest.approx(vr.FPS)
     slow = track_video(synth.video, cal, fps=30.0, max_frames=5)
     np.testing.assert_allclose(slow.time_s, np.arange(5) / 30.0)
     cont = track_video(synth.video, cal, time_source="container", max_frames=8)
-    np.testing.assert_allclose(cont.time_s, np.arange(8) / FPS, atol=1e-3)
+    np.testing.assert_allclose(cont.time_s, np.arange(8) / vr.FPS, atol=1e-3)
 
 
 def test_csv_round_trip(traj, tmp_path):
@@ -54,7 +53,7 @@ def test_csv_round_trip(traj, tmp_path):
     back = TipTrajectory.from_csv(p)
     np.testing.assert_allclose(back.xy_m, traj.xy_m, atol=1e-9, equal_nan=True)
     assert list(back.status) == list(traj.status)
-    assert back.fps == pytest.approx(FPS)
+    assert back.fps == pytest.approx(vr.FPS)
 
 
 def test_plot_written(traj, cal, tmp_path):
@@ -72,7 +71,7 @@ def decoy_video(synth, tmp_path_factory):
     bg = vr.static_background(cam, maps, scene)
     path = synth.tip_truth[:8]
     p = tmp_path_factory.mktemp("decoy") / "decoy.avi"
-    w = cv2.VideoWriter(str(p), cv2.VideoWriter_fourcc(*"MJPG"), FPS, (vr.W, vr.H))
+    w = cv2.VideoWriter(str(p), cv2.VideoWriter_fourcc(*"MJPG"), vr.FPS, (vr.W, vr.H))
     for k in range(len(path)):
         img = bg.copy()
         if k == 5:
@@ -104,8 +103,47 @@ def test_video_errors(synth, cal, tmp_path):
     with pytest.raises(TrackingError):
         track_video(junk, cal)
     small = tmp_path / "small.avi"
-    w = cv2.VideoWriter(str(small), cv2.VideoWriter_fourcc(*"MJPG"), FPS, (320, 240))
+    w = cv2.VideoWriter(str(small), cv2.VideoWriter_fourcc(*"MJPG"), vr.FPS, (320, 240))
     w.write(np.zeros((240, 320, 3), np.uint8))
     w.release()
     with pytest.raises(TrackingError, match="320x240"):
         track_video(small, cal)
+
+
+def test_window_search_equals_full_frame_detection(synth):
+    """The fast path (prediction window, coarse search) measures exactly what a full-frame
+    detection measures."""
+    from trunkrs.vision import DEFAULT_MARKERS, detect_one
+    from trunkrs.vision.tracker import TipTracker
+
+    cap = cv2.VideoCapture(str(synth.video))
+    tracker = TipTracker(DEFAULT_MARKERS["tip"])
+    k = 0
+    while True:
+        ok, frame = cap.read()
+        if not ok:
+            break
+        fast, full = tracker.locate(frame), detect_one(frame, DEFAULT_MARKERS["tip"])
+        assert (fast is None) == (full is None), k
+        if fast is not None:
+            assert fast.u_px == pytest.approx(full.u_px, abs=1e-6)
+            assert fast.v_px == pytest.approx(full.v_px, abs=1e-6)
+        k += 1
+    assert k == len(synth.tip_truth)
+
+
+def test_half_hidden_marker_is_missing_not_biased(synth, cal, tmp_path):
+    """A hand covering half the marker would bias the centroid by ~4 mm: it must be rejected."""
+    cam, scene = synth.cam, synth.scene
+    maps = cam.world_maps()
+    rng = np.random.default_rng(11)
+    bg = vr.static_background(cam, maps, scene)
+    tip = synth.tip_truth[0]
+    p = tmp_path / "half.avi"
+    w = cv2.VideoWriter(str(p), cv2.VideoWriter_fourcc(*"MJPG"), vr.FPS, (vr.W, vr.H))
+    for k in range(3):
+        hand = tuple(tip + (0.045, 0.0)) if k == 1 else None  # hand edge through the tip centre
+        w.write(vr.render_world(cam, maps, scene, tuple(tip), rng, hand=hand, background=bg))
+    w.release()
+    traj = track_video(p, cal)
+    assert list(traj.status) == ["ok", "missing", "ok"]

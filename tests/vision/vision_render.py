@@ -20,6 +20,9 @@ import cv2
 import numpy as np
 
 W, H = 1024, 768
+N_FRAMES = 36  # frames of the test video
+FPS = 120.0  # its frame rate
+HIDDEN = frozenset({14, 15, 16, 17, 27})  # frames where a hand hides the tip
 K = np.array([[900.0, 0.0, 515.0], [0.0, 905.0, 380.0], [0.0, 0.0, 1.0]])
 DIST = np.array([-0.16, 0.07, 0.0008, -0.0006, 0.0])
 BOARD = (9, 6)
