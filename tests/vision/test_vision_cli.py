@@ -99,3 +99,46 @@ def test_calibrate_refuses_high_rms_unless_forced(synth, tmp_path, capsys):
     assert "--force" in capsys.readouterr().err and not out.exists()
     assert main([*base, "--max-rms", "0.001", "--force"]) == 0
     assert out.exists() and "reprojection RMS" in capsys.readouterr().out
+
+
+def test_calibrate_with_plane_and_origin_offset(synth, tmp_path):
+    out = tmp_path / "c.json"
+    views = [str(p) for p in synth.calib_images[:-1]]
+    rc = main(
+        [
+            "calibrate",
+            *views,
+            "--plane",
+            str(synth.calib_images[-1]),
+            "--board",
+            "9x6",
+            "--square",
+            str(vr.SQUARE),
+            "--origin-offset",
+            "0.2,0.3",
+            "--out",
+            str(out),
+        ]
+    )
+    assert rc == 0
+    cal = Calibration.load(out)
+    assert cal.origin_source == "board_offset"
+    pts = np.array([[0.0, 0.0], [-0.25, -0.3]])
+    assert np.abs(cal.pixel_to_world(synth.cam.project(pts)) - pts).max() < 1e-3
+
+
+def test_bad_arguments_exit_with_usage_error(synth, tmp_path):
+    with pytest.raises(SystemExit) as exc:
+        main(
+            [
+                "calibrate",
+                str(synth.calib_images[0]),
+                "--board",
+                "9by6",
+                "--square",
+                "0.03",
+                "--out",
+                str(tmp_path / "c.json"),
+            ]
+        )
+    assert exc.value.code == 2
