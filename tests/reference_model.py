@@ -320,8 +320,7 @@ def _contact_terms(
 
     # dq/dtheta_j of the material point at arc fraction s (held fixed), j = 0 .. link.
     k = link + 1
-    frac = np.ones((k, 1)) * L[:k, None]
-    frac = np.broadcast_to(frac, (k, s.size)).copy()
+    frac = np.repeat(L[:k, None], s.size, axis=1)
     frac[link] *= s
     jx = -np.sin(theta[:k]) * frac  # (k, m)
     jy = np.cos(theta[:k]) * frac
@@ -374,6 +373,8 @@ class _Model:
         self.gravity = np.asarray(gravity, dtype=float)
         # Gravity: Q_j += sum_i m_i a_ij g . u_j_perp.
         self.grav_weight = chain.masses @ _a_matrix(chain)
+        self.inertia_diag = np.diag(chain.inertias)
+        self.has_springs = bool(np.any(chain.stiffness != 0.0))
         self.nfev = 0
 
     def generalised_forces(self, t, theta, omega, active, xi):
@@ -386,8 +387,9 @@ class _Model:
         rel_w = np.diff(omega, axis=0, prepend=0.0)
         Q -= _joint_generalised(ch.damping[:, None], rel_w)
         # -dV/dtheta, V = 1/2 sum k_i (theta_i - theta_{i-1} - phi_i)^2 (theta_0 = 0).
-        rel_th = np.diff(theta, axis=0, prepend=0.0) - ch.rest_angles[:, None]
-        Q -= _joint_generalised(ch.stiffness[:, None], rel_th)
+        if self.has_springs:
+            rel_th = np.diff(theta, axis=0, prepend=0.0) - ch.rest_angles[:, None]
+            Q -= _joint_generalised(ch.stiffness[:, None], rel_th)
         if self.gravity[0] != 0.0 or self.gravity[1] != 0.0:
             Q += self.grav_weight[:, None] * (
                 -self.gravity[0] * np.sin(theta) + self.gravity[1] * np.cos(theta)
@@ -410,7 +412,7 @@ class _Model:
         self.nfev += m
         theta, omega, xi = y[:n], y[n : 2 * n], y[2 * n :]
         diff = (theta[:, None, :] - theta[None, :, :]).transpose(2, 0, 1)  # (m, N, N)
-        M = self.A * np.cos(diff) + np.diag(self.chain.inertias)
+        M = self.A * np.cos(diff) + self.inertia_diag
         Q, xi_dot = self.generalised_forces(t, theta, omega, active, xi)
         # paper Eq. 5: M theta'' = Q - C(theta) w^2
         rhs = Q.T - np.einsum("mjk,mk->mj", self.A * np.sin(diff), (omega**2).T)

@@ -17,6 +17,7 @@ from reference_model import (
     RefContact,
     _accelerations,
     _ChatterGuard,
+    _pair_geometry,
     _torque_function,
     bias,
     joint_positions,
@@ -215,17 +216,22 @@ def test_generalised_forces_match_energy_and_dissipation_functions():
 # ---------------------------------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("mass_model", ["center", "rod"])
-def test_single_damped_link_matches_closed_form(mass_model):
+@pytest.mark.parametrize(
+    ("mass_model", "method"), [("center", "Radau"), ("rod", "Radau"), ("rod", "BDF")]
+)
+def test_single_damped_link_matches_closed_form(mass_model, method):
     L, m, b, tau = 0.2, 0.05, 0.01, 0.02
     chain = RefChain.uniform(1, L, m, mass_model, damping=b)
     J = m * (chain.com_fractions[0] * L) ** 2 + chain.inertias[0]
-    res = simulate_ref(chain, [0.1], [0.0], tau, np.empty((0, 3)), t_end=0.3, output_dt=1e-2)
+    res = simulate_ref(
+        chain, [0.1], [0.0], tau, np.empty((0, 3)), t_end=0.3, output_dt=1e-2, method=method
+    )
     t = res.t
     w = (tau / b) * (1 - np.exp(-b * t / J))
     th = 0.1 + (tau / b) * (t - (J / b) * (1 - np.exp(-b * t / J)))
-    assert np.allclose(res.omega[:, 0], w, rtol=1e-6, atol=1e-8)
-    assert np.allclose(res.theta[:, 0], th, rtol=1e-6, atol=1e-8)
+    tol = 1e-6 if method == "Radau" else 1e-5
+    assert np.allclose(res.omega[:, 0], w, rtol=tol, atol=1e-8)
+    assert np.allclose(res.theta[:, 0], th, rtol=tol, atol=1e-8)
     assert np.allclose(res.tip, L * np.stack([np.cos(th), np.sin(th)], axis=1), atol=1e-7)
     assert res.events == [] and np.all(res.n_contacts == 0)
 
@@ -381,6 +387,20 @@ def test_chain_swung_into_obstacle_makes_plastic_contact():
 # ---------------------------------------------------------------------------------------------
 # Small pieces
 # ---------------------------------------------------------------------------------------------
+
+
+def test_contact_at_a_shared_joint_is_counted_once():
+    """An obstacle touching only the joint between links 1 and 2 belongs to link 1 (its distal
+    end), not to link 2 (its proximal end: g = sigma L <= 0)."""
+    chain = RefChain.uniform(3, 0.3, 0.03, "center")
+    theta = np.array([0.0, 0.6, 0.6])  # joint p_1 = (0.1, 0); the chain bends left there
+    # Centre below-right of p_1, on the bisector of the outer angle: closest to both links at p_1.
+    bis = np.array([math.cos(0.3 - math.pi / 2), math.sin(0.3 - math.pi / 2)])
+    obstacle = np.array([[*(np.array([0.1, 0.0]) + 0.0205 * bis), 0.021]])
+    g, depth, s = _pair_geometry(chain, theta, obstacle)
+    assert depth[0, 0] > 0 and depth[1, 0] > 0  # both links reach into it at the joint ...
+    assert s[0, 0] == 1.0 and s[1, 0] == 0.0
+    assert g[0, 0] > 0 and g[1, 0] <= 0 and g[2, 0] < 0  # ... but only link 1 has a contact
 
 
 def test_uniform_mass_models():
