@@ -16,7 +16,7 @@ the last two for an MJPG file and for an uncompressed (I420) one, as high-speed 
 It also reports the tip's RMS error against the ground truth, so speed is never bought with
 accuracy. Usage::
 
-    python benchmarks/tracking_fps.py [--frames 360] [--no-pin]
+    python benchmarks/tracking_fps.py [--frames 240] [--repeats 5] [--no-pin]
 """
 
 from __future__ import annotations
@@ -65,8 +65,8 @@ def best_of(fn, repeats: int) -> float:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--frames", type=int, default=360, help="frames to render (default 360)")
-    ap.add_argument("--repeats", type=int, default=3, help="timing repeats, best kept")
+    ap.add_argument("--frames", type=int, default=240, help="frames to render (default 240)")
+    ap.add_argument("--repeats", type=int, default=5, help="timing repeats, best kept")
     ap.add_argument("--no-pin", action="store_true", help="do not pin to one CPU core")
     args = ap.parse_args()
 
