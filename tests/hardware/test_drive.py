@@ -121,3 +121,9 @@ def test_sync_fails_cleanly_on_a_dead_line(make_emulator) -> None:
 def test_bad_port_raises_connection_error(tmp_path) -> None:
     with pytest.raises(DriveConnectionError, match="cannot open"):
         ElmoDrive.open(str(tmp_path / "no-such-tty"))
+
+
+def test_port_is_opened_exclusively(emulator: DriveEmulator, open_drive) -> None:
+    open_drive(emulator)
+    with pytest.raises(DriveConnectionError, match="cannot open"):
+        ElmoDrive.open(emulator.device)

@@ -103,7 +103,8 @@ class ElmoDrive:
         candidates: Sequence[int] = AUTODETECT_BAUDRATES,
         config: DriveConfig | None = None,
     ) -> ElmoDrive:
-        """Open ``device`` at 8N1, no flow control, and synchronise with the drive.
+        """Open ``device`` at 8N1, no flow control, exclusively (a second opener fails), and
+        synchronise with the drive.
 
         With ``autodetect``, ``baudrate`` is tried first, then ``candidates``. Raises
         :class:`DriveConnectionError` if the port cannot be opened and :class:`DriveTimeout` if the
@@ -119,6 +120,7 @@ class ElmoDrive:
                 rtscts=False,
                 dsrdtr=False,
                 timeout=0.01,
+                exclusive=True,  # a second program must not command the same drive
             )
         except (serial.SerialException, OSError, ValueError) as exc:
             raise DriveConnectionError(f"cannot open serial port {device!r}: {exc}") from None
