@@ -1,26 +1,17 @@
-"""Fixtures for the drive tests: a drive emulator on a real pseudo-terminal, and drivers and
-sessions connected to it through pyserial. Time-outs are generous (the machine may be loaded);
-no test asserts on timing."""
+"""Fixtures for the drive tests: a drive emulator on a real pseudo-terminal, and drivers connected
+to it through pyserial. Time-outs are generous (the machine may be loaded); no test asserts on
+timing."""
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
-from pathlib import Path
 
 import pytest
-from trunkrs.hardware import DriveConfig, ElmoDrive, SessionConfig, load_motor
+from hw_helpers import SLOW_OK_DRIVE
+from trunkrs.hardware import ElmoDrive, load_motor
 from trunkrs.hardware.emulator import DriveEmulator, EmulatorConfig
-
-PYTHON_DIR = Path(__file__).resolve().parents[2] / "python"
-
-# Generous settings so that a loaded CI machine cannot make a healthy run fail.
-SLOW_OK_DRIVE = DriveConfig(command_timeout_s=1.0, retries=3)
-SLOW_OK_SESSION = SessionConfig(watchdog_s=3.0, motor_on_timeout_s=3.0, stop_timeout_s=0.5)
 
 
 @pytest.fixture
@@ -80,21 +71,3 @@ def open_drive() -> Iterator[Callable[..., ElmoDrive]]:
 def motor():
     """The bundled default motor."""
     return load_motor()
-
-
-def python_env() -> dict[str, str]:
-    """Environment for a child Python that imports trunkrs from the source tree."""
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(PYTHON_DIR) + os.pathsep + env.get("PYTHONPATH", "")
-    return env
-
-
-def spawn_python(code: str, *args: str) -> subprocess.Popen[str]:
-    """Start ``python -c code args...`` with trunkrs importable; stdout/stderr piped."""
-    return subprocess.Popen(
-        [sys.executable, "-c", code, *args],
-        env=python_env(),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from conftest import python_env, spawn_python
+from hw_helpers import python_env, spawn_python
 from trunkrs.hardware import read_drive_log
 from trunkrs.hardware.emulator import DriveEmulator
 

@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import SLOW_OK_SESSION
+from hw_helpers import SLOW_OK_SESSION
 from trunkrs.hardware import (
     ConstantTorque,
     DriveConfig,

@@ -1,0 +1,35 @@
+"""Shared settings and helpers of the drive tests (imported by the test modules; the fixtures
+live in conftest.py)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from trunkrs.hardware import DriveConfig, SessionConfig
+
+PYTHON_DIR = Path(__file__).resolve().parents[2] / "python"
+
+# Generous settings so that a loaded CI machine cannot make a healthy run fail.
+SLOW_OK_DRIVE = DriveConfig(command_timeout_s=1.0, retries=3)
+SLOW_OK_SESSION = SessionConfig(watchdog_s=3.0, motor_on_timeout_s=3.0, stop_timeout_s=0.5)
+
+
+def python_env() -> dict[str, str]:
+    """Environment for a child Python that imports trunkrs from the source tree."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(PYTHON_DIR) + os.pathsep + env.get("PYTHONPATH", "")
+    return env
+
+
+def spawn_python(code: str, *args: str) -> subprocess.Popen[str]:
+    """Start ``python -c code args...`` with trunkrs importable; stdout/stderr piped."""
+    return subprocess.Popen(
+        [sys.executable, "-c", code, *args],
+        env=python_env(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
