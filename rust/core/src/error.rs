@@ -51,7 +51,11 @@ pub enum TrunkError {
 
 impl TrunkError {
     /// Shorthand for [`TrunkError::InvalidInput`].
-    pub fn invalid(key: impl Into<String>, value: impl ToString, reason: impl Into<String>) -> Self {
+    pub fn invalid(
+        key: impl Into<String>,
+        value: impl ToString,
+        reason: impl Into<String>,
+    ) -> Self {
         TrunkError::InvalidInput {
             key: key.into(),
             value: value.to_string(),

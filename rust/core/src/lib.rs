@@ -8,6 +8,16 @@
 pub mod error;
 pub mod ga;
 pub mod geometry;
-pub mod params;
 
 pub use error::{Result, TrunkError};
+pub mod aba;
+pub mod contact;
+pub mod model;
+pub mod newton;
+pub mod params;
+pub mod radau;
+pub mod scalar;
+pub mod scenario;
+pub mod sdirk;
+pub mod simulate;
+pub mod trajectory;

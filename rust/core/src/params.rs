@@ -423,10 +423,18 @@ impl SolverSettings {
     /// Validate tolerances and budget.
     pub fn validate(&self) -> Result<()> {
         if !(self.rtol.is_finite() && self.rtol > 0.0 && self.rtol < 1.0) {
-            return Err(TrunkError::invalid("sim.rtol", self.rtol, "must be in (0, 1)"));
+            return Err(TrunkError::invalid(
+                "sim.rtol",
+                self.rtol,
+                "must be in (0, 1)",
+            ));
         }
         if !(self.atol.is_finite() && self.atol > 0.0) {
-            return Err(TrunkError::invalid("sim.atol", self.atol, "must be finite and > 0"));
+            return Err(TrunkError::invalid(
+                "sim.atol",
+                self.atol,
+                "must be finite and > 0",
+            ));
         }
         if !(self.max_step.is_finite() && self.max_step >= 0.0) {
             return Err(TrunkError::invalid(

@@ -1,0 +1,148 @@
+//! O(N) solver for the joint-space inertia system of the planar chain (Featherstone's
+//! articulated-body recursion with zero velocity), expressed in world coordinates with spatial
+//! vectors `[ω, v_ox, v_oy]` at the world origin so that no frame transforms are needed.
+//!
+//! The same recursion solves both the forward dynamics `M θ̈ = Q` (paper Eq. 5) and the Newton
+//! matrix of the implicit integrator, `M + (B + Σ JᵀCJ)/λ + (K + Σ JᵀKJ)/λ²`: damping and joint
+//! stiffness enter as joint "armature", contact springs/dampers as extra point "masses". That is why
+//! a 200-link chain costs about 20× a 10-link one instead of 8000× with a dense LU.
+//! Coordinates: relative joint angles `q_i = θ_i − θ_{i−1}`; callers convert with prefix/suffix sums.
+
+use crate::scalar::Scalar;
+
+/// Symmetric 3×3 spatial inertia stored as (00, 01, 02, 11, 12, 22).
+#[derive(Debug, Clone, Copy)]
+pub struct Sym3<T: Scalar>(pub [T; 6]);
+
+impl<T: Scalar> Sym3<T> {
+    pub fn zero() -> Self {
+        Sym3([T::zero(); 6])
+    }
+    #[inline]
+    fn mul_vec_real(&self, s: [f64; 3]) -> [T; 3] {
+        let m = &self.0;
+        [
+            m[0] * s[0] + m[1] * s[1] + m[2] * s[2],
+            m[1] * s[0] + m[3] * s[1] + m[4] * s[2],
+            m[2] * s[0] + m[4] * s[1] + m[5] * s[2],
+        ]
+    }
+    /// Add a rotational inertia `i` (about any point: it only enters the ω-ω entry).
+    #[inline]
+    pub fn add_rotational(&mut self, i: T) {
+        self.0[0] += i;
+    }
+    /// Add the spatial inertia of a translational "mass" `W` (2×2 symmetric, entries w11, w12, w22)
+    /// located at world point `c`: `Eᵀ W E` with `E = [[−c_y, 1, 0], [c_x, 0, 1]]`.
+    #[inline]
+    pub fn add_point(&mut self, c: [f64; 2], w11: T, w12: T, w22: T) {
+        let (x, y) = (c[0], c[1]);
+        let m = &mut self.0;
+        // e1 = (−y, 1, 0), e2 = (x, 0, 1); W-weighted outer products.
+        m[0] += w11 * (y * y) - w12 * (2.0 * x * y) + w22 * (x * x);
+        m[1] += w12 * x - w11 * y;
+        m[2] += w22 * x - w12 * y;
+        m[3] += w11;
+        m[4] += w12;
+        m[5] += w22;
+    }
+    #[inline]
+    fn sub_outer_scaled(&mut self, u: [T; 3], inv_d: T) {
+        let m = &mut self.0;
+        m[0] -= u[0] * u[0] * inv_d;
+        m[1] -= u[0] * u[1] * inv_d;
+        m[2] -= u[0] * u[2] * inv_d;
+        m[3] -= u[1] * u[1] * inv_d;
+        m[4] -= u[1] * u[2] * inv_d;
+        m[5] -= u[2] * u[2] * inv_d;
+    }
+    #[inline]
+    fn add(&mut self, o: &Sym3<T>) {
+        for k in 0..6 {
+            self.0[k] += o.0[k];
+        }
+    }
+}
+
+/// Joint motion vector of a revolute joint at world point `p`: `(1, p_y, −p_x)`.
+#[inline]
+pub fn joint_axis(p: [f64; 2]) -> [f64; 3] {
+    [1.0, p[1], -p[0]]
+}
+
+/// Factorisation of the joint-space system: per joint `U_i = IA_i S_i` and `D_i = S_iᵀ U_i + d_i`.
+#[derive(Debug, Clone)]
+pub struct AbaFactor<T: Scalar> {
+    pub axes: Vec<[f64; 3]>,
+    pub u: Vec<[T; 3]>,
+    pub inv_d: Vec<T>,
+}
+
+impl<T: Scalar> AbaFactor<T> {
+    pub fn new() -> Self {
+        AbaFactor {
+            axes: Vec::new(),
+            u: Vec::new(),
+            inv_d: Vec::new(),
+        }
+    }
+
+    /// Factor: `bodies[i]` is the spatial inertia of link i, `armature[i]` the joint-space diagonal
+    /// term of joint i, `axes[i]` its motion vector. Returns the smallest |D_i| (pivot), for checks.
+    pub fn factor(&mut self, bodies: &[Sym3<T>], armature: &[T], axes: &[[f64; 3]]) {
+        let n = bodies.len();
+        self.axes.clear();
+        self.axes.extend_from_slice(axes);
+        self.u.clear();
+        self.u.resize(n, [T::zero(); 3]);
+        self.inv_d.clear();
+        self.inv_d.resize(n, T::zero());
+        let mut child = Sym3::<T>::zero();
+        for i in (0..n).rev() {
+            let mut ia = bodies[i];
+            ia.add(&child);
+            let s = axes[i];
+            let u = ia.mul_vec_real(s);
+            let d = u[0] * s[0] + u[1] * s[1] + u[2] * s[2] + armature[i];
+            let inv_d = T::from(1.0) / d;
+            self.u[i] = u;
+            self.inv_d[i] = inv_d;
+            ia.sub_outer_scaled(u, inv_d);
+            child = ia;
+        }
+    }
+
+    /// Solve `H y = tau` in place (tau: joint-space generalised forces → y: joint accelerations).
+    pub fn solve(&self, tau: &mut [T]) {
+        let n = tau.len();
+        let mut pa = [T::zero(); 3];
+        // Backward: u_i = τ_i − S_iᵀ pA_i, then the parent's pA gains U_i u_i / D_i.
+        for i in (0..n).rev() {
+            let s = self.axes[i];
+            let ui = tau[i] - (pa[0] * s[0] + pa[1] * s[1] + pa[2] * s[2]);
+            tau[i] = ui;
+            let f = ui * self.inv_d[i];
+            let u = self.u[i];
+            pa[0] += u[0] * f;
+            pa[1] += u[1] * f;
+            pa[2] += u[2] * f;
+        }
+        // Forward: y_i = (u_i − U_iᵀ a_parent) / D_i, a_i = a_parent + S_i y_i.
+        let mut a = [T::zero(); 3];
+        for i in 0..n {
+            let u = self.u[i];
+            let yi = (tau[i] - (u[0] * a[0] + u[1] * a[1] + u[2] * a[2])) * self.inv_d[i];
+            tau[i] = yi;
+            let s = self.axes[i];
+            a[0] += yi * s[0];
+            a[1] += yi * s[1];
+            a[2] += yi * s[2];
+        }
+    }
+}
+
+impl<T: Scalar> Default for AbaFactor<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}

@@ -1,0 +1,190 @@
+//! Link–obstacle contact (design §1, paper §3 "plastic" contact): detection on the closest point of
+//! each link segment, the event function that switches a contact on and off, and the force law
+//! (normal spring-damper plus a tangential spring-damper on the material slip, Coulomb-capped).
+
+use crate::geometry::segment_closest;
+use crate::params::ContactLaw;
+
+/// A (link, obstacle) pair; the identity of a contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Pair {
+    pub link: usize,
+    pub obstacle: usize,
+}
+
+/// Geometry of a link segment against one obstacle.
+#[derive(Debug, Clone, Copy)]
+pub struct ContactGeometry {
+    /// Arc fraction of the closest point (the material point the force acts on).
+    pub s: f64,
+    /// The closest point q, m.
+    pub q: [f64; 2],
+    /// Penetration depth d = R − |q − o|, m (positive inside).
+    pub depth: f64,
+    /// Outward unit normal n = (q − o)/|q − o|.
+    pub normal: [f64; 2],
+    /// Event function, m: d for the base link, min(d, σ L) otherwise, so that a contact at a
+    /// link's proximal joint is counted once, by the previous link (design §1).
+    pub event: f64,
+}
+
+/// Closest-point geometry of link `link` (segment a→b, length `len`) against circle (o, radius).
+#[inline]
+pub fn geometry(
+    link: usize,
+    a: [f64; 2],
+    b: [f64; 2],
+    len: f64,
+    o: [f64; 2],
+    radius: f64,
+) -> ContactGeometry {
+    let c = segment_closest(a, b, o);
+    let depth = radius - c.dist;
+    let normal = if c.dist > 0.0 {
+        [(c.q[0] - o[0]) / c.dist, (c.q[1] - o[1]) / c.dist]
+    } else {
+        // Degenerate (segment through the centre): any direction; the perpendicular of the link.
+        let u = [(b[0] - a[0]) / len, (b[1] - a[1]) / len];
+        [-u[1], u[0]]
+    };
+    let event = if link == 0 {
+        depth
+    } else {
+        depth.min(c.sigma * len)
+    };
+    ContactGeometry {
+        s: c.s,
+        q: c.q,
+        depth,
+        normal,
+        event,
+    }
+}
+
+/// The force of one active contact and what the integrator's Jacobian needs to know about it.
+#[derive(Debug, Clone, Copy)]
+pub struct ContactForce {
+    /// Force on the link at q, N.
+    pub force: [f64; 2],
+    /// Normal force magnitude F_n ≥ 0, N.
+    pub normal_force: f64,
+    /// Tangential force along t, N.
+    pub tangential_force: f64,
+    /// Rate of the slip state ξ̇, m/s (v_t while sticking; relaxing towards the cap while slipping).
+    pub xi_rate: f64,
+    /// Is the normal spring-damper pushing (k d − c v_n > 0)?
+    pub normal_active: bool,
+    /// Is the contact sticking (tangential spring-damper uncapped)?
+    pub sticking: bool,
+}
+
+/// The contact law of design §1. `v` is the velocity of the material point at q, `xi` the
+/// accumulated slip, `n` the outward normal.
+#[inline]
+pub fn force(law: &ContactLaw, depth: f64, n: [f64; 2], v: [f64; 2], xi: f64) -> ContactForce {
+    let t = [-n[1], n[0]];
+    let vn = v[0] * n[0] + v[1] * n[1];
+    let vt = v[0] * t[0] + v[1] * t[1];
+    let trial_n = law.stiffness * depth - law.damping * vn;
+    let normal_active = trial_n > 0.0;
+    let fn_ = if normal_active { trial_n } else { 0.0 };
+    let mu = law.friction;
+    let (ft, sticking, xi_rate) = if mu == 0.0 {
+        (0.0, false, 0.0)
+    } else {
+        let trial_t = law.stiffness * xi + law.damping * vt;
+        // μ = inf never caps (and must not form inf × 0 = NaN when F_n = 0).
+        let cap = if mu.is_infinite() {
+            f64::INFINITY
+        } else {
+            mu * fn_
+        };
+        if trial_t.abs() <= cap {
+            (-trial_t, true, vt)
+        } else {
+            // Slip: the spring-damper (Kelvin–Voigt) element sits in series with a Coulomb slider,
+            // so the element carries exactly the cap: k ξ + c ξ̇ = μ F_n sgn(T). This keeps the
+            // law passive and makes ξ̇ continuous at the stick/slip boundary (there ξ̇ = v_t).
+            let target = cap * trial_t.signum();
+            let rate = if law.damping > 0.0 {
+                (target - law.stiffness * xi) / law.damping
+            } else {
+                0.0
+            };
+            (-target, false, rate)
+        }
+    };
+    ContactForce {
+        force: [fn_ * n[0] + ft * t[0], fn_ * n[1] + ft * t[1]],
+        normal_force: fn_,
+        tangential_force: ft,
+        xi_rate,
+        normal_active,
+        sticking,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn normal_force_is_spring_minus_damper_and_never_pulls() {
+        let law = ContactLaw::default();
+        let f = force(&law, 1e-7, [0.0, 1.0], [0.0, -1e-3], 0.0);
+        assert!((f.normal_force - (5e6 * 1e-7 + 5e4 * 1e-3)).abs() < 1e-9);
+        let f = force(&law, 1e-7, [0.0, 1.0], [0.0, 1.0], 0.0);
+        assert_eq!(f.normal_force, 0.0);
+        assert!(!f.normal_active);
+    }
+
+    #[test]
+    fn tangential_force_caps_at_mu_fn_and_then_slips() {
+        let law = ContactLaw {
+            friction: 0.5,
+            ..ContactLaw::default()
+        };
+        // Normal force 0.5 N; a large slip velocity asks for far more: capped at 0.25 N.
+        let f = force(&law, 1e-7, [0.0, 1.0], [1.0, 0.0], 0.0);
+        assert!(!f.sticking);
+        assert!((f.tangential_force.abs() - 0.25).abs() < 1e-12);
+        // The element carries the cap: k ξ + c ξ̇ = μ F_n sgn(T), here with ξ = 0.
+        assert!((f.xi_rate - (-0.25 / 5e4)).abs() < 1e-15);
+        // t = (-1, 0) for n = (0, 1): v = +x is v_t = -1, the force opposes the slip (along +x... )
+        assert!(
+            f.force[0] < 0.0,
+            "friction must oppose the sliding velocity"
+        );
+    }
+
+    #[test]
+    fn frictionless_has_no_tangential_force() {
+        let law = ContactLaw {
+            friction: 0.0,
+            ..ContactLaw::default()
+        };
+        let f = force(&law, 1e-7, [1.0, 0.0], [0.0, 3.0], 1e-6);
+        assert_eq!(f.tangential_force, 0.0);
+    }
+
+    #[test]
+    fn uncapped_friction_acts_as_glue() {
+        let law = ContactLaw {
+            friction: f64::INFINITY,
+            ..ContactLaw::default()
+        };
+        // Pulling away (no normal force) still transmits tangential force: the ill-posed case.
+        let f = force(&law, 1e-9, [1.0, 0.0], [1.0, 0.1], 1e-6);
+        assert_eq!(f.normal_force, 0.0);
+        assert!(f.sticking && f.tangential_force.abs() > 0.0);
+    }
+
+    #[test]
+    fn proximal_joint_contact_is_left_to_the_previous_link() {
+        // Obstacle centre behind the start of link 1: closest point is its proximal joint.
+        let g = geometry(1, [0.0, 0.0], [1.0, 0.0], 1.0, [-0.1, 0.05], 0.2);
+        assert!(g.depth > 0.0 && g.event < 0.0);
+        let g0 = geometry(0, [0.0, 0.0], [1.0, 0.0], 1.0, [-0.1, 0.05], 0.2);
+        assert!(g0.event > 0.0);
+    }
+}

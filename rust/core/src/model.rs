@@ -1,0 +1,396 @@
+//! The equations of motion of the N-link chain (design §1, paper Eq. 1–6) in O(N).
+//!
+//! State `y = [θ (N), ω (N), ξ (one per active contact)]`, absolute angles from +x.
+//! `M(θ) θ̈ + bias(θ, ω) = Q` with `M_jk = A_jk cos(θ_j − θ_k) + δ_jk I_j` and
+//! `bias_j = Σ_k A_jk sin(θ_j − θ_k) ω_k²` (Eq. 5). `A_jk` has rank-one off-diagonal structure,
+//! `A_jk = L_j g_k` for j < k with `g_k = L_k (Σ_{i>k} m_i + m_k c_k)`, so the bias costs O(N)
+//! with prefix/suffix sums, and `M θ̈ = Q − bias` is solved by the articulated-body recursion.
+//! Generalised forces are gathered as forces at points of links and converted to joint space as
+//! `τ_j = Σ_{i≥j} (x × F + torque)_i − p_j × Σ_{i≥j} F_i` — the Eq. 6 Jacobian transpose, in O(N).
+
+use crate::aba::{joint_axis, AbaFactor, Sym3};
+use crate::contact::{self, ContactGeometry, Pair};
+use crate::error::{Result, TrunkError};
+use crate::params::{Chain, ContactLaw, Obstacle, Torque};
+use crate::scalar::Scalar;
+
+/// Precomputed, immutable description of one simulation's physics.
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub n: usize,
+    pub lengths: Vec<f64>,
+    pub masses: Vec<f64>,
+    pub com: Vec<f64>,
+    pub inertias: Vec<f64>,
+    pub damping: Vec<f64>,
+    pub stiffness: Vec<f64>,
+    pub rest: Vec<f64>,
+    /// Obstacles as (x, y, contact radius R = r + thickness).
+    pub obstacles: Vec<[f64; 3]>,
+    pub law: ContactLaw,
+    pub gravity: [f64; 2],
+    pub torque: Torque,
+    /// `g_k = L_k (Σ_{i>k} m_i + m_k c_k)`.
+    g_coef: Vec<f64>,
+    /// `Σ_{i>k} m_i`.
+    tail_mass: Vec<f64>,
+}
+
+/// Scratch buffers reused across right-hand-side evaluations (no allocation in the hot loop).
+#[derive(Debug, Clone, Default)]
+pub struct Workspace {
+    pub sin: Vec<f64>,
+    pub cos: Vec<f64>,
+    pub joints: Vec<[f64; 2]>,
+    axes: Vec<[f64; 3]>,
+    bodies: Vec<Sym3<f64>>,
+    armature: Vec<f64>,
+    factor: AbaFactor<f64>,
+    tau: Vec<f64>,
+    link_force: Vec<[f64; 2]>,
+    link_moment: Vec<f64>,
+    joint_vel: Vec<[f64; 2]>,
+}
+
+/// What the contact forces were at a state (for output and checks).
+#[derive(Debug, Clone, Copy)]
+pub struct ContactReport {
+    pub pair: Pair,
+    pub geometry: ContactGeometry,
+    pub force: contact::ContactForce,
+}
+
+#[inline]
+fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+
+impl Model {
+    /// Build the model; validates every part.
+    pub fn new(
+        chain: &Chain,
+        obstacles: &[Obstacle],
+        law: ContactLaw,
+        gravity: [f64; 2],
+        torque: Torque,
+    ) -> Result<Model> {
+        chain.validate()?;
+        law.validate()?;
+        torque.validate()?;
+        for (i, o) in obstacles.iter().enumerate() {
+            o.validate(i)?;
+        }
+        for (i, g) in gravity.iter().enumerate() {
+            if !g.is_finite() {
+                return Err(TrunkError::invalid(
+                    format!("sim.gravity[{i}]"),
+                    g,
+                    "must be finite",
+                ));
+            }
+        }
+        let n = chain.n();
+        let mut tail_mass = vec![0.0; n];
+        let mut acc = 0.0;
+        for k in (0..n).rev() {
+            tail_mass[k] = acc;
+            acc += chain.masses[k];
+        }
+        let g_coef = (0..n)
+            .map(|k| chain.lengths[k] * (tail_mass[k] + chain.masses[k] * chain.com_fractions[k]))
+            .collect();
+        Ok(Model {
+            n,
+            lengths: chain.lengths.clone(),
+            masses: chain.masses.clone(),
+            com: chain.com_fractions.clone(),
+            inertias: chain.inertias.clone(),
+            damping: chain.damping.clone(),
+            stiffness: chain.stiffness.clone(),
+            rest: chain.rest_angles.clone(),
+            obstacles: obstacles
+                .iter()
+                .map(|o| [o.x, o.y, o.radius + chain.thickness])
+                .collect(),
+            law,
+            gravity,
+            torque,
+            g_coef,
+            tail_mass,
+        })
+    }
+
+    /// A workspace sized for this model.
+    pub fn workspace(&self) -> Workspace {
+        let n = self.n;
+        Workspace {
+            sin: vec![0.0; n],
+            cos: vec![0.0; n],
+            joints: vec![[0.0; 2]; n + 1],
+            axes: vec![[0.0; 3]; n],
+            bodies: vec![Sym3::zero(); n],
+            armature: vec![0.0; n],
+            factor: AbaFactor::new(),
+            tau: vec![0.0; n],
+            link_force: vec![[0.0; 2]; n],
+            link_moment: vec![0.0; n],
+            joint_vel: vec![[0.0; 2]; n + 1],
+        }
+    }
+
+    /// Fill sines, cosines and joint positions for angles `theta`.
+    pub fn kinematics(&self, theta: &[f64], ws: &mut Workspace) {
+        let mut p = [0.0, 0.0];
+        ws.joints[0] = p;
+        for i in 0..self.n {
+            let (s, c) = theta[i].sin_cos();
+            ws.sin[i] = s;
+            ws.cos[i] = c;
+            p = [p[0] + self.lengths[i] * c, p[1] + self.lengths[i] * s];
+            ws.joints[i + 1] = p;
+        }
+    }
+
+    /// Position of link i's centre of mass (after `kinematics`).
+    #[inline]
+    pub fn mass_point(&self, i: usize, ws: &Workspace) -> [f64; 2] {
+        let f = self.com[i] * self.lengths[i];
+        [
+            ws.joints[i][0] + f * ws.cos[i],
+            ws.joints[i][1] + f * ws.sin[i],
+        ]
+    }
+
+    /// Geometry of link `link` against obstacle `obstacle` (after `kinematics`).
+    #[inline]
+    pub fn pair_geometry(&self, pair: Pair, ws: &Workspace) -> ContactGeometry {
+        let o = self.obstacles[pair.obstacle];
+        contact::geometry(
+            pair.link,
+            ws.joints[pair.link],
+            ws.joints[pair.link + 1],
+            self.lengths[pair.link],
+            [o[0], o[1]],
+            o[2],
+        )
+    }
+
+    /// Velocity of the material point at arc fraction `s` of link `i`, given joint velocities.
+    #[inline]
+    fn point_velocity<T: Scalar>(
+        &self,
+        i: usize,
+        s: f64,
+        rates: &[T],
+        jv: &[[T; 2]],
+        ws: &Workspace,
+    ) -> [T; 2] {
+        let f = rates[i] * (s * self.lengths[i]);
+        [jv[i][0] - f * ws.sin[i], jv[i][1] + f * ws.cos[i]]
+    }
+
+    /// Velocities of every joint for angular rates `rates` (generic: also used on Newton vectors).
+    fn joint_velocities<T: Scalar>(&self, rates: &[T], ws: &Workspace, out: &mut Vec<[T; 2]>) {
+        out.clear();
+        let mut v = [T::zero(), T::zero()];
+        out.push(v);
+        for i in 0..self.n {
+            let f = rates[i] * self.lengths[i];
+            v = [v[0] - f * ws.sin[i], v[1] + f * ws.cos[i]];
+            out.push(v);
+        }
+    }
+
+    /// Convert per-link forces/moments (about the origin, incl. pure torques) to joint space and
+    /// add to `tau` (paper Eq. 6, as suffix sums).
+    fn to_joint_space<T: Scalar>(
+        &self,
+        force: &[[T; 2]],
+        moment: &[T],
+        joints: &[[f64; 2]],
+        tau: &mut [T],
+    ) {
+        let mut fs = [T::zero(), T::zero()];
+        let mut ms = T::zero();
+        for j in (0..self.n).rev() {
+            fs[0] += force[j][0];
+            fs[1] += force[j][1];
+            ms += moment[j];
+            let p = joints[j];
+            tau[j] += ms - (fs[1] * p[0] - fs[0] * p[1]);
+        }
+    }
+
+    /// Right-hand side `ẏ = f(t, y)` with the active contact set `active` (ξ in the same order).
+    /// Returns an error only for a non-finite state.
+    pub fn rhs(&self, t: f64, y: &[f64], active: &[Pair], out: &mut [f64], ws: &mut Workspace) {
+        let n = self.n;
+        let (theta, rest) = y.split_at(n);
+        let (omega, xi) = rest.split_at(n);
+        self.kinematics(theta, ws);
+        for i in 0..n {
+            ws.link_force[i] = [0.0, 0.0];
+            ws.link_moment[i] = 0.0;
+        }
+        // Bias (Eq. 5) as pure torques on each absolute angle: prefix sums from the base,
+        // suffix sums from the tip.
+        {
+            let mut cl = 0.0; // Σ_{k<j} L_k cos θ_k ω_k²
+            let mut sl = 0.0;
+            for j in 0..n {
+                let w2 = omega[j] * omega[j];
+                ws.link_moment[j] -= self.g_coef[j] * (ws.sin[j] * cl - ws.cos[j] * sl);
+                cl += self.lengths[j] * ws.cos[j] * w2;
+                sl += self.lengths[j] * ws.sin[j] * w2;
+            }
+            let mut cg = 0.0; // Σ_{k>j} g_k cos θ_k ω_k²
+            let mut sg = 0.0;
+            for j in (0..n).rev() {
+                ws.link_moment[j] -= self.lengths[j] * (ws.sin[j] * cg - ws.cos[j] * sg);
+                let w2 = omega[j] * omega[j];
+                cg += self.g_coef[j] * ws.cos[j] * w2;
+                sg += self.g_coef[j] * ws.sin[j] * w2;
+            }
+        }
+        if self.gravity != [0.0, 0.0] {
+            for i in 0..n {
+                let f = [
+                    self.masses[i] * self.gravity[0],
+                    self.masses[i] * self.gravity[1],
+                ];
+                let x = self.mass_point(i, ws);
+                ws.link_force[i][0] += f[0];
+                ws.link_force[i][1] += f[1];
+                ws.link_moment[i] += cross(x, f);
+            }
+        }
+        if !active.is_empty() {
+            let mut jv = std::mem::take(&mut ws.joint_vel);
+            self.joint_velocities(omega, ws, &mut jv);
+            for (k, &pair) in active.iter().enumerate() {
+                let g = self.pair_geometry(pair, ws);
+                let v = self.point_velocity(pair.link, g.s, omega, &jv, ws);
+                let cf = contact::force(&self.law, g.depth, g.normal, v, xi[k]);
+                let i = pair.link;
+                ws.link_force[i][0] += cf.force[0];
+                ws.link_force[i][1] += cf.force[1];
+                ws.link_moment[i] += cross(g.q, cf.force);
+                out[2 * n + k] = cf.xi_rate;
+            }
+            ws.joint_vel = jv;
+        }
+        // Joint-space forces: base torque, damping (Eq. 3) and joint springs act per joint.
+        let tau_base = self.torque.at(t);
+        for j in 0..n {
+            let (w_prev, th_prev) = if j == 0 {
+                (0.0, 0.0)
+            } else {
+                (omega[j - 1], theta[j - 1])
+            };
+            ws.tau[j] = -self.damping[j] * (omega[j] - w_prev)
+                - self.stiffness[j] * (theta[j] - th_prev - self.rest[j]);
+        }
+        ws.tau[0] += tau_base;
+        let mut tau = std::mem::take(&mut ws.tau);
+        self.to_joint_space(&ws.link_force, &ws.link_moment, &ws.joints, &mut tau);
+        // Mass matrix in joint space, factored by the articulated-body recursion.
+        for i in 0..n {
+            ws.axes[i] = joint_axis(ws.joints[i]);
+            let mut b = Sym3::zero();
+            let m = self.masses[i];
+            b.add_point(self.mass_point(i, ws), m, 0.0, m);
+            b.add_rotational(self.inertias[i]);
+            ws.bodies[i] = b;
+            ws.armature[i] = 0.0;
+        }
+        ws.factor.factor(&ws.bodies, &ws.armature, &ws.axes);
+        ws.factor.solve(&mut tau);
+        // Relative accelerations → absolute θ̈ (prefix sums).
+        let mut acc = 0.0;
+        for j in 0..n {
+            acc += tau[j];
+            out[j] = omega[j];
+            out[n + j] = acc;
+        }
+        ws.tau = tau;
+    }
+
+    /// Kinetic energy ½ Σ m |v|² + ½ Σ I ω², J.
+    pub fn kinetic_energy(&self, theta: &[f64], omega: &[f64], ws: &mut Workspace) -> f64 {
+        self.kinematics(theta, ws);
+        let mut jv = Vec::with_capacity(self.n + 1);
+        self.joint_velocities(omega, ws, &mut jv);
+        let mut e = 0.0;
+        for i in 0..self.n {
+            let v = self.point_velocity(i, self.com[i], omega, &jv, ws);
+            e += 0.5 * self.masses[i] * (v[0] * v[0] + v[1] * v[1])
+                + 0.5 * self.inertias[i] * omega[i] * omega[i];
+        }
+        e
+    }
+
+    /// Joint spring energy ½ Σ k (θ_i − θ_{i−1} − φ_i)², J.
+    pub fn joint_spring_energy(&self, theta: &[f64]) -> f64 {
+        (0..self.n)
+            .map(|j| {
+                let prev = if j == 0 { 0.0 } else { theta[j - 1] };
+                0.5 * self.stiffness[j] * (theta[j] - prev - self.rest[j]).powi(2)
+            })
+            .sum()
+    }
+
+    /// Dissipation function D = ½ Σ b (ω_i − ω_{i−1})² (paper Eq. 3), W/2.
+    pub fn dissipation(&self, omega: &[f64]) -> f64 {
+        (0..self.n)
+            .map(|j| {
+                let prev = if j == 0 { 0.0 } else { omega[j - 1] };
+                0.5 * self.damping[j] * (omega[j] - prev).powi(2)
+            })
+            .sum()
+    }
+
+    /// Dense mass matrix (paper Eq. 5), for tests and small-N checks only: O(N²).
+    pub fn dense_mass_matrix(&self, theta: &[f64]) -> Vec<Vec<f64>> {
+        let n = self.n;
+        let a = |i: usize, j: usize| -> f64 {
+            if j < i {
+                self.lengths[j]
+            } else if j == i {
+                self.com[i] * self.lengths[i]
+            } else {
+                0.0
+            }
+        };
+        let mut m = vec![vec![0.0; n]; n];
+        for j in 0..n {
+            for k in 0..n {
+                let ajk: f64 = (0..n).map(|i| self.masses[i] * a(i, j) * a(i, k)).sum();
+                m[j][k] =
+                    ajk * (theta[j] - theta[k]).cos() + if j == k { self.inertias[j] } else { 0.0 };
+            }
+        }
+        m
+    }
+
+    /// Dense bias vector, O(N²), for tests.
+    pub fn dense_bias(&self, theta: &[f64], omega: &[f64]) -> Vec<f64> {
+        let n = self.n;
+        let mut b = vec![0.0; n];
+        for j in 0..n {
+            for k in 0..n {
+                if j == k {
+                    continue;
+                }
+                let (lo, hi) = if j < k { (j, k) } else { (k, j) };
+                let ajk = self.lengths[lo] * self.g_coef[hi];
+                b[j] += ajk * (theta[j] - theta[k]).sin() * omega[k] * omega[k];
+            }
+        }
+        b
+    }
+
+    /// The tail mass Σ_{i>k} m_i (for tests of the A-matrix structure).
+    pub fn tail_mass(&self, k: usize) -> f64 {
+        self.tail_mass[k]
+    }
+}

@@ -1,0 +1,426 @@
+//! The linear systems of the implicit integrator, `(λ I − J) x = r`, solved in O(N) without
+//! forming J. Derivation (y = [θ, ω, ξ], J approximated by its stiff parts):
+//!   θ̇ = ω;  M ω̇ = Q(θ, ω, ξ) − bias;  ξ̇_c = t_cᵀ J_c ω (sticking contacts).
+//! Eliminating x_θ = (r_θ + x_ω)/λ and x_ξ = (r_ξ + T x_ω)/λ gives
+//!   [M + (B + Σ J_cᵀ C_c J_c)/λ + (K + Σ J_cᵀ K_c J_c)/λ²] x_ω
+//!       = M (r_ω/λ + a_θ r_θ/λ²) + Q_ξ r_ξ/λ²,
+//! where `a_θ r_θ`, the θ-derivative of the acceleration along r_θ, is taken exactly (to finite-
+//! difference accuracy) by one extra right-hand-side evaluation: with the paper's contact damper
+//! c = 5e4 N·s/m on gram-scale links, the rotation of the contact Jacobian times c·v is far too large
+//! to neglect, while its part acting on x_ω is O(ω/λ) relative to the damper term kept in H.
+//! where B, K are the joint damping/stiffness (diagonal in joint space: "armature") and C_c, K_c the
+//! contact damper/spring tensors (point "masses" at the contact point q). The neglected parts —
+//! velocity-product terms and the rotation of contact normals — are small against 1/h; Radau's
+//! simplified Newton iteration converges to the exact collocation solution regardless, only the
+//! iteration count depends on this approximation.
+
+use crate::aba::{joint_axis, AbaFactor, Sym3};
+use crate::contact::{self, Pair};
+use crate::model::{Model, Workspace};
+use crate::scalar::Scalar;
+
+/// What the Newton matrix needs about one active contact, frozen at the Jacobian state.
+#[derive(Debug, Clone, Copy)]
+struct JacContact {
+    link: usize,
+    s: f64,
+    q: [f64; 2],
+    n: [f64; 2],
+    t: [f64; 2],
+    normal_active: bool,
+    sticking: bool,
+}
+
+/// A frozen approximation of the Jacobian at one state (Radau re-uses it over several steps).
+#[derive(Debug, Clone)]
+pub struct Jacobian {
+    n: usize,
+    /// The state and its right-hand side, for the directional derivative a_θ r_θ.
+    y: Vec<f64>,
+    f: Vec<f64>,
+    active: Vec<Pair>,
+    sin: Vec<f64>,
+    cos: Vec<f64>,
+    joints: Vec<[f64; 2]>,
+    mass_points: Vec<[f64; 2]>,
+    contacts: Vec<JacContact>,
+}
+
+impl Jacobian {
+    /// Snapshot at state `y` with active set `active`.
+    pub fn at(model: &Model, y: &[f64], active: &[Pair], ws: &mut Workspace) -> Jacobian {
+        let mut f = vec![0.0; y.len()];
+        model.rhs(0.0, y, active, &mut f, ws);
+        Jacobian::at_with_rhs(model, y, f, active, ws)
+    }
+
+    /// Snapshot at state `y` whose right-hand side `f` (at any time: the torque does not depend on
+    /// the state) is already known.
+    pub fn at_with_rhs(
+        model: &Model,
+        y: &[f64],
+        f: Vec<f64>,
+        active: &[Pair],
+        ws: &mut Workspace,
+    ) -> Jacobian {
+        let n = model.n;
+        let (theta, rest) = y.split_at(n);
+        let (omega, xi) = rest.split_at(n);
+        model.kinematics(theta, ws);
+        let mass_points = (0..n).map(|i| model.mass_point(i, ws)).collect();
+        let mut contacts = Vec::with_capacity(active.len());
+        if !active.is_empty() {
+            // Point velocities for the force law's regime (normal pushing? sticking?).
+            let mut jv = vec![[0.0, 0.0]; n + 1];
+            let mut v = [0.0, 0.0];
+            for i in 0..n {
+                let f = omega[i] * model.lengths[i];
+                v = [v[0] - f * ws.sin[i], v[1] + f * ws.cos[i]];
+                jv[i + 1] = v;
+            }
+            for (k, &pair) in active.iter().enumerate() {
+                let g = model.pair_geometry(pair, ws);
+                let i = pair.link;
+                let f = omega[i] * g.s * model.lengths[i];
+                let vq = [jv[i][0] - f * ws.sin[i], jv[i][1] + f * ws.cos[i]];
+                let cf = contact::force(&model.law, g.depth, g.normal, vq, xi[k]);
+                contacts.push(JacContact {
+                    link: i,
+                    s: g.s,
+                    q: g.q,
+                    n: g.normal,
+                    t: [-g.normal[1], g.normal[0]],
+                    normal_active: cf.normal_active,
+                    sticking: cf.sticking,
+                });
+            }
+        }
+        let sin = ws.sin.clone();
+        let cos = ws.cos.clone();
+        let joints = ws.joints.clone();
+        Jacobian {
+            n,
+            y: y.to_vec(),
+            f,
+            active: active.to_vec(),
+            sin,
+            cos,
+            joints,
+            mass_points,
+            contacts,
+        }
+    }
+
+    /// Dimension of the state this Jacobian belongs to.
+    pub fn dim(&self) -> usize {
+        2 * self.n + self.contacts.len()
+    }
+
+    /// Factor `λ I − J` for a (real or complex) shift λ.
+    pub fn factor<T: Scalar>(&self, model: &Model, lambda: T) -> AbaFactor<T> {
+        let n = self.n;
+        let inv = T::from(1.0) / lambda;
+        let inv2 = inv * inv;
+        let mut bodies = Vec::with_capacity(n);
+        let mut armature = Vec::with_capacity(n);
+        let mut axes = Vec::with_capacity(n);
+        for i in 0..n {
+            let mut b = Sym3::<T>::zero();
+            let m = T::from(model.masses[i]);
+            b.add_point(self.mass_points[i], m, T::zero(), m);
+            b.add_rotational(T::from(model.inertias[i]));
+            bodies.push(b);
+            armature.push(inv * model.damping[i] + inv2 * model.stiffness[i]);
+            axes.push(joint_axis(self.joints[i]));
+        }
+        let w = inv * model.law.damping + inv2 * model.law.stiffness;
+        let zero = T::zero();
+        for c in &self.contacts {
+            let an = if c.normal_active { w } else { zero };
+            let at = if c.sticking { w } else { zero };
+            let (n, t) = (c.n, c.t);
+            bodies[c.link].add_point(
+                c.q,
+                an * (n[0] * n[0]) + at * (t[0] * t[0]),
+                an * (n[0] * n[1]) + at * (t[0] * t[1]),
+                an * (n[1] * n[1]) + at * (t[1] * t[1]),
+            );
+        }
+        let mut f = AbaFactor::new();
+        f.factor(&bodies, &armature, &axes);
+        f
+    }
+
+    #[inline]
+    fn point_rate<T: Scalar>(
+        &self,
+        model: &Model,
+        link: usize,
+        s: f64,
+        rates: &[T],
+        jv: &[[T; 2]],
+    ) -> [T; 2] {
+        let f = rates[link] * (s * model.lengths[link]);
+        [
+            jv[link][0] - f * self.sin[link],
+            jv[link][1] + f * self.cos[link],
+        ]
+    }
+
+    fn joint_rates<T: Scalar>(&self, model: &Model, rates: &[T]) -> Vec<[T; 2]> {
+        let mut out = Vec::with_capacity(self.n + 1);
+        let mut v = [T::zero(), T::zero()];
+        out.push(v);
+        for i in 0..self.n {
+            let f = rates[i] * model.lengths[i];
+            v = [v[0] - f * self.sin[i], v[1] + f * self.cos[i]];
+            out.push(v);
+        }
+        out
+    }
+
+    /// Directional θ-derivative of the accelerations and slip rates along a real direction `v`
+    /// (forward difference of the right-hand side): `out[..n] = a_θ v`, `out[n..] = ξ̇_θ v`.
+    fn theta_derivative(&self, model: &Model, v: &[f64], ws: &mut Workspace, out: &mut [f64]) {
+        let n = self.n;
+        let vmax = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        if vmax == 0.0 {
+            out.iter_mut().for_each(|o| *o = 0.0);
+            return;
+        }
+        let tmax = self.y[..n].iter().fold(1.0f64, |m, x| m.max(x.abs()));
+        let eps = 1e-7 * tmax / vmax;
+        let mut yp = self.y.clone();
+        for i in 0..n {
+            yp[i] += eps * v[i];
+        }
+        let mut fp = vec![0.0; yp.len()];
+        model.rhs(0.0, &yp, &self.active, &mut fp, ws);
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = (fp[n + i] - self.f[n + i]) / eps;
+        }
+    }
+
+    /// Solve `(λ I − J) x = r` in place, with `fac` = `self.factor(model, λ)`.
+    pub fn solve<T: Scalar>(
+        &self,
+        model: &Model,
+        lambda: T,
+        fac: &AbaFactor<T>,
+        r: &mut [T],
+        ws: &mut Workspace,
+    ) {
+        let n = self.n;
+        let inv = T::from(1.0) / lambda;
+        let inv2 = inv * inv;
+        let (r_theta, rest) = r.split_at_mut(n);
+        let (r_omega, r_xi) = rest.split_at_mut(n);
+        let mut force = vec![[T::zero(), T::zero()]; n];
+        let mut moment = vec![T::zero(); n];
+        let mut tau = vec![T::zero(); n];
+        // v = r_ω/λ + a_θ r_θ/λ² and the slip-rate derivative ξ̇_θ r_θ (finite differences,
+        // real and imaginary parts separately).
+        let m = self.contacts.len();
+        let mut v: Vec<T> = r_omega.iter().map(|&x| x * inv).collect();
+        let mut dxi: Vec<T> = vec![T::zero(); m];
+        {
+            let re: Vec<f64> = r_theta.iter().map(|x| x.parts().0).collect();
+            let im: Vec<f64> = r_theta.iter().map(|x| x.parts().1).collect();
+            let mut dre = vec![0.0; n + m];
+            let mut dim = vec![0.0; n + m];
+            self.theta_derivative(model, &re, ws, &mut dre);
+            if im.iter().any(|&x| x != 0.0) {
+                self.theta_derivative(model, &im, ws, &mut dim);
+            }
+            for i in 0..n {
+                v[i] += T::from_parts(dre[i], dim[i]) * inv2;
+            }
+            for c in 0..m {
+                // r_ξ + ξ̇_θ r_θ / λ enters like r_ξ (its x_ω part is O(ω/λ) and dropped).
+                dxi[c] = T::from_parts(dre[n + c], dim[n + c]) * inv;
+                r_xi[c] += dxi[c];
+            }
+        }
+        // M v: momenta of the mass points for rates v, plus rotational inertia.
+        let jv = self.joint_rates(model, &v);
+        for i in 0..n {
+            let p = self.point_rate(model, i, model.com[i], &v, &jv);
+            let m = model.masses[i];
+            let f = [p[0] * m, p[1] * m];
+            let x = self.mass_points[i];
+            force[i][0] += f[0];
+            force[i][1] += f[1];
+            moment[i] += f[1] * x[0] - f[0] * x[1] + v[i] * model.inertias[i];
+        }
+        // Q_ξ r_ξ/λ²: the tangential springs of sticking contacts.
+        let k = model.law.stiffness;
+        for (ci, c) in self.contacts.iter().enumerate() {
+            if c.sticking {
+                let f = [
+                    r_xi[ci] * (-k * c.t[0]) * inv2,
+                    r_xi[ci] * (-k * c.t[1]) * inv2,
+                ];
+                force[c.link][0] += f[0];
+                force[c.link][1] += f[1];
+                moment[c.link] += f[1] * c.q[0] - f[0] * c.q[1];
+            }
+        }
+        // To joint space (suffix sums), solve, back to absolute rates (prefix sums).
+        let mut fs = [T::zero(), T::zero()];
+        let mut ms = T::zero();
+        for j in (0..n).rev() {
+            fs[0] += force[j][0];
+            fs[1] += force[j][1];
+            ms += moment[j];
+            let p = self.joints[j];
+            tau[j] += ms - (fs[1] * p[0] - fs[0] * p[1]);
+        }
+        fac.solve(&mut tau);
+        let mut acc = T::zero();
+        for j in 0..n {
+            acc += tau[j];
+            r_omega[j] = acc; // x_ω
+            r_theta[j] = (r_theta[j] + acc) * inv; // x_θ
+        }
+        if !self.contacts.is_empty() {
+            let jx = self.joint_rates(model, r_omega);
+            for (ci, c) in self.contacts.iter().enumerate() {
+                if c.sticking {
+                    let w = self.point_rate(model, c.link, c.s, r_omega, &jx);
+                    r_xi[ci] = (r_xi[ci] + (w[0] * c.t[0] + w[1] * c.t[1])) * inv;
+                } else if model.law.friction > 0.0 && model.law.damping > 0.0 {
+                    // Slipping: ξ̇ = (μ F_n sgn T − k ξ)/c, so ∂ξ̇/∂ξ = −k/c.
+                    let decay = model.law.stiffness / model.law.damping;
+                    r_xi[ci] = r_xi[ci] / (lambda + T::from(decay));
+                } else {
+                    r_xi[ci] = r_xi[ci] * inv;
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::{Chain, ContactLaw, MassModel, Obstacle, Torque};
+
+    /// Finite-difference Jacobian of the right-hand side (dense, for checks).
+    fn fd_jacobian(model: &Model, y: &[f64], active: &[Pair]) -> Vec<Vec<f64>> {
+        let d = y.len();
+        let mut ws = model.workspace();
+        let mut f0 = vec![0.0; d];
+        model.rhs(0.0, y, active, &mut f0, &mut ws);
+        let mut jac = vec![vec![0.0; d]; d];
+        for c in 0..d {
+            let h = 1e-7 * y[c].abs().max(1e-3);
+            let mut yp = y.to_vec();
+            yp[c] += h;
+            let mut fp = vec![0.0; d];
+            model.rhs(0.0, &yp, active, &mut fp, &mut ws);
+            let mut ym = y.to_vec();
+            ym[c] -= h;
+            let mut fm = vec![0.0; d];
+            model.rhs(0.0, &ym, active, &mut fm, &mut ws);
+            for r in 0..d {
+                jac[r][c] = (fp[r] - fm[r]) / (2.0 * h);
+            }
+        }
+        jac
+    }
+
+    fn residual(model: &Model, y: &[f64], active: &[Pair], lambda: f64) -> f64 {
+        let d = y.len();
+        let jfd = fd_jacobian(model, y, active);
+        let mut ws = model.workspace();
+        let jac = Jacobian::at(model, y, active, &mut ws);
+        let fac = jac.factor(model, lambda);
+        let r: Vec<f64> = (0..d)
+            .map(|i| ((i * 7919) % 13) as f64 / 13.0 - 0.4)
+            .collect();
+        let mut x = r.clone();
+        jac.solve(model, lambda, &fac, &mut x, &mut ws);
+        let mut worst: f64 = 0.0;
+        for i in 0..d {
+            let mut s = lambda * x[i];
+            for j in 0..d {
+                s -= jfd[i][j] * x[j];
+            }
+            worst = worst.max((s - r[i]).abs());
+        }
+        let rn = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        worst / rn
+    }
+
+    #[test]
+    fn structured_solve_inverts_the_stiff_part_of_the_jacobian() {
+        let chain = Chain::uniform(6, 0.24, 0.018, MassModel::Center, 5e-3, 0.01).unwrap();
+        let model = Model::new(
+            &chain,
+            &[],
+            ContactLaw::default(),
+            [0.0, 0.0],
+            Torque::Constant(0.05),
+        )
+        .unwrap();
+        let y: Vec<f64> = (0..12)
+            .map(|i| {
+                if i < 6 {
+                    0.1 * i as f64
+                } else {
+                    0.5 - 0.2 * (i - 6) as f64
+                }
+            })
+            .collect();
+        for &lambda in &[1e4, 1e6] {
+            let res = residual(&model, &y, &[], lambda);
+            eprintln!("lambda {lambda:e}: relative residual {res:.3e}");
+            assert!(res < 5e-2, "lambda {lambda}: residual {res}");
+        }
+        let _ = Obstacle {
+            x: 0.0,
+            y: 0.0,
+            radius: 1.0,
+        };
+    }
+
+    #[test]
+    fn structured_solve_with_contact() {
+        let chain = Chain::uniform(5, 0.2, 0.015, MassModel::Center, 5e-3, 0.0).unwrap();
+        // Link 2 (0.08..0.12 m along x) presses on an obstacle below it by 1e-7 m.
+        let r = 0.02;
+        for (mu, wz, xi) in [
+            (1.0, 0.0, 1e-8),
+            (1.0, 0.3, 1e-8),
+            (0.0, 0.3, 0.0),
+            (0.2, 0.3, 1e-6),
+        ] {
+            let obstacles = [Obstacle {
+                x: 0.1,
+                y: -r + 1e-7,
+                radius: r,
+            }];
+            let law = ContactLaw {
+                friction: mu,
+                ..ContactLaw::default()
+            };
+            let model =
+                Model::new(&chain, &obstacles, law, [0.0, 0.0], Torque::Constant(-0.01)).unwrap();
+            let mut y = vec![0.0; 10];
+            for i in 5..10 {
+                y[i] = wz * (i as f64 - 7.0);
+            }
+            y.push(xi);
+            let active = [Pair {
+                link: 2,
+                obstacle: 0,
+            }];
+            for &lambda in &[1e3, 1e4, 1e5, 1e6] {
+                eprintln!(
+                    "mu {mu} w {wz} xi {xi} lambda {lambda:e}: {:.3e}",
+                    residual(&model, &y, &active, lambda)
+                );
+            }
+        }
+    }
+}

@@ -1,0 +1,516 @@
+//! Radau IIA (order 5, 3 stages) with error control and dense output — the stiffly accurate,
+//! L-stable collocation method of Hairer & Wanner (Solving ODEs II, §IV.8). The step logic follows
+//! SciPy's `solve_ivp(method="Radau")` closely (same constants, simplified Newton iteration,
+//! step-size predictor, error estimate), so the two can be compared step for step; what differs is
+//! the linear algebra: the real and complex systems `(μ/h I − J) x = r` are solved by the O(N)
+//! structured solver of `newton.rs` instead of dense LU.
+//! Why hand-written and not diffsol / russell_ode: those crates factor a dense (or sparse) Jacobian
+//! matrix; the chain's Newton matrix is dense in absolute angles, so a generic crate would cost
+//! O(N³) per factorisation, while the articulated-body recursion costs O(N). See docs/integrator.md.
+
+use crate::aba::AbaFactor;
+use crate::contact::Pair;
+use crate::model::{Model, Workspace};
+use crate::newton::Jacobian;
+use num_complex::Complex64;
+
+/// Collocation nodes.
+pub const C: [f64; 3] = [0.155_051_025_721_682_22, 0.644_948_974_278_317_8, 1.0];
+const E: [f64; 3] = [
+    -10.048_809_399_827_414,
+    1.382_142_733_160_748,
+    -0.333_333_333_333_333_3,
+];
+const MU_REAL: f64 = 3.637_834_252_744_496;
+const MU_COMPLEX: Complex64 = Complex64::new(2.681_082_873_627_752_3, -3.050_430_199_247_411);
+const T: [[f64; 3]; 3] = [
+    [
+        0.094_438_762_488_975_24,
+        -0.141_255_295_020_954_2,
+        0.030_029_194_105_147_42,
+    ],
+    [
+        0.250_213_122_965_333_3,
+        0.204_129_352_293_799_94,
+        -0.382_942_112_757_261_9,
+    ],
+    [1.0, 1.0, 0.0],
+];
+const TI: [[f64; 3]; 3] = [
+    [
+        4.178_718_591_551_904,
+        0.327_682_820_761_062_37,
+        0.523_376_445_499_449_5,
+    ],
+    [
+        -4.178_718_591_551_904,
+        -0.327_682_820_761_062_37,
+        0.476_623_554_500_550_44,
+    ],
+    [
+        0.502_872_634_945_786_8,
+        -2.571_926_949_855_605,
+        0.596_039_204_828_224_9,
+    ],
+];
+/// Dense-output matrix: y(t_old + x h) = y_old + Σ_j (Σ_i Z_i P_ij) x^{j+1}.
+const P: [[f64; 3]; 3] = [
+    [
+        10.048_809_399_827_414,
+        -25.629_591_447_076_64,
+        15.580_782_047_249_224,
+    ],
+    [
+        -1.382_142_733_160_748,
+        10.296_258_113_743_303,
+        -8.914_115_380_582_556,
+    ],
+    [
+        0.333_333_333_333_333_3,
+        -2.666_666_666_666_666_5,
+        3.333_333_333_333_333_5,
+    ],
+];
+const NEWTON_MAXITER: usize = 6;
+const MIN_FACTOR: f64 = 0.2;
+const MAX_FACTOR: f64 = 10.0;
+
+/// Counters reported with every trajectory.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct SolverStats {
+    pub steps: usize,
+    pub rejected_steps: usize,
+    pub rhs_evaluations: usize,
+    pub jacobian_evaluations: usize,
+    pub factorizations: usize,
+    pub newton_iterations: usize,
+    pub newton_failures: usize,
+}
+
+/// The ODE seen by the integrator: the model with a fixed active contact set.
+pub struct System<'a> {
+    pub model: &'a Model,
+    pub active: Vec<Pair>,
+    pub ws: Workspace,
+    pub stats: SolverStats,
+}
+
+impl System<'_> {
+    pub fn dim(&self) -> usize {
+        2 * self.model.n + self.active.len()
+    }
+    pub fn rhs(&mut self, t: f64, y: &[f64], out: &mut [f64]) {
+        self.stats.rhs_evaluations += 1;
+        self.model.rhs(t, y, &self.active, out, &mut self.ws);
+    }
+    fn jacobian(&mut self, y: &[f64]) -> Jacobian {
+        self.stats.jacobian_evaluations += 1;
+        Jacobian::at(self.model, y, &self.active, &mut self.ws)
+    }
+}
+
+/// Dense output of the last step: y(t) for t in [t_old, t].
+#[derive(Debug, Clone)]
+pub struct Dense {
+    pub t_old: f64,
+    pub h: f64,
+    y_old: Vec<f64>,
+    q: Vec<[f64; 3]>,
+}
+
+impl Dense {
+    /// Interpolate the whole state at `t` into `out`.
+    pub fn eval(&self, t: f64, out: &mut [f64]) {
+        let x = (t - self.t_old) / self.h;
+        let (x1, x2, x3) = (x, x * x, x * x * x);
+        for (k, o) in out.iter_mut().enumerate() {
+            let q = self.q[k];
+            *o = self.y_old[k] + q[0] * x1 + q[1] * x2 + q[2] * x3;
+        }
+    }
+    /// Interpolate only the first `m` components (the angles) at `t`.
+    pub fn eval_prefix(&self, t: f64, m: usize, out: &mut [f64]) {
+        self.eval_range(t, 0, m, out)
+    }
+    fn eval_range(&self, t: f64, from: usize, to: usize, out: &mut [f64]) {
+        let x = (t - self.t_old) / self.h;
+        let (x1, x2, x3) = (x, x * x, x * x * x);
+        for k in from..to {
+            let q = self.q[k];
+            out[k - from] = self.y_old[k] + q[0] * x1 + q[1] * x2 + q[2] * x3;
+        }
+    }
+}
+
+/// Why a step could not be taken.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum StepFailure {
+    /// The step size fell below what the time's floating-point resolution allows.
+    TooSmall { h: f64 },
+}
+
+fn rms(v: &[f64], scale: &[f64]) -> f64 {
+    let s: f64 = v.iter().zip(scale).map(|(a, b)| (a / b) * (a / b)).sum();
+    (s / v.len() as f64).sqrt()
+}
+
+/// The integrator state.
+pub struct Radau {
+    pub t: f64,
+    pub y: Vec<f64>,
+    f: Vec<f64>,
+    h_abs: f64,
+    h_abs_old: Option<f64>,
+    err_old: Option<f64>,
+    jac: Option<Jacobian>,
+    current_jac: bool,
+    lu: Option<(AbaFactor<f64>, AbaFactor<Complex64>, f64)>,
+    pub dense: Option<Dense>,
+    z: [Vec<f64>; 3],
+    rtol: f64,
+    atol: Vec<f64>,
+    max_step: f64,
+    newton_tol: f64,
+}
+
+impl Radau {
+    /// Start at (t0, y0). `atol` per component; `h0` a suggested first step (≤ 0: choose).
+    pub fn new(
+        sys: &mut System,
+        t0: f64,
+        y0: Vec<f64>,
+        rtol: f64,
+        atol: Vec<f64>,
+        max_step: f64,
+        h0: f64,
+    ) -> Radau {
+        let n = y0.len();
+        let mut f = vec![0.0; n];
+        sys.rhs(t0, &y0, &mut f);
+        let newton_tol = (10.0 * f64::EPSILON / rtol).max(0.03f64.min(rtol.sqrt()));
+        let h_abs = if h0 > 0.0 {
+            h0
+        } else {
+            initial_step(sys, t0, &y0, &f, rtol, &atol, max_step)
+        };
+        Radau {
+            t: t0,
+            y: y0,
+            f,
+            h_abs: h_abs.min(max_step),
+            h_abs_old: None,
+            err_old: None,
+            jac: None,
+            current_jac: false,
+            lu: None,
+            dense: None,
+            z: [vec![0.0; n], vec![0.0; n], vec![0.0; n]],
+            rtol,
+            atol,
+            max_step,
+            newton_tol,
+        }
+    }
+
+    /// The step size the controller proposes next.
+    pub fn next_step(&self) -> f64 {
+        self.h_abs
+    }
+
+    /// Take one accepted step towards `t_bound` (never past it).
+    pub fn step(&mut self, sys: &mut System, t_bound: f64) -> Result<(), StepFailure> {
+        let n = self.y.len();
+        let t = self.t;
+        let min_step = 10.0 * ((t.abs() * f64::EPSILON).max(f64::MIN_POSITIVE));
+        let (mut h_abs, mut h_abs_old, mut err_old) = (self.h_abs, self.h_abs_old, self.err_old);
+        if h_abs > self.max_step {
+            h_abs = self.max_step;
+            h_abs_old = None;
+            err_old = None;
+        } else if h_abs < min_step {
+            h_abs = min_step;
+            h_abs_old = None;
+            err_old = None;
+        }
+        if self.jac.is_none() {
+            self.jac = Some(sys.jacobian(&self.y));
+            self.current_jac = true;
+        }
+        let mut rejected = false;
+        let mut scale = vec![0.0; n];
+        let mut z = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        let (h, t_new, y_new, err_norm, n_iter, rate) = loop {
+            if h_abs < min_step {
+                return Err(StepFailure::TooSmall { h: h_abs });
+            }
+            let mut t_new = t + h_abs;
+            if t_new > t_bound {
+                t_new = t_bound;
+            }
+            let h = t_new - t;
+            h_abs = h;
+            // Initial guess: extrapolate the previous collocation polynomial.
+            let mut z0 = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+            if let Some(d) = &self.dense {
+                for (i, zi) in z0.iter_mut().enumerate() {
+                    d.eval(t + h * C[i], zi);
+                    for k in 0..n {
+                        zi[k] -= self.y[k];
+                    }
+                }
+            }
+            for k in 0..n {
+                scale[k] = self.atol[k] + self.y[k].abs() * self.rtol;
+            }
+            let mut converged = false;
+            let mut out: (usize, Option<f64>);
+            loop {
+                if self.lu.as_ref().is_none_or(|l| l.2 != h) {
+                    let jac = self.jac.as_ref().expect("jacobian set above");
+                    let lr = jac.factor(sys.model, MU_REAL / h);
+                    let lc = jac.factor(sys.model, MU_COMPLEX / h);
+                    sys.stats.factorizations += 2;
+                    self.lu = Some((lr, lc, h));
+                }
+                let (ok, it, rate) = self.solve_collocation(sys, t, h, &z0, &scale, &mut z);
+                sys.stats.newton_iterations += it;
+                out = (it, rate);
+                if ok {
+                    converged = true;
+                    break;
+                }
+                sys.stats.newton_failures += 1;
+                if self.current_jac {
+                    break;
+                }
+                self.jac = Some(sys.jacobian(&self.y));
+                self.current_jac = true;
+                self.lu = None;
+            }
+            if !converged {
+                h_abs *= 0.5;
+                self.lu = None;
+                rejected = true;
+                sys.stats.rejected_steps += 1;
+                continue;
+            }
+            let (n_iter, rate) = out;
+            let y_new: Vec<f64> = (0..n).map(|k| self.y[k] + z[2][k]).collect();
+            // Error estimate (Hairer's, as in SciPy): (μ/h − J)^{-1} (f + Zᵀ E / h).
+            let mut err: Vec<f64> = (0..n)
+                .map(|k| self.f[k] + (z[0][k] * E[0] + z[1][k] * E[1] + z[2][k] * E[2]) / h)
+                .collect();
+            let ze: Vec<f64> = (0..n)
+                .map(|k| (z[0][k] * E[0] + z[1][k] * E[1] + z[2][k] * E[2]) / h)
+                .collect();
+            let (lr, _, _) = self.lu.as_ref().expect("factored above");
+            let jac = self.jac.as_ref().expect("jacobian set above");
+            jac.solve(sys.model, MU_REAL / h, lr, &mut err, &mut sys.ws);
+            for k in 0..n {
+                scale[k] = self.atol[k] + self.y[k].abs().max(y_new[k].abs()) * self.rtol;
+            }
+            let mut err_norm = rms(&err, &scale);
+            let safety =
+                0.9 * (2 * NEWTON_MAXITER + 1) as f64 / (2 * NEWTON_MAXITER + n_iter) as f64;
+            if rejected && err_norm > 1.0 {
+                let yp: Vec<f64> = (0..n).map(|k| self.y[k] + err[k]).collect();
+                let mut fp = vec![0.0; n];
+                sys.rhs(t, &yp, &mut fp);
+                for k in 0..n {
+                    err[k] = fp[k] + ze[k];
+                }
+                jac.solve(sys.model, MU_REAL / h, lr, &mut err, &mut sys.ws);
+                err_norm = rms(&err, &scale);
+            }
+            if !err_norm.is_finite() || err_norm > 1.0 {
+                let factor = if err_norm.is_finite() {
+                    predict_factor(h_abs, h_abs_old, err_norm, err_old)
+                } else {
+                    0.0
+                };
+                h_abs *= MIN_FACTOR.max(safety * factor);
+                self.lu = None;
+                rejected = true;
+                sys.stats.rejected_steps += 1;
+                continue;
+            }
+            break (h, t_new, y_new, err_norm, n_iter, (rate, safety));
+        };
+        let (rate, safety) = rate;
+        let recompute_jac = n_iter > 2 && rate.is_some_and(|r| r > 1e-3);
+        let mut factor = predict_factor(h_abs, h_abs_old, err_norm, err_old);
+        factor = MAX_FACTOR.min(safety * factor);
+        if !recompute_jac && factor < 1.2 {
+            factor = 1.0;
+        } else {
+            self.lu = None;
+        }
+        let mut f_new = vec![0.0; n];
+        sys.rhs(t_new, &y_new, &mut f_new);
+        if recompute_jac {
+            self.jac = Some(sys.jacobian(&y_new));
+            self.current_jac = true;
+        } else {
+            self.current_jac = false;
+        }
+        sys.stats.steps += 1;
+        self.h_abs_old = Some(self.h_abs);
+        self.err_old = Some(err_norm);
+        self.h_abs = h_abs * factor;
+        // Dense output from the stage increments.
+        let q = (0..n)
+            .map(|k| {
+                let mut row = [0.0; 3];
+                for (j, r) in row.iter_mut().enumerate() {
+                    *r = z[0][k] * P[0][j] + z[1][k] * P[1][j] + z[2][k] * P[2][j];
+                }
+                row
+            })
+            .collect();
+        let y_old = std::mem::replace(&mut self.y, y_new);
+        self.dense = Some(Dense {
+            t_old: t,
+            h,
+            y_old,
+            q,
+        });
+        self.t = t_new;
+        self.f = f_new;
+        self.z = z;
+        Ok(())
+    }
+
+    /// Simplified Newton iteration for the collocation system (SciPy's `solve_collocation_system`).
+    fn solve_collocation(
+        &self,
+        sys: &mut System,
+        t: f64,
+        h: f64,
+        z0: &[Vec<f64>; 3],
+        scale: &[f64],
+        z: &mut [Vec<f64>; 3],
+    ) -> (bool, usize, Option<f64>) {
+        let n = self.y.len();
+        let (lr, lc, _) = self.lu.as_ref().expect("factored");
+        let jac = self.jac.as_ref().expect("jacobian");
+        let m_real = MU_REAL / h;
+        let m_complex = MU_COMPLEX / h;
+        // W = TI Z0
+        let mut w = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        for (i, wi) in w.iter_mut().enumerate() {
+            for k in 0..n {
+                wi[k] = TI[i][0] * z0[0][k] + TI[i][1] * z0[1][k] + TI[i][2] * z0[2][k];
+            }
+        }
+        for (i, zi) in z.iter_mut().enumerate() {
+            zi.copy_from_slice(&z0[i]);
+        }
+        let mut f = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        let mut ys = vec![0.0; n];
+        let mut dw_norm_old: Option<f64> = None;
+        let mut rate: Option<f64> = None;
+        let mut d_real = vec![0.0; n];
+        let mut d_cplx = vec![Complex64::new(0.0, 0.0); n];
+        for k in 0..NEWTON_MAXITER {
+            for i in 0..3 {
+                for c in 0..n {
+                    ys[c] = self.y[c] + z[i][c];
+                }
+                sys.rhs(t + C[i] * h, &ys, &mut f[i]);
+            }
+            if f.iter().any(|fi| fi.iter().any(|v| !v.is_finite())) {
+                return (false, k + 1, rate);
+            }
+            for c in 0..n {
+                let fr = f[0][c] * TI[0][0] + f[1][c] * TI[0][1] + f[2][c] * TI[0][2];
+                d_real[c] = fr - m_real * w[0][c];
+                let fc = Complex64::new(
+                    f[0][c] * TI[1][0] + f[1][c] * TI[1][1] + f[2][c] * TI[1][2],
+                    f[0][c] * TI[2][0] + f[1][c] * TI[2][1] + f[2][c] * TI[2][2],
+                );
+                d_cplx[c] = fc - m_complex * Complex64::new(w[1][c], w[2][c]);
+            }
+            jac.solve(sys.model, m_real, lr, &mut d_real, &mut sys.ws);
+            jac.solve(sys.model, m_complex, lc, &mut d_cplx, &mut sys.ws);
+            let mut s = 0.0;
+            for c in 0..n {
+                let sc = scale[c];
+                s += (d_real[c] / sc).powi(2)
+                    + (d_cplx[c].re / sc).powi(2)
+                    + (d_cplx[c].im / sc).powi(2);
+            }
+            let dw_norm = (s / (3 * n) as f64).sqrt();
+            if !dw_norm.is_finite() {
+                return (false, k + 1, rate);
+            }
+            if let Some(old) = dw_norm_old {
+                rate = Some(dw_norm / old);
+            }
+            if let Some(r) = rate {
+                if r >= 1.0
+                    || r.powi((NEWTON_MAXITER - k) as i32) / (1.0 - r) * dw_norm > self.newton_tol
+                {
+                    return (false, k + 1, rate);
+                }
+            }
+            for c in 0..n {
+                w[0][c] += d_real[c];
+                w[1][c] += d_cplx[c].re;
+                w[2][c] += d_cplx[c].im;
+            }
+            for (i, zi) in z.iter_mut().enumerate() {
+                for c in 0..n {
+                    zi[c] = T[i][0] * w[0][c] + T[i][1] * w[1][c] + T[i][2] * w[2][c];
+                }
+            }
+            if dw_norm == 0.0 || rate.is_some_and(|r| r / (1.0 - r) * dw_norm < self.newton_tol) {
+                return (true, k + 1, rate);
+            }
+            dw_norm_old = Some(dw_norm);
+        }
+        (false, NEWTON_MAXITER, rate)
+    }
+}
+
+fn predict_factor(h_abs: f64, h_abs_old: Option<f64>, err: f64, err_old: Option<f64>) -> f64 {
+    let multiplier = match (h_abs_old, err_old) {
+        (Some(ho), Some(eo)) if err != 0.0 => h_abs / ho * (eo / err).powf(0.25),
+        _ => 1.0,
+    };
+    if err == 0.0 {
+        return MAX_FACTOR;
+    }
+    multiplier.min(1.0) * err.powf(-0.25)
+}
+
+/// Hairer–Nørsett–Wanner initial step heuristic (as SciPy's `select_initial_step`, order 3).
+fn initial_step(
+    sys: &mut System,
+    t0: f64,
+    y0: &[f64],
+    f0: &[f64],
+    rtol: f64,
+    atol: &[f64],
+    max_step: f64,
+) -> f64 {
+    let n = y0.len();
+    let scale: Vec<f64> = (0..n).map(|k| atol[k] + y0[k].abs() * rtol).collect();
+    let d0 = rms(y0, &scale);
+    let d1 = rms(f0, &scale);
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+        1e-6
+    } else {
+        0.01 * d0 / d1
+    };
+    let y1: Vec<f64> = (0..n).map(|k| y0[k] + h0 * f0[k]).collect();
+    let mut f1 = vec![0.0; n];
+    sys.rhs(t0 + h0, &y1, &mut f1);
+    let df: Vec<f64> = (0..n).map(|k| f1[k] - f0[k]).collect();
+    let d2 = rms(&df, &scale) / h0;
+    let h1 = if d1 <= 1e-15 && d2 <= 1e-15 {
+        (1e-6f64).max(h0 * 1e-3)
+    } else {
+        (0.01 / d1.max(d2)).powf(1.0 / 4.0)
+    };
+    (100.0 * h0).min(h1).min(max_step)
+}
