@@ -4,6 +4,8 @@ this package adds typed wrappers, analysis, plots, the motor drive and camera tr
 
 from __future__ import annotations
 
+from typing import Any
+
 from trunkrs.errors import (
     ChatteringError,
     HardwareError,
@@ -14,17 +16,35 @@ from trunkrs.errors import (
     TrunkrsError,
     VisionError,
 )
+from trunkrs.simulation import Scenario, load_scenario, simulate, simulate_batch
+from trunkrs.trajectory import ContactEvent, Trajectory
 
 __version__ = "0.1.0"
 
+
+def __getattr__(name: str) -> Any:
+    # The planner is imported on first use: it pulls in tqdm and the GA bindings.
+    if name in ("plan", "plan_obstacles", "PlanResult", "cost_map"):
+        from trunkrs import planning
+
+        return getattr(planning, name)
+    raise AttributeError(f"module 'trunkrs' has no attribute {name!r}")
+
+
 __all__ = [
     "ChatteringError",
+    "ContactEvent",
     "HardwareError",
     "InterruptedRun",
     "PlanError",
+    "Scenario",
     "ScenarioError",
     "SolverError",
+    "Trajectory",
     "TrunkrsError",
     "VisionError",
     "__version__",
+    "load_scenario",
+    "simulate",
+    "simulate_batch",
 ]

@@ -11,6 +11,7 @@ pub mod geometry;
 
 pub use error::{Result, TrunkError};
 pub mod aba;
+pub mod batch;
 pub mod contact;
 pub mod model;
 pub mod newton;

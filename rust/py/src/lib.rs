@@ -1,1 +1,162 @@
-//! placeholder, replaced by the bindings
+//! `trunkrs._core`: the thin Python binding of trunkrs-core. Numbers go in as Python floats and
+//! lists, trajectories come out as numpy arrays; long work runs with the GIL released; every core
+//! error becomes a `trunkrs.errors` exception.
+
+mod errors;
+mod plan;
+mod py_scenario;
+mod py_trajectory;
+
+use numpy::PyReadonlyArray2;
+use py_scenario::PyScenario;
+use pyo3::prelude::*;
+use trunkrs_core::batch::{simulate_batch as core_batch, simulate_variant, Variant};
+use trunkrs_core::params::Obstacle;
+
+pub(crate) use errors::to_py_err;
+
+/// Obstacles from an (K, 3) array of (x, y, radius) in metres.
+pub(crate) fn obstacles_from_array(a: &PyReadonlyArray2<f64>) -> PyResult<Vec<Obstacle>> {
+    let v = a.as_array();
+    if v.ncols() != 3 {
+        return Err(to_py_err(trunkrs_core::TrunkError::invalid(
+            "obstacles",
+            format!("an array of shape {:?}", v.shape()),
+            "must have shape (K, 3): x, y, radius",
+        )));
+    }
+    Ok(v.rows()
+        .into_iter()
+        .map(|r| Obstacle {
+            x: r[0],
+            y: r[1],
+            radius: r[2],
+        })
+        .collect())
+}
+
+/// Run `f` on a rayon pool of `threads` threads (None: the global pool).
+pub(crate) fn with_threads<T: Send>(
+    threads: Option<usize>,
+    f: impl FnOnce() -> T + Send,
+) -> PyResult<T> {
+    match threads {
+        None => Ok(f()),
+        Some(0) => Err(to_py_err(trunkrs_core::TrunkError::invalid(
+            "threads",
+            0,
+            "must be >= 1",
+        ))),
+        Some(k) => {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(k)
+                .build()
+                .map_err(|e| pyo3::exceptions::PyRuntimeError::new_err(e.to_string()))?;
+            Ok(pool.install(f))
+        }
+    }
+}
+
+/// Simulate one scenario, optionally overriding the constant torque (N·m), the straight start
+/// angle (rad) or the obstacles ((K, 3) array). Returns a dict of numpy arrays.
+#[pyfunction]
+#[pyo3(signature = (scenario, torque=None, angle=None, obstacles=None))]
+fn simulate<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    torque: Option<f64>,
+    angle: Option<f64>,
+    obstacles: Option<PyReadonlyArray2<f64>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let variant = Variant {
+        torque,
+        angle,
+        obstacles: obstacles.as_ref().map(obstacles_from_array).transpose()?,
+    };
+    let sc = &scenario.inner;
+    let traj = py
+        .detach(|| simulate_variant(sc, &variant))
+        .map_err(to_py_err)?;
+    py_trajectory::to_dict(py, &traj)
+}
+
+/// Simulate many variants in parallel. `torques`, `angles` and `obstacle_layouts` are equal-length
+/// sequences (or None). With `raise_on_error`, the first failure is raised; otherwise failed
+/// entries are returned as exception instances in place.
+#[pyfunction]
+#[pyo3(signature = (scenario, torques=None, angles=None, obstacle_layouts=None, threads=None, raise_on_error=true))]
+fn simulate_batch<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    torques: Option<Vec<f64>>,
+    angles: Option<Vec<f64>>,
+    obstacle_layouts: Option<Vec<PyReadonlyArray2<f64>>>,
+    threads: Option<usize>,
+    raise_on_error: bool,
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    let lens: Vec<(&str, usize)> = [
+        ("torques", torques.as_ref().map(|v| v.len())),
+        ("angles", angles.as_ref().map(|v| v.len())),
+        (
+            "obstacle_layouts",
+            obstacle_layouts.as_ref().map(|v| v.len()),
+        ),
+    ]
+    .into_iter()
+    .filter_map(|(k, l)| l.map(|l| (k, l)))
+    .collect();
+    let count = lens.first().map_or(0, |x| x.1);
+    if let Some((k, l)) = lens.iter().find(|x| x.1 != count) {
+        return Err(to_py_err(trunkrs_core::TrunkError::invalid(
+            *k,
+            format!("{l} entries"),
+            format!("all batch sequences must have the same length ({count})"),
+        )));
+    }
+    let layouts = obstacle_layouts
+        .map(|v| {
+            v.iter()
+                .map(obstacles_from_array)
+                .collect::<PyResult<Vec<_>>>()
+        })
+        .transpose()?;
+    let variants: Vec<Variant> = (0..count)
+        .map(|i| Variant {
+            torque: torques.as_ref().map(|v| v[i]),
+            angle: angles.as_ref().map(|v| v[i]),
+            obstacles: layouts.as_ref().map(|v| v[i].clone()),
+        })
+        .collect();
+    let sc = &scenario.inner;
+    let results = py.detach(|| with_threads(threads, || core_batch(sc, &variants)))?;
+    let mut out = Vec::with_capacity(results.len());
+    for r in results {
+        match r {
+            Ok(t) => out.push(py_trajectory::to_dict(py, &t)?),
+            Err(e) => {
+                let err = to_py_err(e);
+                if raise_on_error {
+                    return Err(err);
+                }
+                out.push(err.into_value(py).into_bound(py).into_any());
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Version of the compiled core.
+#[pyfunction]
+fn core_version() -> &'static str {
+    env!("CARGO_PKG_VERSION")
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyScenario>()?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(core_version, m)?)?;
+    plan::register(m)?;
+    Ok(())
+}

@@ -1,0 +1,53 @@
+"""``trunkrs simulate SCENARIO [--out traj.csv] [--plot fig.png]``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``simulate`` sub-command."""
+    p = sub.add_parser("simulate", help="simulate a scenario; write the trajectory CSV and a plot")
+    p.add_argument("scenario", help="scenario TOML file")
+    p.add_argument("--out", help="trajectory CSV to write (design §3 format)")
+    p.add_argument("--plot", help="PNG of chain snapshots, obstacles and tip path")
+    p.add_argument("--snapshots", type=int, default=8, help="chain poses drawn (default 8)")
+    p.add_argument("--torque", type=float, help="override the constant base torque, N·m")
+    p.add_argument("--angle", type=float, help="override the straight start angle, rad")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the simulation and write the requested outputs."""
+    from trunkrs.plots import plot_trajectory
+    from trunkrs.simulation import load_scenario, simulate
+
+    sc = load_scenario(args.scenario)
+    t0 = time.perf_counter()
+    traj = simulate(sc, torque=args.torque, angle=args.angle)
+    wall = time.perf_counter() - t0
+    tip = traj.tip[-1]
+    onsets = sum(1 for e in traj.events if e.kind == "onset")
+    print(
+        f"simulated {traj.t[-1]:.3f} s of a {traj.n_links}-link chain in {wall * 1e3:.1f} ms: "
+        f"final tip ({tip[0]:.4f}, {tip[1]:.4f}) m, {onsets} contact onsets, "
+        f"{traj.stats['steps']} steps"
+    )
+    if args.out:
+        traj.to_csv(args.out)
+        print(f"wrote {args.out}")
+    if args.plot:
+        doc = json.loads(sc.to_json())
+        obstacles = [(o["x"], o["y"], o["radius"]) for o in doc["obstacles"]]
+        target = doc.get("target")
+        plot_trajectory(
+            traj,
+            obstacles,
+            args.plot,
+            snapshots=args.snapshots,
+            target=(target["x"], target["y"]) if target else None,
+        )
+        print(f"wrote {args.plot}")
+    return 0

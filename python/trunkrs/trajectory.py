@@ -1,0 +1,89 @@
+"""The simulated trajectory (design notes §3) as numpy arrays, with its CSV form."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ContactEvent:
+    """A located contact onset or release."""
+
+    t: float
+    """Time of the event, s."""
+    link: int
+    """Link index, 0 = base link."""
+    s: float
+    """Arc fraction of the contact point on the link."""
+    obstacle: int
+    """Obstacle index in the scenario."""
+    kind: str
+    """``"onset"`` or ``"release"``."""
+
+
+@dataclass
+class Trajectory:
+    """A trajectory sampled every ``output_dt``; SI units throughout.
+
+    Arrays: ``t (T,)`` s, ``theta (T, N)`` rad (absolute, from +x, CCW), ``omega (T, N)`` rad/s,
+    ``joints (T, N+1, 2)`` m, ``tip (T, 2)`` m, ``n_contacts (T,)``, ``max_depth (T,)`` m (deepest
+    active contact) and ``energy (T,)`` J (kinetic + joint springs + contact springs).
+    """
+
+    t: np.ndarray
+    theta: np.ndarray
+    omega: np.ndarray
+    tip: np.ndarray
+    n_contacts: np.ndarray
+    max_depth: np.ndarray
+    energy: np.ndarray
+    link_lengths: np.ndarray
+    events: list[ContactEvent] = field(default_factory=list)
+    stats: dict[str, int] = field(default_factory=dict)
+    _csv: str = field(default="", repr=False)
+
+    @classmethod
+    def from_core(cls, d: dict[str, Any], link_lengths: np.ndarray) -> Trajectory:
+        """Wrap the dict returned by ``trunkrs._core.simulate``."""
+        return cls(
+            t=d["t"],
+            theta=d["theta"],
+            omega=d["omega"],
+            tip=d["tip"],
+            n_contacts=d["n_contacts"],
+            max_depth=d["max_depth"],
+            energy=d["energy"],
+            link_lengths=np.asarray(link_lengths, dtype=float),
+            events=[ContactEvent(*e) for e in d["events"]],
+            stats=dict(d["stats"]),
+            _csv=d["csv"],
+        )
+
+    @property
+    def n_links(self) -> int:
+        """Number of links N."""
+        return int(self.theta.shape[1])
+
+    @property
+    def joints(self) -> np.ndarray:
+        """Joint positions ``(T, N+1, 2)`` in metres; joint 0 is the base at the origin."""
+        steps = np.stack([np.cos(self.theta), np.sin(self.theta)], axis=-1)
+        steps = steps * self.link_lengths[None, :, None]
+        out = np.zeros((self.theta.shape[0], self.n_links + 1, 2))
+        out[:, 1:, :] = np.cumsum(steps, axis=1)
+        return out
+
+    def to_csv(self, path: str | Path | None = None) -> str:
+        """The design §3 CSV (``t,theta_1..,omega_1..,tip_x,tip_y,n_contacts``); written to
+        ``path`` when given. Identical, byte for byte, to what ``trunk-plan simulate`` writes."""
+        if path is not None:
+            Path(path).parent.mkdir(parents=True, exist_ok=True)
+            Path(path).write_text(self._csv)
+        return self._csv
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])

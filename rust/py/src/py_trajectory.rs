@@ -1,0 +1,49 @@
+//! A core `Trajectory` as a Python dict of numpy arrays (the `trunkrs.Trajectory` wrapper reads it).
+
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use trunkrs_core::trajectory::{EventKind, Trajectory};
+
+pub fn to_dict<'py>(py: Python<'py>, t: &Trajectory) -> PyResult<Bound<'py, PyAny>> {
+    let d = PyDict::new(py);
+    let rows = t.len();
+    let n = t.n;
+    d.set_item("n", n)?;
+    d.set_item("t", PyArray1::from_slice(py, &t.t))?;
+    d.set_item(
+        "theta",
+        PyArray1::from_slice(py, &t.theta).reshape([rows, n])?,
+    )?;
+    d.set_item(
+        "omega",
+        PyArray1::from_slice(py, &t.omega).reshape([rows, n])?,
+    )?;
+    let tip: Vec<f64> = t.tip.iter().flat_map(|p| [p[0], p[1]]).collect();
+    d.set_item("tip", PyArray1::from_vec(py, tip).reshape([rows, 2])?)?;
+    let nc: Vec<i64> = t.n_contacts.iter().map(|&c| c as i64).collect();
+    d.set_item("n_contacts", PyArray1::from_vec(py, nc))?;
+    d.set_item("max_depth", PyArray1::from_slice(py, &t.max_depth))?;
+    d.set_item("energy", PyArray1::from_slice(py, &t.energy))?;
+    let ev = PyList::empty(py);
+    for e in &t.events {
+        let kind = match e.kind {
+            EventKind::Onset => "onset",
+            EventKind::Release => "release",
+        };
+        ev.append((e.t, e.link, e.s, e.obstacle, kind))?;
+    }
+    d.set_item("events", ev)?;
+    let s = &t.stats;
+    let st = PyDict::new(py);
+    st.set_item("steps", s.steps)?;
+    st.set_item("rejected_steps", s.rejected_steps)?;
+    st.set_item("rhs_evaluations", s.rhs_evaluations)?;
+    st.set_item("jacobian_evaluations", s.jacobian_evaluations)?;
+    st.set_item("factorizations", s.factorizations)?;
+    st.set_item("newton_iterations", s.newton_iterations)?;
+    st.set_item("newton_failures", s.newton_failures)?;
+    d.set_item("stats", st)?;
+    d.set_item("csv", t.to_csv_string())?;
+    Ok(d.into_any())
+}
