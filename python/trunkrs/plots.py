@@ -49,7 +49,9 @@ def plot_trajectory(
     ax.grid(True, alpha=0.3)
     ax.legend(loc="lower left", fontsize=8)
     duration = float(traj.t[-1])
-    ax.set_title(title or f"{traj.n_links}-link chain, {duration:.2f} s, snapshots numbered in time")
+    ax.set_title(
+        title or f"{traj.n_links}-link chain, {duration:.2f} s, snapshots numbered in time"
+    )
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
