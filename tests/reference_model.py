@@ -56,6 +56,8 @@ __all__ = [
 CHATTER_MAX_CHANGES = 100
 #: ... within this much simulated time raises ChatteringError.
 CHATTER_WINDOW_S = 1e-3
+#: Default cap on the solver step (s): see simulate_ref.
+DEFAULT_MAX_STEP = 1e-2
 
 
 class ChatteringError(RuntimeError):
@@ -478,9 +480,11 @@ def simulate_ref(
 
     Pairs already touching (g > 0) at t = 0 start active, with an "onset" event at t = 0.
 
-    ``max_step`` (default: ``output_dt``) caps the solver's step. Events are only looked for
-    between step ends, so without a cap a smooth free motion (e.g. a rigid rotation, which an
-    implicit method integrates in one huge step) can carry a link through an obstacle unseen."""
+    ``max_step`` (default ``DEFAULT_MAX_STEP`` = 10 ms) caps the solver's step. Events are only
+    looked for between step ends, so without a cap a smooth free motion (e.g. a rigid rotation,
+    which an implicit method integrates in one huge step) can carry a link through an obstacle
+    unseen. At trunk speeds (<= a few m/s) 10 ms is a few cm, less than the obstacle diameters of
+    the paper's scenes; pass a smaller value for small obstacles or fast chains."""
     wall0 = time.perf_counter()
     law = contact if contact is not None else RefContact()
     n = chain.n
@@ -572,7 +576,7 @@ def simulate_ref(
             dense_output=True,
             events=evs or None,
             vectorized=True,
-            max_step=output_dt if max_step is None else max_step,
+            max_step=DEFAULT_MAX_STEP if max_step is None else max_step,
         )
         if sol.status == -1:
             raise RuntimeError(f"solve_ivp failed at t = {sol.t[-1]:.9g}: {sol.message}")

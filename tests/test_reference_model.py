@@ -164,8 +164,8 @@ def test_equations_of_motion_match_lagrangian_finite_differences(model):
     dT_dth = _grad(lambda th: _kinetic_direct(chain, th, omega), theta, 1e-4)
     lhs = ddt - dT_dth
     rhs = mass_matrix(chain, theta) @ alpha + bias(chain, theta, omega)
-    assert np.allclose(rhs, lhs, rtol=1e-6, atol=1e-7 * np.max(np.abs(lhs)))
-    # and the mass matrix is the Hessian of T in w: T = 1/2 w^T M w.
+    assert np.allclose(rhs, lhs, rtol=1e-7, atol=1e-8 * np.max(np.abs(lhs)))  # achieved: ~1e-9
+    # M is symmetric positive definite (T = 1/2 w^T M w is checked against the direct T above).
     M = mass_matrix(chain, theta)
     assert np.allclose(M, M.T)
     assert np.all(np.linalg.eigvalsh(M) > 0)
@@ -310,7 +310,7 @@ def test_contact_with_friction_only_dissipates(mu):
     assert any(e[3] == "onset" for e in res.events)
     e = np.array([kinetic_energy(chain, th, w) for th, w in zip(res.theta, res.omega, strict=True)])
     e = e + res.contact_energy
-    assert np.max(np.diff(e)) < 1e-9 * e[0]
+    assert np.max(np.diff(e)) < 1e-6 * e[0]  # integration noise only (rtol = 1e-6)
     assert e[-1] < 0.5 * e[0]  # the plastic contact took out most of the energy
 
 
@@ -348,6 +348,11 @@ def test_sticking_contact_holds_the_material_point(mu):
     slide = np.max(np.linalg.norm(material - material[0], axis=1))
     if math.isinf(mu):
         assert slide < 1e-6
+        # The load is held by the tangential spring on xi: its energy 1/2 k xi^2 is the part of
+        # the contact energy beyond the normal spring's 1/2 k d^2 (here about 3x the latter).
+        d_end = _closest_depth(chain, res.theta[-1], obstacle)[0][1]
+        normal_energy = 0.5 * RefContact().stiffness * d_end**2
+        assert d_end > 0 and res.contact_energy[-1] - normal_energy > 0.5 * normal_energy
     else:
         assert slide > 2e-5
 
