@@ -1,0 +1,263 @@
+//! The planner (paper §4.1 and §4.3): the GA of [`crate::ga`] applied to the simulator.
+//!
+//! - [`plan`]: find the constant base torque and the straight start angle that bring the tip
+//!   closest to the scenario's `[target]` (obstacles fixed).
+//! - [`plan_obstacles`]: find positions and radii of the scenario's obstacles (as many as it has
+//!   `[[obstacle]]` entries) for the scenario's fixed torque and start.
+//! - [`cost_map`]: the (angle, torque) landscape of Fig. 4a in one parallel batch.
+//!
+//! The cost is in [`cost`] (Eq. 7 on the continuous path, window, direction terms), the problems
+//! and their constraints in [`problems`], the result in [`result`].
+//!
+//! # Settings
+//! `[plan]` maps onto [`GaSettings`]: `population`, `generations` → `max_generations`,
+//! `stall_generations`, `stall_tolerance`, `elite_count`, `crossover_fraction`, `seed`; the
+//! operator parameters keep the GA's defaults. [`PlanOptions`] overrides some of them per run;
+//! the overridden settings are validated with the scenario's rules (errors name `plan.*`).
+//!
+//! # Threads
+//! Simulations of a generation run on rayon's current pool; wrap the call in
+//! [`in_pool`] (or your own `ThreadPool::install`) to choose the thread count. The result is
+//! bit-identical for any thread count.
+
+pub mod cost;
+pub mod landscape;
+pub mod problems;
+pub mod result;
+
+#[cfg(test)]
+mod tests;
+
+use std::ops::ControlFlow;
+
+use crate::error::{Result, TrunkError};
+use crate::ga::{minimize, GaResult, GaSettings, GenerationReport, Problem};
+use crate::scenario::{PlanSettings, Scenario, Target};
+
+pub use cost::{ClosestApproach, Objective, DEFAULT_DIRECTION_WEIGHT};
+pub use landscape::CostMap;
+pub use problems::{ObstacleProblem, TorqueAngleProblem};
+pub use result::{PlanKind, PlanResult, Variable};
+
+/// Per-run overrides of the scenario's `[plan]` settings (and a few planner-only options).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PlanOptions {
+    pub seed: Option<u64>,
+    pub generations: Option<usize>,
+    pub population: Option<usize>,
+    pub stall_generations: Option<usize>,
+    /// Weight of each direction term, m (default [`DEFAULT_DIRECTION_WEIGHT`]).
+    pub direction_weight: Option<f64>,
+    /// Stop as soon as the cost is ≤ this, m.
+    pub target_cost: Option<f64>,
+}
+
+/// The observer type of the planning functions: called once per generation on the calling
+/// thread; `ControlFlow::Break(())` stops the run with the best so far.
+pub type Observer<'a> = dyn FnMut(&GenerationReport) -> ControlFlow<()> + 'a;
+
+/// The scenario's `[plan]` with the overrides applied and validated.
+pub fn effective_settings(plan: &PlanSettings, options: &PlanOptions) -> Result<PlanSettings> {
+    let mut p = plan.clone();
+    if let Some(s) = options.seed {
+        p.seed = s;
+    }
+    if let Some(g) = options.generations {
+        p.generations = g;
+    }
+    if let Some(n) = options.population {
+        p.population = n;
+        // An explicit elite count that no longer fits is an error of the caller's making; the
+        // default (None) follows the new population.
+    }
+    if let Some(s) = options.stall_generations {
+        p.stall_generations = s;
+    }
+    p.validate()?;
+    Ok(p)
+}
+
+/// [`GaSettings`] for `[plan]` settings.
+pub fn ga_settings(plan: &PlanSettings, options: &PlanOptions) -> GaSettings {
+    GaSettings {
+        population: plan.population,
+        max_generations: plan.generations,
+        stall_generations: plan.stall_generations,
+        stall_tolerance: plan.stall_tolerance,
+        elite_count: plan.elite_count,
+        crossover_fraction: plan.crossover_fraction,
+        seed: plan.seed,
+        target_cost: options.target_cost,
+        ..GaSettings::default()
+    }
+}
+
+/// The scenario's target, or an error naming `target`.
+pub fn require_target(scenario: &Scenario) -> Result<Target> {
+    scenario.target.ok_or_else(|| {
+        TrunkError::invalid(
+            "target",
+            "missing",
+            "planning needs a [target] table with x and y",
+        )
+    })
+}
+
+fn objective(scenario: &Scenario, options: &PlanOptions) -> Result<Objective> {
+    let mut obj = Objective::new(require_target(scenario)?, &scenario.chain.lengths);
+    if let Some(w) = options.direction_weight {
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(TrunkError::invalid(
+                "direction_weight",
+                w,
+                "must be finite and >= 0",
+            ));
+        }
+        obj.direction_weight = w;
+    }
+    Ok(obj)
+}
+
+/// Run `f` on a fresh rayon pool of `threads` threads (`None`: the current pool).
+pub fn in_pool<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
+    match threads {
+        None => Ok(f()),
+        Some(0) => Err(TrunkError::invalid("threads", 0, "must be >= 1")),
+        Some(k) => rayon::ThreadPoolBuilder::new()
+            .num_threads(k)
+            .build()
+            .map(|pool| pool.install(f))
+            .map_err(|e| TrunkError::invalid("threads", k, e.to_string())),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    kind: PlanKind,
+    names: Vec<String>,
+    bounds: (Vec<f64>, Vec<f64>),
+    ga: GaResult,
+    closest: Option<ClosestApproach>,
+    objective: &Objective,
+    settings: PlanSettings,
+    failures: std::collections::BTreeMap<String, usize>,
+) -> PlanResult {
+    let variables = names
+        .into_iter()
+        .enumerate()
+        .map(|(i, name)| Variable {
+            name,
+            value: ga.best_x[i],
+            lower: bounds.0[i],
+            upper: bounds.1[i],
+        })
+        .collect();
+    let feasible = ga.best_cost.is_some();
+    let (torque, angle, obstacles) = match kind {
+        PlanKind::TorqueAngle => (Some(ga.best_x[0]), Some(ga.best_x[1]), None),
+        PlanKind::Obstacles => (None, None, Some(ObstacleProblem::layout(&ga.best_x))),
+    };
+    PlanResult {
+        kind,
+        variables,
+        torque,
+        angle,
+        obstacles,
+        feasible,
+        cost: ga.best_cost,
+        violation: ga.best_violation,
+        closest: if feasible { closest } else { None },
+        target: objective.target,
+        direction_weight: objective.direction_weight,
+        generations: ga.generations,
+        evaluations: ga.evaluations,
+        failed_evaluations: ga.failed_evaluations,
+        failures,
+        stop_reason: ga.stop_reason,
+        seed: ga.seed,
+        settings,
+        ga_settings: ga.settings,
+        history: ga.history,
+        version: ga.version,
+    }
+}
+
+/// Paper §4.1: plan the constant base torque and the straight start angle (obstacles fixed).
+/// Variables `[torque, angle]`, bounds `plan.torque_bounds`, `plan.angle_bounds`, constraint
+/// `|torque| ≥ plan.min_abs_torque` (repaired) and a start pose free of obstacles.
+pub fn plan(
+    scenario: &Scenario,
+    options: &PlanOptions,
+    observer: &mut Observer<'_>,
+) -> Result<PlanResult> {
+    let settings = effective_settings(&scenario.plan, options)?;
+    let obj = objective(scenario, options)?;
+    let mut sc = scenario.clone();
+    sc.plan = settings.clone();
+    let problem = TorqueAngleProblem::new(&sc, obj.clone());
+    let ga = minimize(&problem, &ga_settings(&settings, options), observer)?;
+    let closest = problem.score(&ga.best_x).ok();
+    Ok(finish(
+        PlanKind::TorqueAngle,
+        TorqueAngleProblem::names(),
+        problem.bounds(),
+        ga,
+        closest,
+        &obj,
+        settings,
+        problem.failures.snapshot(),
+    ))
+}
+
+/// Paper §4.3: plan the positions and radii of the scenario's obstacles (its `[[obstacle]]`
+/// entries give the count; their values are ignored) for the scenario's torque and start.
+/// Bounds `plan.position_bounds`, `plan.radius_bounds`; a layout that intersects the start pose
+/// is infeasible.
+pub fn plan_obstacles(
+    scenario: &Scenario,
+    options: &PlanOptions,
+    observer: &mut Observer<'_>,
+) -> Result<PlanResult> {
+    if scenario.obstacles.is_empty() {
+        return Err(TrunkError::invalid(
+            "obstacle",
+            "none",
+            "plan_obstacles needs at least one [[obstacle]] entry (their number is the number of \
+             obstacles to place)",
+        ));
+    }
+    let settings = effective_settings(&scenario.plan, options)?;
+    let obj = objective(scenario, options)?;
+    let mut sc = scenario.clone();
+    sc.plan = settings.clone();
+    let problem = ObstacleProblem::new(&sc, obj.clone());
+    let ga = minimize(&problem, &ga_settings(&settings, options), observer)?;
+    let closest = problem.score(&ga.best_x).ok();
+    Ok(finish(
+        PlanKind::Obstacles,
+        ObstacleProblem::names(problem.count),
+        problem.bounds(),
+        ga,
+        closest,
+        &obj,
+        settings,
+        problem.failures.snapshot(),
+    ))
+}
+
+/// The Fig. 4a landscape for the scenario's target (see [`landscape::cost_map`]).
+pub fn cost_map(scenario: &Scenario, angles: &[f64], torques: &[f64]) -> Result<CostMap> {
+    let obj = objective(scenario, &PlanOptions::default())?;
+    landscape::cost_map(scenario, &obj, angles, torques)
+}
+
+/// `n` evenly spaced values from `lo` to `hi` inclusive (`n == 1`: the midpoint).
+pub fn linspace(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    match n {
+        0 => Vec::new(),
+        1 => vec![0.5 * (lo + hi)],
+        _ => (0..n)
+            .map(|i| lo + (hi - lo) * i as f64 / (n - 1) as f64)
+            .collect(),
+    }
+}

@@ -1,0 +1,91 @@
+//! What a planning run returns (design §3), serialisable to JSON.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+use crate::ga::{GaSettings, HistoryEntry, StopReason};
+use crate::params::Obstacle;
+use crate::scenario::{PlanSettings, Target};
+
+use super::cost::ClosestApproach;
+
+/// Which problem was solved.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanKind {
+    /// Constant torque and start angle, fixed obstacles (paper §4.1).
+    TorqueAngle,
+    /// Obstacle positions and radii, fixed torque and start (paper §4.3).
+    Obstacles,
+}
+
+/// One named decision variable of the solution.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Variable {
+    pub name: String,
+    pub value: f64,
+    pub lower: f64,
+    pub upper: f64,
+}
+
+/// The outcome of [`super::plan`] or [`super::plan_obstacles`]. Bit-identical for a given
+/// scenario, options and seed whatever the number of threads, so it holds no timings.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PlanResult {
+    pub kind: PlanKind,
+    /// The decision variables of the best point, in the GA's order.
+    pub variables: Vec<Variable>,
+    /// Planned constant base torque, N·m (torque/angle planning).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub torque: Option<f64>,
+    /// Planned straight start angle, rad (torque/angle planning).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub angle: Option<f64>,
+    /// Planned obstacle layout (obstacle planning).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub obstacles: Option<Vec<Obstacle>>,
+    /// Whether the best point satisfies every constraint and simulated successfully.
+    pub feasible: bool,
+    /// Its cost (Eq. 7, plus direction terms when the target has them), m; `None` if nothing
+    /// feasible was found.
+    pub cost: Option<f64>,
+    /// Its constraint violation (0 when feasible).
+    pub violation: f64,
+    /// Closest approach of the best point (time, tip, distance), from re-simulating it.
+    pub closest: Option<ClosestApproach>,
+    /// The target aimed at.
+    pub target: Target,
+    /// Weight of each direction term, m (used only when the target has directions).
+    pub direction_weight: f64,
+    /// Generations run after the initial population.
+    pub generations: usize,
+    /// Simulations run by the GA (infeasible points are never simulated).
+    pub evaluations: usize,
+    /// Of those, failed ones.
+    pub failed_evaluations: usize,
+    /// Failed simulations by kind (`step_budget`, `diverged`, `chattering`, ...).
+    pub failures: BTreeMap<String, usize>,
+    pub stop_reason: StopReason,
+    pub seed: u64,
+    /// The scenario's `[plan]` settings with the run's overrides applied.
+    pub settings: PlanSettings,
+    /// The GA settings they map to (elite count resolved).
+    pub ga_settings: GaSettings,
+    /// Per generation (generation 0 first): best cost so far and mean feasible cost.
+    pub history: Vec<HistoryEntry>,
+    /// Version of trunkrs-core that produced it.
+    pub version: &'static str,
+}
+
+impl PlanResult {
+    /// Pretty JSON text.
+    pub fn to_json_pretty(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }
+
+    /// Minimum tip–target distance of the plan, m (None when nothing feasible was found).
+    pub fn distance(&self) -> Option<f64> {
+        self.closest.map(|c| c.distance)
+    }
+}
