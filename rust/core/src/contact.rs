@@ -12,6 +12,24 @@ pub struct Pair {
     pub obstacle: usize,
 }
 
+/// The branch of the contact law an active contact is on. Between located events it is frozen,
+/// so the right-hand side is smooth inside every integration segment (the law itself is only
+/// continuous: `max(0, ·)` on the normal force and the Coulomb cap on the tangential one).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Regime {
+    /// The normal spring-damper pushes (k d − c v_n > 0).
+    pub normal: bool,
+    /// The tangential spring-damper is within the friction cap (stick).
+    pub stick: bool,
+}
+
+/// An active contact: its identity and its current regime.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Active {
+    pub pair: Pair,
+    pub regime: Regime,
+}
+
 /// Geometry of a link segment against one obstacle.
 #[derive(Debug, Clone, Copy)]
 pub struct ContactGeometry {
@@ -76,6 +94,81 @@ pub struct ContactForce {
     pub normal_active: bool,
     /// Is the contact sticking (tangential spring-damper uncapped)?
     pub sticking: bool,
+}
+
+/// Regime-switching functions: `(k d − c v_n, μ max(F_n, 0) − |k ξ + c v_t|)`; the first is
+/// positive while the normal law pushes, the second non-negative while the contact sticks.
+#[inline]
+pub fn switching_values(
+    law: &ContactLaw,
+    depth: f64,
+    n: [f64; 2],
+    v: [f64; 2],
+    xi: f64,
+) -> (f64, f64) {
+    let t = [-n[1], n[0]];
+    let vn = v[0] * n[0] + v[1] * n[1];
+    let vt = v[0] * t[0] + v[1] * t[1];
+    let trial_n = law.stiffness * depth - law.damping * vn;
+    let trial_t = law.stiffness * xi + law.damping * vt;
+    let gt = if law.friction.is_infinite() {
+        f64::INFINITY
+    } else {
+        law.friction * trial_n.max(0.0) - trial_t.abs()
+    };
+    (trial_n, gt)
+}
+
+/// The regime the law selects at this state (used at contact onset and after each switch).
+#[inline]
+pub fn regime_of(law: &ContactLaw, depth: f64, n: [f64; 2], v: [f64; 2], xi: f64) -> Regime {
+    let (gn, gt) = switching_values(law, depth, n, v, xi);
+    Regime {
+        normal: gn > 0.0,
+        stick: law.friction > 0.0 && gt >= 0.0,
+    }
+}
+
+/// The contact law on a frozen regime (the right-hand side inside an integration segment).
+#[inline]
+pub fn force_in(
+    law: &ContactLaw,
+    regime: Regime,
+    depth: f64,
+    n: [f64; 2],
+    v: [f64; 2],
+    xi: f64,
+) -> ContactForce {
+    let t = [-n[1], n[0]];
+    let vn = v[0] * n[0] + v[1] * n[1];
+    let vt = v[0] * t[0] + v[1] * t[1];
+    let trial_n = law.stiffness * depth - law.damping * vn;
+    let fn_ = if regime.normal { trial_n } else { 0.0 };
+    let (ft, xi_rate) = if law.friction == 0.0 {
+        (0.0, 0.0)
+    } else {
+        let trial_t = law.stiffness * xi + law.damping * vt;
+        if regime.stick {
+            (-trial_t, vt)
+        } else {
+            // Slip: Kelvin–Voigt element in series with a Coulomb slider (see `force`).
+            let target = law.friction * fn_.max(0.0) * trial_t.signum();
+            let rate = if law.damping > 0.0 {
+                (target - law.stiffness * xi) / law.damping
+            } else {
+                0.0
+            };
+            (-target, rate)
+        }
+    };
+    ContactForce {
+        force: [fn_ * n[0] + ft * t[0], fn_ * n[1] + ft * t[1]],
+        normal_force: fn_,
+        tangential_force: ft,
+        xi_rate,
+        normal_active: regime.normal,
+        sticking: regime.stick,
+    }
 }
 
 /// The contact law of design §1. `v` is the velocity of the material point at q, `xi` the
@@ -155,6 +248,25 @@ mod tests {
             f.force[0] < 0.0,
             "friction must oppose the sliding velocity"
         );
+    }
+
+    #[test]
+    fn frozen_regime_agrees_with_the_switching_law_on_its_own_branch() {
+        let law = ContactLaw {
+            friction: 0.7,
+            ..ContactLaw::default()
+        };
+        for (d, v, xi) in [
+            (1e-7, [0.1, -1e-3], 0.0),
+            (1e-7, [1e-6, -1e-3], 1e-9),
+            (1e-7, [0.0, 1.0], 0.0),
+        ] {
+            let n = [0.0, 1.0];
+            let a = force(&law, d, n, v, xi);
+            let b = force_in(&law, regime_of(&law, d, n, v, xi), d, n, v, xi);
+            assert_eq!(a.force, b.force);
+            assert_eq!(a.xi_rate, b.xi_rate);
+        }
     }
 
     #[test]

@@ -5,6 +5,9 @@
 //! Conventions (design notes §1): absolute link angles from +x, CCW positive; base joint at the
 //! origin; SI units everywhere.
 
+// Index loops mirror the equations (several arrays indexed by the same link or state index).
+#![allow(clippy::needless_range_loop)]
+
 pub mod error;
 pub mod ga;
 pub mod geometry;
@@ -16,6 +19,7 @@ pub mod contact;
 pub mod model;
 pub mod newton;
 pub mod params;
+pub mod plan;
 pub mod radau;
 pub mod scalar;
 pub mod scenario;

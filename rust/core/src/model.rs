@@ -9,7 +9,7 @@
 //! `τ_j = Σ_{i≥j} (x × F + torque)_i − p_j × Σ_{i≥j} F_i` — the Eq. 6 Jacobian transpose, in O(N).
 
 use crate::aba::{joint_axis, AbaFactor, Sym3};
-use crate::contact::{self, ContactGeometry, Pair};
+use crate::contact::{self, Active, ContactGeometry, Pair};
 use crate::error::{Result, TrunkError};
 use crate::params::{Chain, ContactLaw, Obstacle, Torque};
 use crate::scalar::Scalar;
@@ -151,6 +151,30 @@ impl Model {
         }
     }
 
+    /// Contact geometry, material-point velocity and the law's switching values of active
+    /// contact `a` at state `y` (slip state `xi`); requires `kinematics(θ)` first.
+    pub fn switching(
+        &self,
+        a: Pair,
+        y: &[f64],
+        xi: f64,
+        ws: &Workspace,
+    ) -> (ContactGeometry, f64, f64, [f64; 2]) {
+        let n = self.n;
+        let omega = &y[n..2 * n];
+        let g = self.pair_geometry(a, ws);
+        // Velocity of joint `link` and then of the material point at s (prefix sum).
+        let mut v = [0.0, 0.0];
+        for i in 0..a.link {
+            let f = omega[i] * self.lengths[i];
+            v = [v[0] - f * ws.sin[i], v[1] + f * ws.cos[i]];
+        }
+        let f = omega[a.link] * g.s * self.lengths[a.link];
+        let vq = [v[0] - f * ws.sin[a.link], v[1] + f * ws.cos[a.link]];
+        let (gn, gt) = contact::switching_values(&self.law, g.depth, g.normal, vq, xi);
+        (g, gn, gt, vq)
+    }
+
     /// Position of link i's centre of mass (after `kinematics`).
     #[inline]
     pub fn mass_point(&self, i: usize, ws: &Workspace) -> [f64; 2] {
@@ -223,7 +247,7 @@ impl Model {
 
     /// Right-hand side `ẏ = f(t, y)` with the active contact set `active` (ξ in the same order).
     /// Returns an error only for a non-finite state.
-    pub fn rhs(&self, t: f64, y: &[f64], active: &[Pair], out: &mut [f64], ws: &mut Workspace) {
+    pub fn rhs(&self, t: f64, y: &[f64], active: &[Active], out: &mut [f64], ws: &mut Workspace) {
         let n = self.n;
         let (theta, rest) = y.split_at(n);
         let (omega, xi) = rest.split_at(n);
@@ -267,11 +291,11 @@ impl Model {
         if !active.is_empty() {
             let mut jv = std::mem::take(&mut ws.joint_vel);
             self.joint_velocities(omega, ws, &mut jv);
-            for (k, &pair) in active.iter().enumerate() {
-                let g = self.pair_geometry(pair, ws);
-                let v = self.point_velocity(pair.link, g.s, omega, &jv, ws);
-                let cf = contact::force(&self.law, g.depth, g.normal, v, xi[k]);
-                let i = pair.link;
+            for (k, a) in active.iter().enumerate() {
+                let g = self.pair_geometry(a.pair, ws);
+                let v = self.point_velocity(a.pair.link, g.s, omega, &jv, ws);
+                let cf = contact::force_in(&self.law, a.regime, g.depth, g.normal, v, xi[k]);
+                let i = a.pair.link;
                 ws.link_force[i][0] += cf.force[0];
                 ws.link_force[i][1] += cf.force[1];
                 ws.link_moment[i] += cross(g.q, cf.force);

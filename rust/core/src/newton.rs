@@ -15,7 +15,7 @@
 //! iteration count depends on this approximation.
 
 use crate::aba::{joint_axis, AbaFactor, Sym3};
-use crate::contact::{self, Pair};
+use crate::contact::Active;
 use crate::model::{Model, Workspace};
 use crate::scalar::Scalar;
 
@@ -38,7 +38,7 @@ pub struct Jacobian {
     /// The state and its right-hand side, for the directional derivative a_θ r_θ.
     y: Vec<f64>,
     f: Vec<f64>,
-    active: Vec<Pair>,
+    active: Vec<Active>,
     sin: Vec<f64>,
     cos: Vec<f64>,
     joints: Vec<[f64; 2]>,
@@ -48,7 +48,7 @@ pub struct Jacobian {
 
 impl Jacobian {
     /// Snapshot at state `y` with active set `active`.
-    pub fn at(model: &Model, y: &[f64], active: &[Pair], ws: &mut Workspace) -> Jacobian {
+    pub fn at(model: &Model, y: &[f64], active: &[Active], ws: &mut Workspace) -> Jacobian {
         let mut f = vec![0.0; y.len()];
         model.rhs(0.0, y, active, &mut f, ws);
         Jacobian::at_with_rhs(model, y, f, active, ws)
@@ -60,40 +60,26 @@ impl Jacobian {
         model: &Model,
         y: &[f64],
         f: Vec<f64>,
-        active: &[Pair],
+        active: &[Active],
         ws: &mut Workspace,
     ) -> Jacobian {
         let n = model.n;
-        let (theta, rest) = y.split_at(n);
-        let (omega, xi) = rest.split_at(n);
+        let theta = &y[..n];
         model.kinematics(theta, ws);
         let mass_points = (0..n).map(|i| model.mass_point(i, ws)).collect();
         let mut contacts = Vec::with_capacity(active.len());
-        if !active.is_empty() {
-            // Point velocities for the force law's regime (normal pushing? sticking?).
-            let mut jv = vec![[0.0, 0.0]; n + 1];
-            let mut v = [0.0, 0.0];
-            for i in 0..n {
-                let f = omega[i] * model.lengths[i];
-                v = [v[0] - f * ws.sin[i], v[1] + f * ws.cos[i]];
-                jv[i + 1] = v;
-            }
-            for (k, &pair) in active.iter().enumerate() {
-                let g = model.pair_geometry(pair, ws);
-                let i = pair.link;
-                let f = omega[i] * g.s * model.lengths[i];
-                let vq = [jv[i][0] - f * ws.sin[i], jv[i][1] + f * ws.cos[i]];
-                let cf = contact::force(&model.law, g.depth, g.normal, vq, xi[k]);
-                contacts.push(JacContact {
-                    link: i,
-                    s: g.s,
-                    q: g.q,
-                    n: g.normal,
-                    t: [-g.normal[1], g.normal[0]],
-                    normal_active: cf.normal_active,
-                    sticking: cf.sticking,
-                });
-            }
+        for a in active {
+            // The regime is the frozen one the right-hand side uses: the Jacobian is exact for it.
+            let g = model.pair_geometry(a.pair, ws);
+            contacts.push(JacContact {
+                link: a.pair.link,
+                s: g.s,
+                q: g.q,
+                n: g.normal,
+                t: [-g.normal[1], g.normal[0]],
+                normal_active: a.regime.normal,
+                sticking: a.regime.stick && model.law.friction > 0.0,
+            });
         }
         let sin = ws.sin.clone();
         let cos = ws.cos.clone();
@@ -293,7 +279,7 @@ impl Jacobian {
                     let decay = model.law.stiffness / model.law.damping;
                     r_xi[ci] = r_xi[ci] / (lambda + T::from(decay));
                 } else {
-                    r_xi[ci] = r_xi[ci] * inv;
+                    r_xi[ci] *= inv;
                 }
             }
         }
@@ -303,10 +289,11 @@ impl Jacobian {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::contact::Pair;
     use crate::params::{Chain, ContactLaw, MassModel, Obstacle, Torque};
 
     /// Finite-difference Jacobian of the right-hand side (dense, for checks).
-    fn fd_jacobian(model: &Model, y: &[f64], active: &[Pair]) -> Vec<Vec<f64>> {
+    fn fd_jacobian(model: &Model, y: &[f64], active: &[Active]) -> Vec<Vec<f64>> {
         let d = y.len();
         let mut ws = model.workspace();
         let mut f0 = vec![0.0; d];
@@ -329,7 +316,7 @@ mod tests {
         jac
     }
 
-    fn residual(model: &Model, y: &[f64], active: &[Pair], lambda: f64) -> f64 {
+    fn residual(model: &Model, y: &[f64], active: &[Active], lambda: f64) -> f64 {
         let d = y.len();
         let jfd = fd_jacobian(model, y, active);
         let mut ws = model.workspace();
@@ -411,16 +398,23 @@ mod tests {
                 y[i] = wz * (i as f64 - 7.0);
             }
             y.push(xi);
-            let active = [Pair {
+            let pair = Pair {
                 link: 2,
                 obstacle: 0,
-            }];
-            for &lambda in &[1e3, 1e4, 1e5, 1e6] {
-                eprintln!(
-                    "mu {mu} w {wz} xi {xi} lambda {lambda:e}: {:.3e}",
-                    residual(&model, &y, &active, lambda)
-                );
-            }
+            };
+            let mut ws = model.workspace();
+            model.kinematics(&y[..5], &mut ws);
+            let (g, _, _, v) = model.switching(pair, &y, y[10], &ws);
+            let regime = crate::contact::regime_of(&model.law, g.depth, g.normal, v, y[10]);
+            let active = [Active { pair, regime }];
+            // Neglected terms shrink like 1/λ; a sign or index error would not.
+            let r5 = residual(&model, &y, &active, 1e5);
+            let r6 = residual(&model, &y, &active, 1e6);
+            let limit = if wz == 0.0 { 1e-2 } else { 1.0 };
+            assert!(
+                r6 < limit && r6 < 0.2 * r5,
+                "mu {mu} w {wz}: residuals {r5:e}, {r6:e}"
+            );
         }
     }
 }

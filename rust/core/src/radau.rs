@@ -9,7 +9,7 @@
 //! O(N³) per factorisation, while the articulated-body recursion costs O(N). See docs/integrator.md.
 
 use crate::aba::AbaFactor;
-use crate::contact::Pair;
+use crate::contact::Active;
 use crate::model::{Model, Workspace};
 use crate::newton::Jacobian;
 use num_complex::Complex64;
@@ -90,7 +90,7 @@ pub struct SolverStats {
 /// The ODE seen by the integrator: the model with a fixed active contact set.
 pub struct System<'a> {
     pub model: &'a Model,
-    pub active: Vec<Pair>,
+    pub active: Vec<Active>,
     pub ws: Workspace,
     pub stats: SolverStats,
 }

@@ -4,7 +4,7 @@
 //! step budget, step-size underflow, divergence (non-finite or runaway state, an obstacle passed
 //! through) and contact chattering.
 
-use crate::contact::Pair;
+use crate::contact::{regime_of, Active, Pair, Regime};
 use crate::error::{Result, TrunkError};
 use crate::model::{Model, Workspace};
 use crate::params::{Sim, Start};
@@ -113,14 +113,17 @@ pub fn simulate_with(
     // Initial active set: pairs already touching (a validated scenario has none).
     let mut g = vec![0.0; n_pairs];
     event_values(model, &start.angles, &mut ws, &mut g);
-    let mut active: Vec<Pair> = (0..n_pairs)
-        .filter(|&p| g[p] > 0.0)
-        .map(|p| Pair {
-            link: p / k_obs.max(1),
-            obstacle: p % k_obs.max(1),
-        })
-        .collect();
     let mut y: Vec<f64> = start.angles.iter().chain(&start.rates).copied().collect();
+    let mut active: Vec<Active> = Vec::new();
+    for p in (0..n_pairs).filter(|&p| g[p] > 0.0) {
+        let pair = Pair {
+            link: p / k_obs,
+            obstacle: p % k_obs,
+        };
+        let (geo, _, _, v) = model.switching(pair, &y, 0.0, &ws);
+        let regime = regime_of(&model.law, geo.depth, geo.normal, v, 0.0);
+        active.push(Active { pair, regime });
+    }
     y.extend(std::iter::repeat_n(0.0, active.len()));
 
     let mut t = 0.0;
@@ -130,7 +133,7 @@ pub fn simulate_with(
     let mut history: HashMap<Pair, VecDeque<f64>> = HashMap::new();
     let mut stop = false;
     let mut sample =
-        |traj: &mut Traj, ts: f64, state: &[f64], act: &[Pair], ws: &mut Workspace| -> bool {
+        |traj: &mut Traj, ts: f64, state: &[f64], act: &[Active], ws: &mut Workspace| -> bool {
             record_sample(model, traj, ts, state, act, ws);
             observer(ts, *traj.tip.last().expect("just pushed"))
         };
@@ -142,7 +145,6 @@ pub fn simulate_with(
     next_out = next_out.max(1);
 
     let mut gbuf = vec![0.0; n_pairs];
-    let mut theta_buf = vec![0.0; n];
     let mut ybuf = Vec::new();
     'segments: while !stop && t < t_end {
         let bound = breakpoints
@@ -183,14 +185,15 @@ pub fn simulate_with(
             check_state(model, &radau.y, radau.t)?;
             let dense = radau.dense.as_ref().expect("a step was taken");
             let (t_old, t_new) = (dense.t_old, radau.t);
-            // Does any pair change state inside this step? Check at the collocation nodes.
+            // Does any pair change state, or any active contact change regime, inside this step?
+            // Checked at three points of the step on the dense output.
             let mut flip_at: Option<(f64, f64)> = None; // sub-interval [a, b] holding the first flip
             let mut a = t_old;
+            ybuf.resize(radau.y.len(), 0.0);
             for c in [1.0 / 3.0, 2.0 / 3.0, 1.0] {
                 let b = t_old + c * (t_new - t_old);
-                dense.eval_prefix(b, n, &mut theta_buf);
-                event_values(model, &theta_buf, &mut sys.ws, &mut gbuf);
-                if flips(&gbuf, &active, k_obs) {
+                dense.eval(b, &mut ybuf);
+                if any_switch(model, &ybuf, &active, &mut sys.ws, &mut gbuf) {
                     flip_at = Some((a, b));
                     break;
                 }
@@ -201,14 +204,12 @@ pub fn simulate_with(
                 Some((a, b)) => locate(
                     model,
                     dense,
-                    n,
                     &active,
-                    k_obs,
                     a,
                     b,
                     &mut sys.ws,
                     &mut gbuf,
-                    &mut theta_buf,
+                    &mut ybuf,
                 ),
             };
             // Emit samples in (t_old, seg_end].
@@ -233,23 +234,25 @@ pub fn simulate_with(
                 break 'segments;
             }
             if flip_at.is_some() {
-                // Restart at the event with the new active set.
+                // Restart at the switch with the new active set and regimes.
                 let mut ystar = vec![0.0; radau.y.len()];
                 dense.eval(seg_end, &mut ystar);
                 event_values(model, &ystar[..n], &mut sys.ws, &mut gbuf);
                 let mut new_active = Vec::new();
                 let mut new_xi = Vec::new();
-                model.kinematics(&ystar[..n], &mut sys.ws);
                 for p in 0..n_pairs {
                     let pair = Pair {
                         link: p / k_obs,
                         obstacle: p % k_obs,
                     };
-                    let was = active.iter().position(|&q| q == pair);
+                    let was = active.iter().position(|q| q.pair == pair);
                     let now = gbuf[p] > 0.0;
                     if now {
-                        new_active.push(pair);
-                        new_xi.push(was.map_or(0.0, |w| ystar[2 * n + w]));
+                        let xi = was.map_or(0.0, |w| ystar[2 * n + w]);
+                        let (geo, _, _, v) = model.switching(pair, &ystar, xi, &sys.ws);
+                        let regime = regime_of(&model.law, geo.depth, geo.normal, v, xi);
+                        new_active.push(Active { pair, regime });
+                        new_xi.push(xi);
                     }
                     if now != was.is_some() {
                         let s = model.pair_geometry(pair, &sys.ws).s;
@@ -303,43 +306,62 @@ pub fn simulate_with(
     Ok(traj)
 }
 
-/// Does any pair's event sign disagree with its current status?
-fn flips(g: &[f64], active: &[Pair], k_obs: usize) -> bool {
-    g.iter().enumerate().any(|(p, &v)| {
+/// Does any pair's contact status, or any active contact's regime, disagree with the state `y`?
+fn any_switch(
+    model: &Model,
+    y: &[f64],
+    active: &[Active],
+    ws: &mut Workspace,
+    g: &mut [f64],
+) -> bool {
+    let n = model.n;
+    let k_obs = model.obstacles.len();
+    event_values(model, &y[..n], ws, g);
+    let geometric = g.iter().enumerate().any(|(p, &v)| {
         let pair = Pair {
             link: p / k_obs,
             obstacle: p % k_obs,
         };
-        (v > 0.0) != active.contains(&pair)
+        (v > 0.0) != active.iter().any(|a| a.pair == pair)
+    });
+    if geometric {
+        return true;
+    }
+    // `event_values` left the kinematics of θ in `ws`.
+    active.iter().enumerate().any(|(c, a)| {
+        let (_, gn, gt, _) = model.switching(a.pair, y, y[2 * n + c], ws);
+        regime_changed(model, a.regime, gn, gt)
     })
 }
 
-/// Earliest time in (a, b] at which some pair changes state; returns the right end of the final
-/// bracket, so that the state there already has the new sign.
+fn regime_changed(model: &Model, r: Regime, gn: f64, gt: f64) -> bool {
+    let stick_now = model.law.friction > 0.0 && gt >= 0.0;
+    (gn > 0.0) != r.normal
+        || (model.law.friction > 0.0 && !model.law.friction.is_infinite() && stick_now != r.stick)
+}
+
+/// Earliest time in (a, b] at which some pair or regime switches; returns the right end of the
+/// final bracket, so that the state there already is on the new side.
 #[allow(clippy::too_many_arguments)]
 fn locate(
     model: &Model,
     dense: &crate::sdirk::Hermite,
-    n: usize,
-    active: &[Pair],
-    k_obs: usize,
+    active: &[Active],
     a0: f64,
     b0: f64,
     ws: &mut Workspace,
     g: &mut [f64],
-    theta: &mut [f64],
+    y: &mut [f64],
 ) -> f64 {
     let (mut a, mut b) = (a0, b0);
-    // Bisection on "some pair has flipped by time t": monotone in t for the earliest flip,
-    // robust for several simultaneous events. 60 halvings reach ~1e-18 relative.
+    // Bisection on "something has switched by time t": robust for several simultaneous events.
     for _ in 0..200 {
         if b - a <= 1e-14 * b.abs().max(1e-3) {
             break;
         }
         let m = 0.5 * (a + b);
-        dense.eval_prefix(m, n, theta);
-        event_values(model, theta, ws, g);
-        if flips(g, active, k_obs) {
+        dense.eval(m, y);
+        if any_switch(model, y, active, ws, g) {
             b = m;
         } else {
             a = m;
@@ -376,7 +398,7 @@ fn record_sample(
     traj: &mut Trajectory,
     t: f64,
     y: &[f64],
-    active: &[Pair],
+    active: &[Active],
     ws: &mut Workspace,
 ) {
     let n = model.n;
@@ -386,8 +408,8 @@ fn record_sample(
     model.kinematics(theta, ws);
     let k = model.law.stiffness;
     let mut max_depth: f64 = 0.0;
-    for (c, &pair) in active.iter().enumerate() {
-        let d = model.pair_geometry(pair, ws).depth;
+    for (c, a) in active.iter().enumerate() {
+        let d = model.pair_geometry(a.pair, ws).depth;
         max_depth = max_depth.max(d);
         let xi = y[2 * n + c];
         e += 0.5 * k * (d.max(0.0).powi(2) + xi * xi);

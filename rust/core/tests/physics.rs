@@ -1,6 +1,8 @@
 //! Physics checks of the simulator: closed forms, conservation laws, the O(N) solver against the
 //! dense equations of paper Eq. 5, tolerance convergence, and the contact law's invariants.
 
+#![allow(clippy::needless_range_loop)]
+
 use trunkrs_core::model::Model;
 use trunkrs_core::params::{
     Chain, ContactLaw, MassModel, Obstacle, Sim, SolverSettings, Start, Torque,
