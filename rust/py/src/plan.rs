@@ -1,8 +1,369 @@
-//! Planner bindings (filled in with the planner).
+//! Planner bindings: `plan`, `plan_obstacles` and `cost_map` on `trunkrs._core`.
+//!
+//! The GA runs on a worker thread (on a rayon pool of `threads` threads) with the GIL released.
+//! After each generation the worker hands the generation report to the calling thread and waits
+//! for its answer; the calling thread re-acquires the GIL, calls the Python `progress(dict)`
+//! callback (if any) and `check_signals()`, and tells the worker to go on or stop. While a
+//! generation is being computed the calling thread also checks for signals every 50 ms, so a
+//! Ctrl-C stops the run at the end of the current generation. Then
+//! `trunkrs.errors.InterruptedRun` is raised with the partial plan result (a dict, the best so
+//! far) in its `result` attribute. A callback returning `False` stops the run normally
+//! (`stop_reason == "observer"`); an exception raised by the callback stops it and is re-raised.
+//!
+//! Results are plain dicts (the JSON form of the core's `PlanResult`) and numpy arrays; the
+//! Python layer (`trunkrs.planning`) wraps them.
 
+use std::ops::ControlFlow;
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use trunkrs_core::ga::GenerationReport;
+use trunkrs_core::plan::{self as core_plan, PlanOptions, PlanResult};
+use trunkrs_core::scenario::Scenario;
+use trunkrs_core::TrunkError;
+
+use crate::py_scenario::PyScenario;
+use crate::to_py_err;
+
+/// Keys whose invalid values are planner settings (raised as `PlanError`, not `ScenarioError`).
+fn is_plan_key(key: &str) -> bool {
+    key.starts_with("plan.")
+        || matches!(
+            key,
+            "threads"
+                | "direction_weight"
+                | "target_cost"
+                | "target"
+                | "obstacle"
+                | "angles"
+                | "torques"
+        )
+        || key.starts_with("angles[")
+        || key.starts_with("torques[")
+}
+
+fn errors_class<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
+    py.import("trunkrs.errors")?.getattr(name)
+}
+
+/// Core error → Python: invalid planner settings become `trunkrs.errors.PlanError`, everything
+/// else goes through the common mapping.
+fn plan_err(py: Python<'_>, e: TrunkError) -> PyErr {
+    if let TrunkError::InvalidInput { key, .. } = &e {
+        if is_plan_key(key) {
+            if let Ok(cls) = errors_class(py, "PlanError") {
+                return match cls.call1((e.to_string(),)) {
+                    Ok(inst) => PyErr::from_value(inst),
+                    Err(err) => err,
+                };
+            }
+        }
+    }
+    to_py_err(e)
+}
+
+fn result_dict<'py>(py: Python<'py>, r: &PlanResult) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(r).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+fn report_dict<'py>(
+    py: Python<'py>,
+    r: &GenerationReport,
+    max_generations: usize,
+    elapsed: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("generation", r.generation)?;
+    d.set_item("max_generations", max_generations)?;
+    d.set_item("best_cost", r.best_cost)?;
+    d.set_item("best_violation", r.best_violation)?;
+    d.set_item("mean_cost", r.mean_cost)?;
+    d.set_item("best_x", r.best_x.clone())?;
+    d.set_item("evaluations", r.evaluations)?;
+    d.set_item("failed_evaluations", r.failed_evaluations)?;
+    d.set_item("feasible_count", r.feasible_count)?;
+    d.set_item("stall_count", r.stall_count)?;
+    d.set_item("elapsed_s", elapsed)?;
+    let rate = if elapsed > 0.0 {
+        r.evaluations as f64 / elapsed
+    } else {
+        0.0
+    };
+    d.set_item("evaluations_per_s", rate)?;
+    Ok(d)
+}
+
+/// How the calling thread ended the run.
+enum Stop {
+    /// Ran to its own end (or the callback returned False).
+    Normal,
+    /// Ctrl-C (a signal, or KeyboardInterrupt raised inside the callback).
+    Interrupted,
+    /// The callback (or a signal handler) raised something else: re-raised.
+    Raise(PyErr),
+}
+
+fn classify(py: Python<'_>, e: PyErr) -> Stop {
+    if e.is_instance_of::<PyKeyboardInterrupt>(py) {
+        Stop::Interrupted
+    } else {
+        Stop::Raise(e)
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn run<'py>(
+    py: Python<'py>,
+    scenario: &Scenario,
+    obstacles: bool,
+    options: PlanOptions,
+    threads: Option<usize>,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyAny>> {
+    // Validate the settings up front: clear errors before any thread starts.
+    let settings =
+        core_plan::effective_settings(&scenario.plan, &options).map_err(|e| plan_err(py, e))?;
+    if threads == Some(0) {
+        return Err(plan_err(
+            py,
+            TrunkError::invalid("threads", 0, "must be >= 1"),
+        ));
+    }
+    let max_generations = settings.generations;
+    let (report_tx, mut report_rx) = mpsc::channel::<GenerationReport>();
+    let (reply_tx, reply_rx) = mpsc::channel::<bool>();
+    let started = Instant::now();
+    let mut stop = Stop::Normal;
+
+    let outcome = std::thread::scope(|s| {
+        let worker = s.spawn(move || {
+            let mut observer = move |r: &GenerationReport| {
+                if report_tx.send(r.clone()).is_err() {
+                    return ControlFlow::Break(());
+                }
+                match reply_rx.recv() {
+                    Ok(true) => ControlFlow::Continue(()),
+                    _ => ControlFlow::Break(()),
+                }
+            };
+            core_plan::in_pool(threads, || {
+                if obstacles {
+                    core_plan::plan_obstacles(scenario, &options, &mut observer)
+                } else {
+                    core_plan::plan(scenario, &options, &mut observer)
+                }
+            })
+            .and_then(|r| r)
+        });
+
+        let mut stopping = false;
+        loop {
+            // Wait without the GIL; the receiver travels into the closure and back (it is Send
+            // but not Sync).
+            let (msg, rx) = py.detach(move || {
+                let m = report_rx.recv_timeout(Duration::from_millis(50));
+                (m, report_rx)
+            });
+            report_rx = rx;
+            match msg {
+                Ok(report) => {
+                    let mut go = !stopping;
+                    if go {
+                        if let Err(e) = py.check_signals() {
+                            stop = classify(py, e);
+                            go = false;
+                        }
+                    }
+                    if go {
+                        if let Some(cb) = &progress {
+                            let elapsed = started.elapsed().as_secs_f64();
+                            let called = report_dict(py, &report, max_generations, elapsed)
+                                .and_then(|d| cb.call1((d,)));
+                            match called {
+                                Ok(v) => {
+                                    if let Ok(false) = v.extract::<bool>() {
+                                        go = false;
+                                    }
+                                }
+                                Err(e) => {
+                                    stop = classify(py, e);
+                                    go = false;
+                                }
+                            }
+                        }
+                    }
+                    stopping |= !go;
+                    // The worker may already have finished; a closed channel is fine.
+                    let _ = reply_tx.send(go);
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => {
+                    if !stopping {
+                        if let Err(e) = py.check_signals() {
+                            stop = classify(py, e);
+                            stopping = true;
+                        }
+                    }
+                }
+                Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            }
+        }
+        worker.join()
+    });
+
+    let result = match outcome {
+        Ok(Ok(r)) => r,
+        Ok(Err(e)) => return Err(plan_err(py, e)),
+        Err(_) => return Err(PyRuntimeError::new_err("the planner thread panicked")),
+    };
+    match stop {
+        Stop::Normal => result_dict(py, &result),
+        Stop::Raise(e) => Err(e),
+        Stop::Interrupted => {
+            let msg = format!(
+                "planning interrupted after {} generations; the best so far is in .result",
+                result.generations
+            );
+            let cls = errors_class(py, "InterruptedRun")?;
+            let inst = cls.call1((msg,))?;
+            inst.setattr("result", result_dict(py, &result)?)?;
+            Err(PyErr::from_value(inst))
+        }
+    }
+}
+
+fn options(
+    seed: Option<u64>,
+    generations: Option<usize>,
+    population: Option<usize>,
+    stall_generations: Option<usize>,
+    direction_weight: Option<f64>,
+    target_cost: Option<f64>,
+) -> PlanOptions {
+    PlanOptions {
+        seed,
+        generations,
+        population,
+        stall_generations,
+        direction_weight,
+        target_cost,
+    }
+}
+
+/// Plan the constant base torque and straight start angle that bring the tip closest to the
+/// scenario's target (paper §4.1). Returns the plan result as a dict. `progress(dict)` is
+/// called after every generation (keys: generation, max_generations, best_cost, mean_cost,
+/// best_x, evaluations, failed_evaluations, feasible_count, stall_count, elapsed_s,
+/// evaluations_per_s); returning False stops the run. Ctrl-C raises
+/// `trunkrs.errors.InterruptedRun` whose `result` is the partial result.
+#[pyfunction]
+#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None))]
+#[allow(clippy::too_many_arguments)]
+fn plan<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    threads: Option<usize>,
+    progress: Option<Bound<'py, PyAny>>,
+    seed: Option<u64>,
+    generations: Option<usize>,
+    population: Option<usize>,
+    stall_generations: Option<usize>,
+    direction_weight: Option<f64>,
+    target_cost: Option<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let o = options(
+        seed,
+        generations,
+        population,
+        stall_generations,
+        direction_weight,
+        target_cost,
+    );
+    run(py, &scenario.inner, false, o, threads, progress)
+}
+
+/// Plan the positions and radii of the scenario's obstacles (their number is the scenario's
+/// `[[obstacle]]` count) for its fixed torque and start (paper §4.3). Same arguments and result
+/// shape as `plan`.
+#[pyfunction]
+#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None))]
+#[allow(clippy::too_many_arguments)]
+fn plan_obstacles<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    threads: Option<usize>,
+    progress: Option<Bound<'py, PyAny>>,
+    seed: Option<u64>,
+    generations: Option<usize>,
+    population: Option<usize>,
+    stall_generations: Option<usize>,
+    direction_weight: Option<f64>,
+    target_cost: Option<f64>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let o = options(
+        seed,
+        generations,
+        population,
+        stall_generations,
+        direction_weight,
+        target_cost,
+    );
+    run(py, &scenario.inner, true, o, threads, progress)
+}
+
+/// The cost landscape (paper Fig. 4a): closest approach for every (torque, angle) of the grid,
+/// one parallel batch with the GIL released. Returns a dict: `angles` (A,), `torques` (T,),
+/// `distance`, `cost`, `t_closest` (T, A) numpy arrays (NaN where the start pose hits an
+/// obstacle or the simulation failed), and the counts `blocked` and `failed`.
+#[pyfunction]
+#[pyo3(signature = (scenario, angles, torques, threads=None))]
+fn cost_map<'py>(
+    py: Python<'py>,
+    scenario: &PyScenario,
+    angles: Vec<f64>,
+    torques: Vec<f64>,
+    threads: Option<usize>,
+) -> PyResult<Bound<'py, PyAny>> {
+    if threads == Some(0) {
+        return Err(plan_err(
+            py,
+            TrunkError::invalid("threads", 0, "must be >= 1"),
+        ));
+    }
+    let sc = &scenario.inner;
+    let map = py
+        .detach(|| core_plan::in_pool(threads, || core_plan::cost_map(sc, &angles, &torques)))
+        .and_then(|r| r)
+        .map_err(|e| plan_err(py, e))?;
+    let (rows, cols) = map.shape();
+    let d = PyDict::new(py);
+    d.set_item("angles", PyArray1::from_slice(py, &map.angles))?;
+    d.set_item("torques", PyArray1::from_slice(py, &map.torques))?;
+    d.set_item(
+        "distance",
+        PyArray1::from_slice(py, &map.distance).reshape([rows, cols])?,
+    )?;
+    d.set_item(
+        "cost",
+        PyArray1::from_slice(py, &map.cost).reshape([rows, cols])?,
+    )?;
+    d.set_item(
+        "t_closest",
+        PyArray1::from_slice(py, &map.t_closest).reshape([rows, cols])?,
+    )?;
+    d.set_item("blocked", map.blocked)?;
+    d.set_item("failed", map.failed)?;
+    Ok(d.into_any())
+}
 
 /// Register the planner functions on the module.
-pub fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(plan, m)?)?;
+    m.add_function(wrap_pyfunction!(plan_obstacles, m)?)?;
+    m.add_function(wrap_pyfunction!(cost_map, m)?)?;
     Ok(())
 }

@@ -1,0 +1,78 @@
+"""``trunkrs plan``: plan the constant base torque and start angle that bring the tip to the
+scenario's target (paper §4.1), with the GA settings of its ``[plan]`` table."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_common(p: argparse.ArgumentParser) -> None:
+    """Arguments shared by ``plan`` and ``plan-obstacles``."""
+    p.add_argument("scenario", metavar="SCENARIO", help="scenario TOML with a [target] table")
+    p.add_argument("--plot", metavar="PNG", help="write snapshots + convergence curve here")
+    p.add_argument("--json", metavar="JSON", help="write the plan result as JSON here")
+    p.add_argument("--threads", type=int, metavar="N", help="worker threads (default: all cores)")
+    p.add_argument("--seed", type=int, metavar="S", help="override plan.seed")
+    p.add_argument("--generations", type=int, metavar="G", help="override plan.generations")
+    p.add_argument("--population", type=int, metavar="P", help="override plan.population")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``plan`` sub-command."""
+    p = subparsers.add_parser(
+        "plan",
+        help="plan torque and initial angle to pass the tip through the target",
+        description=(
+            "Genetic algorithm over (constant torque, straight start angle) minimising the "
+            "closest approach of the tip to [target] (paper Eq. 7). Ctrl-C stops after the "
+            "current generation and reports the best so far."
+        ),
+    )
+    add_common(p)
+    p.set_defaults(func=run)
+
+
+def execute(args: argparse.Namespace, obstacles: bool) -> int:
+    """Run the planner for ``plan``/``plan-obstacles``; returns the exit code."""
+    import sys
+
+    from trunkrs.errors import InterruptedRun
+    from trunkrs.planning import _as_scenario
+    from trunkrs.planning import plan as plan_fn
+    from trunkrs.planning import plan_obstacles as plan_obstacles_fn
+
+    sc = _as_scenario(args.scenario)
+    fn = plan_obstacles_fn if obstacles else plan_fn
+    name = "plan-obstacles" if obstacles else "plan"
+    status = 0
+    try:
+        result = fn(
+            sc,
+            threads=args.threads,
+            progress=not args.quiet,
+            seed=args.seed,
+            generations=args.generations,
+            population=args.population,
+        )
+    except InterruptedRun as exc:
+        result = getattr(exc, "result", None)
+        if result is None:
+            raise
+        print(f"trunkrs {name}: interrupted; best so far:", file=sys.stderr)
+        status = 130
+    print(result.summary())
+    if args.json:
+        result.to_json(args.json)
+        print(f"wrote {args.json}")
+    if args.plot:
+        from trunkrs.plan_plots import plot_plan
+
+        plot_plan(sc, result, args.plot)
+        print(f"wrote {args.plot}")
+    return status
+
+
+def run(args: argparse.Namespace) -> int:
+    """Entry point of ``trunkrs plan``."""
+    return execute(args, obstacles=False)

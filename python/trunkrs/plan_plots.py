@@ -1,0 +1,181 @@
+"""Plots of planning results (matplotlib, Agg backend, written to files).
+
+- :func:`plot_plan`: snapshots of the planned motion with the target and obstacles (like the
+  paper's Fig. 4b) next to the GA's convergence curve.
+- :func:`plot_cost_map`: the Fig. 4a heat map of the minimum tip–target distance over (start
+  angle, torque), with the GA's solution marked.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from trunkrs import _core
+from trunkrs.planning import CostMap, PlanResult, _as_scenario
+
+__all__ = ["plot_cost_map", "plot_plan", "simulate_plan"]
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _scenario_json(sc: _core.Scenario) -> dict[str, Any]:
+    return json.loads(sc.to_json())
+
+
+def simulate_plan(scenario: Any, result: PlanResult) -> dict[str, Any]:
+    """Simulate the planned motion; returns the core's trajectory dict (t, theta, tip, ...)."""
+    sc = _as_scenario(scenario)
+    if result.kind == "obstacles":
+        return _core.simulate(sc, obstacles=np.ascontiguousarray(result.obstacles))
+    return _core.simulate(sc, torque=result.torque, angle=result.angle)
+
+
+def _joints(theta: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """(T, N+1, 2) joint positions from absolute angles (T, N)."""
+    steps = np.stack([np.cos(theta), np.sin(theta)], axis=-1) * lengths[None, :, None]
+    zeros = np.zeros((theta.shape[0], 1, 2))
+    return np.concatenate([zeros, np.cumsum(steps, axis=1)], axis=1)
+
+
+def _draw_scene(ax, obstacles: np.ndarray, target: dict[str, Any], plt) -> None:
+    for x, y, r in obstacles:
+        ax.add_patch(plt.Circle((x, y), r, color="tab:red", alpha=0.6, lw=0))
+    ax.plot(target["x"], target["y"], marker="x", color="k", ms=10, mew=2, label="target")
+    ax.plot(0.0, 0.0, marker="o", color="tab:green", ms=6, label="base")
+
+
+def plot_plan(
+    scenario: Any,
+    result: PlanResult,
+    path: str | Path,
+    *,
+    snapshots: int = 8,
+    title: str | None = None,
+) -> Path:
+    """Chain snapshots of the planned motion (with the tip path, obstacles and target) and the
+    convergence curve (best and mean cost per generation). Returns the written path."""
+    plt = _pyplot()
+    sc = _as_scenario(scenario)
+    info = _scenario_json(sc)
+    lengths = np.asarray(info["chain"]["lengths"], dtype=float)
+    traj = simulate_plan(sc, result)
+    t = np.asarray(traj["t"])
+    tip = np.asarray(traj["tip"])
+    joints = _joints(np.asarray(traj["theta"]), lengths)
+    if result.obstacles is not None:
+        obstacles = np.asarray(result.obstacles).reshape(-1, 3)
+    else:
+        obstacles = np.array([[o["x"], o["y"], o["radius"]] for o in info["obstacles"]]).reshape(
+            -1, 3
+        )
+
+    fig, (ax, axc) = plt.subplots(1, 2, figsize=(12, 5.5), gridspec_kw={"width_ratios": [1.1, 1]})
+    _draw_scene(ax, obstacles, result.target, plt)
+    # Snapshots: evenly spaced up to the closest approach, plus the closest approach itself.
+    t_end = result.t_closest if result.t_closest is not None else t[-1]
+    k_end = int(np.searchsorted(t, t_end))
+    k_end = min(max(k_end, 1), len(t) - 1)
+    picks = np.unique(np.linspace(0, k_end, max(2, snapshots)).round().astype(int))
+    cmap = plt.get_cmap("Blues")
+    for i, k in enumerate(picks):
+        shade = cmap(0.35 + 0.65 * i / max(1, len(picks) - 1))
+        ax.plot(joints[k, :, 0], joints[k, :, 1], "-o", color=shade, ms=2.5, lw=1.5)
+        ax.annotate(f"{t[k]:.2f}s", joints[k, -1], fontsize=7, color=shade)
+    ax.plot(tip[:, 0], tip[:, 1], ".", color="tab:purple", ms=1.5, label="tip path")
+    if result.tip_closest is not None:
+        ax.plot(*result.tip_closest, "o", mfc="none", mec="tab:orange", ms=9, label="closest")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    var = ", ".join(f"{k} = {v:.4g}" for k, v in result.variables.items())
+    dist = "n/a" if result.distance is None else f"{result.distance * 1e3:.2f} mm"
+    ax.set_title(title or f"{var}\nmin distance {dist}", fontsize=9)
+
+    gens = np.arange(len(result.best_history))
+    axc.semilogy(gens, result.best_history, "-", color="tab:blue", label="best so far")
+    axc.semilogy(gens, result.mean_history, "-", color="tab:gray", alpha=0.7, label="mean")
+    axc.set_xlabel("generation")
+    axc.set_ylabel("cost [m]")
+    axc.grid(True, which="both", alpha=0.3)
+    axc.legend(fontsize=8)
+    axc.set_title(
+        f"{result.generations} generations, {result.evaluations} simulations, "
+        f"stop: {result.stop_reason}",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    out = Path(path)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out
+
+
+def plot_cost_map(
+    cmap: CostMap,
+    path: str | Path,
+    *,
+    result: PlanResult | None = None,
+    min_abs_torque: float | None = None,
+    title: str | None = None,
+) -> Path:
+    """Heat map of the minimum distance over (start angle, torque); the GA solution (if given)
+    is marked, and the forbidden torque band |τ| < ``min_abs_torque`` hatched."""
+    plt = _pyplot()
+    from matplotlib.colors import LogNorm
+
+    fig, ax = plt.subplots(figsize=(7.5, 5.5))
+    d = np.ma.masked_invalid(cmap.distance)
+    positive = d.compressed()
+    positive = positive[positive > 0]
+    norm = None
+    if positive.size:
+        norm = LogNorm(vmin=max(positive.min(), 1e-4), vmax=max(positive.max(), 1e-3))
+    mesh = ax.pcolormesh(
+        cmap.angles, cmap.torques, d, shading="nearest", cmap="coolwarm", norm=norm
+    )
+    fig.colorbar(mesh, ax=ax, label="minimum distance to target [m]")
+    if min_abs_torque:
+        ax.axhspan(
+            -min_abs_torque,
+            min_abs_torque,
+            facecolor="none",
+            hatch="//",
+            edgecolor="0.4",
+            lw=0,
+            label=f"|τ| < {min_abs_torque:g} N·m",
+        )
+    if result is not None and result.angle is not None:
+        ax.plot(
+            result.angle,
+            result.torque,
+            marker="*",
+            color="gold",
+            mec="k",
+            ms=16,
+            label=f"GA: ({result.torque:.4f} N·m, {result.angle:.4f} rad)",
+        )
+    if min_abs_torque or result is not None:
+        ax.legend(loc="upper right", fontsize=8)
+    ax.set_xlabel("initial angle [rad]")
+    ax.set_ylabel("torque [N·m]")
+    ax.set_title(
+        title or f"minimum distance ({cmap.blocked} blocked, {cmap.failed} failed)", fontsize=9
+    )
+    fig.tight_layout()
+    out = Path(path)
+    fig.savefig(out, dpi=120)
+    plt.close(fig)
+    return out
