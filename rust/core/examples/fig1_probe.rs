@@ -36,6 +36,11 @@ fn main() {
         solver: SolverSettings {
             rtol,
             atol,
+            method: if std::env::var_os("RADAU").is_some() {
+                trunkrs_core::params::Method::Radau5
+            } else {
+                trunkrs_core::params::Method::Sdirk4
+            },
             ..Default::default()
         },
         ..Default::default()

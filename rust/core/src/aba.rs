@@ -10,21 +10,33 @@
 
 use crate::scalar::Scalar;
 
-/// Symmetric 3×3 spatial inertia stored as (00, 01, 02, 11, 12, 22).
+/// A 3×3 spatial inertia, row-major. General (not symmetric): in the Newton matrix a slipping
+/// contact's friction force follows the normal force, which makes its point "mass" non-symmetric.
 #[derive(Debug, Clone, Copy)]
-pub struct Sym3<T: Scalar>(pub [T; 6]);
+pub struct Sym3<T: Scalar>(pub [T; 9]);
 
 impl<T: Scalar> Sym3<T> {
     pub fn zero() -> Self {
-        Sym3([T::zero(); 6])
+        Sym3([T::zero(); 9])
     }
+    /// `IA s`.
     #[inline]
     fn mul_vec_real(&self, s: [f64; 3]) -> [T; 3] {
         let m = &self.0;
         [
             m[0] * s[0] + m[1] * s[1] + m[2] * s[2],
-            m[1] * s[0] + m[3] * s[1] + m[4] * s[2],
-            m[2] * s[0] + m[4] * s[1] + m[5] * s[2],
+            m[3] * s[0] + m[4] * s[1] + m[5] * s[2],
+            m[6] * s[0] + m[7] * s[1] + m[8] * s[2],
+        ]
+    }
+    /// `IAᵀ s`.
+    #[inline]
+    fn tmul_vec_real(&self, s: [f64; 3]) -> [T; 3] {
+        let m = &self.0;
+        [
+            m[0] * s[0] + m[3] * s[1] + m[6] * s[2],
+            m[1] * s[0] + m[4] * s[1] + m[7] * s[2],
+            m[2] * s[0] + m[5] * s[1] + m[8] * s[2],
         ]
     }
     /// Add a rotational inertia `i` (about any point: it only enters the ω-ω entry).
@@ -32,33 +44,42 @@ impl<T: Scalar> Sym3<T> {
     pub fn add_rotational(&mut self, i: T) {
         self.0[0] += i;
     }
-    /// Add the spatial inertia of a translational "mass" `W` (2×2 symmetric, entries w11, w12, w22)
-    /// located at world point `c`: `Eᵀ W E` with `E = [[−c_y, 1, 0], [c_x, 0, 1]]`.
+    /// Add the spatial inertia of a translational "mass" `W` (2×2, symmetric: w12 = w21) located
+    /// at world point `c`.
     #[inline]
     pub fn add_point(&mut self, c: [f64; 2], w11: T, w12: T, w22: T) {
+        self.add_point_general(c, w11, w12, w12, w22)
+    }
+    /// Add `Eᵀ W E` for a general 2×2 `W = [[w11, w12], [w21, w22]]` at world point `c`, with
+    /// `E = [[−c_y, 1, 0], [c_x, 0, 1]]` mapping spatial velocity to the point's velocity.
+    #[inline]
+    pub fn add_point_general(&mut self, c: [f64; 2], w11: T, w12: T, w21: T, w22: T) {
         let (x, y) = (c[0], c[1]);
         let m = &mut self.0;
-        // e1 = (−y, 1, 0), e2 = (x, 0, 1); W-weighted outer products.
-        m[0] += w11 * (y * y) - w12 * (2.0 * x * y) + w22 * (x * x);
-        m[1] += w12 * x - w11 * y;
+        m[0] += w11 * (y * y) - (w12 + w21) * (x * y) + w22 * (x * x);
+        m[1] += w21 * x - w11 * y;
         m[2] += w22 * x - w12 * y;
-        m[3] += w11;
-        m[4] += w12;
-        m[5] += w22;
+        m[3] += w12 * x - w11 * y;
+        m[4] += w11;
+        m[5] += w12;
+        m[6] += w22 * x - w21 * y;
+        m[7] += w21;
+        m[8] += w22;
     }
+    /// `IA − u vᵀ / d`.
     #[inline]
-    fn sub_outer_scaled(&mut self, u: [T; 3], inv_d: T) {
+    fn sub_outer_scaled(&mut self, u: [T; 3], v: [T; 3], inv_d: T) {
         let m = &mut self.0;
-        m[0] -= u[0] * u[0] * inv_d;
-        m[1] -= u[0] * u[1] * inv_d;
-        m[2] -= u[0] * u[2] * inv_d;
-        m[3] -= u[1] * u[1] * inv_d;
-        m[4] -= u[1] * u[2] * inv_d;
-        m[5] -= u[2] * u[2] * inv_d;
+        for r in 0..3 {
+            let ur = u[r] * inv_d;
+            for c in 0..3 {
+                m[3 * r + c] -= ur * v[c];
+            }
+        }
     }
     #[inline]
     fn add(&mut self, o: &Sym3<T>) {
-        for k in 0..6 {
+        for k in 0..9 {
             self.0[k] += o.0[k];
         }
     }
@@ -70,11 +91,13 @@ pub fn joint_axis(p: [f64; 2]) -> [f64; 3] {
     [1.0, p[1], -p[0]]
 }
 
-/// Factorisation of the joint-space system: per joint `U_i = IA_i S_i` and `D_i = S_iᵀ U_i + d_i`.
+/// Factorisation of the joint-space system: per joint `U_i = IA_i S_i`, `V_i = IA_iᵀ S_i` and
+/// `D_i = S_iᵀ U_i + d_i`.
 #[derive(Debug, Clone)]
 pub struct AbaFactor<T: Scalar> {
     pub axes: Vec<[f64; 3]>,
     pub u: Vec<[T; 3]>,
+    pub v: Vec<[T; 3]>,
     pub inv_d: Vec<T>,
 }
 
@@ -83,18 +106,21 @@ impl<T: Scalar> AbaFactor<T> {
         AbaFactor {
             axes: Vec::new(),
             u: Vec::new(),
+            v: Vec::new(),
             inv_d: Vec::new(),
         }
     }
 
     /// Factor: `bodies[i]` is the spatial inertia of link i, `armature[i]` the joint-space diagonal
-    /// term of joint i, `axes[i]` its motion vector. Returns the smallest |D_i| (pivot), for checks.
+    /// term of joint i, `axes[i]` its motion vector.
     pub fn factor(&mut self, bodies: &[Sym3<T>], armature: &[T], axes: &[[f64; 3]]) {
         let n = bodies.len();
         self.axes.clear();
         self.axes.extend_from_slice(axes);
         self.u.clear();
         self.u.resize(n, [T::zero(); 3]);
+        self.v.clear();
+        self.v.resize(n, [T::zero(); 3]);
         self.inv_d.clear();
         self.inv_d.resize(n, T::zero());
         let mut child = Sym3::<T>::zero();
@@ -103,11 +129,13 @@ impl<T: Scalar> AbaFactor<T> {
             ia.add(&child);
             let s = axes[i];
             let u = ia.mul_vec_real(s);
+            let v = ia.tmul_vec_real(s);
             let d = u[0] * s[0] + u[1] * s[1] + u[2] * s[2] + armature[i];
             let inv_d = T::from(1.0) / d;
             self.u[i] = u;
+            self.v[i] = v;
             self.inv_d[i] = inv_d;
-            ia.sub_outer_scaled(u, inv_d);
+            ia.sub_outer_scaled(u, v, inv_d);
             child = ia;
         }
     }
@@ -127,10 +155,10 @@ impl<T: Scalar> AbaFactor<T> {
             pa[1] += u[1] * f;
             pa[2] += u[2] * f;
         }
-        // Forward: y_i = (u_i − U_iᵀ a_parent) / D_i, a_i = a_parent + S_i y_i.
+        // Forward: y_i = (u_i − V_iᵀ a_parent) / D_i, a_i = a_parent + S_i y_i.
         let mut a = [T::zero(); 3];
         for i in 0..n {
-            let u = self.u[i];
+            let u = self.v[i];
             let yi = (tau[i] - (u[0] * a[0] + u[1] * a[1] + u[2] * a[2])) * self.inv_d[i];
             tau[i] = yi;
             let s = self.axes[i];

@@ -25,4 +25,5 @@ pub mod scalar;
 pub mod scenario;
 pub mod sdirk;
 pub mod simulate;
+pub mod stepper;
 pub mod trajectory;

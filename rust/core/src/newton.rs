@@ -29,6 +29,8 @@ struct JacContact {
     t: [f64; 2],
     normal_active: bool,
     sticking: bool,
+    /// Sign of the tangential trial force k ξ + c v_t (the direction friction opposes).
+    slip_sign: f64,
 }
 
 /// A frozen approximation of the Jacobian at one state (Radau re-uses it over several steps).
@@ -70,7 +72,10 @@ impl Jacobian {
         let mut contacts = Vec::with_capacity(active.len());
         for a in active {
             // The regime is the frozen one the right-hand side uses: the Jacobian is exact for it.
-            let g = model.pair_geometry(a.pair, ws);
+            let (g, _, _, v) = model.switching(a.pair, y, y[2 * n + contacts.len()], ws);
+            let tt = [-g.normal[1], g.normal[0]];
+            let vt = v[0] * tt[0] + v[1] * tt[1];
+            let trial_t = model.law.stiffness * y[2 * n + contacts.len()] + model.law.damping * vt;
             contacts.push(JacContact {
                 link: a.pair.link,
                 s: g.s,
@@ -79,6 +84,7 @@ impl Jacobian {
                 t: [-g.normal[1], g.normal[0]],
                 normal_active: a.regime.normal,
                 sticking: a.regime.stick && model.law.friction > 0.0,
+                slip_sign: trial_t.signum(),
             });
         }
         let sin = ws.sin.clone();
@@ -120,17 +126,33 @@ impl Jacobian {
             axes.push(joint_axis(self.joints[i]));
         }
         let w = inv * model.law.damping + inv2 * model.law.stiffness;
-        let zero = T::zero();
         for c in &self.contacts {
-            let an = if c.normal_active { w } else { zero };
-            let at = if c.sticking { w } else { zero };
             let (n, t) = (c.n, c.t);
-            bodies[c.link].add_point(
-                c.q,
-                an * (n[0] * n[0]) + at * (t[0] * t[0]),
-                an * (n[0] * n[1]) + at * (t[0] * t[1]),
-                an * (n[1] * n[1]) + at * (t[1] * t[1]),
-            );
+            if c.normal_active {
+                // Normal: F = F_n (n − μ σ t) with F_n = k d − c v_n; the friction part only while
+                // slipping (σ = sign of the tangential trial force), making W non-symmetric.
+                let (fx, fy) = if c.sticking || model.law.friction == 0.0 {
+                    (n[0], n[1])
+                } else {
+                    let m = model.law.friction * c.slip_sign;
+                    (n[0] - m * t[0], n[1] - m * t[1])
+                };
+                bodies[c.link].add_point_general(
+                    c.q,
+                    w * (fx * n[0]),
+                    w * (fx * n[1]),
+                    w * (fy * n[0]),
+                    w * (fy * n[1]),
+                );
+            }
+            if c.sticking {
+                bodies[c.link].add_point(
+                    c.q,
+                    w * (t[0] * t[0]),
+                    w * (t[0] * t[1]),
+                    w * (t[1] * t[1]),
+                );
+            }
         }
         let mut f = AbaFactor::new();
         f.factor(&bodies, &armature, &axes);
@@ -275,9 +297,16 @@ impl Jacobian {
                     let w = self.point_rate(model, c.link, c.s, r_omega, &jx);
                     r_xi[ci] = (r_xi[ci] + (w[0] * c.t[0] + w[1] * c.t[1])) * inv;
                 } else if model.law.friction > 0.0 && model.law.damping > 0.0 {
-                    // Slipping: ξ̇ = (μ F_n sgn T − k ξ)/c, so ∂ξ̇/∂ξ = −k/c.
+                    // Slipping: ξ̇ = (μ F_n σ − k ξ)/c, so ∂ξ̇/∂ξ = −k/c and, through
+                    // F_n = k d − c v_n, ∂ξ̇/∂ω x_ω = −μ σ n·(J x_ω).
                     let decay = model.law.stiffness / model.law.damping;
-                    r_xi[ci] = r_xi[ci] / (lambda + T::from(decay));
+                    let mut rhs = r_xi[ci];
+                    if c.normal_active {
+                        let w = self.point_rate(model, c.link, c.s, r_omega, &jx);
+                        let wn = w[0] * c.n[0] + w[1] * c.n[1];
+                        rhs -= wn * (model.law.friction * c.slip_sign);
+                    }
+                    r_xi[ci] = rhs / (lambda + T::from(decay));
                 } else {
                     r_xi[ci] *= inv;
                 }

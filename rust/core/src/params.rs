@@ -395,9 +395,22 @@ impl Start {
     }
 }
 
+/// Which implicit integrator to use (docs/integrator.md compares them).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    /// L-stable SDIRK of order 4 with a fresh Jacobian per stage (the default).
+    #[default]
+    Sdirk4,
+    /// Radau IIA of order 5 with simplified Newton (SciPy's algorithm).
+    Radau5,
+}
+
 /// Integrator settings.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct SolverSettings {
+    /// The integrator.
+    pub method: Method,
     /// Relative tolerance of the local error test.
     pub rtol: f64,
     /// Absolute tolerance on angles (rad); rates use `atol` × `rate_scale`.
@@ -411,6 +424,7 @@ pub struct SolverSettings {
 impl Default for SolverSettings {
     fn default() -> Self {
         SolverSettings {
+            method: Method::Sdirk4,
             rtol: 1e-6,
             atol: 1e-7,
             max_step: 0.0,

@@ -619,6 +619,7 @@ impl Scenario {
                 atol: Some(sim.solver.atol),
                 max_step: Some(sim.solver.max_step),
                 max_steps: Some(to_i64(sim.solver.max_steps as u64)),
+                method: Some(sim.solver.method),
             }),
             target: self.target.map(|t| RawTarget {
                 x: t.x,
@@ -832,6 +833,7 @@ fn build(raw: RawScenario) -> Result<Scenario> {
         output_dt: r.output_dt.unwrap_or(ds.output_dt),
         gravity: r.gravity.map_or(ds.gravity, |g| g.0),
         solver: SolverSettings {
+            method: r.method.unwrap_or(dv.method),
             rtol: r.rtol.unwrap_or(dv.rtol),
             atol: r.atol.unwrap_or(dv.atol),
             max_step: r.max_step.unwrap_or(dv.max_step),

@@ -32,6 +32,9 @@ const B_ERR: [f64; 5] = [
     0.25,
 ];
 const MAX_NEWTON: usize = 10;
+/// Newton stops when its estimated remaining error is below this fraction of the tolerance: the
+/// error estimate sums stage increments divided by h γ, so looser Newton errors would swamp it.
+const NEWTON_TOL: f64 = 1e-3;
 const SAFETY: f64 = 0.9;
 const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 5.0;
@@ -190,13 +193,13 @@ impl Sdirk {
                     for c in 0..n {
                         ycur[c] += delta[c];
                     }
-                    if dn < 1e-3 {
+                    if dn < NEWTON_TOL * 0.1 {
                         converged = true;
                         break;
                     }
                     if let Some(old) = norm_old {
                         let rate = dn / old;
-                        if rate < 1.0 && rate / (1.0 - rate) * dn < 0.03 {
+                        if rate < 1.0 && rate / (1.0 - rate) * dn < NEWTON_TOL {
                             converged = true;
                             break;
                         }

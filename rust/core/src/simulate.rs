@@ -7,9 +7,12 @@
 use crate::contact::{regime_of, Active, Pair, Regime};
 use crate::error::{Result, TrunkError};
 use crate::model::{Model, Workspace};
+use crate::params::Method;
 use crate::params::{Sim, Start};
+use crate::radau::Radau;
 use crate::radau::{SolverStats, StepFailure, System};
 use crate::sdirk::Sdirk;
+use crate::stepper::{DenseOutput, Stepper};
 use crate::trajectory::{ContactEvent, EventKind, Trajectory};
 use std::collections::{HashMap, VecDeque};
 
@@ -69,6 +72,21 @@ pub fn simulate_with(
     start: &Start,
     sim: &Sim,
     observer: &mut dyn FnMut(f64, [f64; 2]) -> bool,
+) -> Result<Trajectory> {
+    match sim.solver.method {
+        Method::Sdirk4 => run(model, start, sim, observer, Sdirk::new),
+        Method::Radau5 => run(model, start, sim, observer, Radau::new),
+    }
+}
+
+type Make<S> = fn(&mut System, f64, Vec<f64>, f64, Vec<f64>, f64, f64) -> S;
+
+fn run<S: Stepper>(
+    model: &Model,
+    start: &Start,
+    sim: &Sim,
+    observer: &mut dyn FnMut(f64, [f64; 2]) -> bool,
+    make: Make<S>,
 ) -> Result<Trajectory> {
     sim.validate()?;
     check_start(model, start)?;
@@ -163,7 +181,7 @@ pub fn simulate_with(
             ws: std::mem::take(&mut ws),
             stats,
         };
-        let mut radau = Sdirk::new(
+        let mut radau = make(
             &mut sys,
             t,
             std::mem::take(&mut y),
@@ -176,20 +194,20 @@ pub fn simulate_with(
             if sys.stats.steps + sys.stats.rejected_steps >= solver.max_steps {
                 return Err(TrunkError::StepBudget {
                     max_steps: solver.max_steps,
-                    t: radau.t,
+                    t: radau.t(),
                 });
             }
             if let Err(StepFailure::TooSmall { h }) = radau.step(&mut sys, bound) {
-                return Err(TrunkError::StepSizeUnderflow { t: radau.t, h });
+                return Err(TrunkError::StepSizeUnderflow { t: radau.t(), h });
             }
-            check_state(model, &radau.y, radau.t)?;
-            let dense = radau.dense.as_ref().expect("a step was taken");
-            let (t_old, t_new) = (dense.t_old, radau.t);
+            check_state(model, radau.y(), radau.t())?;
+            let dense = radau.dense().expect("a step was taken");
+            let (t_old, t_new) = (dense.t_old(), radau.t());
             // Does any pair change state, or any active contact change regime, inside this step?
             // Checked at three points of the step on the dense output.
             let mut flip_at: Option<(f64, f64)> = None; // sub-interval [a, b] holding the first flip
             let mut a = t_old;
-            ybuf.resize(radau.y.len(), 0.0);
+            ybuf.resize(radau.y().len(), 0.0);
             for c in [1.0 / 3.0, 2.0 / 3.0, 1.0] {
                 let b = t_old + c * (t_new - t_old);
                 dense.eval(b, &mut ybuf);
@@ -214,11 +232,11 @@ pub fn simulate_with(
             };
             // Emit samples in (t_old, seg_end].
             if next_out < grid.len() && grid[next_out] <= seg_end {
-                ybuf.resize(radau.y.len(), 0.0);
+                ybuf.resize(radau.y().len(), 0.0);
                 while next_out < grid.len() && grid[next_out] <= seg_end {
                     let ts = grid[next_out];
                     if ts >= t_new {
-                        ybuf.copy_from_slice(&radau.y);
+                        ybuf.copy_from_slice(radau.y());
                     } else {
                         dense.eval(ts, &mut ybuf);
                     }
@@ -235,7 +253,7 @@ pub fn simulate_with(
             }
             if flip_at.is_some() {
                 // Restart at the switch with the new active set and regimes.
-                let mut ystar = vec![0.0; radau.y.len()];
+                let mut ystar = vec![0.0; radau.y().len()];
                 dense.eval(seg_end, &mut ystar);
                 event_values(model, &ystar[..n], &mut sys.ws, &mut gbuf);
                 let mut new_active = Vec::new();
@@ -292,10 +310,10 @@ pub fn simulate_with(
                 ws = sys.ws;
                 continue 'segments;
             }
-            if radau.t >= bound {
-                t = radau.t;
+            if radau.t() >= bound {
+                t = radau.t();
                 h_next = radau.next_step();
-                y = std::mem::take(&mut radau.y);
+                y = radau.take_y();
                 stats = sys.stats;
                 ws = sys.ws;
                 continue 'segments;
@@ -345,7 +363,7 @@ fn regime_changed(model: &Model, r: Regime, gn: f64, gt: f64) -> bool {
 #[allow(clippy::too_many_arguments)]
 fn locate(
     model: &Model,
-    dense: &crate::sdirk::Hermite,
+    dense: &impl DenseOutput,
     active: &[Active],
     a0: f64,
     b0: f64,

@@ -466,3 +466,44 @@ fn uncapped_friction_finishes_or_reports_chattering() {
         Err(e) => panic!("unexpected error {e}"),
     }
 }
+
+#[test]
+fn sdirk_and_radau_agree_on_a_contact_scene() {
+    // Two different integrators (different order, stage order and Newton strategy) on the same
+    // located-event loop must give the same contact trajectory.
+    let obs = [Obstacle {
+        x: 0.1,
+        y: 0.15,
+        radius: 0.04,
+    }];
+    let chain = Chain::uniform(6, 0.24, 0.018, MassModel::Center, 5e-3, 0.0).unwrap();
+    let model = Model::new(
+        &chain,
+        &obs,
+        ContactLaw::default(),
+        [0.0, 0.0],
+        Torque::Constant(0.04),
+    )
+    .unwrap();
+    let start = Start {
+        angles: vec![0.0; 6],
+        rates: vec![4.0; 6],
+    };
+    let mut tips = Vec::new();
+    for method in [
+        trunkrs_core::params::Method::Sdirk4,
+        trunkrs_core::params::Method::Radau5,
+    ] {
+        let mut s = sim(0.3, 1e-3, 1e-7, 1e-9);
+        s.solver.method = method;
+        let traj = simulate(&model, &start, &s).unwrap();
+        assert!(traj.events.iter().any(|e| e.kind == EventKind::Onset));
+        tips.push(traj.tip);
+    }
+    let worst = tips[0]
+        .iter()
+        .zip(&tips[1])
+        .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-5, "tip paths differ by {worst:e} m");
+}

@@ -119,6 +119,8 @@ pub(super) struct RawSim {
     pub max_step: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max_steps: Option<i64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub method: Option<crate::params::Method>,
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
