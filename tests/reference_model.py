@@ -344,9 +344,12 @@ def _contact_terms(
         else:
             cap = mu * f_n
             stick = np.abs(trial) <= cap
-        # stick: F_t = -trial, xi' = v_t; slip: F_t on the Coulomb cap, slip spring held.
+        # stick: F_t = -trial, xi' = v_t. slip: the spring-damper element sits in series with a
+        # Coulomb slider and carries exactly the cap, k xi + c xi' = mu F_n sign(trial), which keeps
+        # the law passive and xi' continuous at the stick/slip boundary.
         f_t = np.where(stick, -trial, -cap * np.sign(trial))
-        xi_dot = np.where(stick, v_t, 0.0)
+        relax = (cap * np.sign(trial) - kc * xi) / cc if cc > 0 else np.zeros_like(xi)
+        xi_dot = np.where(stick, v_t, relax)
     fx = f_n * nx + f_t * tx
     fy = f_n * ny + f_t * ty
     Q = np.zeros((chain.n, s.size))
