@@ -160,31 +160,38 @@ impl Sdirk {
                 let mut converged = false;
                 let mut norm_old: Option<f64> = None;
                 let mut diverging = 0;
+                let mut refresh = true;
                 for _ in 0..MAX_NEWTON {
                     sys.rhs(ti, &ycur, &mut fcur);
                     if fcur.iter().any(|v| !v.is_finite()) {
                         break;
                     }
-                    // Full Newton: a fresh Jacobian at every iterate. The factorisation costs about
-                    // one right-hand side, and the contact law switches regime (normal pushing or
-                    // not, stick or slip) between predictor and solution.
-                    let jac = Jacobian::at_with_rhs(
-                        sys.model,
-                        &ycur,
-                        fcur.clone(),
-                        &sys.active,
-                        &mut sys.ws,
-                    );
-                    let fac = jac.factor(sys.model, lambda);
-                    sys.stats.jacobian_evaluations += 1;
-                    sys.stats.factorizations += 1;
+                    // A fresh Jacobian at the stage predictor, kept while Newton contracts fast;
+                    // refreshed at the current iterate when it does not. The regime is frozen
+                    // inside a segment, so the stage Jacobian changes only with the geometry.
+                    if refresh || last_jac.is_none() {
+                        let jac = Jacobian::at_with_rhs(
+                            sys.model,
+                            &ycur,
+                            fcur.clone(),
+                            &sys.active,
+                            &mut sys.ws,
+                        );
+                        last_fac = Some(jac.factor(sys.model, lambda));
+                        last_jac = Some(jac);
+                        sys.stats.jacobian_evaluations += 1;
+                        sys.stats.factorizations += 1;
+                        refresh = false;
+                    }
                     // Residual G = Y − base − hγ f(Y); Newton: (λ − J) Δ = −λ G.
                     for c in 0..n {
                         delta[c] = -lambda * (ycur[c] - base[c] - h * GAMMA * fcur[c]);
                     }
-                    jac.solve(sys.model, lambda, &fac, &mut delta, &mut sys.ws);
-                    last_jac = Some(jac);
-                    last_fac = Some(fac);
+                    let (jac, fac) = (
+                        last_jac.as_ref().expect("set"),
+                        last_fac.as_ref().expect("set"),
+                    );
+                    jac.solve(sys.model, lambda, fac, &mut delta, &mut sys.ws);
                     sys.stats.newton_iterations += 1;
                     let dn = rms(&delta, &scale);
                     if !dn.is_finite() {
@@ -209,6 +216,7 @@ impl Sdirk {
                                 break;
                             }
                         }
+                        refresh = rate > 0.1;
                     }
                     norm_old = Some(dn);
                 }
