@@ -194,7 +194,9 @@ fn run(command: Command) -> Result<(), Failure> {
             })?;
             match out {
                 Some(path) => std::fs::write(&path, text).map_err(|e| io_failure(&path, e))?,
-                None => println!("{text}"),
+                None => {
+                    let _ = writeln!(std::io::stdout().lock(), "{text}");
+                }
             }
             Ok(())
         }
@@ -255,15 +257,23 @@ fn run_plan(args: PlanArgs, obstacles: bool) -> Result<(), Failure> {
     })??;
     let wall = start.elapsed().as_secs_f64();
     if args.json {
-        let mut value = serde_json::to_value(&result).map_err(|e| Failure {
+        // The result's own field order, plus the run's wall time and threads (serde_json's
+        // `Value` would sort the keys).
+        let body = serde_json::to_string_pretty(&result).map_err(|e| Failure {
             message: e.to_string(),
             code: 1,
         })?;
-        if let Some(obj) = value.as_object_mut() {
-            obj.insert("wall_time_s".into(), wall.into());
-        }
-        let text = serde_json::to_string_pretty(&value).unwrap_or_default();
-        println!("{text}");
+        let threads = args
+            .threads
+            .map_or_else(|| "null".to_string(), |k| k.to_string());
+        let head = body
+            .trim_end()
+            .strip_suffix('}')
+            .unwrap_or(&body)
+            .trim_end();
+        let text = format!("{head},\n  \"wall_time_s\": {wall},\n  \"threads\": {threads}\n}}");
+        // A closed stdout (e.g. `| head`) is not an error worth a panic.
+        let _ = writeln!(std::io::stdout().lock(), "{text}");
     } else {
         print_summary(&result, wall);
     }
