@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -114,21 +113,14 @@ def test_csv_has_the_design_header_and_one_row_per_sample(tmp_path: Path) -> Non
     assert np.array_equal(data[:, 1:5], traj.theta) and np.array_equal(data[:, -3:-1], traj.tip)
 
 
-def find_binary() -> Path | None:
-    for profile in ("release", "debug"):
-        p = ROOT / "target" / profile / "trunk-plan"
-        if p.exists():
-            return p
-    found = shutil.which("trunk-plan")
-    return Path(found) if found else None
+def build_binary() -> Path:
+    """Build (or confirm up to date) the trunk-plan binary of this checkout and return its path."""
+    subprocess.run(["cargo", "build", "-q", "-p", "trunkrs-cli"], cwd=ROOT, check=True)
+    return ROOT / "target" / "debug" / "trunk-plan"
 
 
 def test_rust_binary_and_python_write_the_same_csv(tmp_path: Path) -> None:
-    binary = find_binary()
-    if binary is None:
-        subprocess.run(["cargo", "build", "-q", "-p", "trunkrs-cli"], cwd=ROOT, check=True)
-        binary = find_binary()
-    assert binary is not None
+    binary = build_binary()
     scenario = tmp_path / "small.toml"
     scenario.write_text(SMALL)
     out = tmp_path / "rust.csv"

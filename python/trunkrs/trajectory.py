@@ -44,7 +44,6 @@ class Trajectory:
     link_lengths: np.ndarray
     events: list[ContactEvent] = field(default_factory=list)
     stats: dict[str, int] = field(default_factory=dict)
-    _csv: str = field(default="", repr=False)
 
     @classmethod
     def from_core(cls, d: dict[str, Any], link_lengths: np.ndarray) -> Trajectory:
@@ -60,7 +59,6 @@ class Trajectory:
             link_lengths=np.asarray(link_lengths, dtype=float),
             events=[ContactEvent(*e) for e in d["events"]],
             stats=dict(d["stats"]),
-            _csv=d["csv"],
         )
 
     @property
@@ -80,10 +78,19 @@ class Trajectory:
     def to_csv(self, path: str | Path | None = None) -> str:
         """The design §3 CSV (``t,theta_1..,omega_1..,tip_x,tip_y,n_contacts``); written to
         ``path`` when given. Identical, byte for byte, to what ``trunk-plan simulate`` writes."""
+        from trunkrs import _core
+
+        text = _core.trajectory_csv(
+            np.ascontiguousarray(self.t, dtype=float),
+            np.ascontiguousarray(self.theta, dtype=float),
+            np.ascontiguousarray(self.omega, dtype=float),
+            np.ascontiguousarray(self.tip, dtype=float),
+            np.ascontiguousarray(self.n_contacts, dtype=np.int64),
+        )
         if path is not None:
             Path(path).parent.mkdir(parents=True, exist_ok=True)
-            Path(path).write_text(self._csv)
-        return self._csv
+            Path(path).write_text(text)
+        return text
 
     def __len__(self) -> int:
         return int(self.t.shape[0])

@@ -145,6 +145,38 @@ fn simulate_batch<'py>(
     Ok(out)
 }
 
+/// Benchmark helper: run the same batch as `simulate_batch` entirely in Rust (no Python objects
+/// built) and return the wall time in seconds, so the binding's overhead can be measured.
+#[pyfunction]
+#[pyo3(signature = (scenario, torques, angles, threads=None))]
+fn batch_wall_time(
+    py: Python<'_>,
+    scenario: &PyScenario,
+    torques: Vec<f64>,
+    angles: Vec<f64>,
+    threads: Option<usize>,
+) -> PyResult<f64> {
+    let variants: Vec<Variant> = torques
+        .iter()
+        .zip(&angles)
+        .map(|(&t, &a)| Variant {
+            torque: Some(t),
+            angle: Some(a),
+            obstacles: None,
+        })
+        .collect();
+    let sc = &scenario.inner;
+    py.detach(|| {
+        with_threads(threads, || {
+            let t0 = std::time::Instant::now();
+            let out = core_batch(sc, &variants);
+            let dt = t0.elapsed().as_secs_f64();
+            out.into_iter().find_map(|r| r.err()).map_or(Ok(dt), Err)
+        })
+    })?
+    .map_err(to_py_err)
+}
+
 /// Version of the compiled core.
 #[pyfunction]
 fn core_version() -> &'static str {
@@ -157,6 +189,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(core_version, m)?)?;
+    m.add_function(wrap_pyfunction!(batch_wall_time, m)?)?;
+    m.add_function(wrap_pyfunction!(py_trajectory::trajectory_csv, m)?)?;
     plan::register(m)?;
     Ok(())
 }

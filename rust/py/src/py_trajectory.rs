@@ -1,6 +1,6 @@
 //! A core `Trajectory` as a Python dict of numpy arrays (the `trunkrs.Trajectory` wrapper reads it).
 
-use numpy::{PyArray1, PyArrayMethods};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use trunkrs_core::trajectory::{EventKind, Trajectory};
@@ -44,6 +44,41 @@ pub fn to_dict<'py>(py: Python<'py>, t: &Trajectory) -> PyResult<Bound<'py, PyAn
     st.set_item("newton_iterations", s.newton_iterations)?;
     st.set_item("newton_failures", s.newton_failures)?;
     d.set_item("stats", st)?;
-    d.set_item("csv", t.to_csv_string())?;
     Ok(d.into_any())
+}
+
+/// The design §3 CSV of a trajectory given as arrays (the same bytes the Rust binary writes).
+#[pyfunction]
+pub fn trajectory_csv(
+    t: PyReadonlyArray1<f64>,
+    theta: PyReadonlyArray2<f64>,
+    omega: PyReadonlyArray2<f64>,
+    tip: PyReadonlyArray2<f64>,
+    n_contacts: PyReadonlyArray1<i64>,
+) -> PyResult<String> {
+    let th = theta.as_array();
+    let n = th.ncols();
+    let rows = th.nrows();
+    let om = omega.as_array();
+    let tp = tip.as_array();
+    let nc = n_contacts.as_array();
+    let tt = t.as_array();
+    if om.dim() != (rows, n) || tp.dim() != (rows, 2) || nc.len() != rows || tt.len() != rows {
+        return Err(pyo3::exceptions::PyValueError::new_err(
+            "trajectory arrays have inconsistent shapes",
+        ));
+    }
+    let traj = Trajectory {
+        n,
+        t: tt.to_vec(),
+        theta: th.iter().copied().collect(),
+        omega: om.iter().copied().collect(),
+        tip: tp.rows().into_iter().map(|r| [r[0], r[1]]).collect(),
+        n_contacts: nc.iter().map(|&c| c.max(0) as usize).collect(),
+        max_depth: Vec::new(),
+        energy: Vec::new(),
+        events: Vec::new(),
+        stats: Default::default(),
+    };
+    Ok(traj.to_csv_string())
 }
