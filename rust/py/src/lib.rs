@@ -77,7 +77,7 @@ fn simulate<'py>(
     let traj = py
         .detach(|| simulate_variant(sc, &variant))
         .map_err(to_py_err)?;
-    py_trajectory::to_dict(py, &traj)
+    py_trajectory::to_dict(py, traj)
 }
 
 /// Simulate many variants in parallel. `torques`, `angles` and `obstacle_layouts` are equal-length
@@ -132,7 +132,7 @@ fn simulate_batch<'py>(
     let mut out = Vec::with_capacity(results.len());
     for r in results {
         match r {
-            Ok(t) => out.push(py_trajectory::to_dict(py, &t)?),
+            Ok(t) => out.push(py_trajectory::to_dict(py, t)?),
             Err(e) => {
                 let err = to_py_err(e);
                 if raise_on_error {

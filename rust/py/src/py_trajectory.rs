@@ -1,30 +1,25 @@
 //! A core `Trajectory` as a Python dict of numpy arrays (the `trunkrs.Trajectory` wrapper reads it).
 
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use trunkrs_core::trajectory::{EventKind, Trajectory};
 
-pub fn to_dict<'py>(py: Python<'py>, t: &Trajectory) -> PyResult<Bound<'py, PyAny>> {
+/// Consumes the trajectory: its vectors become the numpy arrays' buffers without a copy.
+pub fn to_dict<'py>(py: Python<'py>, t: Trajectory) -> PyResult<Bound<'py, PyAny>> {
     let d = PyDict::new(py);
     let rows = t.len();
     let n = t.n;
     d.set_item("n", n)?;
-    d.set_item("t", PyArray1::from_slice(py, &t.t))?;
-    d.set_item(
-        "theta",
-        PyArray1::from_slice(py, &t.theta).reshape([rows, n])?,
-    )?;
-    d.set_item(
-        "omega",
-        PyArray1::from_slice(py, &t.omega).reshape([rows, n])?,
-    )?;
     let tip: Vec<f64> = t.tip.iter().flat_map(|p| [p[0], p[1]]).collect();
-    d.set_item("tip", PyArray1::from_vec(py, tip).reshape([rows, 2])?)?;
     let nc: Vec<i64> = t.n_contacts.iter().map(|&c| c as i64).collect();
-    d.set_item("n_contacts", PyArray1::from_vec(py, nc))?;
-    d.set_item("max_depth", PyArray1::from_slice(py, &t.max_depth))?;
-    d.set_item("energy", PyArray1::from_slice(py, &t.energy))?;
+    d.set_item("theta", t.theta.into_pyarray(py).reshape([rows, n])?)?;
+    d.set_item("omega", t.omega.into_pyarray(py).reshape([rows, n])?)?;
+    d.set_item("t", t.t.into_pyarray(py))?;
+    d.set_item("tip", tip.into_pyarray(py).reshape([rows, 2])?)?;
+    d.set_item("n_contacts", nc.into_pyarray(py))?;
+    d.set_item("max_depth", t.max_depth.into_pyarray(py))?;
+    d.set_item("energy", t.energy.into_pyarray(py))?;
     let ev = PyList::empty(py);
     for e in &t.events {
         let kind = match e.kind {
