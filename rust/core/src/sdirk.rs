@@ -84,6 +84,8 @@ pub struct Sdirk {
     atol: Vec<f64>,
     max_step: f64,
     err_old: Option<f64>,
+    /// Constant step without error control (for convergence-order checks).
+    fixed_step: Option<f64>,
 }
 
 impl Sdirk {
@@ -110,7 +112,15 @@ impl Sdirk {
             atol,
             max_step,
             err_old: None,
+            fixed_step: None,
         }
+    }
+
+    /// Switch off error control: every step is `h` (for verifying the order of the method).
+    pub fn with_fixed_step(mut self, h: f64) -> Self {
+        self.fixed_step = Some(h);
+        self.h = h;
+        self
     }
 
     /// The step size the controller proposes next.
@@ -250,7 +260,7 @@ impl Sdirk {
                 .map(|c| self.atol[c] + self.y[c].abs().max(y_new[c].abs()) * self.rtol)
                 .collect();
             let e = rms(&err, &sc);
-            if !e.is_finite() || e > 1.0 {
+            if self.fixed_step.is_none() && (!e.is_finite() || e > 1.0) {
                 sys.stats.rejected_steps += 1;
                 let fac = if e.is_finite() {
                     (SAFETY * e.powf(-0.25)).max(MIN_FACTOR)
@@ -280,8 +290,64 @@ impl Sdirk {
             });
             self.t = t_new;
             self.err_old = Some(e);
-            self.h = (h * fac).min(self.max_step);
+            self.h = self.fixed_step.unwrap_or((h * fac).min(self.max_step));
             return Ok(());
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Model;
+    use crate::params::{Chain, ContactLaw, MassModel, Torque};
+    use crate::radau::SolverStats;
+
+    /// Tip position after `t_end` with a constant step `h` (no error control).
+    fn tip_fixed(h: f64, t_end: f64) -> [f64; 2] {
+        let chain = Chain::uniform(4, 0.16, 0.012, MassModel::Rod, 2e-3, 0.01).unwrap();
+        let model = Model::new(
+            &chain,
+            &[],
+            ContactLaw::default(),
+            [0.0, 0.0],
+            Torque::Constant(0.01),
+        )
+        .unwrap();
+        let mut sys = System {
+            model: &model,
+            active: Vec::new(),
+            ws: model.workspace(),
+            stats: SolverStats::default(),
+        };
+        let y0 = vec![0.0, 0.3, 0.6, 0.9, 2.0, 1.0, 0.0, -1.0];
+        let n = y0.len();
+        let mut st = Sdirk::new(&mut sys, 0.0, y0, 1e-12, vec![1e-14; n], f64::INFINITY, h)
+            .with_fixed_step(h);
+        while st.t < t_end - 1e-12 {
+            st.step(&mut sys, t_end).unwrap();
+        }
+        let mut ws = model.workspace();
+        model.kinematics(&st.y[..4], &mut ws);
+        ws.joints[4]
+    }
+
+    #[test]
+    fn fixed_step_error_falls_with_the_fourth_power_of_h() {
+        // Smooth, mildly stiff free chain; the reference uses a 16× smaller step.
+        let t_end = 0.1;
+        let reference = tip_fixed(1e-4 / 16.0, t_end);
+        let errs: Vec<f64> = [4e-4, 2e-4, 1e-4]
+            .iter()
+            .map(|&h| {
+                let p = tip_fixed(h, t_end);
+                ((p[0] - reference[0]).powi(2) + (p[1] - reference[1]).powi(2)).sqrt()
+            })
+            .collect();
+        let orders: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+        eprintln!("fixed-step errors {errs:?}, observed orders {orders:?}");
+        for p in orders {
+            assert!(p > 3.5 && p < 4.6, "observed order {p} (errors {errs:?})");
         }
     }
 }
