@@ -273,7 +273,7 @@ impl Sdirk {
             // Accept. PI-flavoured controller (Gustafsson) damps step-size oscillation.
             let mut fac = SAFETY * e.max(1e-10).powf(-0.25);
             if let Some(eo) = self.err_old {
-                fac *= (eo / e.max(1e-10)).powf(0.08).min(2.0);
+                fac *= (eo.max(1e-10) / e.max(1e-10)).powf(0.08).min(2.0);
             }
             let fac = fac.clamp(MIN_FACTOR, MAX_FACTOR);
             let f_new = k_st[4].clone();

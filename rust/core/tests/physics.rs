@@ -507,3 +507,30 @@ fn sdirk_and_radau_agree_on_a_contact_scene() {
         .fold(0.0, f64::max);
     assert!(worst < 1e-5, "tip paths differ by {worst:e} m");
 }
+
+#[test]
+fn a_chain_at_rest_without_torque_stays_at_rest() {
+    // Zero error estimates must not shrink the step (regression: the step controller divided
+    // by a previous error of exactly zero).
+    let chain = Chain::uniform(10, 0.4, 0.03, MassModel::Center, 5e-3, 0.0).unwrap();
+    let model = Model::new(
+        &chain,
+        &[],
+        ContactLaw::default(),
+        [0.0, 0.0],
+        Torque::Constant(0.0),
+    )
+    .unwrap();
+    let traj = simulate(
+        &model,
+        &Start::straight(10, -0.26),
+        &sim(0.5, 1e-3, 1e-6, 1e-8),
+    )
+    .unwrap();
+    assert!(traj.omega.iter().all(|w| *w == 0.0));
+    assert!(
+        traj.stats.steps < 100,
+        "{} steps for a chain at rest",
+        traj.stats.steps
+    );
+}
