@@ -46,46 +46,32 @@ impl DenseOutput for crate::radau::Dense {
     }
 }
 
-impl Stepper for crate::sdirk::Sdirk {
-    type Dense = crate::sdirk::Hermite;
-    fn step(&mut self, sys: &mut System, t_bound: f64) -> Result<(), StepFailure> {
-        crate::sdirk::Sdirk::step(self, sys, t_bound)
-    }
-    fn t(&self) -> f64 {
-        self.t
-    }
-    fn y(&self) -> &[f64] {
-        &self.y
-    }
-    fn take_y(&mut self) -> Vec<f64> {
-        std::mem::take(&mut self.y)
-    }
-    fn dense(&self) -> Option<&Self::Dense> {
-        self.dense.as_ref()
-    }
-    fn next_step(&self) -> f64 {
-        crate::sdirk::Sdirk::next_step(self)
-    }
+/// Both steppers keep `t`, `y` and `dense` as public fields and have the same inherent methods.
+macro_rules! impl_stepper {
+    ($stepper:ty, $dense:ty) => {
+        impl Stepper for $stepper {
+            type Dense = $dense;
+            fn step(&mut self, sys: &mut System, t_bound: f64) -> Result<(), StepFailure> {
+                <$stepper>::step(self, sys, t_bound)
+            }
+            fn t(&self) -> f64 {
+                self.t
+            }
+            fn y(&self) -> &[f64] {
+                &self.y
+            }
+            fn take_y(&mut self) -> Vec<f64> {
+                std::mem::take(&mut self.y)
+            }
+            fn dense(&self) -> Option<&Self::Dense> {
+                self.dense.as_ref()
+            }
+            fn next_step(&self) -> f64 {
+                <$stepper>::next_step(self)
+            }
+        }
+    };
 }
 
-impl Stepper for crate::radau::Radau {
-    type Dense = crate::radau::Dense;
-    fn step(&mut self, sys: &mut System, t_bound: f64) -> Result<(), StepFailure> {
-        crate::radau::Radau::step(self, sys, t_bound)
-    }
-    fn t(&self) -> f64 {
-        self.t
-    }
-    fn y(&self) -> &[f64] {
-        &self.y
-    }
-    fn take_y(&mut self) -> Vec<f64> {
-        std::mem::take(&mut self.y)
-    }
-    fn dense(&self) -> Option<&Self::Dense> {
-        self.dense.as_ref()
-    }
-    fn next_step(&self) -> f64 {
-        crate::radau::Radau::next_step(self)
-    }
-}
+impl_stepper!(crate::sdirk::Sdirk, crate::sdirk::Hermite);
+impl_stepper!(crate::radau::Radau, crate::radau::Dense);
