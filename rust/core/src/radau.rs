@@ -297,12 +297,10 @@ impl Radau {
             let (n_iter, rate) = out;
             let y_new: Vec<f64> = (0..n).map(|k| self.y[k] + z[2][k]).collect();
             // Error estimate (Hairer's, as in SciPy): (μ/h − J)^{-1} (f + Zᵀ E / h).
-            let mut err: Vec<f64> = (0..n)
-                .map(|k| self.f[k] + (z[0][k] * E[0] + z[1][k] * E[1] + z[2][k] * E[2]) / h)
-                .collect();
             let ze: Vec<f64> = (0..n)
                 .map(|k| (z[0][k] * E[0] + z[1][k] * E[1] + z[2][k] * E[2]) / h)
                 .collect();
+            let mut err: Vec<f64> = (0..n).map(|k| self.f[k] + ze[k]).collect();
             let (lr, _, _) = self.lu.as_ref().expect("factored above");
             let jac = self.jac.as_ref().expect("jacobian set above");
             jac.solve(sys.model, MU_REAL / h, lr, &mut err, &mut sys.ws);
