@@ -2,7 +2,7 @@
 //! manipulators among circular obstacles. Pure Rust; the Python bindings and the `trunk-plan` binary
 //! are thin layers over this crate.
 //!
-//! Conventions (design notes §1): absolute link angles from +x, CCW positive; base joint at the
+//! Conventions (docs/model.md): absolute link angles from +x, CCW positive; base joint at the
 //! origin; SI units everywhere.
 
 // Index loops mirror the equations (several arrays indexed by the same link or state index).
@@ -10,20 +10,17 @@
 
 pub mod error;
 pub mod ga;
-pub mod geometry;
 
 pub use error::{Result, TrunkError};
-pub mod aba;
 pub mod batch;
-pub mod contact;
-pub mod model;
-pub mod newton;
+pub mod dynamics;
+pub mod integrator;
 pub mod params;
 pub mod plan;
-pub mod radau;
 pub mod scalar;
 pub mod scenario;
-pub mod sdirk;
-pub mod simulate;
-pub mod stepper;
 pub mod trajectory;
+
+// The short paths used throughout the crate and by its users.
+pub use dynamics::{aba, contact, geometry, model};
+pub use integrator::{newton, radau, sdirk, simulate, stepper};

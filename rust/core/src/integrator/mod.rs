@@ -1,0 +1,9 @@
+//! Time integration of the chain: the implicit steppers (SDIRK4, Radau IIA), the structured O(N)
+//! Newton solve they share, and the event-driven simulation loop that locates contact onsets,
+//! releases and regime switches on the dense output.
+
+pub mod newton;
+pub mod radau;
+pub mod sdirk;
+pub mod simulate;
+pub mod stepper;
