@@ -58,6 +58,21 @@ fn main() {
     let el = t0.elapsed().as_secs_f64() / reps as f64;
     let traj = traj.unwrap();
     println!("time per sim {:.3} ms", el * 1e3);
+    if std::env::var_os("REF").is_some() {
+        let mut tight = sim;
+        tight.solver.rtol = 1e-9;
+        tight.solver.atol = 1e-11;
+        tight.solver.method = trunkrs_core::params::Method::Radau5;
+        let r = simulate(&model, &start, &tight).unwrap();
+        let t = &traj;
+        let err = t
+            .tip
+            .iter()
+            .zip(&r.tip)
+            .map(|(a, b)| ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt())
+            .fold(0.0, f64::max);
+        println!("max tip error vs Radau rtol 1e-9: {:.4} mm", err * 1e3);
+    }
     println!("{:?}", traj.stats);
     println!("events {}", traj.events.len());
     for e in traj.events.iter().take(30) {

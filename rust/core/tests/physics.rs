@@ -281,13 +281,25 @@ fn swing_into(
     b: f64,
     duration: f64,
 ) -> trunkrs_core::trajectory::Trajectory {
+    swing_into_at(obstacles, law, tau, b, duration, 1e-6, 1e-8)
+}
+
+fn swing_into_at(
+    obstacles: &[Obstacle],
+    law: ContactLaw,
+    tau: f64,
+    b: f64,
+    duration: f64,
+    rtol: f64,
+    atol: f64,
+) -> trunkrs_core::trajectory::Trajectory {
     let chain = Chain::uniform(8, 0.32, 0.024, MassModel::Center, b, 0.0).unwrap();
     let model = Model::new(&chain, obstacles, law, [0.0, 0.0], Torque::Constant(tau)).unwrap();
     let start = Start {
         angles: vec![0.0; 8],
         rates: vec![6.0; 8],
     };
-    simulate(&model, &start, &sim(duration, 1e-4, 1e-6, 1e-8)).unwrap()
+    simulate(&model, &start, &sim(duration, 1e-4, rtol, atol)).unwrap()
 }
 
 #[test]
@@ -322,18 +334,23 @@ fn mechanical_energy_never_increases_without_torque() {
             friction: mu,
             ..ContactLaw::default()
         };
-        let traj = swing_into(&obs, law, 0.0, 0.0, 0.25);
+        // Undamped chain (b = 0): its zig-zag modes oscillate, and a rise of 2e-5 E0 was seen at
+        // rtol 1e-6. A rise that is integration error shrinks with the tolerance; one from the
+        // law would not.
+        let traj = swing_into_at(&obs, law, 0.0, 0.0, 0.25, 1e-8, 1e-10);
         assert!(
             traj.events.iter().any(|e| e.kind == EventKind::Onset),
             "mu {mu}: no contact"
         );
         for k in 1..traj.len() {
             let rise = traj.energy[k] - traj.energy[k - 1];
-            // Passive law: only integration error (rtol 1e-6) may show as a rise.
+            // Passive law: only integration error (rtol 1e-8) may show as a rise.
             assert!(
                 rise <= 1e-5 * traj.energy[0],
-                "mu {mu}: energy rose by {rise:e} J at t = {}",
-                traj.t[k]
+                "mu {mu}: energy rose by {rise:e} J at t = {} (E0 = {:e} J, stats {:?})",
+                traj.t[k],
+                traj.energy[0],
+                traj.stats
             );
         }
     }

@@ -7,3 +7,4 @@ pub mod radau;
 pub mod sdirk;
 pub mod simulate;
 pub mod stepper;
+pub mod system;

@@ -33,8 +33,49 @@ struct JacContact {
     slip_sign: f64,
 }
 
-/// A frozen approximation of the Jacobian at one state (Radau re-uses it over several steps).
+/// Reusable buffers of one factorisation and solve (generic over the number type), so that the
+/// hot loop allocates nothing once they have grown to the problem size.
 #[derive(Debug, Clone)]
+pub struct Scratch<T: Scalar> {
+    bodies: Vec<Sym3<T>>,
+    armature: Vec<T>,
+    axes: Vec<[f64; 3]>,
+    force: Vec<[T; 2]>,
+    moment: Vec<T>,
+    tau: Vec<T>,
+    v: Vec<T>,
+    jv: Vec<[T; 2]>,
+    re: Vec<f64>,
+    im: Vec<f64>,
+    dre: Vec<f64>,
+    dim: Vec<f64>,
+    yp: Vec<f64>,
+    fp: Vec<f64>,
+}
+
+impl<T: Scalar> Default for Scratch<T> {
+    fn default() -> Self {
+        Scratch {
+            bodies: Vec::new(),
+            armature: Vec::new(),
+            axes: Vec::new(),
+            force: Vec::new(),
+            moment: Vec::new(),
+            tau: Vec::new(),
+            v: Vec::new(),
+            jv: Vec::new(),
+            re: Vec::new(),
+            im: Vec::new(),
+            dre: Vec::new(),
+            dim: Vec::new(),
+            yp: Vec::new(),
+            fp: Vec::new(),
+        }
+    }
+}
+
+/// A frozen approximation of the Jacobian at one state (re-used over stages and steps).
+#[derive(Debug, Clone, Default)]
 pub struct Jacobian {
     n: usize,
     /// The state and its right-hand side, for the directional derivative a_θ r_θ.
@@ -65,65 +106,83 @@ impl Jacobian {
         active: &[Active],
         ws: &mut Workspace,
     ) -> Jacobian {
+        let mut j = Jacobian::default();
+        j.update(model, y, &f, active, ws);
+        j
+    }
+
+    /// Re-take the snapshot at `y` (right-hand side `f`) in place, re-using the buffers.
+    pub fn update(
+        &mut self,
+        model: &Model,
+        y: &[f64],
+        f: &[f64],
+        active: &[Active],
+        ws: &mut Workspace,
+    ) {
         let n = model.n;
-        let theta = &y[..n];
-        model.kinematics(theta, ws);
-        let mass_points = (0..n).map(|i| model.mass_point(i, ws)).collect();
-        let mut contacts = Vec::with_capacity(active.len());
-        for a in active {
+        self.n = n;
+        model.kinematics(&y[..n], ws);
+        self.mass_points.clear();
+        self.mass_points
+            .extend((0..n).map(|i| model.mass_point(i, ws)));
+        self.contacts.clear();
+        for (c, a) in active.iter().enumerate() {
             // The regime is the frozen one the right-hand side uses: the Jacobian is exact for it.
-            let (g, _, _, v) = model.switching(a.pair, y, y[2 * n + contacts.len()], ws);
+            let xi = y[2 * n + c];
+            let (g, _, _, v) = model.switching(a.pair, y, xi, ws);
             let tt = [-g.normal[1], g.normal[0]];
             let vt = v[0] * tt[0] + v[1] * tt[1];
-            let trial_t = model.law.stiffness * y[2 * n + contacts.len()] + model.law.damping * vt;
-            contacts.push(JacContact {
+            let trial_t = model.law.stiffness * xi + model.law.damping * vt;
+            self.contacts.push(JacContact {
                 link: a.pair.link,
                 s: g.s,
                 q: g.q,
                 n: g.normal,
-                t: [-g.normal[1], g.normal[0]],
+                t: tt,
                 normal_active: a.regime.normal,
                 sticking: a.regime.stick && model.law.friction > 0.0,
                 slip_sign: trial_t.signum(),
             });
         }
-        let sin = ws.sin.clone();
-        let cos = ws.cos.clone();
-        let joints = ws.joints.clone();
-        Jacobian {
-            n,
-            y: y.to_vec(),
-            f,
-            active: active.to_vec(),
-            sin,
-            cos,
-            joints,
-            mass_points,
-            contacts,
-        }
-    }
-
-    /// Dimension of the state this Jacobian belongs to.
-    pub fn dim(&self) -> usize {
-        2 * self.n + self.contacts.len()
+        copy_into(&mut self.y, y);
+        copy_into(&mut self.f, f);
+        copy_into(&mut self.active, active);
+        copy_into(&mut self.sin, &ws.sin);
+        copy_into(&mut self.cos, &ws.cos);
+        copy_into(&mut self.joints, &ws.joints);
     }
 
     /// Factor `λ I − J` for a (real or complex) shift λ.
     pub fn factor<T: Scalar>(&self, model: &Model, lambda: T) -> AbaFactor<T> {
+        let mut f = AbaFactor::new();
+        self.factor_into(model, lambda, &mut f, &mut Scratch::default());
+        f
+    }
+
+    /// Factor `λ I − J` into `f`, re-using its storage and that of `sc`.
+    pub fn factor_into<T: Scalar>(
+        &self,
+        model: &Model,
+        lambda: T,
+        f: &mut AbaFactor<T>,
+        sc: &mut Scratch<T>,
+    ) {
         let n = self.n;
         let inv = T::from(1.0) / lambda;
         let inv2 = inv * inv;
-        let mut bodies = Vec::with_capacity(n);
-        let mut armature = Vec::with_capacity(n);
-        let mut axes = Vec::with_capacity(n);
+        sc.bodies.clear();
+        sc.armature.clear();
+        sc.axes.clear();
         for i in 0..n {
             let mut b = Sym3::<T>::zero();
             let m = T::from(model.masses[i]);
             b.add_point(self.mass_points[i], m, T::zero(), m);
             b.add_rotational(T::from(model.inertias[i]));
-            bodies.push(b);
-            armature.push(inv * model.damping[i] + inv2 * model.stiffness[i]);
-            axes.push(joint_axis(self.joints[i]));
+            sc.bodies.push(b);
+            sc.armature
+                .push(inv * model.damping[i] + inv2 * model.stiffness[i]);
+            sc.axes.push(joint_axis(self.joints[i]));
         }
         let w = inv * model.law.damping + inv2 * model.law.stiffness;
         for c in &self.contacts {
@@ -137,7 +196,7 @@ impl Jacobian {
                     let m = model.law.friction * c.slip_sign;
                     (n[0] - m * t[0], n[1] - m * t[1])
                 };
-                bodies[c.link].add_point_general(
+                sc.bodies[c.link].add_point_general(
                     c.q,
                     w * (fx * n[0]),
                     w * (fx * n[1]),
@@ -146,7 +205,7 @@ impl Jacobian {
                 );
             }
             if c.sticking {
-                bodies[c.link].add_point(
+                sc.bodies[c.link].add_point(
                     c.q,
                     w * (t[0] * t[0]),
                     w * (t[0] * t[1]),
@@ -154,9 +213,7 @@ impl Jacobian {
                 );
             }
         }
-        let mut f = AbaFactor::new();
-        f.factor(&bodies, &armature, &axes);
-        f
+        f.factor(&sc.bodies, &sc.armature, &sc.axes);
     }
 
     #[inline]
@@ -175,8 +232,8 @@ impl Jacobian {
         ]
     }
 
-    fn joint_rates<T: Scalar>(&self, model: &Model, rates: &[T]) -> Vec<[T; 2]> {
-        let mut out = Vec::with_capacity(self.n + 1);
+    fn joint_rates_into<T: Scalar>(&self, model: &Model, rates: &[T], out: &mut Vec<[T; 2]>) {
+        out.clear();
         let mut v = [T::zero(), T::zero()];
         out.push(v);
         for i in 0..self.n {
@@ -184,12 +241,19 @@ impl Jacobian {
             v = [v[0] - f * self.sin[i], v[1] + f * self.cos[i]];
             out.push(v);
         }
-        out
     }
 
     /// Directional θ-derivative of the accelerations and slip rates along a real direction `v`
     /// (forward difference of the right-hand side): `out[..n] = a_θ v`, `out[n..] = ξ̇_θ v`.
-    fn theta_derivative(&self, model: &Model, v: &[f64], ws: &mut Workspace, out: &mut [f64]) {
+    fn theta_derivative(
+        &self,
+        model: &Model,
+        v: &[f64],
+        ws: &mut Workspace,
+        yp: &mut Vec<f64>,
+        fp: &mut Vec<f64>,
+        out: &mut [f64],
+    ) {
         let n = self.n;
         let vmax = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         if vmax == 0.0 {
@@ -198,18 +262,20 @@ impl Jacobian {
         }
         let tmax = self.y[..n].iter().fold(1.0f64, |m, x| m.max(x.abs()));
         let eps = 1e-7 * tmax / vmax;
-        let mut yp = self.y.clone();
+        copy_into(yp, &self.y);
         for i in 0..n {
             yp[i] += eps * v[i];
         }
-        let mut fp = vec![0.0; yp.len()];
-        model.rhs(0.0, &yp, &self.active, &mut fp, ws);
+        fp.clear();
+        fp.resize(yp.len(), 0.0);
+        model.rhs(0.0, yp, &self.active, fp, ws);
         for (i, o) in out.iter_mut().enumerate() {
             *o = (fp[n + i] - self.f[n + i]) / eps;
         }
     }
 
-    /// Solve `(λ I − J) x = r` in place, with `fac` = `self.factor(model, λ)`.
+    /// Solve `(λ I − J) x = r` in place, with `fac` = `self.factor(model, λ)` (allocates its
+    /// buffers; the steppers' hot loops use [`Jacobian::solve_with`]).
     pub fn solve<T: Scalar>(
         &self,
         model: &Model,
@@ -218,47 +284,74 @@ impl Jacobian {
         r: &mut [T],
         ws: &mut Workspace,
     ) {
+        self.solve_with(model, lambda, fac, r, ws, &mut Scratch::default())
+    }
+
+    /// Solve `(λ I − J) x = r` in place with caller-owned buffers. When `r_θ = 0` (true after the
+    /// first Newton iteration of an SDIRK stage, whose θ rows are linear) the finite-difference
+    /// θ-derivative, one right-hand side, is skipped.
+    pub fn solve_with<T: Scalar>(
+        &self,
+        model: &Model,
+        lambda: T,
+        fac: &AbaFactor<T>,
+        r: &mut [T],
+        ws: &mut Workspace,
+        sc: &mut Scratch<T>,
+    ) {
         let n = self.n;
         let inv = T::from(1.0) / lambda;
         let inv2 = inv * inv;
         let (r_theta, rest) = r.split_at_mut(n);
         let (r_omega, r_xi) = rest.split_at_mut(n);
-        let mut force = vec![[T::zero(), T::zero()]; n];
-        let mut moment = vec![T::zero(); n];
-        let mut tau = vec![T::zero(); n];
+        let m = self.contacts.len();
+        let zero2 = [T::zero(), T::zero()];
+        sc.force.clear();
+        sc.force.resize(n, zero2);
+        sc.moment.clear();
+        sc.moment.resize(n, T::zero());
+        sc.tau.clear();
+        sc.tau.resize(n, T::zero());
         // v = r_ω/λ + a_θ r_θ/λ² and the slip-rate derivative ξ̇_θ r_θ (finite differences,
         // real and imaginary parts separately).
-        let m = self.contacts.len();
-        let mut v: Vec<T> = r_omega.iter().map(|&x| x * inv).collect();
-        let mut dxi: Vec<T> = vec![T::zero(); m];
-        {
-            let re: Vec<f64> = r_theta.iter().map(|x| x.parts().0).collect();
-            let im: Vec<f64> = r_theta.iter().map(|x| x.parts().1).collect();
-            let mut dre = vec![0.0; n + m];
-            let mut dim = vec![0.0; n + m];
-            self.theta_derivative(model, &re, ws, &mut dre);
-            if im.iter().any(|&x| x != 0.0) {
-                self.theta_derivative(model, &im, ws, &mut dim);
+        sc.v.clear();
+        sc.v.extend(r_omega.iter().map(|&x| x * inv));
+        let theta_zero = r_theta.iter().all(|x| {
+            let (a, b) = x.parts();
+            a == 0.0 && b == 0.0
+        });
+        if !theta_zero {
+            sc.re.clear();
+            sc.re.extend(r_theta.iter().map(|x| x.parts().0));
+            sc.im.clear();
+            sc.im.extend(r_theta.iter().map(|x| x.parts().1));
+            sc.dre.clear();
+            sc.dre.resize(n + m, 0.0);
+            sc.dim.clear();
+            sc.dim.resize(n + m, 0.0);
+            self.theta_derivative(model, &sc.re, ws, &mut sc.yp, &mut sc.fp, &mut sc.dre);
+            if sc.im.iter().any(|&x| x != 0.0) {
+                self.theta_derivative(model, &sc.im, ws, &mut sc.yp, &mut sc.fp, &mut sc.dim);
             }
             for i in 0..n {
-                v[i] += T::from_parts(dre[i], dim[i]) * inv2;
+                sc.v[i] += T::from_parts(sc.dre[i], sc.dim[i]) * inv2;
             }
             for c in 0..m {
                 // r_ξ + ξ̇_θ r_θ / λ enters like r_ξ (its x_ω part is O(ω/λ) and dropped).
-                dxi[c] = T::from_parts(dre[n + c], dim[n + c]) * inv;
-                r_xi[c] += dxi[c];
+                r_xi[c] += T::from_parts(sc.dre[n + c], sc.dim[n + c]) * inv;
             }
         }
         // M v: momenta of the mass points for rates v, plus rotational inertia.
-        let jv = self.joint_rates(model, &v);
+        let mut jv = std::mem::take(&mut sc.jv);
+        self.joint_rates_into(model, &sc.v, &mut jv);
         for i in 0..n {
-            let p = self.point_rate(model, i, model.com[i], &v, &jv);
-            let m = model.masses[i];
-            let f = [p[0] * m, p[1] * m];
+            let p = self.point_rate(model, i, model.com[i], &sc.v, &jv);
+            let mi = model.masses[i];
+            let f = [p[0] * mi, p[1] * mi];
             let x = self.mass_points[i];
-            force[i][0] += f[0];
-            force[i][1] += f[1];
-            moment[i] += f[1] * x[0] - f[0] * x[1] + v[i] * model.inertias[i];
+            sc.force[i][0] += f[0];
+            sc.force[i][1] += f[1];
+            sc.moment[i] += f[1] * x[0] - f[0] * x[1] + sc.v[i] * model.inertias[i];
         }
         // Q_ξ r_ξ/λ²: the tangential springs of sticking contacts.
         let k = model.law.stiffness;
@@ -268,33 +361,33 @@ impl Jacobian {
                     r_xi[ci] * (-k * c.t[0]) * inv2,
                     r_xi[ci] * (-k * c.t[1]) * inv2,
                 ];
-                force[c.link][0] += f[0];
-                force[c.link][1] += f[1];
-                moment[c.link] += f[1] * c.q[0] - f[0] * c.q[1];
+                sc.force[c.link][0] += f[0];
+                sc.force[c.link][1] += f[1];
+                sc.moment[c.link] += f[1] * c.q[0] - f[0] * c.q[1];
             }
         }
         // To joint space (suffix sums), solve, back to absolute rates (prefix sums).
         let mut fs = [T::zero(), T::zero()];
         let mut ms = T::zero();
         for j in (0..n).rev() {
-            fs[0] += force[j][0];
-            fs[1] += force[j][1];
-            ms += moment[j];
+            fs[0] += sc.force[j][0];
+            fs[1] += sc.force[j][1];
+            ms += sc.moment[j];
             let p = self.joints[j];
-            tau[j] += ms - (fs[1] * p[0] - fs[0] * p[1]);
+            sc.tau[j] += ms - (fs[1] * p[0] - fs[0] * p[1]);
         }
-        fac.solve(&mut tau);
+        fac.solve(&mut sc.tau);
         let mut acc = T::zero();
         for j in 0..n {
-            acc += tau[j];
+            acc += sc.tau[j];
             r_omega[j] = acc; // x_ω
             r_theta[j] = (r_theta[j] + acc) * inv; // x_θ
         }
         if !self.contacts.is_empty() {
-            let jx = self.joint_rates(model, r_omega);
+            self.joint_rates_into(model, r_omega, &mut jv);
             for (ci, c) in self.contacts.iter().enumerate() {
                 if c.sticking {
-                    let w = self.point_rate(model, c.link, c.s, r_omega, &jx);
+                    let w = self.point_rate(model, c.link, c.s, r_omega, &jv);
                     r_xi[ci] = (r_xi[ci] + (w[0] * c.t[0] + w[1] * c.t[1])) * inv;
                 } else if model.law.friction > 0.0 && model.law.damping > 0.0 {
                     // Slipping: ξ̇ = (μ F_n σ − k ξ)/c, so ∂ξ̇/∂ξ = −k/c and, through
@@ -302,7 +395,7 @@ impl Jacobian {
                     let decay = model.law.stiffness / model.law.damping;
                     let mut rhs = r_xi[ci];
                     if c.normal_active {
-                        let w = self.point_rate(model, c.link, c.s, r_omega, &jx);
+                        let w = self.point_rate(model, c.link, c.s, r_omega, &jv);
                         let wn = w[0] * c.n[0] + w[1] * c.n[1];
                         rhs -= wn * (model.law.friction * c.slip_sign);
                     }
@@ -312,7 +405,15 @@ impl Jacobian {
                 }
             }
         }
+        sc.jv = jv;
     }
+}
+
+/// `dst = src`, re-using `dst`'s storage.
+#[inline]
+fn copy_into<T: Copy>(dst: &mut Vec<T>, src: &[T]) {
+    dst.clear();
+    dst.extend_from_slice(src);
 }
 
 #[cfg(test)]

@@ -9,8 +9,6 @@
 //! O(N³) per factorisation, while the articulated-body recursion costs O(N). See docs/integrator.md.
 
 use crate::aba::AbaFactor;
-use crate::contact::Active;
-use crate::model::{Model, Workspace};
 use crate::newton::Jacobian;
 use num_complex::Complex64;
 
@@ -75,39 +73,7 @@ const NEWTON_MAXITER: usize = 6;
 const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 10.0;
 
-/// Counters reported with every trajectory.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
-pub struct SolverStats {
-    pub steps: usize,
-    pub rejected_steps: usize,
-    pub rhs_evaluations: usize,
-    pub jacobian_evaluations: usize,
-    pub factorizations: usize,
-    pub newton_iterations: usize,
-    pub newton_failures: usize,
-}
-
-/// The ODE seen by the integrator: the model with a fixed active contact set.
-pub struct System<'a> {
-    pub model: &'a Model,
-    pub active: Vec<Active>,
-    pub ws: Workspace,
-    pub stats: SolverStats,
-}
-
-impl System<'_> {
-    pub fn dim(&self) -> usize {
-        2 * self.model.n + self.active.len()
-    }
-    pub fn rhs(&mut self, t: f64, y: &[f64], out: &mut [f64]) {
-        self.stats.rhs_evaluations += 1;
-        self.model.rhs(t, y, &self.active, out, &mut self.ws);
-    }
-    fn jacobian(&mut self, y: &[f64]) -> Jacobian {
-        self.stats.jacobian_evaluations += 1;
-        Jacobian::at(self.model, y, &self.active, &mut self.ws)
-    }
-}
+pub use super::system::{SolverStats, StepFailure, System};
 
 /// Dense output of the last step: y(t) for t in [t_old, t].
 #[derive(Debug, Clone)]
@@ -140,13 +106,6 @@ impl Dense {
             out[k - from] = self.y_old[k] + q[0] * x1 + q[1] * x2 + q[2] * x3;
         }
     }
-}
-
-/// Why a step could not be taken.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum StepFailure {
-    /// The step size fell below what the time's floating-point resolution allows.
-    TooSmall { h: f64 },
 }
 
 fn rms(v: &[f64], scale: &[f64]) -> f64 {
@@ -233,7 +192,10 @@ impl Radau {
             err_old = None;
         }
         if self.jac.is_none() {
-            self.jac = Some(sys.jacobian(&self.y));
+            self.jac = Some({
+                sys.stats.jacobian_evaluations += 1;
+                Jacobian::at(sys.model, &self.y, &sys.active, &mut sys.ws)
+            });
             self.current_jac = true;
         }
         let mut rejected = false;
@@ -283,7 +245,10 @@ impl Radau {
                 if self.current_jac {
                     break;
                 }
-                self.jac = Some(sys.jacobian(&self.y));
+                self.jac = Some({
+                    sys.stats.jacobian_evaluations += 1;
+                    Jacobian::at(sys.model, &self.y, &sys.active, &mut sys.ws)
+                });
                 self.current_jac = true;
                 self.lu = None;
             }
@@ -346,7 +311,10 @@ impl Radau {
         let mut f_new = vec![0.0; n];
         sys.rhs(t_new, &y_new, &mut f_new);
         if recompute_jac {
-            self.jac = Some(sys.jacobian(&y_new));
+            self.jac = Some({
+                sys.stats.jacobian_evaluations += 1;
+                Jacobian::at(sys.model, &y_new, &sys.active, &mut sys.ws)
+            });
             self.current_jac = true;
         } else {
             self.current_jac = false;

@@ -9,8 +9,9 @@
 //! articulated-body factorisation costs about one right-hand-side evaluation.
 //! Dense output is the cubic Hermite interpolant through (y, f) at both ends of the step.
 
-use crate::newton::Jacobian;
-use crate::radau::{StepFailure, System};
+use super::system::{record_dominant, rms, ErrorWeights, StepFailure, System};
+use crate::aba::AbaFactor;
+use crate::newton::{Jacobian, Scratch};
 
 const GAMMA: f64 = 0.25;
 /// Stage nodes.
@@ -38,9 +39,13 @@ const NEWTON_TOL: f64 = 1e-3;
 const SAFETY: f64 = 0.9;
 const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 5.0;
+/// Per accepted step, the Newton step cap grows by this factor.
+const NEWTON_CAP_GROWTH: f64 = 1.2;
+/// A Newton contraction rate above this refreshes the Jacobian at the current iterate.
+const SLOW_RATE: f64 = 0.3;
 
 /// Cubic Hermite dense output over the last step.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Hermite {
     pub t_old: f64,
     pub h: f64,
@@ -51,45 +56,63 @@ pub struct Hermite {
 }
 
 impl Hermite {
-    /// Interpolate components `[0, m)` at time `t` into `out`.
-    pub fn eval_prefix(&self, t: f64, m: usize, out: &mut [f64]) {
+    /// Time derivative of the interpolant at `t` (also outside the step: extrapolation) into
+    /// `out`.
+    pub fn eval_rate(&self, t: f64, out: &mut [f64]) {
         let s = (t - self.t_old) / self.h;
         let h = self.h;
-        for k in 0..m {
+        // d/ds of the cubic Hermite basis, divided by h.
+        let h00 = 6.0 * s * s - 6.0 * s;
+        let h10 = 3.0 * s * s - 4.0 * s + 1.0;
+        let h11 = 3.0 * s * s - 2.0 * s;
+        for (k, o) in out.iter_mut().enumerate() {
             let (y0, y1, f0, f1) = (self.y0[k], self.y1[k], self.f0[k], self.f1[k]);
-            out[k] = (1.0 - s) * y0
+            *o = (h00 * (y0 - y1)) / h + h10 * f0 + h11 * f1;
+        }
+    }
+
+    /// Interpolate the whole state at `t` into `out`.
+    pub fn eval(&self, t: f64, out: &mut [f64]) {
+        let s = (t - self.t_old) / self.h;
+        let h = self.h;
+        for (k, o) in out.iter_mut().enumerate() {
+            let (y0, y1, f0, f1) = (self.y0[k], self.y1[k], self.f0[k], self.f1[k]);
+            *o = (1.0 - s) * y0
                 + s * y1
                 + s * (s - 1.0) * ((1.0 - 2.0 * s) * (y1 - y0) + (s - 1.0) * h * f0 + s * h * f1);
         }
     }
-    /// Interpolate the whole state at `t`.
-    pub fn eval(&self, t: f64, out: &mut [f64]) {
-        self.eval_prefix(t, out.len(), out)
-    }
 }
 
-fn rms(v: &[f64], scale: &[f64]) -> f64 {
-    let s: f64 = v.iter().zip(scale).map(|(a, b)| (a / b) * (a / b)).sum();
-    (s / v.len().max(1) as f64).sqrt()
-}
-
-/// The integrator state.
+/// The integrator state. Every buffer lives here, so a step allocates nothing.
 pub struct Sdirk {
     pub t: f64,
     pub y: Vec<f64>,
     f: Vec<f64>,
     h: f64,
     pub dense: Option<Hermite>,
-    rtol: f64,
-    atol: Vec<f64>,
+    weights: ErrorWeights,
     max_step: f64,
     err_old: Option<f64>,
     /// Constant step without error control (for convergence-order checks).
     fixed_step: Option<f64>,
+    /// Largest step Newton is trusted with after it last failed; grows back while it succeeds.
+    newton_cap: f64,
+    jac: Jacobian,
+    fac: AbaFactor<f64>,
+    scratch: Scratch<f64>,
+    k_st: [Vec<f64>; 5],
+    base: Vec<f64>,
+    ycur: Vec<f64>,
+    fcur: Vec<f64>,
+    delta: Vec<f64>,
+    scale: Vec<f64>,
+    err: Vec<f64>,
 }
 
 impl Sdirk {
-    /// Start at (t0, y0); `h0` a suggested first step (≤ 0: a small safe default).
+    /// Start at (t0, y0); `h0` a suggested first step (≤ 0: a small safe default). `atol` holds
+    /// one absolute tolerance per component; rates are weighted per step (see `ErrorWeights`).
     pub fn new(
         sys: &mut System,
         t0: f64,
@@ -99,20 +122,36 @@ impl Sdirk {
         max_step: f64,
         h0: f64,
     ) -> Sdirk {
-        let mut f = vec![0.0; y0.len()];
+        let d = y0.len();
+        let mut f = vec![0.0; d];
         sys.rhs(t0, &y0, &mut f);
         let h = if h0 > 0.0 { h0 } else { 1e-6 };
+        let z = || vec![0.0; d];
         Sdirk {
             t: t0,
             y: y0,
             f,
             h: h.min(max_step),
             dense: None,
-            rtol,
-            atol,
+            weights: ErrorWeights {
+                n: sys.model.n,
+                rtol,
+                atol,
+            },
             max_step,
             err_old: None,
             fixed_step: None,
+            newton_cap: f64::INFINITY,
+            jac: Jacobian::default(),
+            fac: AbaFactor::new(),
+            scratch: Scratch::default(),
+            k_st: [z(), z(), z(), z(), z()],
+            base: z(),
+            ycur: z(),
+            fcur: z(),
+            delta: z(),
+            scale: z(),
+            err: z(),
         }
     }
 
@@ -128,20 +167,113 @@ impl Sdirk {
         self.h
     }
 
+    /// Take a Jacobian snapshot at `y` (right-hand side `f`) and factor `λ I − J`.
+    fn refresh(&mut self, sys: &mut System, at_current: bool, lambda: f64) {
+        let (y, f) = if at_current {
+            (&self.ycur, &self.fcur)
+        } else {
+            (&self.y, &self.f)
+        };
+        self.jac.update(sys.model, y, f, &sys.active, &mut sys.ws);
+        self.jac
+            .factor_into(sys.model, lambda, &mut self.fac, &mut self.scratch);
+        sys.stats.jacobian_evaluations += 1;
+        sys.stats.factorizations += 1;
+    }
+
+    /// Newton iteration of stage `i` (its `base` already set). Returns the iteration count and
+    /// whether it converged; on success `ycur` holds the stage value.
+    fn solve_stage(&mut self, sys: &mut System, i: usize, t: f64, h: f64) -> (usize, bool) {
+        let n = sys.model.n;
+        let d = self.y.len();
+        let lambda = 1.0 / (h * GAMMA);
+        let hg = h * GAMMA;
+        // Predictor: the previous stage derivative (or f at the step start) for the rates and
+        // slips; the angle rows θ = base_θ + hγ ω are linear and satisfied exactly, so that the
+        // residual's θ part is zero and the solve needs no finite-difference θ-derivative.
+        {
+            let kprev: &[f64] = if i == 0 { &self.f } else { &self.k_st[i - 1] };
+            for c in n..d {
+                self.ycur[c] = self.base[c] + hg * kprev[c];
+            }
+            for c in 0..n {
+                self.ycur[c] = self.base[c] + hg * self.ycur[n + c];
+            }
+        }
+        let ti = t + C[i] * h;
+        let mut norm_old: Option<f64> = None;
+        let mut diverging = 0;
+        let mut refreshed = false;
+        for it in 1..=MAX_NEWTON {
+            sys.rhs(ti, &self.ycur, &mut self.fcur);
+            if self.fcur.iter().any(|v| !v.is_finite()) {
+                return (it, false);
+            }
+            // In contact the stiff direction (the contact normal) turns with the iterate, and a
+            // Jacobian from the step start lets Newton wander (measured: 2-3x the iterations and
+            // a Newton failure on most steps): full Newton there, a Jacobian at every iterate.
+            if it > 1 && !sys.active.is_empty() {
+                self.refresh(sys, true, lambda);
+                refreshed = true;
+            }
+            // Residual G = Y − base − hγ f(Y); Newton: (λ − J) Δ = −λ G (θ part exactly 0).
+            for c in 0..n {
+                self.delta[c] = 0.0;
+            }
+            for c in n..d {
+                self.delta[c] = -lambda * (self.ycur[c] - self.base[c] - hg * self.fcur[c]);
+            }
+            self.jac.solve_with(
+                sys.model,
+                lambda,
+                &self.fac,
+                &mut self.delta,
+                &mut sys.ws,
+                &mut self.scratch,
+            );
+            let dn = rms(&self.delta, &self.scale);
+            if !dn.is_finite() {
+                return (it, false);
+            }
+            for c in n..d {
+                self.ycur[c] += self.delta[c];
+            }
+            for c in 0..n {
+                self.ycur[c] = self.base[c] + hg * self.ycur[n + c];
+            }
+            if dn < NEWTON_TOL * 0.1 {
+                return (it, true);
+            }
+            if let Some(old) = norm_old {
+                let rate = dn / old;
+                if rate < 1.0 && rate / (1.0 - rate) * dn < NEWTON_TOL {
+                    return (it, true);
+                }
+                if rate >= 1.0 {
+                    diverging += 1;
+                    if diverging >= 2 {
+                        return (it, false);
+                    }
+                }
+                // Slow contraction: a Jacobian at the current iterate (once per stage).
+                if rate > SLOW_RATE && !refreshed {
+                    self.refresh(sys, true, lambda);
+                    refreshed = true;
+                }
+            }
+            norm_old = Some(dn);
+        }
+        (MAX_NEWTON, false)
+    }
+
     /// One accepted step towards `t_bound` (never past it).
     pub fn step(&mut self, sys: &mut System, t_bound: f64) -> Result<(), StepFailure> {
-        let n = self.y.len();
+        let d = self.y.len();
+        let n = sys.model.n;
+        let contacts = sys.active.len();
         let t = self.t;
         let min_step = 10.0 * (t.abs() * f64::EPSILON).max(1e-300);
         let mut h = self.h.min(self.max_step);
-        let scale: Vec<f64> = (0..n)
-            .map(|k| self.atol[k] + self.y[k].abs() * self.rtol)
-            .collect();
-        let mut k_st = vec![vec![0.0; n]; 5];
-        let mut base = vec![0.0; n];
-        let mut ycur = vec![0.0; n];
-        let mut fcur = vec![0.0; n];
-        let mut delta = vec![0.0; n];
         loop {
             if h < min_step {
                 return Err(StepFailure::TooSmall { h });
@@ -149,119 +281,56 @@ impl Sdirk {
             let t_new = if t + h > t_bound { t_bound } else { t + h };
             h = t_new - t;
             let lambda = 1.0 / (h * GAMMA);
+            // One Jacobian and factorisation per attempt, at the step start (y and f known).
+            self.refresh(sys, false, lambda);
+            self.weights.fill(&self.y, &self.y, &mut self.scale);
             let mut ok = true;
-            let mut last_jac: Option<Jacobian> = None;
-            let mut last_fac = None;
             for i in 0..5 {
                 // base = y + h Σ_{j<i} a_ij K_j ; stage Y = base + h γ K_i.
-                for c in 0..n {
+                for c in 0..d {
                     let mut acc = self.y[c];
                     for j in 0..i {
-                        acc += h * A[i][j] * k_st[j][c];
+                        acc += h * A[i][j] * self.k_st[j][c];
                     }
-                    base[c] = acc;
+                    self.base[c] = acc;
                 }
-                // Predictor: the previous stage derivative (or f at the step start).
-                let kprev: &[f64] = if i == 0 { &self.f } else { &k_st[i - 1] };
-                for c in 0..n {
-                    ycur[c] = base[c] + h * GAMMA * kprev[c];
-                }
-                let ti = t + C[i] * h;
-                let mut converged = false;
-                let mut norm_old: Option<f64> = None;
-                let mut diverging = 0;
-                let mut refresh = true;
-                for _ in 0..MAX_NEWTON {
-                    sys.rhs(ti, &ycur, &mut fcur);
-                    if fcur.iter().any(|v| !v.is_finite()) {
-                        break;
-                    }
-                    // A fresh Jacobian at the stage predictor, kept while Newton contracts fast;
-                    // refreshed at the current iterate when it does not. The regime is frozen
-                    // inside a segment, so the stage Jacobian changes only with the geometry.
-                    if refresh || last_jac.is_none() {
-                        let jac = Jacobian::at_with_rhs(
-                            sys.model,
-                            &ycur,
-                            fcur.clone(),
-                            &sys.active,
-                            &mut sys.ws,
-                        );
-                        last_fac = Some(jac.factor(sys.model, lambda));
-                        last_jac = Some(jac);
-                        sys.stats.jacobian_evaluations += 1;
-                        sys.stats.factorizations += 1;
-                        refresh = false;
-                    }
-                    // Residual G = Y − base − hγ f(Y); Newton: (λ − J) Δ = −λ G.
-                    for c in 0..n {
-                        delta[c] = -lambda * (ycur[c] - base[c] - h * GAMMA * fcur[c]);
-                    }
-                    let (jac, fac) = (
-                        last_jac.as_ref().expect("set"),
-                        last_fac.as_ref().expect("set"),
-                    );
-                    jac.solve(sys.model, lambda, fac, &mut delta, &mut sys.ws);
-                    sys.stats.newton_iterations += 1;
-                    let dn = rms(&delta, &scale);
-                    if !dn.is_finite() {
-                        break;
-                    }
-                    for c in 0..n {
-                        ycur[c] += delta[c];
-                    }
-                    if dn < NEWTON_TOL * 0.1 {
-                        converged = true;
-                        break;
-                    }
-                    if let Some(old) = norm_old {
-                        let rate = dn / old;
-                        if rate < 1.0 && rate / (1.0 - rate) * dn < NEWTON_TOL {
-                            converged = true;
-                            break;
-                        }
-                        if rate >= 1.0 {
-                            diverging += 1;
-                            if diverging >= 2 {
-                                break;
-                            }
-                        }
-                        refresh = rate > 0.1;
-                    }
-                    norm_old = Some(dn);
-                }
+                let (it, converged) = self.solve_stage(sys, i, t, h);
+                sys.stats.newton(it, contacts);
                 if !converged {
                     ok = false;
                     sys.stats.newton_failures += 1;
                     break;
                 }
                 // K_i from the converged stage (exact for the implicit relation; avoids an extra f).
-                for c in 0..n {
-                    k_st[i][c] = (ycur[c] - base[c]) / (h * GAMMA);
+                for c in 0..d {
+                    self.k_st[i][c] = (self.ycur[c] - self.base[c]) / (h * GAMMA);
                 }
             }
             if !ok {
-                sys.stats.rejected_steps += 1;
+                sys.stats.rejected(true);
+                // Without the cap the error controller, which sees a smooth solution, proposes
+                // the failed size again at the next step and every step pays for one failure.
+                self.newton_cap = 0.7 * h;
                 h *= 0.25;
                 continue;
             }
             // Error estimate h Σ (b − b̂) K, filtered through (I − hγ J)^{-1} (stiff components).
-            let mut err: Vec<f64> = (0..n)
-                .map(|c| h * (0..5).map(|i| B_ERR[i] * k_st[i][c]).sum::<f64>())
-                .collect();
-            if let (Some(jac), Some(fac)) = (&last_jac, &last_fac) {
-                for e in err.iter_mut() {
-                    *e *= lambda;
-                }
-                jac.solve(sys.model, lambda, fac, &mut err, &mut sys.ws);
+            for c in 0..d {
+                self.err[c] = lambda * h * (0..5).map(|i| B_ERR[i] * self.k_st[i][c]).sum::<f64>();
             }
-            let y_new = ycur.clone();
-            let sc: Vec<f64> = (0..n)
-                .map(|c| self.atol[c] + self.y[c].abs().max(y_new[c].abs()) * self.rtol)
-                .collect();
-            let e = rms(&err, &sc);
+            self.jac.solve_with(
+                sys.model,
+                lambda,
+                &self.fac,
+                &mut self.err,
+                &mut sys.ws,
+                &mut self.scratch,
+            );
+            self.weights.fill(&self.y, &self.ycur, &mut self.scale);
+            let e = rms(&self.err, &self.scale);
+            record_dominant(&self.err, &self.scale, n, &mut sys.stats);
             if self.fixed_step.is_none() && (!e.is_finite() || e > 1.0) {
-                sys.stats.rejected_steps += 1;
+                sys.stats.rejected(false);
                 let fac = if e.is_finite() {
                     (SAFETY * e.powf(-0.25)).max(MIN_FACTOR)
                 } else {
@@ -276,24 +345,30 @@ impl Sdirk {
                 fac *= (eo.max(1e-10) / e.max(1e-10)).powf(0.08).min(2.0);
             }
             let fac = fac.clamp(MIN_FACTOR, MAX_FACTOR);
-            let f_new = k_st[4].clone();
-            sys.stats.steps += 1;
-            let y_old = std::mem::replace(&mut self.y, y_new.clone());
-            let f_old = std::mem::replace(&mut self.f, f_new.clone());
-            self.dense = Some(Hermite {
-                t_old: t,
-                h,
-                y0: y_old,
-                f0: f_old,
-                y1: y_new,
-                f1: f_new,
-            });
+            sys.stats.accepted(h, contacts);
+            let dense = self.dense.get_or_insert_with(Hermite::default);
+            dense.t_old = t;
+            dense.h = h;
+            copy_into(&mut dense.y0, &self.y);
+            copy_into(&mut dense.f0, &self.f);
+            copy_into(&mut dense.y1, &self.ycur);
+            copy_into(&mut dense.f1, &self.k_st[4]);
+            self.y.copy_from_slice(&self.ycur);
+            self.f.copy_from_slice(&self.k_st[4]);
             self.t = t_new;
             self.err_old = Some(e);
-            self.h = self.fixed_step.unwrap_or((h * fac).min(self.max_step));
+            self.newton_cap *= NEWTON_CAP_GROWTH;
+            let h_next = (h * fac).min(self.max_step).min(self.newton_cap);
+            self.h = self.fixed_step.unwrap_or(h_next);
             return Ok(());
         }
     }
+}
+
+#[inline]
+fn copy_into(dst: &mut Vec<f64>, src: &[f64]) {
+    dst.clear();
+    dst.extend_from_slice(src);
 }
 
 #[cfg(test)]

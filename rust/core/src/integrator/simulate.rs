@@ -203,15 +203,23 @@ fn run<S: Stepper>(
             check_state(model, radau.y(), radau.t())?;
             let dense = radau.dense().expect("a step was taken");
             let (t_old, t_new) = (dense.t_old(), radau.t());
-            // Does any pair change state, or any active contact change regime, inside this step?
-            // Checked at three points of the step on the dense output.
+            // Does any pair change state inside this step (checked at three points of the dense
+            // output), or any active contact change regime by its end? Regimes are tested at the
+            // step end only: mid-step, `c v_n` on the interpolant is amplified noise, and testing
+            // it there produced pairs of false switches and restarts.
             let mut flip_at: Option<(f64, f64)> = None; // sub-interval [a, b] holding the first flip
             let mut a = t_old;
             ybuf.resize(radau.y().len(), 0.0);
             for c in [1.0 / 3.0, 2.0 / 3.0, 1.0] {
                 let b = t_old + c * (t_new - t_old);
-                dense.eval(b, &mut ybuf);
-                if any_switch(model, &ybuf, &active, &mut sys.ws, &mut gbuf) {
+                let check = if c < 1.0 {
+                    dense.eval(b, &mut ybuf);
+                    Check::Geometry
+                } else {
+                    ybuf.copy_from_slice(radau.y());
+                    Check::All
+                };
+                if any_switch(model, &ybuf, &active, &mut sys.ws, &mut gbuf, check) {
                     flip_at = Some((a, b));
                     break;
                 }
@@ -258,6 +266,7 @@ fn run<S: Stepper>(
                 event_values(model, &ystar[..n], &mut sys.ws, &mut gbuf);
                 let mut new_active = Vec::new();
                 let mut new_xi = Vec::new();
+                let mut any_onset = false;
                 for p in 0..n_pairs {
                     let pair = Pair {
                         link: p / k_obs,
@@ -269,10 +278,19 @@ fn run<S: Stepper>(
                         let xi = was.map_or(0.0, |w| ystar[2 * n + w]);
                         let (geo, _, _, v) = model.switching(pair, &ystar, xi, &sys.ws);
                         let regime = regime_of(&model.law, geo.depth, geo.normal, v, xi);
+                        if was.is_some_and(|w| active[w].regime != regime) {
+                            sys.stats.regime_switches += 1;
+                        }
                         new_active.push(Active { pair, regime });
                         new_xi.push(xi);
                     }
                     if now != was.is_some() {
+                        if now {
+                            sys.stats.onsets += 1;
+                            any_onset = true;
+                        } else {
+                            sys.stats.releases += 1;
+                        }
                         let s = model.pair_geometry(pair, &sys.ws).s;
                         traj.events.push(ContactEvent {
                             t: seg_end,
@@ -305,7 +323,17 @@ fn run<S: Stepper>(
                 y.extend(new_xi);
                 active = new_active;
                 t = seg_end;
-                h_next = radau.next_step().min(seg_end - t_old).max(1e-9);
+                // Restart with the controller's step: the force is continuous across releases and
+                // regime switches. At an onset the normal damper's force jumps to c |v_n|, a stiff
+                // transient that the L-stable stepper damps, but the step that follows must not
+                // be much longer than the one that found the event.
+                let h_ctrl = radau.next_step();
+                h_next = if any_onset {
+                    h_ctrl.min(seg_end - t_old).max(1e-9)
+                } else {
+                    h_ctrl
+                };
+                sys.stats.restart(h_next);
                 stats = sys.stats;
                 ws = sys.ws;
                 continue 'segments;
@@ -324,6 +352,15 @@ fn run<S: Stepper>(
     Ok(traj)
 }
 
+/// What `any_switch` tests.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Check {
+    /// Contact onsets and releases only.
+    Geometry,
+    /// Onsets, releases and regime switches.
+    All,
+}
+
 /// Does any pair's contact status, or any active contact's regime, disagree with the state `y`?
 fn any_switch(
     model: &Model,
@@ -331,6 +368,7 @@ fn any_switch(
     active: &[Active],
     ws: &mut Workspace,
     g: &mut [f64],
+    check: Check,
 ) -> bool {
     let n = model.n;
     let k_obs = model.obstacles.len();
@@ -342,8 +380,8 @@ fn any_switch(
         };
         (v > 0.0) != active.iter().any(|a| a.pair == pair)
     });
-    if geometric {
-        return true;
+    if geometric || check == Check::Geometry {
+        return geometric;
     }
     // `event_values` left the kinematics of θ in `ws`.
     active.iter().enumerate().any(|(c, a)| {
@@ -379,7 +417,7 @@ fn locate(
         }
         let m = 0.5 * (a + b);
         dense.eval(m, y);
-        if any_switch(model, y, active, ws, g) {
+        if any_switch(model, y, active, ws, g, Check::All) {
             b = m;
         } else {
             a = m;
