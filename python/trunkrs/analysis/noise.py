@@ -1,0 +1,243 @@
+"""The noise study of paper §4.1 (Table 1, Fig. 2): uniform noise of ±a % on the base torque and
+the start angle, many runs per amplitude, and how the spread of the tip paths along S changes
+around the first contact with the obstacle.
+
+Definitions (all on the common S grid, see :mod:`trunkrs.analysis.parametrise`):
+
+- ``SD(S)``: the SD of the tip position at S, the root of the summed variances of x and y (m);
+- ``S_c``: the median over the runs that touched of the S at which each first touched;
+- ``sd_max_m``: the largest SD(S) over the whole path;
+- ``sd_before_m``: SD(S_c), the spread as the runs reach the obstacle;
+- ``sd_after_m``: the smallest SD(S) for S ≥ S_c;
+- ``sd_difference_m``: ``sd_before_m − sd_after_m`` (positive: contact reduced the spread);
+- ``fall_time_s``: the mean time after the contact at which SD(S) first falls to 28 % of
+  ``sd_before_m`` (the paper's figure: "decreases to 28 % of the initial value"); NaN if never.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from trunkrs.analysis._common import AnalysisError, check_positive, nominal_inputs
+from trunkrs.analysis.ensemble import Ensemble, run_ensemble
+from trunkrs.simulation import ScenarioLike
+
+DEFAULT_NOISE = (10.0, 25.0, 33.0, 50.0)
+"""The paper's Table 1 amplitudes, %."""
+
+FALL_FRACTION = 0.28
+"""The paper's "SD decreases to 28 % of the value before the interaction"."""
+
+TABLE1_COLUMNS = (
+    "noise_pct",
+    "runs",
+    "sd_max_m",
+    "sd_before_m",
+    "sd_after_m",
+    "sd_difference_m",
+    "fall_time_s",
+)
+
+
+def level_rng(seed: int, noise_pct: float, stream: int = 0) -> np.random.Generator:
+    """The generator of one noise level: it depends on the seed and the amplitude only, so a level
+    draws the same inputs whatever other levels are run with it."""
+    return np.random.default_rng([int(seed), int(round(noise_pct * 1e6)), int(stream)])
+
+
+def perturb(nominal: float, noise_pct: float, n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` values ``nominal · (1 + a/100 · U(−1, 1))``: uniform noise of ±a % of the nominal."""
+    return nominal * (1.0 + noise_pct / 100.0 * rng.uniform(-1.0, 1.0, n))
+
+
+def noise_inputs(
+    torque: float, angle: float, noise_pct: float, runs: int, seed: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """The perturbed (torques N·m, start angles rad) of one level, drawn from ``seed``."""
+    rng = level_rng(seed, noise_pct)
+    return perturb(torque, noise_pct, runs, rng), perturb(angle, noise_pct, runs, rng)
+
+
+@dataclass(frozen=True)
+class Table1Row:
+    """One row of Table 1 (units in the names)."""
+
+    noise_pct: float
+    runs: int
+    sd_max_m: float
+    sd_before_m: float
+    sd_after_m: float
+    sd_difference_m: float
+    fall_time_s: float
+
+
+def sd_metrics(ens: Ensemble) -> Table1Row:
+    """The Table 1 numbers of an ensemble (definitions in the module docstring)."""
+    env = ens.env
+    sd = env.sd
+    sd_max = float(sd.max())
+    s_c = ens.contact_s
+    nan = float("nan")
+    if not math.isfinite(s_c):
+        return Table1Row(ens.noise_pct, env.runs, sd_max, nan, nan, nan, nan)
+    before = float(np.interp(s_c, env.S, sd))
+    t_c = float(np.interp(s_c, env.S, env.mean_t))
+    after_mask = env.S >= s_c
+    after = float(sd[after_mask].min()) if after_mask.any() else nan
+    fall = nan
+    below = np.nonzero(after_mask & (sd <= FALL_FRACTION * before))[0]
+    if below.size:
+        fall = float(env.mean_t[below[0]] - t_c)
+    return Table1Row(ens.noise_pct, env.runs, sd_max, before, after, before - after, fall)
+
+
+@dataclass
+class NoiseStudy:
+    """The ensembles of every noise level and their Table 1."""
+
+    ensembles: list[Ensemble]
+    seed: int
+    nominal_torque: float
+    nominal_angle: float
+
+    @property
+    def table(self) -> list[Table1Row]:
+        """Table 1, one row per noise level."""
+        return [sd_metrics(e) for e in self.ensembles]
+
+    def ensemble(self, noise_pct: float) -> Ensemble:
+        """The ensemble whose amplitude is nearest ``noise_pct``."""
+        return min(self.ensembles, key=lambda e: abs(e.noise_pct - noise_pct))
+
+    def to_csv(self) -> str:
+        """Table 1 as CSV with the columns of ``TABLE1_COLUMNS``."""
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=TABLE1_COLUMNS, lineterminator="\n")
+        w.writeheader()
+        for row in self.table:
+            d = asdict(row)
+            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in d.items()})
+        return buf.getvalue()
+
+    def to_markdown(self) -> str:
+        """Table 1 as a Markdown table (SDs in cm, fall time in ms), with the paper's values."""
+        paper = {
+            10.0: (0.01, 0.005),
+            25.0: (0.015, 0.003),
+            33.0: (0.018, 0.004),
+            50.0: (0.02, 0.005),
+        }
+        lines = [
+            f"Noise study: nominal torque {self.nominal_torque:g} N·m, start angle "
+            f"{self.nominal_angle:g} rad, seed {self.seed}.",
+            "",
+            "| noise | runs | SD max [cm] | SD before [cm] | SD after [cm] | SD difference [cm] "
+            "| fall to 28 % [ms] | paper SD max [cm] | paper SD difference [cm] |",
+            "|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        ]
+
+        def cm(v: float) -> str:
+            return "–" if not math.isfinite(v) else f"{v * 100:.2f}"
+
+        for e, r in zip(self.ensembles, self.table, strict=True):
+            p = paper.get(float(r.noise_pct))
+            fall = "never" if not math.isfinite(r.fall_time_s) else f"{r.fall_time_s * 1e3:.0f}"
+            if not math.isfinite(r.sd_before_m):
+                fall = "no contact"
+            runs = f"{r.runs}" + (f" ({e.failed} failed)" if e.failed else "")
+            paper_max, paper_diff = (
+                ("–", "–") if p is None else (f"{p[0] * 100:g}", f"{p[1] * 100:g}")
+            )
+            lines.append(
+                f"| ±{r.noise_pct:g} % | {runs} | {cm(r.sd_max_m)} | {cm(r.sd_before_m)} | "
+                f"{cm(r.sd_after_m)} | {cm(r.sd_difference_m)} | {fall} | "
+                f"{paper_max} | {paper_diff} |"
+            )
+        return "\n".join(lines) + "\n"
+
+
+def _check_levels(noise: Sequence[float]) -> list[float]:
+    levels = [check_positive("noise", a) for a in noise]
+    if not levels:
+        raise AnalysisError("invalid value for `noise`: [] (need at least one amplitude)")
+    if any(a >= 100.0 for a in levels):
+        raise AnalysisError(
+            f"invalid value for `noise`: {list(noise)} (amplitudes must be < 100 %)"
+        )
+    return levels
+
+
+def check_runs(runs: int) -> int:
+    """``runs`` if it is an integer of at least 2 (an SD needs two runs)."""
+    if isinstance(runs, bool) or int(runs) != runs or runs < 2:
+        raise AnalysisError(f"invalid value for `runs`: {runs!r} (need an integer >= 2)")
+    return int(runs)
+
+
+def noise_study(
+    scenario: ScenarioLike,
+    noise: Sequence[float] = DEFAULT_NOISE,
+    *,
+    runs: int = 100,
+    seed: int = 0,
+    points: int = 501,
+    threads: int | None = None,
+    client: Any = None,
+    progress: bool = True,
+) -> NoiseStudy:
+    """Run Table 1: for each amplitude a in ``noise`` (%), ``runs`` simulations with the torque and
+    the start angle each scaled by (1 + a/100·U(−1, 1)). All levels run as one parallel sweep
+    (on the Dask cluster of ``client`` when given). Same seed, same table, for any thread count.
+    """
+    sc, torque, angle = nominal_inputs(scenario)
+    levels = _check_levels(noise)
+    runs = check_runs(runs)
+    inputs = [noise_inputs(torque, angle, a, runs, seed) for a in levels]
+    tq = np.concatenate([i[0] for i in inputs])
+    an = np.concatenate([i[1] for i in inputs])
+    whole = run_ensemble(
+        sc,
+        torques=tq,
+        angles=an,
+        label="noise study",
+        noise_pct=float("nan"),
+        points=points,
+        threads=threads,
+        client=client,
+        progress=progress,
+    )
+    # Split the one sweep back into its levels (failed runs are absent from `whole`).
+    level_of = np.repeat(np.arange(len(levels)), runs)[whole.index]
+    ensembles = [_subset(whole, level_of == k, a, runs) for k, a in enumerate(levels)]
+    return NoiseStudy(ensembles, int(seed), torque, angle)
+
+
+def _subset(whole: Ensemble, mask: np.ndarray, noise_pct: float, runs: int) -> Ensemble:
+    from trunkrs.analysis.parametrise import Envelope
+
+    idx = np.nonzero(mask)[0]
+    if idx.size < 2:
+        raise AnalysisError(f"invalid ensemble ±{noise_pct:g} %: fewer than 2 runs succeeded")
+    e = whole.env
+    env = Envelope(S=e.S, tips=e.tips[idx], r=e.r[idx], phi=e.phi[idx], t=e.t[idx])
+    return Ensemble(
+        label=f"torque+angle ±{noise_pct:g} %",
+        noise_pct=noise_pct,
+        torques=whole.torques[idx],
+        angles=whole.angles[idx],
+        obstacles=None,
+        trajectories=[whole.trajectories[k] for k in idx],
+        failed=runs - idx.size,
+        env=env,
+        onset_t=whole.onset_t[idx],
+        onset_s=whole.onset_s[idx],
+        index=whole.index[idx],
+        errors=[],
+    )

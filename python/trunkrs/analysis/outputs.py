@@ -1,0 +1,59 @@
+"""Safe output files: every output folder is checked writable before the work starts, and every
+file is written to a temporary file in the same folder, then renamed into place (a crash never
+leaves a half-written table or figure)."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from trunkrs.analysis._common import AnalysisError
+
+
+def ensure_writable_dir(path: str | Path) -> Path:
+    """Create ``path`` if needed and prove it is writable by creating and removing a temp file."""
+    d = Path(path)
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(dir=d, prefix=".probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise AnalysisError(f"invalid output folder {str(d)!r}: not writable ({exc})") from None
+    return d
+
+
+def ensure_writable_file(path: str | Path) -> Path:
+    """Check the folder of output file ``path`` is writable (creating it if needed)."""
+    p = Path(path)
+    if p.is_dir():
+        raise AnalysisError(f"invalid output file {str(p)!r}: it is a folder")
+    ensure_writable_dir(p.parent if str(p.parent) else Path("."))
+    return p
+
+
+def _atomic(path: Path, write: Any) -> Path:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write ``text`` to ``path`` atomically."""
+    p = Path(path)
+    return _atomic(p, lambda tmp: Path(tmp).write_text(text))
+
+
+def save_figure(fig: Any, path: str | Path, **kwargs: Any) -> Path:
+    """Save a matplotlib figure as a PNG at ``path`` atomically."""
+    p = Path(path)
+    return _atomic(p, lambda tmp: fig.savefig(tmp, format="png", **kwargs))
