@@ -57,6 +57,19 @@ class Grid:
         return -self.half + (np.arange(self.n) + 0.5) * self.cell
 
 
+def rigid_cells(obstacles: np.ndarray, length: float, grid: Grid) -> np.ndarray:
+    """Cells the rigid arm's body touches, ``(n, n)`` bool: a cell counts if its centre or any
+    corner is covered, so that cells cut by the rim or a shadow edge are not counted as reached
+    by the flexible arm only."""
+    xs = grid.centres
+    mask = rigid_mask(obstacles, length, xs, xs)
+    h = 0.5 * grid.cell
+    for dx in (-h, h):
+        for dy in (-h, h):
+            mask |= rigid_mask(obstacles, length, xs + dx, xs + dy)
+    return mask
+
+
 def occupancy_reducer(results: list[Any], half: float, n: int) -> tuple[np.ndarray, int]:
     """Reduce a chunk to (occupied cells ``(n, n)`` bool indexed [y, x], failed runs)."""
     grid = np.zeros((n, n), dtype=bool)
@@ -115,7 +128,7 @@ class WorkspaceResult:
     flexible: np.ndarray
     """Cells the flexible arm's tip reached, ``(n, n)`` bool indexed [y, x]."""
     rigid: np.ndarray
-    """Cells (by centre) the rigid arm's body covers, ``(n, n)`` bool."""
+    """Cells the rigid arm's body touches (centre or a corner), ``(n, n)`` bool."""
     obstacles: np.ndarray
     length_m: float
     samples: int
@@ -149,7 +162,7 @@ class WorkspaceResult:
             "flexible_area_m2": self.flexible_area_m2,
             "rigid_area_m2": self.rigid_area_m2,
             "flexible_only_area_m2": self.flexible_only_area_m2,
-            "rigid_area_grid_m2": float(self.rigid.sum()) * self.grid.cell**2,
+            "rigid_cells_area_m2": float(self.rigid.sum()) * self.grid.cell**2,
             "length_m": self.length_m,
             "samples": self.samples,
             "blocked_starts": self.blocked,
@@ -214,11 +227,10 @@ def workspace(
     for g, f in chunks:
         occ |= g
         failed += f
-    xs = grid.centres
     return WorkspaceResult(
         grid=grid,
         flexible=occ,
-        rigid=rigid_mask(obs, length, xs, xs),
+        rigid=rigid_cells(obs, length, grid),
         obstacles=obs,
         length_m=length,
         samples=int(samples),
