@@ -1,0 +1,256 @@
+"""Validation against an independent simulator (paper §4.2; the paper used MSC Adams, we use
+MuJoCo, an optional extra: ``pip install trunkrs[validate]``).
+
+The equivalent MuJoCo model of a scenario:
+
+- a chain of nested bodies, one per link, each joined to its parent (link 1: to the world at the
+  origin) by a hinge about z; MuJoCo's joint coordinates are the *relative* angles
+  θ_i − θ_{i−1}, and trunkrs' absolute angles are their running sums;
+- each link's mass as a body inertia at the link's centre-of-mass fraction c_i, with the link's
+  rotational inertia I_i about the centre of mass (zero for the point-mass models, so a tiny
+  1e-12 kg·m² is used, which MuJoCo needs to be positive; it is a 1e-6 fraction of m (cL)²);
+- joint damping b_i on each hinge: MuJoCo's damping force −b_i·q̇_i on the relative rate is
+  exactly the dissipation of Eq. 3, ½ Σ b_i (θ̇_i − θ̇_{i−1})² with θ̇_0 = 0; joint stiffness with
+  the rest angles as spring references;
+- the base torque τ(t) by a motor actuator on the first hinge (gear 1, no control limits);
+- the plane horizontal: gravity off unless the scenario sets one.
+
+The chain is stiff (see docs/integrator.md), so MuJoCo runs with its ``implicit`` integrator
+(velocity-dependent forces implicit, first order). The time step is halved until two successive
+tip paths agree within ``converge_tol_m``; the finer path is compared with trunkrs.
+
+Obstacles: MuJoCo cannot represent the paper's contact (a penalty spring-damper on the closest
+point with a sticking tangential spring). For contact scenes the links get thin capsules and the
+obstacles become cylinders with MuJoCo's own soft contact and the same friction coefficient, and
+the deviation is reported as it is, together with the deviation up to trunkrs' first contact.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from trunkrs.analysis._common import AnalysisError, scenario_doc
+from trunkrs.analysis.ensemble import first_onset
+from trunkrs.simulation import ScenarioLike, as_scenario, simulate
+from trunkrs.trajectory import Trajectory
+
+TINY_INERTIA = 1e-12
+"""kg·m²: MuJoCo needs positive body inertia; the point-mass models have none."""
+
+CAPSULE_RADIUS = 1e-3
+"""m: radius of the link capsules in contact scenes (subtracted from the obstacle radius)."""
+
+
+def have_mujoco() -> bool:
+    """Whether the ``mujoco`` package can be imported."""
+    try:
+        import mujoco  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _mujoco() -> Any:
+    try:
+        import mujoco
+    except ImportError:
+        raise AnalysisError(
+            "invalid request: MuJoCo is not installed (pip install 'trunkrs[validate]')"
+        ) from None
+    return mujoco
+
+
+def build_mjcf(scenario: ScenarioLike, timestep: float) -> str:
+    """The MJCF (MuJoCo XML) text of the scenario's chain, actuator and obstacles."""
+    doc = scenario_doc(as_scenario(scenario))
+    ch = doc["chain"]
+    L, m, c, inertia = ch["lengths"], ch["masses"], ch["com_fractions"], ch["inertias"]
+    b, k, rest = ch["damping"], ch["stiffness"], ch["rest_angles"]
+    gx, gy = doc["sim"]["gravity"]
+    obstacles = doc["obstacles"]
+    contact = doc["contact"]
+    mu = contact["friction"]
+    mu = 1e6 if not math.isfinite(mu) else mu
+    n = len(L)
+    lines = [
+        '<mujoco model="trunkrs-chain">',
+        '  <compiler angle="radian" inertiafromgeom="false"/>',
+        f'  <option timestep="{timestep!r}" gravity="{gx!r} {gy!r} 0" integrator="implicit"/>',
+        "  <worldbody>",
+    ]
+    for x_, y_, r_ in ((o["x"], o["y"], o["radius"]) for o in obstacles):
+        radius = r_ + ch["thickness"] - CAPSULE_RADIUS
+        lines.append(
+            f'    <geom type="cylinder" pos="{x_!r} {y_!r} 0" size="{radius!r} 0.05" '
+            f'contype="0" conaffinity="1" friction="{mu!r} 0.005 0.0001"/>'
+        )
+    indent = "    "
+    for i in range(n):
+        pos = "0 0 0" if i == 0 else f"{L[i - 1]!r} 0 0"
+        izz = max(float(inertia[i]), TINY_INERTIA)
+        lines += [
+            f'{indent}<body name="link{i + 1}" pos="{pos}">',
+            f'{indent}  <joint name="j{i + 1}" type="hinge" axis="0 0 1" damping="{b[i]!r}" '
+            f'stiffness="{k[i]!r}" springref="{rest[i]!r}" armature="0"/>',
+            f'{indent}  <inertial pos="{c[i] * L[i]!r} 0 0" mass="{m[i]!r}" '
+            f'diaginertia="{TINY_INERTIA!r} {TINY_INERTIA!r} {izz!r}"/>',
+        ]
+        if obstacles:
+            lines.append(
+                f'{indent}  <geom type="capsule" fromto="0 0 0 {L[i]!r} 0 0" '
+                f'size="{CAPSULE_RADIUS!r}" contype="1" conaffinity="0" '
+                f'friction="{mu!r} 0.005 0.0001"/>'
+            )
+        if i == n - 1:
+            lines.append(f'{indent}  <site name="tip" pos="{L[i]!r} 0 0"/>')
+        indent += "  "
+    for _ in range(n):
+        indent = indent[:-2]
+        lines.append(f"{indent}</body>")
+    lines += [
+        "  </worldbody>",
+        "  <actuator>",
+        '    <motor name="base" joint="j1" gear="1" ctrllimited="false"/>',
+        "  </actuator>",
+        "</mujoco>",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+def _torque_fn(doc: dict[str, Any]) -> Any:
+    tq = doc["torque"]
+    if "Constant" in tq:
+        value = float(tq["Constant"])
+        return lambda t: value
+    if "Piecewise" in tq:
+        times = np.asarray(tq["Piecewise"]["times"], dtype=float)
+        values = np.asarray(tq["Piecewise"]["values"], dtype=float)
+        return lambda t: float(np.interp(t, times, values))
+    raise AnalysisError(
+        f"invalid value for `torque`: {tq!r} (MuJoCo validation: constant or piecewise)"
+    )
+
+
+def run_mujoco(scenario: ScenarioLike, timestep: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """Simulate the scenario in MuJoCo at ``timestep`` (s); return the output times ``(T,)`` s, the
+    tip ``(T, 2)`` m and the wall time, s."""
+    mujoco = _mujoco()
+    sc = as_scenario(scenario)
+    doc = scenario_doc(sc)
+    model = mujoco.MjModel.from_xml_string(build_mjcf(sc, timestep))
+    data = mujoco.MjData(model)
+    theta0 = np.asarray(doc["start"]["angles"], dtype=float)
+    rates0 = np.asarray(doc["start"]["rates"], dtype=float)
+    data.qpos[:] = np.diff(theta0, prepend=0.0)
+    data.qvel[:] = np.diff(rates0, prepend=0.0)
+    torque = _torque_fn(doc)
+    duration, out_dt = doc["sim"]["duration"], doc["sim"]["output_dt"]
+    samples = int(math.floor(duration / out_dt + 1e-9)) + 1
+    per = out_dt / timestep
+    if abs(per - round(per)) > 1e-6:
+        raise AnalysisError(
+            f"invalid value for `timestep`: {timestep} (must divide sim.output_dt = {out_dt})"
+        )
+    per = int(round(per))
+    site = model.site("tip").id
+    times = np.arange(samples) * out_dt
+    tip = np.empty((samples, 2))
+    start = time.perf_counter()
+    mujoco.mj_forward(model, data)
+    tip[0] = data.site_xpos[site][:2]
+    for s in range(1, samples):
+        for _ in range(per):
+            data.ctrl[0] = torque(data.time)
+            mujoco.mj_step(model, data)
+        tip[s] = data.site_xpos[site][:2]
+    return times, tip, time.perf_counter() - start
+
+
+@dataclass(frozen=True)
+class ValidationResult:
+    """trunkrs against MuJoCo on one scenario (lengths in m, times in s)."""
+
+    max_tip_deviation_m: float
+    """Largest distance between the two tip paths over the whole run."""
+    rms_tip_deviation_m: float
+    max_tip_deviation_before_contact_m: float
+    """Largest distance up to trunkrs' first contact onset (the whole run if none)."""
+    first_contact_s: float | None
+    mujoco_timestep_s: float
+    mujoco_convergence_m: float
+    """Largest tip distance between MuJoCo at this step and at twice this step."""
+    max_tip_deviation_extrapolated_m: float
+    """As ``max_tip_deviation_m`` against MuJoCo's Richardson extrapolation to step 0
+    (2·tip(h) − tip(2h), the integrator being first order)."""
+    mujoco_wall_time_s: float
+    trunkrs_wall_time_s: float
+    contact_scene: bool
+
+    def to_dict(self) -> dict[str, Any]:
+        """The result as a JSON-able dict."""
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class Validation:
+    """The result and both tip paths."""
+
+    result: ValidationResult
+    t: np.ndarray
+    tip_trunkrs: np.ndarray
+    tip_mujoco: np.ndarray
+    trajectory: Trajectory
+
+
+def validate(
+    scenario: ScenarioLike,
+    *,
+    timestep: float = 1e-4,
+    converge_tol_m: float = 2e-5,
+    max_halvings: int = 6,
+    reference_rtol: float = 1e-9,
+    reference_atol: float = 1e-11,
+) -> Validation:
+    """Compare trunkrs (at tight tolerances) with the equivalent MuJoCo model. MuJoCo's step starts
+    at ``timestep`` (s) and is halved until successive tip paths agree within ``converge_tol_m``
+    (or ``max_halvings`` is reached)."""
+    sc = as_scenario(scenario)
+    ref_sc = sc.replace(rtol=reference_rtol, atol=reference_atol)
+    t0 = time.perf_counter()
+    traj = simulate(ref_sc)
+    ours_wall = time.perf_counter() - t0
+    dt = float(timestep)
+    _, coarse, wall = run_mujoco(sc, dt)
+    prev = coarse
+    change = float("inf")
+    for _ in range(max_halvings):
+        dt /= 2.0
+        _, tip, wall = run_mujoco(sc, dt)
+        change = float(np.hypot(*(tip - prev).T).max())
+        coarse, prev = prev, tip
+        if change <= converge_tol_m:
+            break
+    n = min(len(traj), prev.shape[0])
+    dev = np.hypot(*(traj.tip[:n] - prev[:n]).T)
+    extrapolated = 2.0 * prev[:n] - coarse[:n]
+    dev_x = np.hypot(*(traj.tip[:n] - extrapolated).T)
+    onset = first_onset(traj)
+    before = dev if onset is None else dev[traj.t[:n] <= onset]
+    result = ValidationResult(
+        max_tip_deviation_m=float(dev.max()),
+        rms_tip_deviation_m=float(np.sqrt(np.mean(dev**2))),
+        max_tip_deviation_before_contact_m=float(before.max()) if before.size else 0.0,
+        first_contact_s=onset,
+        mujoco_timestep_s=dt,
+        mujoco_convergence_m=change,
+        max_tip_deviation_extrapolated_m=float(dev_x.max()),
+        mujoco_wall_time_s=wall,
+        trunkrs_wall_time_s=ours_wall,
+        contact_scene=bool(scenario_doc(sc)["obstacles"]),
+    )
+    return Validation(result, traj.t[:n], traj.tip[:n], prev[:n], traj)
