@@ -21,3 +21,9 @@ def fig2_short() -> trunkrs.Scenario:
 def fig1_short() -> trunkrs.Scenario:
     """The Fig. 1 scene, long enough for the first contact (near 0.3 s)."""
     return trunkrs.load_scenario(EXAMPLES / "fig1.toml").replace(duration=0.35)
+
+
+@pytest.fixture
+def free_short() -> trunkrs.Scenario:
+    """A free 10-link chain (no obstacle), the Fig. 1 torque, 0.1 s."""
+    return trunkrs.load_scenario(EXAMPLES / "free_swing.toml").replace(duration=0.1)
