@@ -84,10 +84,12 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--runs", type=int, default=12)
     ap.add_argument("--out", default=str(ROOT / "docs" / "paper" / "study.csv"))
+    ap.add_argument("--masses", default=",".join(map(str, MASSES)), help="total masses, kg")
     args = ap.parse_args()
     rows = []
     t0 = time.perf_counter()
-    for m, b, mu in itertools.product(MASSES, DAMPINGS, FRICTIONS):
+    masses = [float(x) for x in args.masses.split(",")]
+    for m, b, mu in itertools.product(masses, DAMPINGS, FRICTIONS):
         f1 = scene(ROOT / "examples" / "fig1.toml", m, b, mu)
         tr = trunkrs.simulate(f1)
         f2 = scene(ROOT / "examples" / "fig2.toml", m, b, mu)
@@ -114,7 +116,8 @@ def main() -> int:
         }
         row["fig2_contact_near_0_3"] = bool(0.2 <= e50.contact_s <= 0.4)
         row["table1_sd_max_1_2_cm"] = bool(0.5 <= t10.sd_max_m * 100 and t50.sd_max_m * 100 <= 2.5)
-        row["fig3_spread_grows"] = bool(obs.growth > 1.0)
+        # A NaN growth (no run touched) is not a growth.
+        row["fig3_spread_grows"] = bool(math.isfinite(obs.growth) and obs.growth > 1.0)
         checks = (
             "fig1_far_side",
             "fig1_sticks",

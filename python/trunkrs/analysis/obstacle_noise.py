@@ -47,7 +47,10 @@ class ObstacleNoiseResult:
 
     @property
     def growth(self) -> float:
-        """``sd_after_max_m / sd_before_m`` (> 1: the spread grew after the contact)."""
+        """``sd_after_max_m / sd_before_m`` (> 1: the spread grew after the contact); NaN when
+        no run touched."""
+        if not math.isfinite(self.sd_before_m):
+            return float("nan")  # no run touched an obstacle
         return self.sd_after_max_m / self.sd_before_m if self.sd_before_m > 0 else float("inf")
 
     def to_csv(self) -> str:

@@ -7,8 +7,15 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from trunkrs.cli._analysis_args import add_common, dask_client, parse_list
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from trunkrs.simulation import Scenario
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -67,8 +74,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Entry point of ``trunkrs robustness``."""
-    from pathlib import Path
-
     from trunkrs.analysis._common import obstacles_of
     from trunkrs.analysis.outputs import ensure_writable_dir
     from trunkrs.simulation import load_scenario
@@ -81,7 +86,9 @@ def run(args: argparse.Namespace) -> int:
         return _inputs(args, sc, out, obstacles_of(sc), client)
 
 
-def _inputs(args: argparse.Namespace, sc, out, obstacles, client) -> int:  # noqa: ANN001
+def _inputs(
+    args: argparse.Namespace, sc: Scenario, out: Path, obstacles: np.ndarray, client: Any
+) -> int:
     import time
 
     import numpy as np
@@ -159,7 +166,9 @@ def _cm(v: float) -> str:
     return "–" if not math.isfinite(v) else f"{v * 100:.2f}"
 
 
-def _obstacle(args: argparse.Namespace, sc, out, obstacles, client) -> int:  # noqa: ANN001
+def _obstacle(
+    args: argparse.Namespace, sc: Scenario, out: Path, obstacles: np.ndarray, client: Any
+) -> int:
     from trunkrs.analysis.obstacle_noise import obstacle_noise_study
     from trunkrs.analysis.outputs import write_text
     from trunkrs.plots_robustness import plot_cartesian, plot_sd
