@@ -1,0 +1,332 @@
+"""The pick-up, end to end (paper §5.2): snapshot → scene → plan → drive while recording → track
+→ compare, each step writing its artefact into the run folder.
+
+=============  ===========================================================================
+step           artefacts
+=============  ===========================================================================
+calibration    ``calib.json`` (copied from ``--calib``; the twin renders and calibrates
+               ``calib/board_*.png``)
+snapshot       ``snapshot.png``
+scene          ``scenario.toml`` (obstacles, target, start angle from the snapshot; the rest
+               from the template; the GA's angle range pinned to the angle seen)
+plan           ``plan.json`` (the GA's torque for the start angle seen)
+execute        ``drive.csv`` (the drive log), ``video.avi`` (+ ``twin_truth.npz`` on the twin)
+track          ``track.csv`` (the tip in world metres, one row per frame)
+report         ``report.md``, ``fig13.png``
+=============  ===========================================================================
+
+The motor is switched on only in ``execute``, after the calibration, the scenario and the plan
+have been validated again and the camera has delivered a frame."""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import cv2
+
+from trunkrs.hardware.motor import load_motor
+from trunkrs.pipeline import scenario_doc as sd
+from trunkrs.pipeline.camera import open_camera
+from trunkrs.pipeline.errors import PipelineError
+from trunkrs.pipeline.execute import check_inputs, execute_hardware, execute_twin
+from trunkrs.pipeline.report import write_report
+from trunkrs.pipeline.rundir import RunFolder, atomic_path, atomic_write_text
+from trunkrs.pipeline.twin import BOARD, SQUARE_M, TwinConfig, TwinRig, twin_template
+from trunkrs.planning import plan as run_plan
+from trunkrs.vision.calibration import Calibration, calibrate
+from trunkrs.vision.markers import MarkerConfig
+from trunkrs.vision.scene import DEFAULT_SCENARIO, extract_scene, scenario_dict
+from trunkrs.vision.tracking import track_video
+
+STEPS = ("calibration", "snapshot", "scene", "plan", "execute", "track", "report")
+ANGLE_PIN_RAD = 1e-4
+"""Half-width of the GA's start-angle range around the angle seen in the snapshot: the chain
+starts where it lies, so only the torque is planned."""
+MAX_TIP_SPEED_M_S = 5.0
+
+
+@dataclass
+class PickupOptions:
+    """Settings of a pick-up run (see ``trunkrs pickup --help``)."""
+
+    out: Path
+    twin: bool = False
+    camera: str | None = None
+    port: str | None = None
+    baud: int = 19200
+    calib: Path | None = None
+    motor: Path | None = None
+    template: Path | None = None
+    markers: Path | None = None
+    fps: float | None = None
+    rate_hz: float = 200.0
+    population: int | None = None
+    generations: int | None = None
+    seed: int | None = None
+    threads: int | None = None
+    resume: bool = False
+    replan: bool = False
+    quiet: bool = False
+    twin_config: TwinConfig = field(default_factory=TwinConfig)
+
+    def settings(self) -> dict[str, Any]:
+        """JSON-ready settings for the manifest (what a resumed run reuses)."""
+        d: dict[str, Any] = {
+            "mode": "twin" if self.twin else "hardware",
+            "camera": self.camera,
+            "port": self.port,
+            "baud": self.baud,
+            "calib": None if self.calib is None else str(self.calib),
+            "motor": None if self.motor is None else str(self.motor),
+            "template": None if self.template is None else str(self.template),
+            "markers": None if self.markers is None else str(self.markers),
+            "fps": self.fps,
+            "rate_hz": self.rate_hz,
+            "population": self.population,
+            "generations": self.generations,
+            "seed": self.seed,
+        }
+        if self.twin:
+            d["twin"] = self.twin_config.to_dict()
+        return d
+
+
+class Pickup:
+    """One pick-up run in a run folder; :meth:`run` executes the missing steps in order."""
+
+    def __init__(self, opts: PickupOptions, say: Callable[[str], None] | None = None) -> None:
+        self.opts = opts
+        self.say = say or (lambda msg: None if opts.quiet else print(msg, file=sys.stderr))
+        if not opts.twin and not opts.resume:
+            missing = [k for k in ("camera", "port", "calib") if getattr(opts, k) is None]
+            if missing:
+                raise PipelineError(
+                    "a pick-up on hardware needs "
+                    + ", ".join(f"--{k}" for k in missing)
+                    + " (or --twin for the simulated rig)"
+                )
+        if opts.replan and not opts.resume:
+            raise PipelineError("--replan needs --resume (it re-plans an existing run)")
+        self.run_folder = RunFolder.create(opts.out, opts.settings(), resume=opts.resume)
+        s = self.run_folder.settings
+        self.twin = s["mode"] == "twin"
+        if self.twin:
+            self.rig = TwinRig(TwinConfig.from_dict(s["twin"]), self._template())
+        self.motor = load_motor(s["motor"]) if s.get("motor") else load_motor()
+        self.markers = MarkerConfig.load(s["markers"]) if s.get("markers") else None
+
+    # ---------------------------------------------------------------------------- helpers
+    def _template(self) -> dict[str, Any]:
+        t = self.run_folder.settings.get("template")
+        if t:
+            return sd.doc_of(sd.to_scenario(_read_toml(Path(t)), t))
+        return twin_template() if self.run_folder.settings["mode"] == "twin" else DEFAULT_SCENARIO
+
+    def p(self, name: str) -> Path:
+        """Path of an artefact."""
+        return self.run_folder.path(name)
+
+    # ------------------------------------------------------------------------------ steps
+    def step_calibration(self) -> tuple[list[str], dict[str, Any]]:
+        """Copy (hardware) or render and compute (twin) the calibration."""
+        if self.twin:
+            folder = self.p("calib")
+            images = self.rig.write_calibration_images(folder)
+            cal = calibrate(images, BOARD, SQUARE_M, progress=False)
+            arts = ["calib.json", *(f"calib/{p.name}" for p in images)]
+        else:
+            src = Path(self.run_folder.settings["calib"])
+            cal = Calibration.load(src)
+            arts = ["calib.json"]
+        with atomic_path(self.p("calib.json")) as tmp:
+            cal.save(tmp)
+        return arts, {"rms_px": float(cal.rms_px)}
+
+    def step_snapshot(self) -> tuple[list[str], dict[str, Any]]:
+        """One frame of the workspace at rest."""
+        if self.twin:
+            img = self.rig.snapshot()
+        else:
+            with open_camera(self.run_folder.settings["camera"]) as cam:
+                img = cam.read()
+            assert img is not None
+        with atomic_path(self.p("snapshot.png")) as tmp:
+            if not cv2.imwrite(str(tmp), img):
+                raise PipelineError(f"cannot write {str(self.p('snapshot.png'))!r}")
+        return ["snapshot.png"], {}
+
+    def step_scene(self) -> tuple[list[str], dict[str, Any]]:
+        """Obstacles, target and start angle from the snapshot → ``scenario.toml``."""
+        template = self._template()
+        calib = Calibration.load(self.p("calib.json"))
+        length = template.get("chain", {}).get("length")
+        scene = extract_scene(
+            self.p("snapshot.png"),
+            calib,
+            markers=self.markers,
+            chain_length_m=float(length) if isinstance(length, (int, float)) else None,
+        )
+        doc = scenario_dict(scene, template)
+        a = scene.start_angle_rad
+        doc["plan"] = dict(doc.get("plan", {}), angle_bounds=[a - ANGLE_PIN_RAD, a + ANGLE_PIN_RAD])
+        header = (
+            "Scenario of a pick-up run: obstacles, target and start angle seen in snapshot.png;\n"
+            "plan.angle_bounds pinned to the start angle (the GA plans the torque only)."
+        )
+        sd.to_scenario(doc, "scenario.toml")  # validate before writing
+        atomic_write_text(self.p("scenario.toml"), sd.dumps(doc, header))
+        for w in scene.warnings:
+            self.say(f"  warning: {w}")
+        return ["scenario.toml"], {
+            "obstacles": len(scene.obstacles),
+            "start_angle_rad": scene.start_angle_rad,
+            "target_xy_m": list(scene.target_xy_m),
+        }
+
+    def step_plan(self) -> tuple[list[str], dict[str, Any]]:
+        """The GA's torque for the start angle seen."""
+        name = "scenario.toml"
+        if self.opts.replan or self.run_folder.step_info("plan").get("scenario") == "replan.toml":
+            name = "replan.toml"
+        s = self.run_folder.settings
+        result = run_plan(
+            str(self.p(name)),
+            threads=self.opts.threads,
+            progress=not self.opts.quiet,
+            seed=s.get("seed"),
+            population=s.get("population"),
+            generations=s.get("generations"),
+        )
+        if not result.feasible or result.torque is None:
+            raise PipelineError(f"the planner found no feasible torque ({result.stop_reason})")
+        with atomic_path(self.p("plan.json")) as tmp:
+            result.to_json(tmp)
+        self.say(
+            f"  torque {result.torque:.5f} N·m, planned closest approach "
+            f"{(result.distance or math.nan) * 1e3:.2f} mm ({result.evaluations} simulations)"
+        )
+        return ["plan.json", name], {"scenario": name, "torque_nm": result.torque}
+
+    def step_execute(self) -> tuple[list[str], dict[str, Any]]:
+        """Validate, then run the plan on the drive while recording."""
+        scen = self.run_folder.step_info("plan").get("scenario", "scenario.toml")
+        planned = check_inputs(self.p("calib.json"), self.p(scen), self.p("plan.json"), self.motor)
+        s = self.run_folder.settings
+        log = self.p("drive.csv")
+        if self.twin:
+            res = execute_twin(
+                planned,
+                self.rig,
+                motor=self.motor,
+                rate_hz=s["rate_hz"],
+                log_path=log,
+                video_path=self.p("video.avi"),
+                truth_path=self.p("twin_truth.npz"),
+            )
+            arts = ["drive.csv", "video.avi", "twin_truth.npz"]
+        else:
+            res = execute_hardware(
+                planned,
+                camera=s["camera"],
+                port=s["port"],
+                baud=s["baud"],
+                motor=self.motor,
+                rate_hz=s["rate_hz"],
+                log_path=log,
+                video_path=self.p("video.avi"),
+                fps=s.get("fps") or 0.0,
+            )
+            arts = ["drive.csv", "video.avi"]
+        self.say(
+            f"  {res.samples} drive cycles at {res.achieved_rate_hz:.0f} Hz, {res.frames} frames, "
+            f"motor off {'confirmed' if res.motor_off_confirmed else 'NOT confirmed'}"
+        )
+        return arts, res.to_dict()
+
+    def step_track(self) -> tuple[list[str], dict[str, Any]]:
+        """The tip through the video → ``track.csv``."""
+        s = self.run_folder.settings
+        fps = s["twin"]["fps"] if self.twin else s.get("fps")
+        tip = track_video(
+            self.p("video.avi"),
+            Calibration.load(self.p("calib.json")),
+            markers=self.markers,
+            fps=fps,
+            max_speed_m_s=MAX_TIP_SPEED_M_S,
+            progress=False if self.opts.quiet else None,
+        )
+        with atomic_path(self.p("track.csv")) as tmp:
+            tip.to_csv(tmp)
+        return ["track.csv"], {"frames": len(tip), "tracked": int(tip.valid.sum())}
+
+    def step_report(self) -> tuple[list[str], dict[str, Any]]:
+        """Compare and write the report."""
+        rep = write_report(self.run_folder, STEPS)
+        assert rep.comparison.closest_exp is not None
+        self.say(f"  closest approach: {rep.comparison.closest_exp.distance_m * 1e3:.1f} mm")
+        return ["report.md", "fig13.png"], {
+            "closest_approach_m": rep.comparison.closest_exp.distance_m
+        }
+
+    # -------------------------------------------------------------------------------- run
+    def run(self) -> None:
+        """Run every step that is not complete yet (and all after the first such step)."""
+        rf = self.run_folder
+        if self.opts.replan:
+            self._prepare_replan()
+        redo = False
+        for k, step in enumerate(STEPS, 1):
+            if not redo and rf.is_complete(step):
+                self.say(f"[{k}/{len(STEPS)}] {step}: complete, kept")
+                continue
+            redo = True
+            self.say(f"[{k}/{len(STEPS)}] {step} ...")
+            t0 = time.perf_counter()
+            try:
+                arts, info = getattr(self, f"step_{step}")()
+            except BaseException as exc:
+                rf.mark_failed(step, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)
+                raise
+            dt = time.perf_counter() - t0
+            rf.mark_done(step, arts, dt, **info)
+            self.say(f"[{k}/{len(STEPS)}] {step}: done in {dt:.1f} s")
+
+    def _prepare_replan(self) -> None:
+        """Write ``replan.toml`` (the scene with the identified parameters) and forget the plan
+        and every later step."""
+        from trunkrs.pipeline.identify import apply_params, read_identified
+
+        values = read_identified(self.p("identify.json"))
+        doc = apply_params(sd.read_doc(self.p("scenario.toml")), values)
+        header = "scenario.toml with the parameters identified in identify.json"
+        atomic_write_text(self.p("replan.toml"), sd.dumps(doc, header))
+        self.run_folder.data["steps"]["plan"] = {"done": False, "scenario": "replan.toml"}
+        for step in STEPS[STEPS.index("plan") :]:
+            if step != "plan":
+                self.run_folder.invalidate(step)
+        self.run_folder.save()
+
+
+def _read_toml(path: Path) -> dict[str, Any]:
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise PipelineError(f"template {str(path)!r} cannot be read: {exc}") from None
+    return sd.loads_toml(text, f"template {str(path)!r}")
+
+
+def run_pickup(opts: PickupOptions, say: Callable[[str], None] | None = None) -> Pickup:
+    """Run (or resume) a pick-up; returns the :class:`Pickup` (its ``run_folder`` holds the
+    artefacts)."""
+    p = Pickup(opts, say)
+    p.run()
+    return p
+
+
+__all__ = ["ANGLE_PIN_RAD", "STEPS", "Pickup", "PickupOptions", "run_pickup"]

@@ -1,0 +1,155 @@
+"""The run folder: one artefact file per step and a manifest (``run.json``) of completed steps.
+
+A step counts as complete when the manifest lists it as done **and** every artefact it names
+exists. The manifest is rewritten atomically (temporary file in the same folder, then rename)
+after each step, so a run killed at any moment leaves a consistent manifest: ``--resume`` continues
+with the first step that is not complete and re-runs every step after it."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+from trunkrs.pipeline.errors import PipelineError
+
+MANIFEST = "run.json"
+FORMAT = "trunkrs-run-1"
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text)
+
+
+@contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """Yield a temporary path next to ``path`` (same suffix, so writers that look at the
+    extension still work); on success it is renamed onto ``path``, on error removed."""
+    path = Path(path)
+    fd, name = tempfile.mkstemp(
+        prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent
+    )
+    os.close(fd)
+    tmp = Path(name)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def check_writable_dir(path: Path) -> None:
+    """Create ``path`` if needed and prove that a file can be written in it."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(prefix=".write-test.", dir=path)
+        os.close(fd)
+        os.unlink(name)
+    except OSError as exc:
+        raise PipelineError(f"run folder {str(path)!r} is not writable: {exc}") from None
+
+
+class RunFolder:
+    """A run folder and its manifest."""
+
+    def __init__(self, root: str | Path) -> None:
+        self.root = Path(root)
+        self.manifest_path = self.root / MANIFEST
+        self.data: dict[str, Any] = {"format": FORMAT, "settings": {}, "steps": {}}
+
+    def path(self, name: str) -> Path:
+        """Path of an artefact inside the folder."""
+        return self.root / name
+
+    # ------------------------------------------------------------------------ manifest i/o
+    @classmethod
+    def create(cls, root: str | Path, settings: dict[str, Any], *, resume: bool) -> RunFolder:
+        """Open a run folder for a pick-up. Without ``resume`` the folder must not hold a run yet;
+        with it, an existing manifest is read (and must exist) and its settings win."""
+        run = cls(root)
+        check_writable_dir(run.root)
+        if run.manifest_path.exists():
+            if not resume:
+                raise PipelineError(
+                    f"run folder {str(run.root)!r} already holds a run ({MANIFEST}); "
+                    "use --resume to continue it or choose a new --out"
+                )
+            run.load()
+        else:
+            if resume:
+                raise PipelineError(f"--resume: {str(run.manifest_path)!r} does not exist")
+            run.data["settings"] = settings
+            run.save()
+        return run
+
+    @classmethod
+    def open(cls, root: str | Path) -> RunFolder:
+        """Open an existing run folder (for ``report`` and ``identify``)."""
+        run = cls(root)
+        if not run.manifest_path.is_file():
+            raise PipelineError(f"{str(run.root)!r} is not a run folder: {MANIFEST} is missing")
+        run.load()
+        return run
+
+    def load(self) -> None:
+        """Read the manifest."""
+        try:
+            data = json.loads(self.manifest_path.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise PipelineError(f"cannot read {str(self.manifest_path)!r}: {exc}") from None
+        if not isinstance(data, dict) or data.get("format") != FORMAT:
+            raise PipelineError(f"{str(self.manifest_path)!r} is not a trunkrs run manifest")
+        data.setdefault("settings", {})
+        data.setdefault("steps", {})
+        self.data = data
+
+    def save(self) -> None:
+        """Rewrite the manifest atomically."""
+        atomic_write_text(self.manifest_path, json.dumps(self.data, indent=2) + "\n")
+
+    # ------------------------------------------------------------------------------ steps
+    @property
+    def settings(self) -> dict[str, Any]:
+        """The settings the run was started with."""
+        return self.data["settings"]
+
+    def is_complete(self, step: str) -> bool:
+        """True if ``step`` is recorded as done and all its artefacts exist."""
+        rec = self.data["steps"].get(step)
+        if not rec or not rec.get("done"):
+            return False
+        return all(self.path(a).exists() for a in rec.get("artefacts", []))
+
+    def mark_done(self, step: str, artefacts: list[str], seconds: float, **info: Any) -> None:
+        """Record ``step`` as complete with its artefacts, wall time (s) and extra facts."""
+        self.data["steps"][step] = {
+            "done": True,
+            "artefacts": artefacts,
+            "seconds": round(float(seconds), 3),
+            **info,
+        }
+        self.save()
+
+    def mark_failed(self, step: str, error: str, seconds: float) -> None:
+        """Record that ``step`` failed (the artefacts of earlier steps stay)."""
+        self.data["steps"][step] = {"done": False, "error": error, "seconds": round(seconds, 3)}
+        self.save()
+
+    def invalidate(self, step: str) -> None:
+        """Forget ``step`` (it will run again)."""
+        if self.data["steps"].pop(step, None) is not None:
+            self.save()
+
+    def step_info(self, step: str) -> dict[str, Any]:
+        """The manifest record of ``step`` (empty if none)."""
+        return dict(self.data["steps"].get(step) or {})
+
+
+__all__ = ["MANIFEST", "RunFolder", "atomic_path", "atomic_write_text", "check_writable_dir"]
