@@ -9,9 +9,11 @@ normalised one from ``Scenario.to_toml()`` — and validates the result through
 from __future__ import annotations
 
 import copy
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from trunkrs import _core
 from trunkrs.pipeline.errors import PipelineError
@@ -87,6 +89,33 @@ def with_torque_profile(
     return out
 
 
+def simplify_profile(
+    times_s: Sequence[float], values: Sequence[float], tol: float
+) -> tuple[list[float], list[float]]:
+    """Drop knots of a piecewise-linear profile that lie within ``tol`` of the line through
+    their kept neighbours (Douglas–Peucker). Every knot dropped is within ``tol`` of the result.
+
+    Why: a drive log has a knot per control cycle, and each kink makes the adaptive integrator
+    reject steps; a measured torque that is constant to 1e-4 of its value gains nothing from
+    them."""
+    t = np.asarray(times_s, float)
+    v = np.asarray(values, float)
+    keep = np.zeros(len(t), bool)
+    keep[[0, -1]] = True
+    stack = [(0, len(t) - 1)]
+    while stack:
+        a, b = stack.pop()
+        if b - a < 2:
+            continue
+        line = v[a] + (v[b] - v[a]) * (t[a + 1 : b] - t[a]) / (t[b] - t[a])
+        err = np.abs(v[a + 1 : b] - line)
+        k = int(np.argmax(err))
+        if err[k] > tol:
+            keep[a + 1 + k] = True
+            stack += [(a, a + 1 + k), (a + 1 + k, b)]
+    return [float(x) for x in t[keep]], [float(x) for x in v[keep]]
+
+
 def scale_value(value: Any, factor: float) -> Any:
     """``value`` (a number or a list of numbers) times ``factor``."""
     if isinstance(value, list):
@@ -108,6 +137,7 @@ __all__ = [
     "n_links",
     "read_doc",
     "scale_value",
+    "simplify_profile",
     "to_scenario",
     "with_start_state",
     "with_torque_profile",

@@ -1,0 +1,79 @@
+"""``trunkrs identify``: fit damping, mass and/or friction to a tracked tip path."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``identify`` sub-command."""
+    p = subparsers.add_parser(
+        "identify",
+        help="fit model parameters so that the simulated tip path matches a tracked one",
+        description=(
+            "`trunkrs identify SCENARIO TRACK.csv --params damping --json OUT` fits the chosen "
+            "parameters (and the time offset) to a track from `trunkrs track`, simulating the "
+            "scenario's own torque and start; `trunkrs identify RUN_DIR` uses a pick-up run "
+            "folder (its scenario, planned start angle, the torque measured in drive.csv and "
+            "track.csv) and writes RUN_DIR/identify.json. A picture is written next to the JSON."
+        ),
+    )
+    p.add_argument("inputs", nargs="+", metavar="SCENARIO TRACK.csv | RUN_DIR")
+    p.add_argument(
+        "--params",
+        default="damping",
+        metavar="NAMES",
+        help="comma-separated, from damping, mass, friction (default: damping)",
+    )
+    p.add_argument("--json", type=Path, metavar="OUT", help="result file")
+    p.add_argument(
+        "--window",
+        metavar="T0,T1",
+        help="fitted span of simulation time, s (default: 0 to the scenario's duration)",
+    )
+    p.add_argument("--threads", type=int, help="parallel simulations (default: all cores)")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Fit and write the result; returns the exit code."""
+    import sys
+
+    from trunkrs.pipeline import scenario_doc as sd
+    from trunkrs.pipeline.errors import IdentificationError
+    from trunkrs.pipeline.identify import identify, parse_params, run_scenario_doc, write_result
+    from trunkrs.pipeline.rundir import check_writable_dir
+    from trunkrs.vision.cli_args import parse_pair
+    from trunkrs.vision.tracking import TipTrajectory
+
+    names = parse_params(args.params)
+    window = None
+    if args.window:
+        try:
+            window = parse_pair(args.window)
+        except argparse.ArgumentTypeError as exc:
+            raise IdentificationError(f"--window: {exc}") from None
+    if len(args.inputs) == 1:
+        root = args.inputs[0]
+        doc, run_window = run_scenario_doc(root)
+        window = window or run_window
+        track_path = root / "track.csv"
+        out = args.json or root / "identify.json"
+    elif len(args.inputs) == 2:
+        doc = sd.read_doc(args.inputs[0])
+        track_path = args.inputs[1]
+        if args.json is None:
+            raise IdentificationError("--json OUT is required with SCENARIO TRACK.csv")
+        out = args.json
+    else:
+        raise IdentificationError("give SCENARIO TRACK.csv, or RUN_DIR")
+    check_writable_dir(out.resolve().parent)
+    track = TipTrajectory.from_csv(track_path)
+    say = None if args.quiet else (lambda m: print(m, file=sys.stderr))
+    result, curves = identify(doc, track, names, window_s=window, threads=args.threads, say=say)
+    png = write_result(result, out, curves)
+    print(result.summary())
+    print(f"-> {out}, {png}")
+    return 0 if result.success else 3

@@ -1,0 +1,392 @@
+"""Model identification: fit physical parameters so that the simulated tip path matches a tracked
+one (beyond the paper; its stated future work).
+
+The unknowns are the chosen parameters — ``damping`` (joint damping b, N·m·s/rad; a list of
+per-joint values is scaled as a whole, the first entry reported), ``mass`` (total chain mass, kg;
+per-link masses are scaled as a whole) and ``friction`` (contact μ) — plus the time offset between
+the track's clock and the simulation's. The residual is the tracked tip minus the simulated tip,
+interpolated at the aligned frame times, x and y of every accepted frame in the fit window.
+
+``scipy.optimize.least_squares`` (trust-region reflective, bounded) minimises it. Its Jacobian is
+computed here by central differences, all perturbed simulations of one Jacobian in parallel
+threads (the compiled ``simulate`` releases the GIL; ``simulate_batch`` cannot vary chain
+parameters). The derivative with respect to the time offset is the simulated tip velocity.
+
+Uncertainty: with J the Jacobian at the optimum, m residuals and n unknowns, the covariance is
+``s² (JᵀJ)⁻¹`` with ``s² = Σr² / (m − n)``. It assumes independent residuals; tracking errors of
+neighbouring frames are correlated, so read it as a lower bound of the true uncertainty."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from collections.abc import Callable, Mapping, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from trunkrs import _core
+from trunkrs.pipeline import scenario_doc as sd
+from trunkrs.pipeline.errors import IdentificationError
+from trunkrs.pipeline.rundir import atomic_path, atomic_write_text
+from trunkrs.vision.compare import align_start
+from trunkrs.vision.tracking import TipTrajectory
+
+PARAMS = ("damping", "mass", "friction")
+UNITS = {"damping": "N·m·s/rad", "mass": "kg", "friction": "1"}
+_REL_STEP = 0.01  # central-difference step, relative to the parameter value
+_MARGIN_S = 0.05  # extra simulated time so that a shifted track stays inside the simulation
+
+
+def parse_params(text: str | Sequence[str]) -> list[str]:
+    """``"damping,mass"`` → ``["damping", "mass"]``; unknown or repeated names are an error."""
+    names = [s.strip() for s in text.split(",")] if isinstance(text, str) else list(text)
+    bad = [n for n in names if n not in PARAMS]
+    if not names or bad or len(set(names)) != len(names):
+        raise IdentificationError(
+            f"invalid --params {text!r}: choose distinct names from {', '.join(PARAMS)}"
+        )
+    return names
+
+
+def get_param(doc: Mapping[str, Any], name: str) -> float:
+    """The parameter's value in a scenario document (see the module docstring)."""
+    chain = doc["chain"]
+    if name == "damping":
+        return sd.first_value(chain.get("damping", 5e-3))
+    if name == "mass":
+        if "link_masses" in chain:
+            return float(sum(chain["link_masses"]))
+        return float(chain.get("mass", 0.03))
+    if name == "friction":
+        return float(doc.get("contact", {}).get("friction", 1.0))
+    raise IdentificationError(f"unknown parameter {name!r}")
+
+
+def apply_params(doc: Mapping[str, Any], values: Mapping[str, float]) -> dict[str, Any]:
+    """A copy of ``doc`` with the parameters set (lists scaled to keep their shape)."""
+    out = json.loads(json.dumps(doc))
+    chain = out["chain"]
+    for name, v in values.items():
+        v = float(v)
+        if name == "damping":
+            old = get_param(out, "damping")
+            d = chain.get("damping", 5e-3)
+            chain["damping"] = sd.scale_value(d, v / old) if isinstance(d, list) and old else v
+        elif name == "mass":
+            if "link_masses" in chain:
+                chain["link_masses"] = sd.scale_value(
+                    chain["link_masses"], v / get_param(out, name)
+                )
+            else:
+                chain["mass"] = v
+        elif name == "friction":
+            out.setdefault("contact", {})["friction"] = v
+        else:
+            raise IdentificationError(f"unknown parameter {name!r}")
+    return out
+
+
+def read_identified(path: Path) -> dict[str, float]:
+    """The fitted values of an ``identify.json``."""
+    try:
+        data = json.loads(Path(path).read_text())
+        return {k: float(v["value"]) for k, v in data["parameters"].items()}
+    except FileNotFoundError:
+        raise IdentificationError(
+            f"{str(path)!r} does not exist: run `trunkrs identify` first"
+        ) from None
+    except (OSError, KeyError, TypeError, ValueError, json.JSONDecodeError) as exc:
+        raise IdentificationError(f"{str(path)!r} is not an identification result: {exc}") from None
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """Fitted parameters with 1-σ uncertainties (SI units), the fitted time offset (s, added to
+    the track's times), the RMS tip residual (m) before and after, and solver facts."""
+
+    names: list[str]
+    values: list[float]
+    sigmas: list[float]
+    initial: list[float]
+    time_offset_s: float
+    time_offset_sigma_s: float
+    rms_initial_m: float
+    rms_m: float
+    samples: int
+    window_s: tuple[float, float]
+    evaluations: int
+    success: bool
+    message: str
+    correlation: list[list[float]]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready."""
+        return {
+            "parameters": {
+                n: {"value": v, "sigma": s, "initial": i, "unit": UNITS[n]}
+                for n, v, s, i in zip(
+                    self.names, self.values, self.sigmas, self.initial, strict=True
+                )
+            },
+            "time_offset_s": {"value": self.time_offset_s, "sigma": self.time_offset_sigma_s},
+            "rms_residual_m": {"initial": self.rms_initial_m, "fitted": self.rms_m},
+            "samples": self.samples,
+            "window_s": list(self.window_s),
+            "simulations": self.evaluations,
+            "success": self.success,
+            "message": self.message,
+            "correlation": self.correlation,
+            "note": "sigma from s^2 (J^T J)^-1 at the optimum, assuming independent residuals",
+        }
+
+    def summary(self) -> str:
+        """Human-readable lines."""
+        lines = [
+            f"{n} = {v:.6g} ± {s:.2g} {UNITS[n]} (start {i:.6g})"
+            for n, v, s, i in zip(self.names, self.values, self.sigmas, self.initial, strict=True)
+        ]
+        lines.append(
+            f"time offset {self.time_offset_s * 1e3:.2f} ± "
+            f"{self.time_offset_sigma_s * 1e3:.2f} ms; "
+            f"RMS tip residual {self.rms_initial_m * 1e3:.3f} mm -> {self.rms_m * 1e3:.3f} mm over "
+            f"{self.samples} frames; {self.evaluations} simulations"
+        )
+        return "\n".join(lines)
+
+
+class _Model:
+    """Simulated tip paths for parameter vectors, cached, perturbations in parallel."""
+
+    def __init__(self, doc: Mapping[str, Any], names: list[str], duration_s: float, threads: int):
+        self.doc = dict(doc)
+        self.doc["sim"] = dict(doc["sim"], duration=duration_s)
+        self.names = names
+        self.threads = threads
+        self._cache: dict[tuple[float, ...], tuple[np.ndarray, np.ndarray]] = {}
+        self.evaluations = 0
+
+    def _simulate(self, p: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
+        doc = apply_params(self.doc, dict(zip(self.names, p, strict=True)))
+        d = _core.simulate(sd.to_scenario(doc, "identification"))
+        return np.asarray(d["t"], float), np.asarray(d["tip"], float)
+
+    def paths(self, ps: list[tuple[float, ...]]) -> list[tuple[np.ndarray, np.ndarray]]:
+        todo = [p for p in dict.fromkeys(ps) if p not in self._cache]
+        if todo:
+            with ThreadPoolExecutor(max_workers=min(self.threads, len(todo))) as pool:
+                for p, r in zip(todo, pool.map(self._simulate, todo), strict=True):
+                    self._cache[p] = r
+            self.evaluations += len(todo)
+        return [self._cache[p] for p in ps]
+
+
+def _interp(path: tuple[np.ndarray, np.ndarray], t: np.ndarray) -> np.ndarray:
+    ts, tip = path
+    return np.column_stack([np.interp(t, ts, tip[:, 0]), np.interp(t, ts, tip[:, 1])])
+
+
+def identify(
+    doc: Mapping[str, Any],
+    track: TipTrajectory,
+    params: Sequence[str],
+    *,
+    window_s: tuple[float, float] | None = None,
+    threads: int | None = None,
+    say: Callable[[str], None] | None = None,
+) -> tuple[FitResult, dict[str, Any]]:
+    """Fit ``params`` of the scenario document ``doc`` (with its start and torque) to ``track``.
+
+    ``window_s``: the span of simulation time fitted (default ``0`` to the scenario's duration).
+    Returns the result and, for plotting, the tracked, initial and fitted paths."""
+    try:
+        from scipy.optimize import least_squares
+    except ImportError:  # pragma: no cover - declared in the `identify` extra
+        raise IdentificationError(
+            "identification needs SciPy: pip install 'trunkrs[identify]'"
+        ) from None
+    names = parse_params(list(params))
+    p0 = [get_param(doc, n) for n in names]
+    for n, v in zip(names, p0, strict=True):
+        if not (v > 0 and math.isfinite(v)):
+            raise IdentificationError(f"cannot fit {n}: its starting value is {v!r} (need > 0)")
+    ok = track.valid & np.isfinite(track.x_m) & np.isfinite(track.y_m)
+    t_e, xy_e = track.time_s[ok], track.xy_m[ok]
+    if t_e.size < 10:
+        raise IdentificationError(f"the track has only {t_e.size} accepted frames (need >= 10)")
+    lo, hi = window_s if window_s is not None else (0.0, float(doc["sim"]["duration"]))
+    model = _Model(doc, names, hi + _MARGIN_S, threads or os.cpu_count() or 1)
+    first = model.paths([tuple(p0)])[0]
+    off0 = align_start(t_e, xy_e, first[0], first[1])
+    sel = (t_e + off0 >= lo) & (t_e + off0 <= hi)
+    if sel.sum() < 10:
+        raise IdentificationError(
+            f"only {int(sel.sum())} tracked frames fall in the fit window {lo:g}-{hi:g} s"
+        )
+    t_fit, xy_fit = t_e[sel], xy_e[sel]
+    say = say or (lambda _msg: None)
+
+    def residual(x: np.ndarray) -> np.ndarray:
+        path = model.paths([tuple(x[:-1])])[0]
+        return (_interp(path, t_fit + x[-1]) - xy_fit).ravel()
+
+    def jacobian(x: np.ndarray) -> np.ndarray:
+        p = tuple(x[:-1])
+        steps = [_REL_STEP * abs(v) for v in p]
+        pts = []
+        for i, h in enumerate(steps):
+            for sgn in (1.0, -1.0):
+                q = list(p)
+                q[i] += sgn * h
+                pts.append(tuple(q))
+        paths = model.paths(pts)
+        cols = []
+        for i, h in enumerate(steps):
+            plus, minus = paths[2 * i], paths[2 * i + 1]
+            cols.append(
+                ((_interp(plus, t_fit + x[-1]) - _interp(minus, t_fit + x[-1])) / (2 * h)).ravel()
+            )
+        base = model.paths([p])[0]
+        dt = 1e-3
+        vel = (_interp(base, t_fit + x[-1] + dt) - _interp(base, t_fit + x[-1] - dt)) / (2 * dt)
+        cols.append(vel.ravel())
+        r = residual(x)
+        say(
+            f"  {', '.join(f'{n}={v:.5g}' for n, v in zip(names, p, strict=True))}: "
+            f"RMS {math.sqrt(np.mean(r.reshape(-1, 2) ** 2) * 2) * 1e3:.3f} mm"
+        )
+        return np.column_stack(cols)
+
+    x0 = np.array([*p0, off0])
+    scale = np.array([*p0, 0.01])
+    lower = np.array([*(0.02 * v for v in p0), -np.inf])
+    upper = np.array([*(50.0 * v for v in p0), np.inf])
+    r0 = residual(x0)
+    sol = least_squares(
+        residual,
+        x0,
+        jac=jacobian,
+        bounds=(lower, upper),
+        x_scale=scale,
+        method="trf",
+        xtol=1e-10,
+        ftol=1e-10,
+        gtol=1e-10,
+        max_nfev=60,
+    )
+    J = jacobian(sol.x)
+    m, n = J.shape
+    s2 = float(np.sum(sol.fun**2)) / max(m - n, 1)
+    cov = s2 * np.linalg.pinv(J.T @ J)
+    sig = np.sqrt(np.clip(np.diag(cov), 0, None))
+    corr = cov / np.outer(np.where(sig > 0, sig, 1), np.where(sig > 0, sig, 1))
+    rms = lambda r: float(np.sqrt(np.mean(np.sum(r.reshape(-1, 2) ** 2, axis=1))))  # noqa: E731
+    result = FitResult(
+        names=names,
+        values=[float(v) for v in sol.x[:-1]],
+        sigmas=[float(v) for v in sig[:-1]],
+        initial=[float(v) for v in p0],
+        time_offset_s=float(sol.x[-1]),
+        time_offset_sigma_s=float(sig[-1]),
+        rms_initial_m=rms(r0),
+        rms_m=rms(sol.fun),
+        samples=int(t_fit.size),
+        window_s=(float(lo), float(hi)),
+        evaluations=model.evaluations,
+        success=bool(sol.success),
+        message=str(sol.message),
+        correlation=[[round(float(c), 4) for c in row] for row in corr[:-1, :-1]],
+    )
+    fitted = model.paths([tuple(sol.x[:-1])])[0]
+    curves = {
+        "t_track": t_fit + sol.x[-1],
+        "xy_track": xy_fit,
+        "xy_initial": _interp(first, t_fit + sol.x[-1]),
+        "xy_fitted": _interp(fitted, t_fit + sol.x[-1]),
+    }
+    return result, curves
+
+
+def plot_fit(curves: Mapping[str, np.ndarray], result: FitResult, out: Path) -> Path:
+    """Tracked, initial-model and fitted-model tip paths, and the tip error over time."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(10, 4.5), dpi=110)
+    ax, ax2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    tr, ini, fit = curves["xy_track"], curves["xy_initial"], curves["xy_fitted"]
+    ax.plot(tr[:, 0], tr[:, 1], ".", ms=3, color="tab:orange", label="tracked")
+    ax.plot(ini[:, 0], ini[:, 1], "--", color="grey", label="model, start values")
+    ax.plot(fit[:, 0], fit[:, 1], "-", color="black", label="model, fitted")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.legend(fontsize=8)
+    t = curves["t_track"]
+    ax2.plot(t, np.hypot(*(ini - tr).T) * 1e3, "--", color="grey", label="start values")
+    ax2.plot(t, np.hypot(*(fit - tr).T) * 1e3, "-", color="black", label="fitted")
+    ax2.set_xlabel("simulation time [s]")
+    ax2.set_ylabel("|tracked − simulated tip| [mm]")
+    ax2.legend(fontsize=8)
+    ax2.set_title(
+        ", ".join(
+            f"{n} = {v:.4g}±{s:.1g}"
+            for n, v, s in zip(result.names, result.values, result.sigmas, strict=True)
+        ),
+        fontsize=9,
+    )
+    fig.tight_layout()
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp)
+    return out
+
+
+def write_result(result: FitResult, json_path: Path, curves: Mapping[str, np.ndarray]) -> Path:
+    """Write the JSON result and its picture (same name, ``.png``); returns the picture path."""
+    atomic_write_text(json_path, json.dumps(result.to_dict(), indent=2) + "\n")
+    return plot_fit(curves, result, json_path.with_suffix(".png"))
+
+
+def run_scenario_doc(run_root: Path) -> tuple[dict[str, Any], tuple[float, float]]:
+    """The scenario document of a run folder's motor step: the planned scene and start angle
+    with the torque measured in the drive log, and the fit window (s)."""
+    from trunkrs.hardware.log import profile_from_log
+    from trunkrs.pipeline.execute import read_plan
+    from trunkrs.pipeline.rundir import RunFolder
+
+    run = RunFolder.open(run_root)
+    for step in ("plan", "execute", "track"):
+        if not run.is_complete(step):
+            raise IdentificationError(
+                f"run folder {str(run_root)!r}: step {step!r} is not complete"
+            )
+    name = run.step_info("plan").get("scenario", "scenario.toml")
+    doc = sd.read_doc(run.path(name))
+    plan = read_plan(run.path("plan.json"))
+    times, torques = profile_from_log(run.path("drive.csv"))
+    # After the last logged cycle the session switches the motor off (IQ = 0 within ~1 ms).
+    times = np.append(times, times[-1] + 0.002)
+    torques = np.append(torques, 0.0)
+    tol = 1e-4 * float(np.max(np.abs(torques)) or 1.0)
+    doc = sd.with_torque_profile(doc, *sd.simplify_profile(times, torques, tol))
+    doc["start"] = {"angle": float(plan["angle"])}
+    window = (0.0, float(times[-1]) + 0.15)
+    doc["sim"] = dict(doc["sim"], duration=window[1])
+    return doc, window
+
+
+__all__ = [
+    "PARAMS",
+    "FitResult",
+    "apply_params",
+    "get_param",
+    "identify",
+    "parse_params",
+    "plot_fit",
+    "read_identified",
+    "run_scenario_doc",
+    "write_result",
+]
