@@ -19,7 +19,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "track.csv) and writes RUN_DIR/identify.json. A picture is written next to the JSON."
         ),
     )
-    p.add_argument("inputs", nargs="+", metavar="SCENARIO TRACK.csv | RUN_DIR")
+    p.add_argument("inputs", nargs="+", type=Path, metavar="SCENARIO TRACK.csv | RUN_DIR")
     p.add_argument(
         "--params",
         default="damping",

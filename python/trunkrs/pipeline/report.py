@@ -95,7 +95,8 @@ def write_report(run: RunFolder, steps: tuple[str, ...]) -> Report:
             "The twin's own parameters (the planner used the scenario's):",
             "",
             f"- joint damping {twin['damping_nm_s_per_rad']:g} N·m·s/rad, friction "
-            f"{twin['friction']:g}, obstacle offset {twin['obstacle_error_m']} m",
+            f"{twin['friction']:g}, obstacle offset ({twin['obstacle_error_m'][0]:g}, "
+            f"{twin['obstacle_error_m'][1]:g}) m",
             f"- camera {twin['fps']:g} Hz, noise {twin['noise']:g} grey levels, blur "
             f"{twin['blur']:g} px",
         ]

@@ -85,7 +85,7 @@ class RunFolder:
         else:
             if resume:
                 raise PipelineError(f"--resume: {str(run.manifest_path)!r} does not exist")
-            run.data["settings"] = settings
+            run.data["settings"] = json.loads(json.dumps(settings))  # as a resumed run sees it
             run.save()
         return run
 
