@@ -43,7 +43,7 @@ class Trajectory:
     energy: np.ndarray
     link_lengths: np.ndarray
     events: list[ContactEvent] = field(default_factory=list)
-    stats: dict[str, int] = field(default_factory=dict)
+    stats: dict[str, float] = field(default_factory=dict)
 
     @classmethod
     def from_core(cls, d: dict[str, Any], link_lengths: np.ndarray) -> Trajectory:

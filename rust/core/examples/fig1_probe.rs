@@ -38,6 +38,8 @@ fn main() {
             atol,
             method: if std::env::var_os("RADAU").is_some() {
                 trunkrs_core::params::Method::Radau5
+            } else if std::env::var_os("ESDIRK").is_some() {
+                trunkrs_core::params::Method::Esdirk4
             } else {
                 trunkrs_core::params::Method::Sdirk4
             },

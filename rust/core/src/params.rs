@@ -399,11 +399,14 @@ impl Start {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
-    /// L-stable SDIRK of order 4 with a fresh Jacobian per stage (the default).
-    #[default]
+    /// L-stable SDIRK of order 4, stage order 1 (Hairer & Wanner).
     Sdirk4,
     /// Radau IIA of order 5 with simplified Newton (SciPy's algorithm).
     Radau5,
+    /// ESDIRK of order 4 with stage order 2 (Kennedy & Carpenter's ESDIRK4(3)6L[2]SA), the
+    /// default.
+    #[default]
+    Esdirk4,
 }
 
 /// Integrator settings.
@@ -424,7 +427,7 @@ pub struct SolverSettings {
 impl Default for SolverSettings {
     fn default() -> Self {
         SolverSettings {
-            method: Method::Sdirk4,
+            method: Method::Esdirk4,
             rtol: 1e-6,
             atol: 1e-7,
             max_step: 0.0,

@@ -29,15 +29,17 @@ pub fn to_dict<'py>(py: Python<'py>, t: Trajectory) -> PyResult<Bound<'py, PyAny
         ev.append((e.t, e.link, e.s, e.obstacle, kind))?;
     }
     d.set_item("events", ev)?;
-    let s = &t.stats;
+    // Every solver counter, by name (integers stay integers, times are floats).
     let st = PyDict::new(py);
-    st.set_item("steps", s.steps)?;
-    st.set_item("rejected_steps", s.rejected_steps)?;
-    st.set_item("rhs_evaluations", s.rhs_evaluations)?;
-    st.set_item("jacobian_evaluations", s.jacobian_evaluations)?;
-    st.set_item("factorizations", s.factorizations)?;
-    st.set_item("newton_iterations", s.newton_iterations)?;
-    st.set_item("newton_failures", s.newton_failures)?;
+    if let Ok(serde_json::Value::Object(map)) = serde_json::to_value(t.stats) {
+        for (k, v) in map {
+            if let Some(i) = v.as_u64() {
+                st.set_item(k, i)?;
+            } else if let Some(x) = v.as_f64() {
+                st.set_item(k, x)?;
+            }
+        }
+    }
     d.set_item("stats", st)?;
     Ok(d.into_any())
 }

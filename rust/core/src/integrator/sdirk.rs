@@ -1,37 +1,112 @@
-//! L-stable, stiffly accurate SDIRK of order 4 with an embedded order-3 error estimate
-//! (Hairer & Wanner, Solving ODEs II, §IV.6, Table 6.5, γ = 1/4), with a FRESH structured Jacobian
-//! at every stage. Why this and not Radau IIA (radau.rs, kept for comparison): the paper's contact
-//! damper c = 5e4 N·s/m on gram-scale links gives relaxation rates c/m ≈ 1e7 1/s along directions
-//! that rotate with the links. Radau's simplified Newton shares one Jacobian across three coupled
-//! stages, and the rotation of the stiff direction within a step (≈ h ω) is amplified by c/(m λ):
-//! its Newton iteration contracts only for h ≲ 1e-5 s in contact. SDIRK solves its stages one at a
-//! time, so each stage gets its own Jacobian at its predictor — affordable because the O(N)
-//! articulated-body factorisation costs about one right-hand-side evaluation.
+//! Diagonally implicit Runge–Kutta steppers driven by a tableau: the default ESDIRK4 (Kennedy &
+//! Carpenter, stage order 2) and Hairer & Wanner's SDIRK4 (stage order 1). Why diagonally
+//! implicit and not Radau IIA (radau.rs, kept for comparison): the paper's contact damper
+//! c = 5e4 N·s/m on gram-scale links gives relaxation rates c/m ≈ 1e7 1/s along the contact normal,
+//! which turns with the links. Radau's simplified Newton shares one Jacobian across three coupled
+//! stages and contracts only for h ≲ 1e-5 s in contact. A DIRK solves its stages one at a time
+//! with one real O(N) factorisation each; in contact it runs full Newton (a Jacobian at every
+//! iterate), which the articulated-body factorisation makes affordable (about one right-hand side).
 //! Dense output is the cubic Hermite interpolant through (y, f) at both ends of the step.
 
 use super::system::{record_dominant, rms, ErrorWeights, StepFailure, System};
 use crate::aba::AbaFactor;
 use crate::newton::{Jacobian, Scratch};
 
-const GAMMA: f64 = 0.25;
-/// Stage nodes.
-const C: [f64; 5] = [0.25, 0.75, 11.0 / 20.0, 0.5, 1.0];
-/// Strictly lower part of the Butcher matrix (diagonal = γ).
-const A: [[f64; 4]; 5] = [
-    [0.0, 0.0, 0.0, 0.0],
-    [0.5, 0.0, 0.0, 0.0],
-    [17.0 / 50.0, -1.0 / 25.0, 0.0, 0.0],
-    [371.0 / 1360.0, -137.0 / 2720.0, 15.0 / 544.0, 0.0],
-    [25.0 / 24.0, -49.0 / 48.0, 125.0 / 16.0, -85.0 / 12.0],
-];
-/// b − b̂ (b is the last row of A: stiffly accurate).
-const B_ERR: [f64; 5] = [
-    25.0 / 24.0 - 59.0 / 48.0,
-    -49.0 / 48.0 + 17.0 / 96.0,
-    125.0 / 16.0 - 225.0 / 32.0,
-    -85.0 / 12.0 + 85.0 / 12.0,
-    0.25,
-];
+/// A diagonally implicit Runge–Kutta tableau with diagonal γ, stiffly accurate (b = last row of
+/// A), optionally with an explicit first stage (ESDIRK: K₁ = f(t, y), free by FSAL).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tableau {
+    pub stages: usize,
+    pub explicit_first: bool,
+    pub gamma: f64,
+    pub c: [f64; 6],
+    /// Strictly lower part of A (the diagonal is γ, except a zero first entry for ESDIRK).
+    pub a: [[f64; 6]; 6],
+    /// b − b̂ for the embedded error estimate.
+    pub b_err: [f64; 6],
+    /// Order of the embedded method + 1 (the exponent of the step controller is −1/this).
+    pub est_order: f64,
+}
+
+/// Hairer & Wanner's L-stable SDIRK of order 4 (Solving ODEs II, §IV.6, Table 6.5, γ = 1/4), with
+/// an embedded order-3 method. Stage order 1.
+pub const SDIRK4: Tableau = Tableau {
+    stages: 5,
+    explicit_first: false,
+    gamma: 0.25,
+    c: [0.25, 0.75, 11.0 / 20.0, 0.5, 1.0, 0.0],
+    a: [
+        [0.0; 6],
+        [0.5, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [17.0 / 50.0, -1.0 / 25.0, 0.0, 0.0, 0.0, 0.0],
+        [371.0 / 1360.0, -137.0 / 2720.0, 15.0 / 544.0, 0.0, 0.0, 0.0],
+        [
+            25.0 / 24.0,
+            -49.0 / 48.0,
+            125.0 / 16.0,
+            -85.0 / 12.0,
+            0.0,
+            0.0,
+        ],
+        [0.0; 6],
+    ],
+    b_err: [
+        25.0 / 24.0 - 59.0 / 48.0,
+        -49.0 / 48.0 + 17.0 / 96.0,
+        125.0 / 16.0 - 225.0 / 32.0,
+        -85.0 / 12.0 + 85.0 / 12.0,
+        0.25,
+        0.0,
+    ],
+    est_order: 4.0,
+};
+
+/// Kennedy & Carpenter's ESDIRK4(3)6L[2]SA (NASA/TM-2016-219173, Table 16): L-stable, stiffly
+/// accurate, order 4 with an embedded order-3 method, explicit first stage and STAGE ORDER 2,
+/// which is what keeps its accuracy and error estimate on stiff problems where the stage-order-1
+/// SDIRK4 reduces to order 2. The irrational coefficients are built by `esdirk4()`.
+pub fn esdirk4() -> Tableau {
+    let r2 = std::f64::consts::SQRT_2;
+    let g = 0.25;
+    let c = [0.0, 0.5, (2.0 - r2) / 4.0, 5.0 / 8.0, 26.0 / 25.0, 1.0];
+    let a32 = (1.0 - r2) / 8.0;
+    let a31 = c[2] - a32 - g;
+    let a43 = 7.0 * (1.0 + r2) / 32.0;
+    let a42 = (5.0 - 7.0 * r2) / 64.0;
+    let a41 = c[3] - a42 - a43 - g;
+    let a54 = 166.0 * (-97.0 + 376.0 * r2) / 109_375.0;
+    let a53 = (506_605.0 + 132_109.0 * r2) / 437_500.0;
+    let a52 = (-13_796.0 - 54_539.0 * r2) / 125_000.0;
+    let a51 = c[4] - a52 - a53 - a54 - g;
+    let b5 = -15_625.0 * (97.0 + 376.0 * r2) / 90_749_876.0;
+    let b4 = -16.0 * (-22_922.0 + 3_525.0 * r2) / 571_953.0;
+    let b3 = 47.0 * (-267.0 + 1_783.0 * r2) / 273_343.0;
+    let b2 = (1_181.0 - 987.0 * r2) / 13_782.0;
+    let b1 = 1.0 - b2 - b3 - b4 - b5 - g;
+    let bh2 = -480_923_228_411.0 / 4_982_971_448_372.0;
+    let bh3 = 6_709_447_293_961.0 / 12_833_189_095_359.0;
+    let bh4 = 3_513_175_791_894.0 / 6_748_737_351_361.0;
+    let bh5 = -498_863_281_070.0 / 6_042_575_550_617.0;
+    let bh6 = 2_077_005_547_802.0 / 8_945_017_530_137.0;
+    let bh1 = 1.0 - bh2 - bh3 - bh4 - bh5 - bh6;
+    Tableau {
+        stages: 6,
+        explicit_first: true,
+        gamma: g,
+        c,
+        a: [
+            [0.0; 6],
+            [g, 0.0, 0.0, 0.0, 0.0, 0.0],
+            [a31, a32, 0.0, 0.0, 0.0, 0.0],
+            [a41, a42, a43, 0.0, 0.0, 0.0],
+            [a51, a52, a53, a54, 0.0, 0.0],
+            [b1, b2, b3, b4, b5, 0.0],
+        ],
+        b_err: [b1 - bh1, b2 - bh2, b3 - bh3, b4 - bh4, b5 - bh5, g - bh6],
+        est_order: 4.0,
+    }
+}
+
 const MAX_NEWTON: usize = 10;
 /// Newton stops when its estimated remaining error is below this fraction of the tolerance: the
 /// error estimate sums stage increments divided by h γ, so looser Newton errors would swamp it.
@@ -101,7 +176,8 @@ pub struct Sdirk {
     jac: Jacobian,
     fac: AbaFactor<f64>,
     scratch: Scratch<f64>,
-    k_st: [Vec<f64>; 5],
+    tab: Tableau,
+    k_st: [Vec<f64>; 6],
     base: Vec<f64>,
     ycur: Vec<f64>,
     fcur: Vec<f64>,
@@ -145,7 +221,8 @@ impl Sdirk {
             jac: Jacobian::default(),
             fac: AbaFactor::new(),
             scratch: Scratch::default(),
-            k_st: [z(), z(), z(), z(), z()],
+            tab: SDIRK4,
+            k_st: [z(), z(), z(), z(), z(), z()],
             base: z(),
             ycur: z(),
             fcur: z(),
@@ -153,6 +230,12 @@ impl Sdirk {
             scale: z(),
             err: z(),
         }
+    }
+
+    /// Use another tableau (the default is [`SDIRK4`]).
+    pub fn with_tableau(mut self, tab: Tableau) -> Self {
+        self.tab = tab;
+        self
     }
 
     /// Switch off error control: every step is `h` (for verifying the order of the method).
@@ -186,13 +269,14 @@ impl Sdirk {
     fn solve_stage(&mut self, sys: &mut System, i: usize, t: f64, h: f64) -> (usize, bool) {
         let n = sys.model.n;
         let d = self.y.len();
-        let lambda = 1.0 / (h * GAMMA);
-        let hg = h * GAMMA;
+        let lambda = 1.0 / (h * self.tab.gamma);
+        let hg = h * self.tab.gamma;
         // Predictor: the previous stage derivative (or f at the step start) for the rates and
         // slips; the angle rows θ = base_θ + hγ ω are linear and satisfied exactly, so that the
         // residual's θ part is zero and the solve needs no finite-difference θ-derivative.
         {
             let kprev: &[f64] = if i == 0 { &self.f } else { &self.k_st[i - 1] };
+            debug_assert!(i > 0 || !self.tab.explicit_first);
             for c in n..d {
                 self.ycur[c] = self.base[c] + hg * kprev[c];
             }
@@ -200,7 +284,7 @@ impl Sdirk {
                 self.ycur[c] = self.base[c] + hg * self.ycur[n + c];
             }
         }
-        let ti = t + C[i] * h;
+        let ti = t + self.tab.c[i] * h;
         let mut norm_old: Option<f64> = None;
         let mut diverging = 0;
         let mut refreshed = false;
@@ -280,17 +364,23 @@ impl Sdirk {
             }
             let t_new = if t + h > t_bound { t_bound } else { t + h };
             h = t_new - t;
-            let lambda = 1.0 / (h * GAMMA);
+            let tab = self.tab;
+            let lambda = 1.0 / (h * tab.gamma);
             // One Jacobian and factorisation per attempt, at the step start (y and f known).
             self.refresh(sys, false, lambda);
             self.weights.fill(&self.y, &self.y, &mut self.scale);
             let mut ok = true;
-            for i in 0..5 {
+            for i in 0..tab.stages {
+                if i == 0 && tab.explicit_first {
+                    // K₁ = f(t, y): the last stage derivative of the previous step (FSAL).
+                    self.k_st[0].copy_from_slice(&self.f);
+                    continue;
+                }
                 // base = y + h Σ_{j<i} a_ij K_j ; stage Y = base + h γ K_i.
                 for c in 0..d {
                     let mut acc = self.y[c];
                     for j in 0..i {
-                        acc += h * A[i][j] * self.k_st[j][c];
+                        acc += h * tab.a[i][j] * self.k_st[j][c];
                     }
                     self.base[c] = acc;
                 }
@@ -303,7 +393,7 @@ impl Sdirk {
                 }
                 // K_i from the converged stage (exact for the implicit relation; avoids an extra f).
                 for c in 0..d {
-                    self.k_st[i][c] = (self.ycur[c] - self.base[c]) / (h * GAMMA);
+                    self.k_st[i][c] = (self.ycur[c] - self.base[c]) / (h * tab.gamma);
                 }
             }
             if !ok {
@@ -316,7 +406,11 @@ impl Sdirk {
             }
             // Error estimate h Σ (b − b̂) K, filtered through (I − hγ J)^{-1} (stiff components).
             for c in 0..d {
-                self.err[c] = lambda * h * (0..5).map(|i| B_ERR[i] * self.k_st[i][c]).sum::<f64>();
+                self.err[c] = lambda
+                    * h
+                    * (0..tab.stages)
+                        .map(|i| tab.b_err[i] * self.k_st[i][c])
+                        .sum::<f64>();
             }
             self.jac.solve_with(
                 sys.model,
@@ -332,7 +426,7 @@ impl Sdirk {
             if self.fixed_step.is_none() && (!e.is_finite() || e > 1.0) {
                 sys.stats.rejected(false);
                 let fac = if e.is_finite() {
-                    (SAFETY * e.powf(-0.25)).max(MIN_FACTOR)
+                    (SAFETY * e.powf(-1.0 / tab.est_order)).max(MIN_FACTOR)
                 } else {
                     MIN_FACTOR
                 };
@@ -340,7 +434,7 @@ impl Sdirk {
                 continue;
             }
             // Accept. PI-flavoured controller (Gustafsson) damps step-size oscillation.
-            let mut fac = SAFETY * e.max(1e-10).powf(-0.25);
+            let mut fac = SAFETY * e.max(1e-10).powf(-1.0 / tab.est_order);
             if let Some(eo) = self.err_old {
                 fac *= (eo.max(1e-10) / e.max(1e-10)).powf(0.08).min(2.0);
             }
@@ -352,9 +446,10 @@ impl Sdirk {
             copy_into(&mut dense.y0, &self.y);
             copy_into(&mut dense.f0, &self.f);
             copy_into(&mut dense.y1, &self.ycur);
-            copy_into(&mut dense.f1, &self.k_st[4]);
+            let last = tab.stages - 1;
+            copy_into(&mut dense.f1, &self.k_st[last]);
             self.y.copy_from_slice(&self.ycur);
-            self.f.copy_from_slice(&self.k_st[4]);
+            self.f.copy_from_slice(&self.k_st[last]);
             self.t = t_new;
             self.err_old = Some(e);
             self.newton_cap *= NEWTON_CAP_GROWTH;
@@ -378,8 +473,116 @@ mod tests {
     use crate::params::{Chain, ContactLaw, MassModel, Torque};
     use crate::radau::SolverStats;
 
+    /// Order conditions up to order `p` for b (= last row of A) and `p_hat` for b̂, and the stage
+    /// order `q`: Σ_j a_ij c_j^(k−1) = c_i^k / k for k ≤ q.
+    fn check_tableau(tab: &Tableau, p: usize, p_hat: usize, q: usize) {
+        let s = tab.stages;
+        let a = |i: usize, j: usize| -> f64 {
+            if i == j {
+                if i == 0 && tab.explicit_first {
+                    0.0
+                } else {
+                    tab.gamma
+                }
+            } else if j < i {
+                tab.a[i][j]
+            } else {
+                0.0
+            }
+        };
+        let c = &tab.c;
+        let b: Vec<f64> = (0..s).map(|j| a(s - 1, j)).collect();
+        let bh: Vec<f64> = (0..s).map(|j| b[j] - tab.b_err[j]).collect();
+        for i in 0..s {
+            let row: f64 = (0..s).map(|j| a(i, j)).sum();
+            assert!(
+                (row - c[i]).abs() < 1e-12,
+                "row sum {i}: {row} vs c {}",
+                c[i]
+            );
+        }
+        let ac: Vec<f64> = (0..s)
+            .map(|i| (0..s).map(|j| a(i, j) * c[j]).sum())
+            .collect();
+        let ac2: Vec<f64> = (0..s)
+            .map(|i| (0..s).map(|j| a(i, j) * c[j] * c[j]).sum())
+            .collect();
+        let aac: Vec<f64> = (0..s)
+            .map(|i| (0..s).map(|j| a(i, j) * ac[j]).sum())
+            .collect();
+        let dot =
+            |w: &[f64], v: &dyn Fn(usize) -> f64| -> f64 { (0..s).map(|i| w[i] * v(i)).sum() };
+        // (order, value, exact) for the trees up to order 4.
+        let conds = |w: &[f64]| -> Vec<(usize, f64, f64)> {
+            vec![
+                (1, dot(w, &|_| 1.0), 1.0),
+                (2, dot(w, &|i| c[i]), 0.5),
+                (3, dot(w, &|i| c[i] * c[i]), 1.0 / 3.0),
+                (3, dot(w, &|i| ac[i]), 1.0 / 6.0),
+                (4, dot(w, &|i| c[i].powi(3)), 0.25),
+                (4, dot(w, &|i| c[i] * ac[i]), 0.125),
+                (4, dot(w, &|i| ac2[i]), 1.0 / 12.0),
+                (4, dot(w, &|i| aac[i]), 1.0 / 24.0),
+            ]
+        };
+        for (order, got, want) in conds(&b) {
+            if order <= p {
+                assert!(
+                    (got - want).abs() < 1e-10,
+                    "b, order {order}: {got} vs {want}"
+                );
+            }
+        }
+        for (order, got, want) in conds(&bh) {
+            if order <= p_hat {
+                assert!(
+                    (got - want).abs() < 1e-10,
+                    "b-hat, order {order}: {got} vs {want}"
+                );
+            }
+        }
+        for i in 1..s {
+            for k in 2..=q {
+                let got: f64 = (0..s).map(|j| a(i, j) * c[j].powi(k as i32 - 1)).sum();
+                let want = c[i].powi(k as i32) / k as f64;
+                assert!(
+                    (got - want).abs() < 1e-10,
+                    "stage order {k} at stage {i}: {got} vs {want}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn tableaus_satisfy_their_order_conditions() {
+        check_tableau(&SDIRK4, 4, 3, 1);
+        check_tableau(&esdirk4(), 4, 3, 2);
+    }
+
+    #[test]
+    fn esdirk4_fixed_step_error_falls_with_the_fourth_power_of_h() {
+        let t_end = 0.1;
+        let reference = tip_fixed_with(1e-4 / 16.0, t_end, esdirk4());
+        let errs: Vec<f64> = [4e-4, 2e-4, 1e-4]
+            .iter()
+            .map(|&h| {
+                let p = tip_fixed_with(h, t_end, esdirk4());
+                ((p[0] - reference[0]).powi(2) + (p[1] - reference[1]).powi(2)).sqrt()
+            })
+            .collect();
+        let orders: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+        eprintln!("ESDIRK4 fixed-step errors {errs:?}, observed orders {orders:?}");
+        for p in orders {
+            assert!(p > 3.5 && p < 4.6, "observed order {p} (errors {errs:?})");
+        }
+    }
+
     /// Tip position after `t_end` with a constant step `h` (no error control).
     fn tip_fixed(h: f64, t_end: f64) -> [f64; 2] {
+        tip_fixed_with(h, t_end, SDIRK4)
+    }
+
+    fn tip_fixed_with(h: f64, t_end: f64, tab: Tableau) -> [f64; 2] {
         let chain = Chain::uniform(4, 0.16, 0.012, MassModel::Rod, 2e-3, 0.01).unwrap();
         let model = Model::new(
             &chain,
@@ -398,6 +601,7 @@ mod tests {
         let y0 = vec![0.0, 0.3, 0.6, 0.9, 2.0, 1.0, 0.0, -1.0];
         let n = y0.len();
         let mut st = Sdirk::new(&mut sys, 0.0, y0, 1e-12, vec![1e-14; n], f64::INFINITY, h)
+            .with_tableau(tab)
             .with_fixed_step(h);
         while st.t < t_end - 1e-12 {
             st.step(&mut sys, t_end).unwrap();

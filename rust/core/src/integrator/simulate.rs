@@ -76,6 +76,9 @@ pub fn simulate_with(
     match sim.solver.method {
         Method::Sdirk4 => run(model, start, sim, observer, Sdirk::new),
         Method::Radau5 => run(model, start, sim, observer, Radau::new),
+        Method::Esdirk4 => run(model, start, sim, observer, |s, t, y, r, a, m, h| {
+            Sdirk::new(s, t, y, r, a, m, h).with_tableau(crate::sdirk::esdirk4())
+        }),
     }
 }
 
@@ -162,6 +165,14 @@ fn run<S: Stepper>(
     }
     next_out = next_out.max(1);
 
+    // First step after a contact onset: a tenth of the contact damper's relaxation time on the
+    // lightest link.
+    let onset_step = if model.law.damping > 0.0 {
+        let m_min = model.masses.iter().copied().fold(f64::INFINITY, f64::min);
+        0.1 * m_min / model.law.damping
+    } else {
+        f64::INFINITY
+    };
     let mut gbuf = vec![0.0; n_pairs];
     let mut ybuf = Vec::new();
     'segments: while !stop && t < t_end {
@@ -324,12 +335,15 @@ fn run<S: Stepper>(
                 active = new_active;
                 t = seg_end;
                 // Restart with the controller's step: the force is continuous across releases and
-                // regime switches. At an onset the normal damper's force jumps to c |v_n|, a stiff
-                // transient that the L-stable stepper damps, but the step that follows must not
-                // be much longer than the one that found the event.
+                // regime switches. At an onset the normal damper's force jumps to c |v_n|. The
+                // depth the contact keeps after that transient, about m |v_n| / c (1e-8 m), decides
+                // whether it later releases, and it lies below any absolute tolerance on the
+                // angles: the first step resolves the damper's relaxation time m / c instead
+                // (measured: without this cap ESDIRK4 released the Fig. 1 contact spuriously,
+                // moving the tip by 0.2-1.4 mm).
                 let h_ctrl = radau.next_step();
                 h_next = if any_onset {
-                    h_ctrl.min(seg_end - t_old).max(1e-9)
+                    h_ctrl.min(seg_end - t_old).min(onset_step).max(1e-12)
                 } else {
                     h_ctrl
                 };

@@ -353,7 +353,7 @@ fn tapered_rod_chain_and_bent_pose() {
     assert_eq!(
         s.sim.solver,
         SolverSettings {
-            method: crate::params::Method::Sdirk4,
+            method: crate::params::Method::Esdirk4,
             rtol: 1e-5,
             atol: 1e-8,
             max_step: 0.01,
