@@ -124,12 +124,17 @@ def test_ctrl_c_stops_within_a_generation_with_the_best_so_far(tmp_path):
         pytest.skip("signals need the main thread")
     path = write_scene(tmp_path, pop=10, gens=500)
     seen = []
+    sent_after = []
+
+    def interrupt():
+        sent_after.append(len(seen))
+        os.kill(os.getpid(), signal.SIGINT)
 
     def cb(rep):
         seen.append(rep["generation"])
         if rep["generation"] == 1:
             # SIGINT while the next generation runs in Rust (no Python code on the stack).
-            threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT)).start()
+            threading.Timer(0.05, interrupt).start()
 
     t0 = time.perf_counter()
     with pytest.raises(InterruptedRun) as info:
@@ -138,7 +143,9 @@ def test_ctrl_c_stops_within_a_generation_with_the_best_so_far(tmp_path):
     partial = info.value.result
     assert isinstance(partial, PlanResult)
     assert partial.stop_reason == "observer"
-    assert 1 <= partial.generations <= 3 and max(seen) <= 3
+    # At most the generation running when the signal arrived, and one more, complete after it.
+    assert sent_after and 1 <= partial.generations <= sent_after[0] + 2
+    assert max(seen) <= sent_after[0] + 2
     assert partial.feasible and partial.torque is not None
     assert elapsed < 60
 

@@ -551,3 +551,46 @@ fn a_chain_at_rest_without_torque_stays_at_rest() {
         traj.stats.steps
     );
 }
+
+/// A chain pushed round an obstacle whose tail contact hovers at zero normal force: its frozen
+/// regime flips back and forth every few microseconds (the regime test reads k d − c v_n, where
+/// the rate error is amplified by c). The contact must go over to the live law, and the result
+/// must still converge with the tolerance.
+#[test]
+fn a_contact_whose_regime_flips_rapidly_goes_over_to_the_live_law() {
+    let chain = Chain::uniform(10, 0.4, 0.03, MassModel::Center, 5e-3, 0.0).unwrap();
+    let obs = [Obstacle {
+        x: 0.1,
+        y: 0.04,
+        radius: 0.03,
+    }];
+    let model = Model::new(
+        &chain,
+        &obs,
+        ContactLaw::default(),
+        [0.0, 0.0],
+        Torque::Constant(0.05),
+    )
+    .unwrap();
+    let start = Start::straight(10, 0.0);
+    let run = |rtol: f64| simulate(&model, &start, &sim(2.6, 1e-3, rtol, rtol * 1e-1)).unwrap();
+    let a = run(1e-6);
+    assert!(
+        a.stats.live_contacts >= 1,
+        "no contact went live: {:?}",
+        a.stats
+    );
+    // Before the live law this scene took about 5,000 steps per simulated second here.
+    assert!(a.stats.steps < 4_000, "{:?}", a.stats);
+    let b = run(1e-8);
+    let err = a
+        .tip
+        .iter()
+        .zip(&b.tip)
+        .map(|(p, q)| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt())
+        .fold(0.0, f64::max);
+    assert!(
+        err < 1e-4,
+        "tip paths at rtol 1e-6 and 1e-8 differ by {err:e} m"
+    );
+}

@@ -28,6 +28,11 @@ pub struct Regime {
 pub struct Active {
     pub pair: Pair,
     pub regime: Regime,
+    /// The law is evaluated live (`force`, with its kinks) instead of on the frozen `regime`.
+    /// Set for a contact whose regime flips back and forth faster than the integrator can
+    /// follow: there the regime test reads `k d − c v_n`, in which the rate error is amplified by
+    /// c, and every flip would cost a restart.
+    pub live: bool,
 }
 
 /// Geometry of a link segment against one obstacle.

@@ -294,7 +294,11 @@ impl Model {
             for (k, a) in active.iter().enumerate() {
                 let g = self.pair_geometry(a.pair, ws);
                 let v = self.point_velocity(a.pair.link, g.s, omega, &jv, ws);
-                let cf = contact::force_in(&self.law, a.regime, g.depth, g.normal, v, xi[k]);
+                let cf = if a.live {
+                    contact::force(&self.law, g.depth, g.normal, v, xi[k])
+                } else {
+                    contact::force_in(&self.law, a.regime, g.depth, g.normal, v, xi[k])
+                };
                 let i = a.pair.link;
                 ws.link_force[i][0] += cf.force[0];
                 ws.link_force[i][1] += cf.force[1];

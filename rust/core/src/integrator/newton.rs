@@ -134,14 +134,19 @@ impl Jacobian {
             let tt = [-g.normal[1], g.normal[0]];
             let vt = v[0] * tt[0] + v[1] * tt[1];
             let trial_t = model.law.stiffness * xi + model.law.damping * vt;
+            let regime = if a.live {
+                crate::contact::regime_of(&model.law, g.depth, g.normal, v, xi)
+            } else {
+                a.regime
+            };
             self.contacts.push(JacContact {
                 link: a.pair.link,
                 s: g.s,
                 q: g.q,
                 n: g.normal,
                 t: tt,
-                normal_active: a.regime.normal,
-                sticking: a.regime.stick && model.law.friction > 0.0,
+                normal_active: regime.normal,
+                sticking: regime.stick && model.law.friction > 0.0,
                 slip_sign: trial_t.signum(),
             });
         }
@@ -536,7 +541,11 @@ mod tests {
             model.kinematics(&y[..5], &mut ws);
             let (g, _, _, v) = model.switching(pair, &y, y[10], &ws);
             let regime = crate::contact::regime_of(&model.law, g.depth, g.normal, v, y[10]);
-            let active = [Active { pair, regime }];
+            let active = [Active {
+                pair,
+                regime,
+                live: false,
+            }];
             // Neglected terms shrink like 1/λ; a sign or index error would not.
             let r5 = residual(&model, &y, &active, 1e5);
             let r6 = residual(&model, &y, &active, 1e6);

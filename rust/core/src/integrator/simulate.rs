@@ -20,6 +20,11 @@ use std::collections::{HashMap, VecDeque};
 pub const CHATTER_EVENTS: usize = 100;
 /// Window of the chattering test, s.
 pub const CHATTER_WINDOW: f64 = 1e-3;
+/// More regime switches than this for one contact within `FLIP_WINDOW` switch that contact to
+/// the live law (see `Active::live`).
+const FLIP_EVENTS: usize = 6;
+/// Window of the regime-flip test, s.
+const FLIP_WINDOW: f64 = 1e-3;
 /// Angular rates beyond this are treated as divergence, rad/s.
 const MAX_RATE: f64 = 1e6;
 
@@ -143,7 +148,11 @@ fn run<S: Stepper>(
         };
         let (geo, _, _, v) = model.switching(pair, &y, 0.0, &ws);
         let regime = regime_of(&model.law, geo.depth, geo.normal, v, 0.0);
-        active.push(Active { pair, regime });
+        active.push(Active {
+            pair,
+            regime,
+            live: false,
+        });
     }
     y.extend(std::iter::repeat_n(0.0, active.len()));
 
@@ -152,6 +161,7 @@ fn run<S: Stepper>(
     let mut stats = SolverStats::default();
     let mut h_next = 0.0;
     let mut history: HashMap<Pair, VecDeque<f64>> = HashMap::new();
+    let mut flips: HashMap<Pair, VecDeque<f64>> = HashMap::new();
     let mut stop = false;
     let mut sample =
         |traj: &mut Traj, ts: f64, state: &[f64], act: &[Active], ws: &mut Workspace| -> bool {
@@ -289,10 +299,20 @@ fn run<S: Stepper>(
                         let xi = was.map_or(0.0, |w| ystar[2 * n + w]);
                         let (geo, _, _, v) = model.switching(pair, &ystar, xi, &sys.ws);
                         let regime = regime_of(&model.law, geo.depth, geo.normal, v, xi);
-                        if was.is_some_and(|w| active[w].regime != regime) {
+                        let mut live = was.is_some_and(|w| active[w].live);
+                        if was.is_some_and(|w| !active[w].live && active[w].regime != regime) {
                             sys.stats.regime_switches += 1;
+                            let h = flips.entry(pair).or_default();
+                            h.push_back(seg_end);
+                            while h.front().is_some_and(|&t0| t0 < seg_end - FLIP_WINDOW) {
+                                h.pop_front();
+                            }
+                            if h.len() > FLIP_EVENTS {
+                                live = true;
+                                sys.stats.live_contacts += 1;
+                            }
                         }
-                        new_active.push(Active { pair, regime });
+                        new_active.push(Active { pair, regime, live });
                         new_xi.push(xi);
                     }
                     if now != was.is_some() {
@@ -399,6 +419,9 @@ fn any_switch(
     }
     // `event_values` left the kinematics of θ in `ws`.
     active.iter().enumerate().any(|(c, a)| {
+        if a.live {
+            return false;
+        }
         let (_, gn, gt, _) = model.switching(a.pair, y, y[2 * n + c], ws);
         regime_changed(model, a.regime, gn, gt)
     })

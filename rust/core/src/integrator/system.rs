@@ -31,6 +31,8 @@ pub struct SolverStats {
     pub onsets: usize,
     pub releases: usize,
     pub regime_switches: usize,
+    /// Contacts switched to the live (unfrozen) law because their regime flipped too often.
+    pub live_contacts: usize,
     /// Integrator restarts (one per located event time) and the smallest and summed first step
     /// size after a restart, s.
     pub restarts: usize,
