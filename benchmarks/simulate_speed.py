@@ -45,7 +45,6 @@ from bench_common import (
     reference,
     stat,
     timed,
-    with_sim_keys,
 )
 from trunkrs import _core
 
@@ -392,7 +391,7 @@ def resting(quick: bool) -> tuple[list[str], dict[str, Any]]:
             headline[f"rest{total:g}"] = None
     if len(windows) >= 2:
         means = [(b - a) / n for a, b, n in windows if n > 0]
-        grows = all(m2 >= m1 * 0.9 for m1, m2 in zip(means, means[1:]))
+        grows = all(m2 >= m1 * 0.9 for m1, m2 in zip(means, means[1:], strict=False))
         out.append(
             f"Mean step grows from window to window: **{'yes' if grows else 'no'}** "
             f"({means[0]:.2g} s → {means[-1]:.2g} s)."
@@ -466,9 +465,7 @@ def batch(quick: bool) -> tuple[list[str], dict[str, Any]]:
     for threads in (1, 2):
         progress(f"batch of {count}: {threads} thread(s)")
         res["py", threads] = timed(
-            lambda k=threads: trunkrs.simulate_batch(
-                sc, torques=torques, angles=angles, threads=k
-            ),
+            lambda k=threads: trunkrs.simulate_batch(sc, torques=torques, angles=angles, threads=k),
             3,
             3,
         )
@@ -481,7 +478,7 @@ def batch(quick: bool) -> tuple[list[str], dict[str, Any]]:
     rs1_in, rs2_in = float(rs1.result), float(rs2.result)
     a = trunkrs.simulate_batch(sc, torques=torques, angles=angles, threads=1)
     b = trunkrs.simulate_batch(sc, torques=torques, angles=angles, threads=2)
-    same = all(np.array_equal(x.tip, y.tip) for x, y in zip(a, b))
+    same = all(np.array_equal(x.tip, y.tip) for x, y in zip(a, b, strict=True))
     out = [
         f"| batch of {count} (free swing, 0.1 s) | 1 thread: wall | CPU | 2 threads: wall | CPU |",
         "|---|---|---|---|---|",
@@ -514,7 +511,8 @@ def diffsol(quick: bool) -> tuple[list[str], dict[str, Any]]:
     progress("diffsol: cargo run --release (the first build takes minutes)")
     proc = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
     if proc.returncode != 0:
-        return [f"Not run: `{' '.join(cmd[1:])}` failed:", "", "```", proc.stderr[-2000:], "```"], {}
+        fail = f"Not run: `{' '.join(cmd[1:])}` failed:"
+        return [fail, "", "```", proc.stderr[-2000:], "```"], {}
     cmd_text = "cargo run --release --manifest-path benchmarks/diffsol_compare/Cargo.toml"
     return [f"Output of `{cmd_text}{' -- --quick' if quick else ''}`:", "", proc.stdout], {}
 
