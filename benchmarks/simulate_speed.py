@@ -108,6 +108,7 @@ def fig1(quick: bool) -> tuple[list[str], dict[str, Any]]:
     ]
     best: tuple[float, float, float, float] | None = None
     last_stats: dict[str, Any] = {}
+    points: list[tuple[float, float]] = []
     for rtol in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
         progress(f"Fig. 1: rtol {rtol:.0e}")
         s = sc.replace(rtol=rtol, atol=rtol * 1e-2)
@@ -124,11 +125,12 @@ def fig1(quick: bool) -> tuple[list[str], dict[str, Any]]:
             + " | ".join(stat(st, c) for c in cols)
             + " |"
         )
+        points.append((err, t.wall_s))
         if err <= TIP_TOL_M and (best is None or t.wall_s < best[2]):
             best = (rtol, err, t.wall_s, t.cpu_s)
     out += missing_stats_note(last_stats)
     out.append("")
-    headline: dict[str, Any] = {}
+    headline: dict[str, Any] = {"plot_fig1": points}
     if best:
         out.append(
             f"Fastest at ≤ 0.1 mm: **rtol {best[0]:.0e}: {ms(best[2])} wall ({ms(best[3])} CPU), "
@@ -196,7 +198,9 @@ def free_chain(quick: bool) -> tuple[list[str], dict[str, Any]]:
             f"| {r['rtol']:.0e} | {mm(r['err'])} | {ms(r['wall'])} | {ms(r['cpu'])} | "
             f"{stat(r['stats'], 'steps')} | {stat(r['stats'], 'rhs_evaluations')} |"
         )
-    headline: dict[str, Any] = {}
+    headline: dict[str, Any] = {
+        "plot_free": {"trunkrs": [(r["err"], r["wall"]) for r in ours if "err" in r]}
+    }
 
     chain = FreeChain.uniform(10, 0.4, 0.03, 5e-3, TORQUE)
     check_rtol = 1e-8 if quick else 1e-10
@@ -242,6 +246,7 @@ def free_chain(quick: bool) -> tuple[list[str], dict[str, Any]]:
         f"Same model: SciPy at rtol {check_rtol:.0e} agrees with the trunkrs reference to "
         f"**{agree:.1e} m** (largest tip distance).",
     ]
+    headline["plot_free"]["SciPy Radau"] = [(r["err"], r["wall"]) for r in scipy_rows]
     base = scipy_rows[-1]  # rtol 1e-6: the baseline the issue names
     match = cheapest(ours, base["err"])
     if match:
@@ -304,6 +309,7 @@ def mujoco_part(
             run = run_free_chain(sc, dt, integ, ANGLE, TORQUE)
             err = max_tip_error(run.tip, ref)
             out.append(f"| {integ} | {dt:.1e} s | {mm(err)} | {ms(run.wall_s)} | {ms(run.cpu_s)} |")
+            headline["plot_free"].setdefault(f"MuJoCo {integ}", []).append((err, run.wall_s))
             prev = (dt, err)
             if err <= target:
                 if best is None or run.wall_s < best[3]:
@@ -556,6 +562,38 @@ def summary(h: dict[str, Any]) -> list[str]:
     return out
 
 
+def plot(h: dict[str, Any], path: Path) -> None:
+    """Work-precision diagrams (wall time against tip error) of Fig. 1 and the free chain."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
+    panels = (
+        ("Fig. 1 scene, 0.5 s", {"trunkrs": h.get("plot_fig1", [])}),
+        ("free 10-link chain, 0.5 s", h.get("plot_free", {})),
+    )
+    for ax, (title, series) in zip(axes, panels, strict=True):
+        for name, pts in series.items():
+            pts = [(e, w) for e, w in pts if math.isfinite(e) and e > 0]
+            if pts:
+                e, w = zip(*sorted(pts), strict=True)
+                ax.loglog(np.array(e) * 1e3, np.array(w) * 1e3, "o-", label=name)
+        ax.axvline(TIP_TOL_M * 1e3, color="0.5", ls="--", lw=1, label="0.1 mm")
+        ax.set_xlabel("largest tip error vs converged reference, mm")
+        ax.set_ylabel("wall time per simulation, ms")
+        ax.set_title(title)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}-", suffix=".png")
+    os.close(fd)
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
 def check_writable(path: Path) -> None:
     """Fail before any work if the report cannot be written."""
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -613,8 +651,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     text = "## Simulator benchmarks\n\n" + head + "### Summary\n\n"
     text += "\n".join(summary(headline)) + "\n\n" + body
+    png = args.out.with_suffix(".png")
+    text += f"Work-precision picture: `{png.name}`.\n"
     print(text)
     write_atomic(args.out, text)
+    plot(headline, png)
     return 0
 
 
