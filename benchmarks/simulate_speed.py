@@ -378,8 +378,8 @@ def resting(quick: bool) -> tuple[list[str], dict[str, Any]]:
         n = steps - prev_steps
         span = d - prev_d
         windows.append((prev_d, d, n))
-        mean = span / n if n > 0 else float("inf")
-        out.append(f"| {prev_d:g}–{d:g} s | {n} | {n / span:.3g} | {mean:.3g} s |")
+        mean = f"{span / n:.3g} s" if n > 0 else "– (no step began in it)"
+        out.append(f"| {prev_d:g}–{d:g} s | {n} | {n / span:.3g} | {mean} |")
         prev_d, prev_steps = d, steps
     headline: dict[str, Any] = {}
     for total in (20.0, 60.0):

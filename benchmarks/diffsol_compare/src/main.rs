@@ -100,6 +100,8 @@ struct Row {
     rhs: usize,
     jac: usize,
     lu: usize,
+    /// Why the run failed, if it did.
+    failure: Option<String>,
 }
 
 /// Median wall time and mean CPU time per call of `f`, repeated until `budget_s` of wall time or
@@ -139,15 +141,13 @@ fn trunkrs_row(m: &Model, reference: &[[f64; 2]], method: Method, rtol: f64, bud
             rhs: t.stats.rhs_evaluations,
             jac: t.stats.jacobian_evaluations,
             lu: t.stats.factorizations,
+            failure: None,
         },
-        Err(e) => {
-            eprintln!("trunkrs {name} rtol {rtol:e}: {e}");
-            failed_row(m.n, name, rtol)
-        }
+        Err(e) => failed_row(m.n, name, rtol, e.to_string()),
     }
 }
 
-fn failed_row(n: usize, method: &str, rtol: f64) -> Row {
+fn failed_row(n: usize, method: &str, rtol: f64, why: String) -> Row {
     Row {
         n,
         method: method.into(),
@@ -159,6 +159,7 @@ fn failed_row(n: usize, method: &str, rtol: f64) -> Row {
         rhs: 0,
         jac: 0,
         lu: 0,
+        failure: Some(why),
     }
 }
 
@@ -331,15 +332,24 @@ fn diffsol_row(m: &Model, reference: &[[f64; 2]], method: DsMethod, rtol: f64, b
             // Each dense Jacobian is assembled from 2N products.
             jac: jv / (2 * m.n),
             lu: r.lu,
+            failure: None,
         },
-        Err(e) => {
-            eprintln!("{} rtol {rtol:e}: {e}", method.name());
-            failed_row(m.n, method.name(), rtol)
-        }
+        Err(e) => failed_row(m.n, method.name(), rtol, e),
     }
 }
 
 fn print_row(r: &Row) {
+    if let Some(why) = &r.failure {
+        let why: String = why.chars().take(120).collect();
+        println!(
+            "| {} | {} | {:.0e} | failed: {} | | | | | | |",
+            r.n,
+            r.method,
+            r.rtol,
+            why.replace('|', "/")
+        );
+        return;
+    }
     println!(
         "| {} | {} | {:.0e} | {:.3e} | {:.3} | {:.3} | {} | {} | {} | {} |",
         r.n,
@@ -355,11 +365,12 @@ fn print_row(r: &Row) {
     );
 }
 
-/// The fastest row of each method whose tip error is at most `tol_m`.
+/// The cheapest row (by CPU time: single-threaded work, robust to a loaded machine) of a method
+/// whose tip error is at most `tol_m`.
 fn fastest_within<'r>(rows: &'r [Row], method: &str, tol_m: f64) -> Option<&'r Row> {
     rows.iter()
-        .filter(|r| r.method == method && r.err_m <= tol_m)
-        .min_by(|a, b| a.wall_s.partial_cmp(&b.wall_s).unwrap())
+        .filter(|r| r.method == method && r.failure.is_none() && r.err_m <= tol_m)
+        .min_by(|a, b| a.cpu_s.partial_cmp(&b.cpu_s).unwrap())
 }
 
 fn main() {
@@ -405,27 +416,34 @@ fn main() {
     }
     println!();
     println!(
-        "Fastest run within each tip accuracy (wall, ms; ratio = diffsol's best / trunkrs' best):"
+        "Cheapest run of each side within each tip accuracy, by CPU time (single-threaded, robust \
+         to a loaded machine). Ratio = diffsol CPU / trunkrs CPU: above 1 trunkrs is faster."
     );
     println!();
-    println!("| N | tip error ≤ | trunkrs best | diffsol best | ratio |");
+    println!("| N | tip error ≤ | trunkrs best | diffsol best | diffsol / trunkrs |");
     println!("|---|---|---|---|---|");
     for (n, rows) in &summary {
         for tol in [1e-4, 1e-5, 1e-6] {
             let ours = ["trunkrs sdirk4", "trunkrs radau5"]
                 .iter()
                 .filter_map(|k| fastest_within(rows, k, tol))
-                .min_by(|a, b| a.wall_s.partial_cmp(&b.wall_s).unwrap());
+                .min_by(|a, b| a.cpu_s.partial_cmp(&b.cpu_s).unwrap());
             let theirs = ["diffsol bdf", "diffsol esdirk34", "diffsol tr_bdf2"]
                 .iter()
                 .filter_map(|k| fastest_within(rows, k, tol))
-                .min_by(|a, b| a.wall_s.partial_cmp(&b.wall_s).unwrap());
+                .min_by(|a, b| a.cpu_s.partial_cmp(&b.cpu_s).unwrap());
             let cell = |r: Option<&Row>| match r {
-                Some(r) => format!("{:.3} ({} {:.0e})", r.wall_s * 1e3, r.method, r.rtol),
+                Some(r) => format!(
+                    "{:.3} ms CPU, {:.3} ms wall ({} {:.0e})",
+                    r.cpu_s * 1e3,
+                    r.wall_s * 1e3,
+                    r.method,
+                    r.rtol
+                ),
                 None => "none in sweep".into(),
             };
             let ratio = match (ours, theirs) {
-                (Some(a), Some(b)) => format!("{:.1}×", b.wall_s / a.wall_s),
+                (Some(a), Some(b)) => format!("{:.2}×", b.cpu_s / a.cpu_s),
                 _ => "–".into(),
             };
             println!(
