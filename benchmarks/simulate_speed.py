@@ -126,15 +126,15 @@ def fig1(quick: bool) -> tuple[list[str], dict[str, Any]]:
             + " |"
         )
         points.append((err, t.wall_s))
-        if err <= TIP_TOL_M and (best is None or t.wall_s < best[2]):
+        if err <= TIP_TOL_M and (best is None or t.cpu_s < best[3]):
             best = (rtol, err, t.wall_s, t.cpu_s)
     out += missing_stats_note(last_stats)
     out.append("")
     headline: dict[str, Any] = {"plot_fig1": points}
     if best:
         out.append(
-            f"Fastest at ≤ 0.1 mm: **rtol {best[0]:.0e}: {ms(best[2])} wall ({ms(best[3])} CPU), "
-            f"tip error {mm(best[1])}** (target ≤ 1 ms)."
+            f"Cheapest (by CPU time) at ≤ 0.1 mm: **rtol {best[0]:.0e}: {ms(best[2])} wall "
+            f"({ms(best[3])} CPU), tip error {mm(best[1])}** (target ≤ 1 ms)."
         )
         headline["fig1"] = best
     else:
@@ -170,9 +170,9 @@ def trunkrs_sweep(
 
 
 def cheapest(rows: list[dict[str, Any]], tol: float) -> dict[str, Any] | None:
-    """The row of least wall time among those with error ≤ ``tol``."""
+    """The row of least CPU time among those with error ≤ ``tol`` (CPU: robust to load)."""
     ok = [r for r in rows if "err" in r and r["err"] <= tol]
-    return min(ok, key=lambda r: r["wall"]) if ok else None
+    return min(ok, key=lambda r: r["cpu"]) if ok else None
 
 
 def free_chain(quick: bool) -> tuple[list[str], dict[str, Any]]:
@@ -312,7 +312,7 @@ def mujoco_part(
             headline["plot_free"].setdefault(f"MuJoCo {integ}", []).append((err, run.wall_s))
             prev = (dt, err)
             if err <= target:
-                if best is None or run.wall_s < best[3]:
+                if best is None or run.cpu_s < best[4]:
                     best = (integ, dt, err, run.wall_s, run.cpu_s)
                 break
             if quick and k >= 40:
@@ -538,14 +538,23 @@ def summary(h: dict[str, Any]) -> list[str]:
     if "scipy_equal" in h:
         ratio, ours, base = h["scipy_equal"]
         out.append(
-            f"| free chain vs SciPy Radau rtol 1e-6, equal accuracy | **{ratio:.0f}×** "
+            f"| free chain vs SciPy Radau rtol 1e-6, equal accuracy | **{ratio:.0f}×** wall, "
+            f"{base['cpu'] / ours['cpu']:.0f}× CPU "
             f"(trunkrs {ms(ours['wall'])}, {mm(ours['err'])}; SciPy {ms(base['wall'])}, "
             f"{mm(base['err'])}) | ≥ 1000×, ≤ 0.3 ms |"
+        )
+    if "scipy_01" in h:
+        ratio, ours, theirs = h["scipy_01"]
+        out.append(
+            f"| free chain vs SciPy, each at its cheapest ≤ 0.1 mm | **{ratio:.0f}×** wall, "
+            f"{theirs['cpu'] / ours['cpu']:.0f}× CPU (trunkrs rtol {ours['rtol']:.0e} "
+            f"{ms(ours['wall'])}; SciPy rtol {theirs['rtol']:.0e} {ms(theirs['wall'])}) | – |"
         )
     if "mujoco" in h:
         ratio, best, ours = h["mujoco"]
         out.append(
-            f"| free chain vs MuJoCo, equal accuracy | **{ratio:.1f}×** (MuJoCo {best[0]} "
+            f"| free chain vs MuJoCo, equal accuracy | **{ratio:.0f}×** wall, "
+            f"{best[4] / ours['cpu']:.0f}× CPU (MuJoCo {best[0]} "
             f"dt {best[1]:.0e} s {ms(best[3])}; trunkrs {ms(ours['wall'])}, {mm(ours['err'])}) "
             "| – |"
         )
