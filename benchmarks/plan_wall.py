@@ -98,6 +98,7 @@ def main(argv=None) -> int:
         fd, tmp = tempfile.mkstemp(dir=args.out.parent, prefix=f".{args.out.name}-")
         with os.fdopen(fd, "w") as f:
             f.write("\n".join(lines) + "\n")
+        os.chmod(tmp, 0o644)  # mkstemp makes files private; a report is for everyone
         os.replace(tmp, args.out)
     return 0 if same else 1
 
