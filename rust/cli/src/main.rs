@@ -7,22 +7,29 @@
 //! trunk-plan map SCENARIO [--grid 41x41] [--threads N] --out map.json
 //! ```
 //!
-//! Progress goes to stderr (one line per generation, unless `--quiet`); results to stdout (a
-//! summary, or the plan result as JSON with `--json`). Errors print the core's message and exit
-//! with status 2 (bad input) or 1 (anything else).
+//! Progress goes to stderr (unless `--quiet`); results to stdout (a summary, or the plan result
+//! as JSON with `--json`). Output files are checked writable before any work and written
+//! atomically. Ctrl-C (or SIGTERM) stops the run within a fraction of a second; `plan` then
+//! prints the best plan so far. Exit statuses are those of [`exit`]: 0 ok, 2 invalid input,
+//! 3 solver failure, 130 interrupted.
 
-use std::io::Write;
+mod exit;
+mod output;
+mod signals;
+
+use std::io::{IsTerminal, Write};
 use std::ops::ControlFlow;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use clap::{Args, Parser, Subcommand};
-use trunkrs_core::batch::{simulate_variant, Variant};
-use trunkrs_core::ga::GenerationReport;
+use exit::Failure;
+use trunkrs_core::batch::{simulate_scenario, Control, Variant};
+use trunkrs_core::ga::{GenerationReport, StopReason};
 use trunkrs_core::plan::{self, PlanOptions, PlanResult};
+use trunkrs_core::scenario::limits::{DEFAULT_MAX_EVALUATIONS, DEFAULT_MAX_GRID_POINTS};
 use trunkrs_core::scenario::Scenario;
-use trunkrs_core::TrunkError;
 
 #[derive(Parser)]
 #[command(
@@ -68,6 +75,12 @@ enum Command {
         /// Output JSON file (default: stdout).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Largest grid (angles × torques) accepted; raise it explicitly for bigger maps.
+        #[arg(long, default_value_t = DEFAULT_MAX_GRID_POINTS)]
+        max_points: usize,
+        /// No progress lines on stderr.
+        #[arg(long, short)]
+        quiet: bool,
     },
 }
 
@@ -90,35 +103,12 @@ struct PlanArgs {
     /// Override plan.population.
     #[arg(long)]
     population: Option<usize>,
+    /// Largest population × (generations + 1) accepted; raise it explicitly for longer runs.
+    #[arg(long, default_value_t = DEFAULT_MAX_EVALUATIONS)]
+    max_evaluations: usize,
     /// No per-generation progress on stderr.
     #[arg(long, short)]
     quiet: bool,
-}
-
-/// A failure with its exit status.
-struct Failure {
-    message: String,
-    code: u8,
-}
-
-impl From<TrunkError> for Failure {
-    fn from(e: TrunkError) -> Self {
-        let code = match e {
-            TrunkError::InvalidInput { .. } | TrunkError::Parse { .. } | TrunkError::Io { .. } => 2,
-            _ => 1,
-        };
-        Failure {
-            message: e.to_string(),
-            code,
-        }
-    }
-}
-
-fn io_failure(path: &Path, e: std::io::Error) -> Failure {
-    Failure {
-        message: format!("{}: {e}", path.display()),
-        code: 1,
-    }
 }
 
 fn main() -> ExitCode {
@@ -129,8 +119,14 @@ fn main() -> ExitCode {
         Command::PlanObstacles(_) => "plan-obstacles",
         Command::Map { .. } => "map",
     };
-    match run(cli.command) {
-        Ok(()) => ExitCode::SUCCESS,
+    let control = Control::new();
+    signals::install(&control);
+    match run(cli.command, &control) {
+        Ok(()) => ExitCode::from(exit::OK),
+        Err(f) if f.code == exit::INTERRUPTED => {
+            eprintln!("trunk-plan {name}: interrupted ({})", f.message);
+            ExitCode::from(f.code)
+        }
         Err(f) => {
             eprintln!("trunk-plan {name}: error: {}", f.message);
             ExitCode::from(f.code)
@@ -138,7 +134,64 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(command: Command) -> Result<(), Failure> {
+/// The failure of a run stopped by a signal.
+fn interrupted(what: &str) -> Failure {
+    Failure {
+        message: format!(
+            "{} received; {what}",
+            signals::received().unwrap_or("signal")
+        ),
+        code: exit::INTERRUPTED,
+    }
+}
+
+/// A line on stderr every few seconds (every half second on a terminal, overwriting itself)
+/// with the work done so far, until `stop` is dropped.
+fn progress_thread(
+    label: &'static str,
+    total: usize,
+    control: &Control,
+    quiet: bool,
+) -> Option<std::sync::mpsc::Sender<()>> {
+    if quiet {
+        return None;
+    }
+    let (tx, rx) = std::sync::mpsc::channel::<()>();
+    let control = control.clone();
+    let tty = std::io::stderr().is_terminal();
+    let every = Duration::from_millis(if tty { 500 } else { 3000 });
+    let start = Instant::now();
+    std::thread::spawn(move || {
+        while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = rx.recv_timeout(every) {
+            let done = control.done();
+            let elapsed = start.elapsed().as_secs_f64();
+            let eta = if done > 0 {
+                format!(
+                    ", about {:.0} s left",
+                    elapsed * (total - done.min(total)) as f64 / done as f64
+                )
+            } else {
+                String::new()
+            };
+            let line = format!(
+                "{label}: {done}/{total} ({:.0} %) in {elapsed:.0} s{eta}",
+                100.0 * done as f64 / total.max(1) as f64
+            );
+            let mut err = std::io::stderr().lock();
+            let _ = if tty {
+                write!(err, "\r{line}   ")
+            } else {
+                writeln!(err, "{line}")
+            };
+        }
+        if tty {
+            let _ = writeln!(std::io::stderr().lock());
+        }
+    });
+    Some(tx)
+}
+
+fn run(command: Command, control: &Control) -> Result<(), Failure> {
     match command {
         Command::Simulate {
             scenario,
@@ -146,15 +199,25 @@ fn run(command: Command) -> Result<(), Failure> {
             torque,
             angle,
         } => {
+            output::check_writable("--out", &out)?;
             let sc = Scenario::from_path(&scenario)?;
-            let variant = Variant {
+            // The overrides go through the scenario's validation (start pose, finite values).
+            let sc = Variant {
                 torque,
                 angle,
                 obstacles: None,
-            };
+            }
+            .apply(&sc)?;
             let start = Instant::now();
-            let traj = simulate_variant(&sc, &variant)?;
-            traj.write_csv(&out)?;
+            let traj = simulate_scenario(&sc, control)?;
+            if control.is_cancelled() {
+                let t = traj.t.last().copied().unwrap_or(0.0);
+                return Err(interrupted(&format!(
+                    "stopped at t = {t:.4} s of {} s; nothing written",
+                    sc.sim.duration
+                )));
+            }
+            output::write_atomic(&out, traj.to_csv_string().as_bytes())?;
             eprintln!(
                 "trunk-plan simulate: {} samples, {} contact events, {} steps in {:.3} s -> {}",
                 traj.len(),
@@ -165,21 +228,39 @@ fn run(command: Command) -> Result<(), Failure> {
             );
             Ok(())
         }
-        Command::Plan(args) => run_plan(args, false),
-        Command::PlanObstacles(args) => run_plan(args, true),
+        Command::Plan(args) => run_plan(args, false, control),
+        Command::PlanObstacles(args) => run_plan(args, true, control),
         Command::Map {
             scenario,
             grid,
             threads,
             out,
+            max_points,
+            quiet,
         } => {
+            if let Some(path) = &out {
+                output::check_writable("--out", path)?;
+            }
             let sc = Scenario::from_path(&scenario)?;
             let (na, nt) = parse_grid(&grid)?;
+            let total = na.checked_mul(nt);
+            trunkrs_core::scenario::limits::check_cap("--grid", total, max_points, "--max-points")?;
+            let total = total.unwrap_or(usize::MAX);
             let p = &sc.plan;
             let angles = plan::linspace(p.angle_bounds[0], p.angle_bounds[1], na);
             let torques = plan::linspace(p.torque_bounds[0], p.torque_bounds[1], nt);
             let start = Instant::now();
-            let map = plan::in_pool(threads, || plan::cost_map(&sc, &angles, &torques))??;
+            let ticker = progress_thread("trunk-plan map", total, control, quiet);
+            let map = plan::in_pool(threads, || {
+                plan::cost_map_with(&sc, &angles, &torques, max_points, control)
+            })??;
+            drop(ticker);
+            if control.is_cancelled() {
+                return Err(interrupted(&format!(
+                    "{} of {total} grid points computed; nothing written",
+                    total - map.interrupted
+                )));
+            }
             eprintln!(
                 "trunk-plan map: {}x{} grid ({} blocked, {} failed) in {:.2} s",
                 na,
@@ -188,12 +269,9 @@ fn run(command: Command) -> Result<(), Failure> {
                 map.failed,
                 start.elapsed().as_secs_f64()
             );
-            let text = serde_json::to_string(&map).map_err(|e| Failure {
-                message: e.to_string(),
-                code: 1,
-            })?;
+            let text = serde_json::to_string(&map).map_err(|e| Failure::internal(e.to_string()))?;
             match out {
-                Some(path) => std::fs::write(&path, text).map_err(|e| io_failure(&path, e))?,
+                Some(path) => output::write_atomic(&path, text.as_bytes())?,
                 None => {
                     let _ = writeln!(std::io::stdout().lock(), "{text}");
                 }
@@ -204,9 +282,10 @@ fn run(command: Command) -> Result<(), Failure> {
 }
 
 fn parse_grid(s: &str) -> Result<(usize, usize), Failure> {
-    let bad = || Failure {
-        message: format!("invalid value for `--grid`: {s} (expected ANGLESxTORQUES, e.g. 41x41)"),
-        code: 2,
+    let bad = || {
+        Failure::input(format!(
+            "invalid value for `--grid`: {s} (expected ANGLESxTORQUES, e.g. 41x41)"
+        ))
     };
     let (a, t) = s.split_once(['x', 'X']).ok_or_else(bad)?;
     let a: usize = a.trim().parse().map_err(|_| bad())?;
@@ -230,14 +309,17 @@ fn progress_line(r: &GenerationReport, evals_per_s: f64) -> String {
     )
 }
 
-fn run_plan(args: PlanArgs, obstacles: bool) -> Result<(), Failure> {
+fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Failure> {
     let sc = Scenario::from_path(&args.scenario)?;
     let options = PlanOptions {
         seed: args.seed,
         generations: args.generations,
         population: args.population,
+        max_evaluations: Some(args.max_evaluations),
         ..PlanOptions::default()
     };
+    // Validate the settings (and the budget cap) before the first simulation.
+    plan::effective_settings(&sc.plan, &options)?;
     let quiet = args.quiet;
     let start = Instant::now();
     let mut observer = |r: &GenerationReport| {
@@ -250,19 +332,24 @@ fn run_plan(args: PlanArgs, obstacles: bool) -> Result<(), Failure> {
     };
     let result = plan::in_pool(args.threads, || {
         if obstacles {
-            plan::plan_obstacles(&sc, &options, &mut observer)
+            plan::plan_obstacles_with(&sc, &options, &mut observer, control)
         } else {
-            plan::plan(&sc, &options, &mut observer)
+            plan::plan_with(&sc, &options, &mut observer, control)
         }
     })??;
+    let was_interrupted = result.stop_reason == StopReason::Interrupted;
+    if was_interrupted {
+        eprintln!(
+            "trunk-plan: interrupted after {} generations; the best plan so far follows",
+            result.generations
+        );
+    }
     let wall = start.elapsed().as_secs_f64();
     if args.json {
         // The result's own field order, plus the run's wall time and threads (serde_json's
         // `Value` would sort the keys).
-        let body = serde_json::to_string_pretty(&result).map_err(|e| Failure {
-            message: e.to_string(),
-            code: 1,
-        })?;
+        let body =
+            serde_json::to_string_pretty(&result).map_err(|e| Failure::internal(e.to_string()))?;
         let threads = args
             .threads
             .map_or_else(|| "null".to_string(), |k| k.to_string());
@@ -276,6 +363,9 @@ fn run_plan(args: PlanArgs, obstacles: bool) -> Result<(), Failure> {
         let _ = writeln!(std::io::stdout().lock(), "{text}");
     } else {
         print_summary(&result, wall);
+    }
+    if was_interrupted {
+        return Err(interrupted("printed the best plan so far"));
     }
     Ok(())
 }

@@ -26,16 +26,20 @@ pub enum TrunkError {
     #[error("solver step budget of {max_steps} steps exhausted at t = {t:.6e} s")]
     StepBudget { max_steps: usize, t: f64 },
     /// The step size collapsed below what floating point can represent at this time.
-    #[error("solver step size underflow at t = {t:.6e} s (h = {h:.3e} s)")]
+    #[error(
+        "solver step size underflow at t = {t:.6e} s (h = {h:.3e} s): the error test cannot be \
+         met at any representable step, so the problem is too stiff or ill-posed for these \
+         settings; try a looser sim.rtol/sim.atol, a larger contact.damping, or fewer links"
+    )]
     StepSizeUnderflow { t: f64, h: f64 },
     /// The state became non-finite or left the physically plausible range.
     #[error("simulation diverged at t = {t:.6e} s: {what}")]
     Diverged { t: f64, what: String },
-    /// A contact switched on and off too often in too short a time (Zeno-like chattering).
+    /// A contact switched on and off too often in too short a time (Zeno-like chattering), as
+    /// the integrator reports it (it does not know the friction coefficient).
     #[error(
         "contact chattering at t = {t:.6e} s: link {link}, obstacle {obstacle} changed state \
-         {events} times within {window:.1e} s (with friction = inf the contact law is ill-posed; \
-         use a finite friction coefficient)"
+         {events} times within {window:.1e} s"
     )]
     Chattering {
         t: f64,
@@ -44,12 +48,85 @@ pub enum TrunkError {
         events: usize,
         window: f64,
     },
+    /// [`TrunkError::Chattering`] with the friction coefficient of the run, so that the message
+    /// names the likely cause (see [`TrunkError::with_friction`]).
+    #[error(
+        "contact chattering at t = {t:.6e} s: link {link}, obstacle {obstacle} changed state \
+         {events} times within {window:.1e} s ({})",
+        chattering_cause(*friction)
+    )]
+    ContactChattering {
+        t: f64,
+        link: usize,
+        obstacle: usize,
+        events: usize,
+        window: f64,
+        /// contact.friction of the run (inf = uncapped).
+        friction: f64,
+    },
     /// A long computation was interrupted by the caller (e.g. Ctrl-C).
     #[error("interrupted by the caller")]
     Interrupted,
 }
 
+/// Why a contact chatters, given the friction coefficient.
+fn chattering_cause(friction: f64) -> String {
+    if friction.is_infinite() {
+        "with contact.friction = inf the contact law is ill-posed at a sliding contact; use a \
+         finite friction coefficient"
+            .to_owned()
+    } else {
+        format!(
+            "contact.friction = {friction}: the contact makes and breaks faster than the solver \
+             can resolve; try a larger contact.damping, a smaller sim.max_step or a smaller \
+             torque"
+        )
+    }
+}
+
 impl TrunkError {
+    /// A [`TrunkError::Chattering`] turned into [`TrunkError::ContactChattering`] carrying
+    /// `friction`; any other error is returned unchanged.
+    pub fn with_friction(self, friction: f64) -> Self {
+        match self {
+            TrunkError::Chattering {
+                t,
+                link,
+                obstacle,
+                events,
+                window,
+            } => TrunkError::ContactChattering {
+                t,
+                link,
+                obstacle,
+                events,
+                window,
+                friction,
+            },
+            other => other,
+        }
+    }
+
+    /// The same error with `(batch item {index})` added to its reason, for per-item errors.
+    pub fn at_item(self, index: usize) -> Self {
+        match self {
+            TrunkError::InvalidInput { key, value, reason } => TrunkError::InvalidInput {
+                key,
+                value,
+                reason: format!("{reason}; batch item {index}"),
+            },
+            other => other,
+        }
+    }
+
+    /// Whether the error is the caller's input (exit status 2), not a solver failure.
+    pub fn is_input_error(&self) -> bool {
+        matches!(
+            self,
+            TrunkError::InvalidInput { .. } | TrunkError::Parse { .. } | TrunkError::Io { .. }
+        )
+    }
+
     /// Shorthand for [`TrunkError::InvalidInput`].
     pub fn invalid(
         key: impl Into<String>,

@@ -505,11 +505,16 @@ impl Sim {
                 "must be finite and > 0",
             ));
         }
-        if self.duration / self.output_dt > 1e7 {
+        let samples = self.duration / self.output_dt;
+        if samples > crate::scenario::limits::MAX_OUTPUT_SAMPLES {
             return Err(TrunkError::invalid(
                 "sim.output_dt",
                 self.output_dt,
-                "gives more than 1e7 output samples",
+                format!(
+                    "gives {samples:.3e} output samples, more than the cap of {:.0e}; use a \
+                     larger sim.output_dt or a shorter sim.duration",
+                    crate::scenario::limits::MAX_OUTPUT_SAMPLES
+                ),
             ));
         }
         for (i, g) in self.gravity.iter().enumerate() {

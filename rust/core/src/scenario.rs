@@ -18,6 +18,7 @@
 //! - With obstacles present, `plan.angle_bounds` must contain at least one straight-chain start
 //!   angle that does not put the chain inside an obstacle (checked on a fine grid).
 
+pub mod limits;
 mod locate;
 mod raw;
 
@@ -31,8 +32,7 @@ use raw::{
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// Largest number of links a scenario may ask for.
-pub const MAX_LINKS: usize = 100_000;
+pub use limits::MAX_LINKS;
 
 /// Default total chain mass, kg (design §1: about 3 g per link for the paper's 10 links).
 pub const DEFAULT_MASS: f64 = 0.03;
@@ -398,6 +398,20 @@ impl Scenario {
             );
         }
         check_toml_int("sim.max_steps", self.sim.solver.max_steps as u64)?;
+        let samples = (self.sim.duration / self.sim.output_dt).floor() + 1.0;
+        let values = samples * (2 * n + 3) as f64;
+        if values > limits::MAX_OUTPUT_VALUES {
+            return invalid(
+                "sim.output_dt",
+                self.sim.output_dt,
+                format!(
+                    "{samples:.0} samples of {n} links are {values:.2e} stored numbers, more than \
+                     the cap of {:.0e} (0.8 GB); use a larger sim.output_dt or a shorter \
+                     sim.duration",
+                    limits::MAX_OUTPUT_VALUES
+                ),
+            );
+        }
         if let Some(t) = &self.target {
             t.validate()?;
             if let Some(w) = t.window {
@@ -486,7 +500,23 @@ impl Scenario {
     }
 
     /// No link of the start pose may be closer to an obstacle centre than radius + thickness.
+    /// An obstacle covering the base joint is the obstacle's fault, not the start angle's (no
+    /// start pose avoids it).
     fn check_start_pose(&self) -> Result<()> {
+        for (j, o) in self.obstacles.iter().enumerate() {
+            let r = o.radius + self.chain.thickness;
+            let d = o.x.hypot(o.y);
+            if d < r {
+                return invalid(
+                    format!("obstacle[{j}]"),
+                    format!("(x = {}, y = {}, radius = {})", o.x, o.y, o.radius),
+                    format!(
+                        "covers the base joint at the origin (centre distance {d:.6} m < radius \
+                         + thickness {r} m), so no start pose is free of it"
+                    ),
+                );
+            }
+        }
         let angles = &self.start.angles;
         let joints = joint_positions(&self.chain.lengths, angles);
         let straight = angles.iter().all(|&a| a == angles[0]);

@@ -14,7 +14,9 @@ pub fn to_py_err(err: TrunkError) -> PyErr {
         let name = match &err {
             TrunkError::InvalidInput { .. } | TrunkError::Parse { .. } => "ScenarioError",
             TrunkError::Io { .. } => "ScenarioError",
-            TrunkError::Chattering { .. } => "ChatteringError",
+            TrunkError::Chattering { .. } | TrunkError::ContactChattering { .. } => {
+                "ChatteringError"
+            }
             TrunkError::StepBudget { .. }
             | TrunkError::StepSizeUnderflow { .. }
             | TrunkError::Diverged { .. } => "SolverError",

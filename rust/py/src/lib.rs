@@ -6,12 +6,18 @@ mod errors;
 mod plan;
 mod py_scenario;
 mod py_trajectory;
+mod run;
 
 use numpy::PyReadonlyArray2;
 use py_scenario::PyScenario;
 use pyo3::prelude::*;
-use trunkrs_core::batch::{simulate_batch as core_batch, simulate_variant, Variant};
+use trunkrs_core::batch::{
+    prepare_batch, simulate_batch as core_batch, simulate_prepared, simulate_scenario, Control,
+    Variant,
+};
 use trunkrs_core::params::Obstacle;
+use trunkrs_core::scenario::limits::{check_cap, DEFAULT_MAX_BATCH};
+use trunkrs_core::TrunkError;
 
 pub(crate) use errors::to_py_err;
 
@@ -58,7 +64,10 @@ pub(crate) fn with_threads<T: Send>(
 }
 
 /// Simulate one scenario, optionally overriding the constant torque (N·m), the straight start
-/// angle (rad) or the obstacles ((K, 3) array). Returns a dict of numpy arrays.
+/// angle (rad) or the obstacles ((K, 3) array); the result goes through the scenario's
+/// validation (a start pose inside an obstacle is a `ScenarioError`). Returns a dict of numpy
+/// arrays. Ctrl-C stops the run within 0.1 s and raises `InterruptedRun` whose `result` is the
+/// trajectory up to the last output sample reached.
 #[pyfunction]
 #[pyo3(signature = (scenario, torque=None, angle=None, obstacles=None))]
 fn simulate<'py>(
@@ -73,27 +82,48 @@ fn simulate<'py>(
         angle,
         obstacles: obstacles.as_ref().map(obstacles_from_array).transpose()?,
     };
-    let sc = &scenario.inner;
-    let traj = py
-        .detach(|| simulate_variant(sc, &variant))
-        .map_err(to_py_err)?;
-    py_trajectory::to_dict(py, traj)
+    let sc = variant.apply(&scenario.inner).map_err(to_py_err)?;
+    let control = Control::new();
+    let done = run::run_interruptible(py, &control, None, || simulate_scenario(&sc, &control))?;
+    let traj = done.value.map_err(to_py_err)?;
+    match done.stopped_by {
+        None => py_trajectory::to_dict(py, traj),
+        Some(e) => {
+            let msg = format!(
+                "simulation interrupted at t = {:.4} s; the trajectory so far is in .result",
+                traj.t.last().copied().unwrap_or(0.0)
+            );
+            Err(run::stop_error(py, e, msg, || {
+                py_trajectory::to_dict(py, traj)
+            }))
+        }
+    }
 }
 
 /// Simulate many variants in parallel. `torques`, `angles` and `obstacle_layouts` are equal-length
-/// sequences (or None). With `raise_on_error`, the first failure is raised; otherwise failed
-/// entries are returned as exception instances in place.
+/// sequences (or None). Every item is validated like a scenario file before anything runs
+/// (errors say `batch item i`). With `raise_on_error`, the first failure is raised; otherwise
+/// failed entries are returned as exception instances in place. `progress(done)` is called
+/// about every 50 ms with the number of finished simulations. Ctrl-C stops the batch within
+/// 0.1 s and raises `InterruptedRun` whose `result` is the list with `None` for unfinished
+/// items. At most `max_items` variants (default 10 000) per call.
 #[pyfunction]
-#[pyo3(signature = (scenario, torques=None, angles=None, obstacle_layouts=None, threads=None, raise_on_error=true))]
+#[pyo3(signature = (scenario, torques=None, angles=None, obstacle_layouts=None, threads=None, raise_on_error=true, progress=None, max_items=None))]
+#[allow(clippy::too_many_arguments)]
 fn simulate_batch<'py>(
     py: Python<'py>,
     scenario: &PyScenario,
     torques: Option<Vec<f64>>,
     angles: Option<Vec<f64>>,
     obstacle_layouts: Option<Vec<PyReadonlyArray2<f64>>>,
-    threads: Option<usize>,
+    threads: Option<i64>,
     raise_on_error: bool,
+    progress: Option<Bound<'py, PyAny>>,
+    max_items: Option<i64>,
 ) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    let threads = run::count_arg("threads", threads, 1)?;
+    let max_items = run::count_arg("max_items", max_items, 1)?.unwrap_or(DEFAULT_MAX_BATCH);
+    run::check_callable("progress", progress.as_ref())?;
     let lens: Vec<(&str, usize)> = [
         ("torques", torques.as_ref().map(|v| v.len())),
         ("angles", angles.as_ref().map(|v| v.len())),
@@ -113,6 +143,7 @@ fn simulate_batch<'py>(
             format!("all batch sequences must have the same length ({count})"),
         )));
     }
+    check_cap("batch items", Some(count), max_items, "max_items=").map_err(to_py_err)?;
     let layouts = obstacle_layouts
         .map(|v| {
             v.iter()
@@ -127,22 +158,45 @@ fn simulate_batch<'py>(
             obstacles: layouts.as_ref().map(|v| v[i].clone()),
         })
         .collect();
-    let sc = &scenario.inner;
-    let results = py.detach(|| with_threads(threads, || core_batch(sc, &variants)))?;
+    let items = prepare_batch(&scenario.inner, &variants);
+    if raise_on_error {
+        if let Some(Err(e)) = items.iter().find(|r| r.is_err()) {
+            return Err(to_py_err(e.clone()));
+        }
+    }
+    let control = Control::new();
+    let done = run::run_interruptible(py, &control, progress.as_ref(), || {
+        with_threads(threads, || simulate_prepared(&items, &control))
+    })?;
+    let results = done.value?;
+    let interrupted = done.stopped_by.is_some();
     let mut out = Vec::with_capacity(results.len());
     for r in results {
         match r {
             Ok(t) => out.push(py_trajectory::to_dict(py, t)?),
+            Err(TrunkError::Interrupted) if interrupted => out.push(py.None().into_bound(py)),
             Err(e) => {
                 let err = to_py_err(e);
-                if raise_on_error {
+                if raise_on_error && !interrupted {
                     return Err(err);
                 }
                 out.push(err.into_value(py).into_bound(py).into_any());
             }
         }
     }
-    Ok(out)
+    match done.stopped_by {
+        None => Ok(out),
+        Some(e) => {
+            let finished = out.iter().filter(|o| !o.is_none()).count();
+            let msg = format!(
+                "batch interrupted after {finished} of {count} simulations; the finished ones \
+                 are in .result (None for the others)"
+            );
+            Err(run::stop_error(py, e, msg, || {
+                Ok(pyo3::types::PyList::new(py, &out)?.into_any())
+            }))
+        }
+    }
 }
 
 /// Benchmark helper: run the same batch as `simulate_batch` entirely in Rust (no Python objects

@@ -22,11 +22,13 @@ use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use trunkrs_core::ga::GenerationReport;
-use trunkrs_core::plan::{self as core_plan, PlanOptions, PlanResult};
+use trunkrs_core::plan::{self as core_plan, Control, PlanOptions, PlanResult};
+use trunkrs_core::scenario::limits::DEFAULT_MAX_GRID_POINTS;
 use trunkrs_core::scenario::Scenario;
 use trunkrs_core::TrunkError;
 
 use crate::py_scenario::PyScenario;
+use crate::run::{check_callable, count_arg, run_interruptible, stop_error};
 use crate::to_py_err;
 
 /// Keys whose invalid values are planner settings (raised as `PlanError`, not `ScenarioError`).
@@ -44,6 +46,16 @@ fn is_plan_key(key: &str) -> bool {
         )
         || key.starts_with("angles[")
         || key.starts_with("torques[")
+        || matches!(
+            key,
+            "seed"
+                | "generations"
+                | "population"
+                | "stall_generations"
+                | "max_evaluations"
+                | "max_points"
+                | "grid"
+        )
 }
 
 fn errors_class<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
@@ -134,6 +146,11 @@ fn run<'py>(
             TrunkError::invalid("threads", 0, "must be >= 1"),
         ));
     }
+    check_callable("progress", progress.as_ref())?;
+    // Cancelled on Ctrl-C: the generation being computed stops within a sample of simulated
+    // time and is discarded; the result is the best of the completed generations.
+    let control = Control::new();
+    let worker_control = control.clone();
     let max_generations = settings.generations;
     let (report_tx, mut report_rx) = mpsc::channel::<GenerationReport>();
     let (reply_tx, reply_rx) = mpsc::channel::<bool>();
@@ -153,9 +170,14 @@ fn run<'py>(
             };
             core_plan::in_pool(threads, || {
                 if obstacles {
-                    core_plan::plan_obstacles(scenario, &options, &mut observer)
+                    core_plan::plan_obstacles_with(
+                        scenario,
+                        &options,
+                        &mut observer,
+                        &worker_control,
+                    )
                 } else {
-                    core_plan::plan(scenario, &options, &mut observer)
+                    core_plan::plan_with(scenario, &options, &mut observer, &worker_control)
                 }
             })
             .and_then(|r| r)
@@ -197,6 +219,9 @@ fn run<'py>(
                             }
                         }
                     }
+                    if !go && !matches!(stop, Stop::Normal) {
+                        control.cancel();
+                    }
                     stopping |= !go;
                     // The worker may already have finished; a closed channel is fine.
                     let _ = reply_tx.send(go);
@@ -206,6 +231,7 @@ fn run<'py>(
                         if let Err(e) = py.check_signals() {
                             stop = classify(py, e);
                             stopping = true;
+                            control.cancel();
                         }
                     }
                 }
@@ -236,22 +262,49 @@ fn run<'py>(
     }
 }
 
+/// Integer arguments arrive as i64 so that a negative value is a `PlanError` naming the
+/// argument, not PyO3's bare `OverflowError`.
+#[allow(clippy::too_many_arguments)]
 fn options(
-    seed: Option<u64>,
-    generations: Option<usize>,
-    population: Option<usize>,
-    stall_generations: Option<usize>,
+    py: Python<'_>,
+    seed: Option<i64>,
+    generations: Option<i64>,
+    population: Option<i64>,
+    stall_generations: Option<i64>,
     direction_weight: Option<f64>,
     target_cost: Option<f64>,
-) -> PlanOptions {
-    PlanOptions {
-        seed,
-        generations,
-        population,
-        stall_generations,
+    max_evaluations: Option<i64>,
+) -> PyResult<PlanOptions> {
+    let plan_count = |name: &str, v: Option<i64>, min: i64| -> PyResult<Option<usize>> {
+        count_arg(name, v, min).map_err(|_| {
+            plan_err(
+                py,
+                TrunkError::invalid(
+                    name,
+                    v.map_or_else(String::new, |k| k.to_string()),
+                    format!("must be an integer >= {min}"),
+                ),
+            )
+        })
+    };
+    Ok(PlanOptions {
+        seed: plan_count("seed", seed, 0)?.map(|s| s as u64),
+        generations: plan_count("generations", generations, 1)?,
+        population: plan_count("population", population, 2)?,
+        stall_generations: plan_count("stall_generations", stall_generations, 1)?,
         direction_weight,
         target_cost,
-    }
+        max_evaluations: plan_count("max_evaluations", max_evaluations, 1)?,
+    })
+}
+
+fn threads_arg(py: Python<'_>, threads: Option<i64>) -> PyResult<Option<usize>> {
+    count_arg("threads", threads, 1).map_err(|_| {
+        plan_err(
+            py,
+            TrunkError::invalid("threads", threads.unwrap_or(0), "must be an integer >= 1"),
+        )
+    })
 }
 
 /// Plan the constant base torque and straight start angle that bring the tip closest to the
@@ -261,28 +314,32 @@ fn options(
 /// evaluations_per_s); returning False stops the run. Ctrl-C raises
 /// `trunkrs.errors.InterruptedRun` whose `result` is the partial result.
 #[pyfunction]
-#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None))]
+#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan<'py>(
     py: Python<'py>,
     scenario: &PyScenario,
-    threads: Option<usize>,
+    threads: Option<i64>,
     progress: Option<Bound<'py, PyAny>>,
-    seed: Option<u64>,
-    generations: Option<usize>,
-    population: Option<usize>,
-    stall_generations: Option<usize>,
+    seed: Option<i64>,
+    generations: Option<i64>,
+    population: Option<i64>,
+    stall_generations: Option<i64>,
     direction_weight: Option<f64>,
     target_cost: Option<f64>,
+    max_evaluations: Option<i64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let o = options(
+        py,
         seed,
         generations,
         population,
         stall_generations,
         direction_weight,
         target_cost,
-    );
+        max_evaluations,
+    )?;
+    let threads = threads_arg(py, threads)?;
     run(py, &scenario.inner, false, o, threads, progress)
 }
 
@@ -290,55 +347,75 @@ fn plan<'py>(
 /// `[[obstacle]]` count) for its fixed torque and start (paper §4.3). Same arguments and result
 /// shape as `plan`.
 #[pyfunction]
-#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None))]
+#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan_obstacles<'py>(
     py: Python<'py>,
     scenario: &PyScenario,
-    threads: Option<usize>,
+    threads: Option<i64>,
     progress: Option<Bound<'py, PyAny>>,
-    seed: Option<u64>,
-    generations: Option<usize>,
-    population: Option<usize>,
-    stall_generations: Option<usize>,
+    seed: Option<i64>,
+    generations: Option<i64>,
+    population: Option<i64>,
+    stall_generations: Option<i64>,
     direction_weight: Option<f64>,
     target_cost: Option<f64>,
+    max_evaluations: Option<i64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let o = options(
+        py,
         seed,
         generations,
         population,
         stall_generations,
         direction_weight,
         target_cost,
-    );
+        max_evaluations,
+    )?;
+    let threads = threads_arg(py, threads)?;
     run(py, &scenario.inner, true, o, threads, progress)
 }
 
 /// The cost landscape (paper Fig. 4a): closest approach for every (torque, angle) of the grid,
 /// one parallel batch with the GIL released. Returns a dict: `angles` (A,), `torques` (T,),
 /// `distance`, `cost`, `t_closest` (T, A) numpy arrays (NaN where the start pose hits an
-/// obstacle or the simulation failed), and the counts `blocked` and `failed`.
+/// obstacle, the simulation failed or was not run), and the counts `blocked`, `failed` and
+/// `interrupted`. At most `max_points` grid points (default 10 000), checked before anything
+/// runs. `progress(done)` is called about every 50 ms with the number of finished grid points.
+/// Ctrl-C stops within 0.1 s and raises `InterruptedRun` whose `result` is the partial map.
 #[pyfunction]
-#[pyo3(signature = (scenario, angles, torques, threads=None))]
+#[pyo3(signature = (scenario, angles, torques, threads=None, progress=None, max_points=None))]
 fn cost_map<'py>(
     py: Python<'py>,
     scenario: &PyScenario,
     angles: Vec<f64>,
     torques: Vec<f64>,
-    threads: Option<usize>,
+    threads: Option<i64>,
+    progress: Option<Bound<'py, PyAny>>,
+    max_points: Option<i64>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    if threads == Some(0) {
-        return Err(plan_err(
-            py,
-            TrunkError::invalid("threads", 0, "must be >= 1"),
-        ));
-    }
+    let threads = threads_arg(py, threads)?;
+    let max_points = count_arg("max_points", max_points, 1)
+        .map_err(|_| {
+            plan_err(
+                py,
+                TrunkError::invalid(
+                    "max_points",
+                    max_points.unwrap_or(0),
+                    "must be an integer >= 1",
+                ),
+            )
+        })?
+        .unwrap_or(DEFAULT_MAX_GRID_POINTS);
+    check_callable("progress", progress.as_ref())?;
     let sc = &scenario.inner;
-    let map = py
-        .detach(|| core_plan::in_pool(threads, || core_plan::cost_map(sc, &angles, &torques)))
-        .and_then(|r| r)
-        .map_err(|e| plan_err(py, e))?;
+    let control = Control::new();
+    let done = run_interruptible(py, &control, progress.as_ref(), || {
+        core_plan::in_pool(threads, || {
+            core_plan::cost_map_with(sc, &angles, &torques, max_points, &control)
+        })
+    })?;
+    let map = done.value.and_then(|r| r).map_err(|e| plan_err(py, e))?;
     let (rows, cols) = map.shape();
     let d = PyDict::new(py);
     d.set_item("angles", PyArray1::from_slice(py, &map.angles))?;
@@ -357,7 +434,19 @@ fn cost_map<'py>(
     )?;
     d.set_item("blocked", map.blocked)?;
     d.set_item("failed", map.failed)?;
-    Ok(d.into_any())
+    d.set_item("interrupted", map.interrupted)?;
+    match done.stopped_by {
+        None => Ok(d.into_any()),
+        Some(e) => {
+            let msg = format!(
+                "cost map interrupted with {} of {} grid points computed; the partial map is \
+                 in .result",
+                rows * cols - map.interrupted,
+                rows * cols
+            );
+            Err(stop_error(py, e, msg, || Ok(d.into_any())))
+        }
+    }
 }
 
 /// Register the planner functions on the module.

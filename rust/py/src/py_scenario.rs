@@ -1,12 +1,22 @@
-//! The scenario as a Python object: parsed and validated in Rust, edited through `replace`.
+//! The scenario as a Python object: parsed and validated in Rust, edited through `replace`, read
+//! through accessors (numpy arrays and plain dicts; never re-parse `to_json()`).
 
 use crate::{obstacles_from_array, to_py_err};
-use numpy::PyReadonlyArray2;
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2};
+use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
-use trunkrs_core::params::{Start, Torque};
+use serde::Serialize;
+use trunkrs_core::batch::Variant;
+use trunkrs_core::params::Torque;
 use trunkrs_core::scenario::Scenario;
 
-/// A validated simulation scenario (see the design notes §2 for the TOML schema).
+/// A value as the Python object of its JSON form (dicts, lists, floats; inf friction is None).
+fn py_value<'py, T: Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(v).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+    py.import("json")?.call_method1("loads", (text,))
+}
+
+/// A validated simulation scenario (docs/scenario.md gives the TOML schema).
 #[pyclass(module = "trunkrs._core", name = "Scenario", frozen)]
 #[derive(Clone)]
 pub struct PyScenario {
@@ -58,16 +68,12 @@ impl PyScenario {
         rtol: Option<f64>,
         atol: Option<f64>,
     ) -> PyResult<Self> {
+        let variant = Variant {
+            torque,
+            angle,
+            obstacles: obstacles.as_ref().map(obstacles_from_array).transpose()?,
+        };
         let mut s = self.inner.clone();
-        if let Some(t) = torque {
-            s.torque = Torque::Constant(t);
-        }
-        if let Some(a) = angle {
-            s.start = Start::straight(s.n(), a);
-        }
-        if let Some(o) = obstacles {
-            s.obstacles = obstacles_from_array(&o)?;
-        }
         if let Some(d) = duration {
             s.sim.duration = d;
         }
@@ -80,14 +86,108 @@ impl PyScenario {
         if let Some(a) = atol {
             s.sim.solver.atol = a;
         }
-        s.validate().map_err(to_py_err)?;
-        Ok(PyScenario { inner: s })
+        // The one validation path shared with simulate, simulate_batch and the CLIs.
+        let inner = variant.apply(&s).map_err(to_py_err)?;
+        Ok(PyScenario { inner })
     }
 
     /// Number of links N.
     #[getter]
     fn n_links(&self) -> usize {
         self.inner.n()
+    }
+
+    /// Link lengths L_i, m, shape (N,).
+    #[getter]
+    fn link_lengths<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.chain.lengths)
+    }
+
+    /// Link masses m_i, kg, shape (N,).
+    #[getter]
+    fn link_masses<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.chain.masses)
+    }
+
+    /// Link thickness added to every obstacle radius for contact, m.
+    #[getter]
+    fn thickness(&self) -> f64 {
+        self.inner.chain.thickness
+    }
+
+    /// The whole chain table as a dict (lengths, masses, com_fractions, inertias, damping,
+    /// stiffness, rest_angles, thickness; SI units).
+    #[getter]
+    fn chain<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        py_value(py, &self.inner.chain)
+    }
+
+    /// Obstacles as a (K, 3) array of x, y, radius in m.
+    #[getter]
+    fn obstacles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let flat: Vec<f64> = self
+            .inner
+            .obstacles
+            .iter()
+            .flat_map(|o| [o.x, o.y, o.radius])
+            .collect();
+        PyArray1::from_vec(py, flat).reshape([self.inner.obstacles.len(), 3])
+    }
+
+    /// The base torque: `{"kind": "constant", "value": N·m}` or
+    /// `{"kind": "piecewise", "times": [s], "values": [N·m]}`.
+    #[getter]
+    fn torque<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let d = pyo3::types::PyDict::new(py);
+        match &self.inner.torque {
+            Torque::Constant(v) => {
+                d.set_item("kind", "constant")?;
+                d.set_item("value", *v)?;
+            }
+            Torque::Piecewise { times, values } => {
+                d.set_item("kind", "piecewise")?;
+                d.set_item("times", times.clone())?;
+                d.set_item("values", values.clone())?;
+            }
+        }
+        Ok(d.into_any())
+    }
+
+    /// Start absolute link angles, rad, shape (N,).
+    #[getter]
+    fn start_angles<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.start.angles)
+    }
+
+    /// Start angular rates, rad/s, shape (N,).
+    #[getter]
+    fn start_rates<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.inner.start.rates)
+    }
+
+    /// Simulation settings: duration, output_dt (s), gravity (m/s²) and solver (method, rtol,
+    /// atol, max_step, max_steps).
+    #[getter]
+    fn sim<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        py_value(py, &self.inner.sim)
+    }
+
+    /// The contact law: stiffness (N/m), damping (N·s/m), friction (None = inf).
+    #[getter]
+    fn contact<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        py_value(py, &self.inner.contact)
+    }
+
+    /// The planner target (x, y in m; velocity, orientation, window) or None.
+    #[getter]
+    fn target<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        py_value(py, &self.inner.target)
+    }
+
+    /// The `[plan]` settings as a dict.
+    #[getter]
+    fn plan<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        py_value(py, &self.inner.plan)
     }
 
     fn __repr__(&self) -> String {

@@ -96,6 +96,9 @@ pub fn minimize<P: Problem + ?Sized>(
         if target_hit {
             break StopReason::TargetReached;
         }
+        if problem.cancelled() {
+            break StopReason::Interrupted;
+        }
         if flow.is_break() {
             break StopReason::Observer;
         }
@@ -133,6 +136,11 @@ pub fn minimize<P: Problem + ?Sized>(
             })
             .collect();
         let (child_outcomes, e, f) = assess_all(problem, &children);
+        if problem.cancelled() {
+            // Cut-short evaluations would score wrongly: keep the last complete generation.
+            generation -= 1;
+            break StopReason::Interrupted;
+        }
         evaluations += e;
         failed += f;
 

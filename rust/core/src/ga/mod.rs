@@ -35,6 +35,8 @@
 //! # Stopping
 //! After each generation, in this order: a feasible cost ≤ `target_cost`
 //! ([`StopReason::TargetReached`]); the observer returned `Break` ([`StopReason::Observer`]);
+//! [`Problem::cancelled`] became true ([`StopReason::Interrupted`], keeping the last complete
+//! generation);
 //! `stall_generations` consecutive generations without significant improvement
 //! ([`StopReason::Stall`]; see below); `max_generations` generations after
 //! generation 0 ([`StopReason::Generations`]). A constant cost stops with exactly

@@ -27,6 +27,12 @@ pub trait Problem: Sync {
     /// initial population. It should keep `x` in bounds; the GA clamps afterwards regardless,
     /// because bounds are hard.
     fn repair(&self, _x: &mut [f64]) {}
+    /// Whether the caller asked to stop (e.g. Ctrl-C). Checked after every assessed
+    /// generation; a generation assessed while it became true is discarded (its evaluations
+    /// may have been cut short), except generation 0, which is all there is.
+    fn cancelled(&self) -> bool {
+        false
+    }
 }
 
 /// Validated box bounds.

@@ -36,8 +36,11 @@ pub enum StopReason {
     Stall,
     /// A feasible cost ≤ `target_cost` was found.
     TargetReached,
-    /// The observer asked to stop (e.g. Ctrl-C); the result holds the best so far.
+    /// The observer asked to stop; the result holds the best so far.
     Observer,
+    /// The problem reported cancellation (Ctrl-C, SIGTERM); the result holds the best of the
+    /// generations completed before it.
+    Interrupted,
 }
 
 /// One generation of the convergence history.

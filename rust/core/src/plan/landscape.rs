@@ -4,15 +4,16 @@
 use rayon::prelude::*;
 use serde::Serialize;
 
+use crate::batch::Control;
 use crate::error::{Result, TrunkError};
 use crate::scenario::Scenario;
 
 use super::cost::Objective;
 use super::problems::{start_penetration, TorqueAngleProblem};
 
-/// One grid cell: `None` = start pose blocked, `Err` = simulation failed, else (distance,
-/// cost, time).
-type Cell = Option<std::result::Result<(f64, f64, f64), ()>>;
+/// One grid cell: `None` = start pose blocked, `Err(true)` = not computed (cancelled),
+/// `Err(false)` = simulation failed, else (distance, cost, time).
+type Cell = Option<std::result::Result<(f64, f64, f64), bool>>;
 
 /// Minimum distances (and costs) on a `torques × angles` grid, row-major: entry
 /// `[i * angles.len() + j]` is torque `torques[i]`, angle `angles[j]`. Grid points whose start
@@ -31,6 +32,8 @@ pub struct CostMap {
     pub blocked: usize,
     /// Grid points whose simulation failed.
     pub failed: usize,
+    /// Grid points not computed because the run was cancelled (0 for a complete map).
+    pub interrupted: usize,
 }
 
 impl CostMap {
@@ -48,6 +51,7 @@ pub fn cost_map(
     objective: &Objective,
     angles: &[f64],
     torques: &[f64],
+    control: &Control,
 ) -> Result<CostMap> {
     for (key, v) in [("angles", angles), ("torques", torques)] {
         if v.is_empty() {
@@ -62,7 +66,8 @@ pub fn cost_map(
         }
     }
     let ch = &scenario.chain;
-    let problem = TorqueAngleProblem::new(scenario, objective.clone());
+    let mut problem = TorqueAngleProblem::new(scenario, objective.clone());
+    problem.control = control.clone();
     let cells: Vec<(f64, f64)> = torques
         .iter()
         .flat_map(|&t| angles.iter().map(move |&a| (t, a)))
@@ -72,13 +77,14 @@ pub fn cost_map(
         .map(|&(t, a)| {
             let pose = vec![a; ch.n()];
             if start_penetration(&ch.lengths, &pose, ch.thickness, &scenario.obstacles) > 0.0 {
+                control.tick();
                 return None;
             }
             Some(
                 problem
                     .score(&[t, a])
                     .map(|c| (c.distance, c.cost, c.t))
-                    .map_err(|_| ()),
+                    .map_err(|kind| kind == "interrupted"),
             )
         })
         .collect();
@@ -90,6 +96,7 @@ pub fn cost_map(
         t_closest: Vec::with_capacity(cells.len()),
         blocked: 0,
         failed: 0,
+        interrupted: 0,
     };
     for s in scored {
         let (d, c, t) = match s {
@@ -97,8 +104,12 @@ pub fn cost_map(
                 map.blocked += 1;
                 (f64::NAN, f64::NAN, f64::NAN)
             }
-            Some(Err(())) => {
-                map.failed += 1;
+            Some(Err(cancelled)) => {
+                if cancelled {
+                    map.interrupted += 1;
+                } else {
+                    map.failed += 1;
+                }
                 (f64::NAN, f64::NAN, f64::NAN)
             }
             Some(Ok(v)) => v,

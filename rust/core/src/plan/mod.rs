@@ -30,8 +30,10 @@ mod tests;
 
 use std::ops::ControlFlow;
 
+pub use crate::batch::Control;
 use crate::error::{Result, TrunkError};
 use crate::ga::{minimize, GaResult, GaSettings, GenerationReport, Problem};
+use crate::scenario::limits::{check_cap, DEFAULT_MAX_EVALUATIONS, DEFAULT_MAX_GRID_POINTS};
 use crate::scenario::{PlanSettings, Scenario, Target};
 
 pub use cost::{ClosestApproach, Objective, DEFAULT_DIRECTION_WEIGHT};
@@ -50,6 +52,9 @@ pub struct PlanOptions {
     pub direction_weight: Option<f64>,
     /// Stop as soon as the cost is ≤ this, m.
     pub target_cost: Option<f64>,
+    /// Cap on population × (generations + 1) simulations (default
+    /// [`DEFAULT_MAX_EVALUATIONS`]); checked before the run starts.
+    pub max_evaluations: Option<usize>,
 }
 
 /// The observer type of the planning functions: called once per generation on the calling
@@ -74,7 +79,24 @@ pub fn effective_settings(plan: &PlanSettings, options: &PlanOptions) -> Result<
         p.stall_generations = s;
     }
     p.validate()?;
+    let cap = options.max_evaluations.unwrap_or(DEFAULT_MAX_EVALUATIONS);
+    let budget = p
+        .generations
+        .checked_add(1)
+        .and_then(|g| g.checked_mul(p.population));
+    check_cap(
+        "plan.population × (plan.generations + 1)",
+        budget,
+        cap,
+        "--max-evaluations (max_evaluations=)",
+    )?;
     Ok(p)
+}
+
+/// Upper bound on the simulations of a run with these settings: population × (generations + 1).
+pub fn evaluation_budget(plan: &PlanSettings) -> usize {
+    plan.population
+        .saturating_mul(plan.generations.saturating_add(1))
 }
 
 /// [`GaSettings`] for `[plan]` settings.
@@ -190,13 +212,30 @@ pub fn plan(
     options: &PlanOptions,
     observer: &mut Observer<'_>,
 ) -> Result<PlanResult> {
+    plan_with(scenario, options, observer, &Control::default())
+}
+
+/// [`plan`] that stops with the best of the completed generations
+/// (`stop_reason = interrupted`) as soon as `control` is cancelled; `control` also counts the
+/// simulations run.
+pub fn plan_with(
+    scenario: &Scenario,
+    options: &PlanOptions,
+    observer: &mut Observer<'_>,
+    control: &Control,
+) -> Result<PlanResult> {
     let settings = effective_settings(&scenario.plan, options)?;
     let obj = objective(scenario, options)?;
     let mut sc = scenario.clone();
     sc.plan = settings.clone();
-    let problem = TorqueAngleProblem::new(&sc, obj.clone());
+    let mut problem = TorqueAngleProblem::new(&sc, obj.clone());
+    problem.control = control.clone();
     let ga = minimize(&problem, &ga_settings(&settings, options), observer)?;
-    let closest = problem.score(&ga.best_x).ok();
+    let closest = best_score(&ga, |x| {
+        TorqueAngleProblem::new(&sc, problem.objective.clone())
+            .score(x)
+            .ok()
+    });
     Ok(finish(
         PlanKind::TorqueAngle,
         TorqueAngleProblem::names(),
@@ -218,6 +257,16 @@ pub fn plan_obstacles(
     options: &PlanOptions,
     observer: &mut Observer<'_>,
 ) -> Result<PlanResult> {
+    plan_obstacles_with(scenario, options, observer, &Control::default())
+}
+
+/// [`plan_obstacles`] with cancellation and progress, as [`plan_with`].
+pub fn plan_obstacles_with(
+    scenario: &Scenario,
+    options: &PlanOptions,
+    observer: &mut Observer<'_>,
+    control: &Control,
+) -> Result<PlanResult> {
     if scenario.obstacles.is_empty() {
         return Err(TrunkError::invalid(
             "obstacle",
@@ -230,9 +279,14 @@ pub fn plan_obstacles(
     let obj = objective(scenario, options)?;
     let mut sc = scenario.clone();
     sc.plan = settings.clone();
-    let problem = ObstacleProblem::new(&sc, obj.clone());
+    let mut problem = ObstacleProblem::new(&sc, obj.clone());
+    problem.control = control.clone();
     let ga = minimize(&problem, &ga_settings(&settings, options), observer)?;
-    let closest = problem.score(&ga.best_x).ok();
+    let closest = best_score(&ga, |x| {
+        ObstacleProblem::new(&sc, problem.objective.clone())
+            .score(x)
+            .ok()
+    });
     Ok(finish(
         PlanKind::Obstacles,
         ObstacleProblem::names(problem.count),
@@ -245,10 +299,44 @@ pub fn plan_obstacles(
     ))
 }
 
+/// The closest approach of the best point, re-simulated without the run's cancel flag (so an
+/// interrupted run still reports it), or `None` when nothing feasible was found.
+fn best_score(
+    ga: &GaResult,
+    score: impl FnOnce(&[f64]) -> Option<ClosestApproach>,
+) -> Option<ClosestApproach> {
+    ga.best_cost.and_then(|_| score(&ga.best_x))
+}
+
 /// The Fig. 4a landscape for the scenario's target (see [`landscape::cost_map`]).
 pub fn cost_map(scenario: &Scenario, angles: &[f64], torques: &[f64]) -> Result<CostMap> {
+    cost_map_with(
+        scenario,
+        angles,
+        torques,
+        DEFAULT_MAX_GRID_POINTS,
+        &Control::default(),
+    )
+}
+
+/// [`cost_map`] with a cap on the grid points (angles × torques, checked before anything is
+/// allocated) and cancellation: when `control` is cancelled the map is returned with the cells
+/// not computed marked as NaN and counted in `interrupted`; `control` counts finished cells.
+pub fn cost_map_with(
+    scenario: &Scenario,
+    angles: &[f64],
+    torques: &[f64],
+    max_points: usize,
+    control: &Control,
+) -> Result<CostMap> {
+    check_cap(
+        "grid",
+        angles.len().checked_mul(torques.len()),
+        max_points,
+        "--max-points (max_points=)",
+    )?;
     let obj = objective(scenario, &PlanOptions::default())?;
-    landscape::cost_map(scenario, &obj, angles, torques)
+    landscape::cost_map(scenario, &obj, angles, torques, control)
 }
 
 /// `n` evenly spaced values from `lo` to `hi` inclusive (`n == 1`: the midpoint).

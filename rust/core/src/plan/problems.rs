@@ -23,7 +23,7 @@ use std::collections::BTreeMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Mutex;
 
-use crate::batch::{prepare, Variant};
+use crate::batch::{prepare, Control, Variant};
 use crate::error::TrunkError;
 use crate::ga::Problem;
 use crate::geometry::{joint_positions, segment_closest};
@@ -63,7 +63,7 @@ pub fn failure_kind(e: &TrunkError) -> &'static str {
         TrunkError::StepBudget { .. } => "step_budget",
         TrunkError::StepSizeUnderflow { .. } => "step_size_underflow",
         TrunkError::Diverged { .. } => "diverged",
-        TrunkError::Chattering { .. } => "chattering",
+        TrunkError::Chattering { .. } | TrunkError::ContactChattering { .. } => "chattering",
         TrunkError::Interrupted => "interrupted",
     }
 }
@@ -86,22 +86,34 @@ impl FailureTally {
 }
 
 /// Simulate `variant` of `scenario` and score it; `Err(kind)` on failure. Stops the simulation
-/// at the window end. Never panics (a panic in the simulator is caught and reported as
-/// `"panic"`).
+/// at the window end, or with `Err("interrupted")` as soon as `control` is cancelled. Never
+/// panics (a panic in the simulator is caught and reported as `"panic"`).
 pub fn score_variant(
     scenario: &Scenario,
     variant: &Variant,
     objective: &Objective,
+    control: &Control,
 ) -> Result<ClosestApproach, &'static str> {
     let run = || -> Result<ClosestApproach, &'static str> {
+        if control.is_cancelled() {
+            return Err("interrupted");
+        }
         let (model, start) = prepare(scenario, variant).map_err(|e| failure_kind(&e))?;
         let stop = objective.stop_after();
-        let mut observer = |t: f64, _tip: [f64; 2]| match stop {
-            Some(t1) => t < t1,
-            None => true,
+        let mut observer = |t: f64, _tip: [f64; 2]| {
+            !control.is_cancelled()
+                && match stop {
+                    Some(t1) => t < t1,
+                    None => true,
+                }
         };
         let traj = simulate_with(&model, &start, &scenario.sim, &mut observer)
-            .map_err(|e| failure_kind(&e))?;
+            .map_err(|e| failure_kind(&e.with_friction(scenario.contact.friction)))?;
+        control.tick();
+        if control.is_cancelled() {
+            // Possibly cut short: not a valid score.
+            return Err("interrupted");
+        }
         objective.closest_approach(&traj).ok_or("no_samples")
     };
     catch_unwind(AssertUnwindSafe(run)).unwrap_or(Err("panic"))
@@ -144,6 +156,8 @@ pub struct TorqueAngleProblem<'a> {
     pub angle_bounds: [f64; 2],
     pub min_abs_torque: f64,
     pub failures: FailureTally,
+    /// Cancellation and progress (simulations finished).
+    pub control: Control,
 }
 
 impl<'a> TorqueAngleProblem<'a> {
@@ -157,6 +171,7 @@ impl<'a> TorqueAngleProblem<'a> {
             angle_bounds: p.angle_bounds,
             min_abs_torque: p.min_abs_torque,
             failures: FailureTally::default(),
+            control: Control::default(),
         }
     }
 
@@ -176,7 +191,12 @@ impl<'a> TorqueAngleProblem<'a> {
 
     /// Score a point (simulates it), `Err(kind)` when the simulation fails.
     pub fn score(&self, x: &[f64]) -> Result<ClosestApproach, &'static str> {
-        score_variant(self.scenario, &Self::variant(x), &self.objective)
+        score_variant(
+            self.scenario,
+            &Self::variant(x),
+            &self.objective,
+            &self.control,
+        )
     }
 
     fn start_violation(&self, angle: f64) -> f64 {
@@ -202,7 +222,9 @@ impl Problem for TorqueAngleProblem<'_> {
         match self.score(x) {
             Ok(c) => Some(c.cost),
             Err(kind) => {
-                self.failures.add(kind);
+                if kind != "interrupted" {
+                    self.failures.add(kind);
+                }
                 None
             }
         }
@@ -216,6 +238,10 @@ impl Problem for TorqueAngleProblem<'_> {
         let [lo, hi] = self.torque_bounds;
         x[0] = repair_torque(x[0], self.min_abs_torque, lo, hi);
     }
+
+    fn cancelled(&self) -> bool {
+        self.control.is_cancelled()
+    }
 }
 
 /// Paper §4.3: positions and radii of the scenario's obstacles; torque and start fixed.
@@ -228,6 +254,8 @@ pub struct ObstacleProblem<'a> {
     pub position_bounds: [[f64; 2]; 2],
     pub radius_bounds: [f64; 2],
     pub failures: FailureTally,
+    /// Cancellation and progress (simulations finished).
+    pub control: Control,
 }
 
 impl<'a> ObstacleProblem<'a> {
@@ -241,6 +269,7 @@ impl<'a> ObstacleProblem<'a> {
             position_bounds: p.position_bounds,
             radius_bounds: p.radius_bounds,
             failures: FailureTally::default(),
+            control: Control::default(),
         }
     }
 
@@ -273,7 +302,7 @@ impl<'a> ObstacleProblem<'a> {
             angle: None,
             obstacles: Some(Self::layout(x)),
         };
-        score_variant(self.scenario, &variant, &self.objective)
+        score_variant(self.scenario, &variant, &self.objective, &self.control)
     }
 }
 
@@ -294,7 +323,9 @@ impl Problem for ObstacleProblem<'_> {
         match self.score(x) {
             Ok(c) => Some(c.cost),
             Err(kind) => {
-                self.failures.add(kind);
+                if kind != "interrupted" {
+                    self.failures.add(kind);
+                }
                 None
             }
         }
@@ -308,5 +339,9 @@ impl Problem for ObstacleProblem<'_> {
             ch.thickness,
             &Self::layout(x),
         )
+    }
+
+    fn cancelled(&self) -> bool {
+        self.control.is_cancelled()
     }
 }

@@ -303,6 +303,7 @@ fn finds_a_reachable_target_within_5mm() {
         &sc,
         &v,
         &Objective::new(sc.target.unwrap(), &sc.chain.lengths),
+        &Control::default(),
     );
     assert_eq!(again.unwrap().distance, d);
 }
@@ -319,7 +320,7 @@ fn window_stops_the_simulation_without_changing_the_cost() {
         obstacles: None,
     };
     let obj = Objective::new(tg, &sc.chain.lengths);
-    let early: ClosestApproach = score_variant(&sc, &v, &obj).unwrap();
+    let early: ClosestApproach = score_variant(&sc, &v, &obj, &Control::default()).unwrap();
     let full = simulate_variant(&sc, &v).unwrap();
     let late = obj.closest_approach(&full).unwrap();
     assert_eq!(early, late);
@@ -451,8 +452,90 @@ fn cost_map_matches_single_evaluations() {
     assert!(m.distance[2].is_nan() && m.distance[5].is_nan());
     let obj = Objective::new(sc.target.unwrap(), &sc.chain.lengths);
     let v = TorqueAngleProblem::variant(&[0.04, 0.5]);
-    let one = score_variant(&sc, &v, &obj).unwrap();
+    let one = score_variant(&sc, &v, &obj, &Control::default()).unwrap();
     assert_eq!(m.distance[3 + 1], one.distance);
     assert_eq!(m.t_closest[3 + 1], one.t);
     assert!(cost_map(&sc, &[], &torques).is_err());
+}
+
+#[test]
+fn cancelled_plan_keeps_the_last_complete_generation() {
+    let sc = small();
+    let control = Control::new();
+    let opts = PlanOptions {
+        generations: Some(50),
+        population: Some(6),
+        ..PlanOptions::default()
+    };
+    let mut seen = 0;
+    // Cancel while generation 2 is being computed: its evaluations are cut short and dropped.
+    let r = plan_with(
+        &sc,
+        &opts,
+        &mut |rep| {
+            seen = rep.generation;
+            if rep.generation == 1 {
+                control.cancel();
+            }
+            ControlFlow::Continue(())
+        },
+        &control,
+    )
+    .unwrap();
+    assert_eq!(r.stop_reason, StopReason::Interrupted);
+    assert_eq!(seen, 1);
+    assert_eq!(r.generations, 1);
+    assert_eq!(r.history.len(), 2);
+    // The reported best is the same as an uninterrupted run's after generation 1.
+    let mut calls = 0;
+    let full = plan(&sc, &opts, &mut |_| {
+        calls += 1;
+        if calls == 2 {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    })
+    .unwrap();
+    assert_eq!(r.variables, full.variables);
+    assert_eq!(r.cost, full.cost);
+    assert!(r.closest.is_some());
+    assert!(!r.failures.contains_key("interrupted"));
+}
+
+#[test]
+fn planner_budget_cap_refuses_before_running() {
+    let sc = small();
+    let opts = PlanOptions {
+        population: Some(100_000_000),
+        ..PlanOptions::default()
+    };
+    let t0 = std::time::Instant::now();
+    let err = plan(&sc, &opts, &mut |_| ControlFlow::Continue(())).unwrap_err();
+    assert!(t0.elapsed().as_secs_f64() < 0.5);
+    let msg = err.to_string();
+    assert!(msg.contains("exceeds the cap of 250000"), "{msg}");
+    assert!(msg.contains("--max-evaluations"), "{msg}");
+    // Raised explicitly, the same settings pass validation.
+    let raised = PlanOptions {
+        max_evaluations: Some(usize::MAX),
+        ..opts
+    };
+    assert!(effective_settings(&sc.plan, &raised).is_ok());
+}
+
+#[test]
+fn cost_map_cap_and_cancel() {
+    let sc = small();
+    let big = linspace(-1.0, 1.0, 99_999);
+    let err = cost_map(&sc, &big, &big).unwrap_err();
+    assert!(
+        err.to_string().contains("exceeds the cap of 10000"),
+        "{err}"
+    );
+    let control = Control::new();
+    control.cancel();
+    let m = cost_map_with(&sc, &[0.0, 0.5], &[0.04], 10, &control).unwrap();
+    assert_eq!(m.interrupted, 2);
+    assert!(m.distance.iter().all(|d| d.is_nan()));
 }
