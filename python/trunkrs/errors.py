@@ -25,7 +25,15 @@ class PlanError(TrunkrsError):
 
 
 class InterruptedRun(TrunkrsError, KeyboardInterrupt):
-    """A long computation was interrupted by the user (Ctrl-C)."""
+    """A long computation was interrupted by the user (Ctrl-C). ``result`` holds what was
+    finished: the trajectory so far, the batch with ``None`` for unfinished items, the partial
+    cost map, or the best plan of the completed generations."""
+
+    result: object = None
+
+
+class OutputPathError(TrunkrsError, ValueError):
+    """An output path cannot be written (checked before any work starts)."""
 
 
 class HardwareError(TrunkrsError):
@@ -34,3 +42,28 @@ class HardwareError(TrunkrsError):
 
 class VisionError(TrunkrsError):
     """Base class of calibration and tracking errors (see ``trunkrs.vision``)."""
+
+
+#: Exit statuses of both command-line tools, ``trunkrs`` and ``trunk-plan`` (docs/cli.md).
+EXIT_OK = 0
+EXIT_INTERNAL = 1
+EXIT_INVALID_INPUT = 2
+EXIT_SOLVER_FAILURE = 3
+EXIT_HARDWARE_FAILURE = 4
+EXIT_INTERRUPTED = 130
+
+
+def exit_code(exc: BaseException) -> int:
+    """The exit status for an exception that ended a command."""
+    if isinstance(exc, KeyboardInterrupt):
+        return EXIT_INTERRUPTED
+    if isinstance(exc, SolverError):
+        return EXIT_SOLVER_FAILURE
+    if isinstance(exc, HardwareError):
+        if type(exc).__name__ == "SessionTerminated":  # SIGTERM/SIGHUP during a drive run
+            return EXIT_INTERRUPTED
+        # Bad motor files and profiles are input (ValueError); faults and time-outs are not.
+        return EXIT_INVALID_INPUT if isinstance(exc, ValueError) else EXIT_HARDWARE_FAILURE
+    if isinstance(exc, TrunkrsError):
+        return EXIT_INVALID_INPUT
+    return EXIT_INTERNAL

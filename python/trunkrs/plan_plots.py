@@ -8,13 +8,13 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from trunkrs import _core
+from trunkrs.outputs import atomic_path
 from trunkrs.planning import CostMap, PlanResult, _as_scenario
 
 __all__ = ["plot_cost_map", "plot_plan", "simulate_plan"]
@@ -27,10 +27,6 @@ def _pyplot():
     import matplotlib.pyplot as plt
 
     return plt
-
-
-def _scenario_json(sc: _core.Scenario) -> dict[str, Any]:
-    return json.loads(sc.to_json())
 
 
 def simulate_plan(scenario: Any, result: PlanResult) -> dict[str, Any]:
@@ -67,8 +63,7 @@ def plot_plan(
     convergence curve (best and mean cost per generation). Returns the written path."""
     plt = _pyplot()
     sc = _as_scenario(scenario)
-    info = _scenario_json(sc)
-    lengths = np.asarray(info["chain"]["lengths"], dtype=float)
+    lengths = np.asarray(sc.link_lengths, dtype=float)
     traj = simulate_plan(sc, result)
     t = np.asarray(traj["t"])
     tip = np.asarray(traj["tip"])
@@ -76,9 +71,7 @@ def plot_plan(
     if result.obstacles is not None:
         obstacles = np.asarray(result.obstacles).reshape(-1, 3)
     else:
-        obstacles = np.array([[o["x"], o["y"], o["radius"]] for o in info["obstacles"]]).reshape(
-            -1, 3
-        )
+        obstacles = np.asarray(sc.obstacles, dtype=float).reshape(-1, 3)
 
     fig, (ax, axc) = plt.subplots(1, 2, figsize=(12, 5.5), gridspec_kw={"width_ratios": [1.1, 1]})
     _draw_scene(ax, obstacles, result.target, plt)
@@ -118,7 +111,8 @@ def plot_plan(
     )
     fig.tight_layout()
     out = Path(path)
-    fig.savefig(out, dpi=120)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
     return out
 
@@ -176,6 +170,7 @@ def plot_cost_map(
     )
     fig.tight_layout()
     out = Path(path)
-    fig.savefig(out, dpi=120)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=120)
     plt.close(fig)
     return out

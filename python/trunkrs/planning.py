@@ -6,17 +6,22 @@
   has ``[[obstacle]]`` entries) for its fixed torque and start.
 - :func:`cost_map` evaluates the (start angle, torque) landscape of Fig. 4a in one parallel batch.
 
-The GA runs in Rust with the GIL released. After each generation a progress bar (interactive
-sessions) and/or ``callback(report)`` are updated; the callback may return ``False`` to stop the
-run. Ctrl-C stops at the end of the current generation and raises
-:class:`trunkrs.errors.InterruptedRun`, whose ``result`` attribute is the :class:`PlanResult` of
-the best point found so far.
+The GA runs in Rust with the GIL released. After each generation the progress display (a tqdm
+bar on a terminal, a line every few seconds otherwise) and/or ``callback(report)`` are updated;
+the callback may return ``False`` to stop the run. Ctrl-C stops within a fraction of a second
+(the generation being computed is dropped) and raises :class:`trunkrs.errors.InterruptedRun`,
+whose ``result`` attribute is the :class:`PlanResult` of the best point of the completed
+generations.
+
+Resource caps (docs/limits.md): a run may need at most ``max_evaluations`` simulations
+(population × (generations + 1), default 250 000) and a cost map at most ``max_points`` grid
+points (default 10 000); both are checked before anything runs and can be raised explicitly.
 """
 
 from __future__ import annotations
 
 import json
-import sys
+import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -26,16 +31,25 @@ from typing import Any
 import numpy as np
 
 from trunkrs import _core
+from trunkrs._args import float_arg, int_arg
 from trunkrs.errors import InterruptedRun, PlanError
+from trunkrs.outputs import write_text
+from trunkrs.progress import Progress
 
-__all__ = ["CostMap", "PlanResult", "cost_map", "plan", "plan_obstacles"]
+__all__ = ["CostMap", "PlanResult", "cost_map", "estimate_seconds", "plan", "plan_obstacles"]
+
+#: Default caps (the core's; docs/limits.md).
+DEFAULT_MAX_EVALUATIONS = 250_000
+DEFAULT_MAX_GRID_POINTS = 10_000
 
 
 def _as_scenario(scenario: Any) -> _core.Scenario:
     if isinstance(scenario, _core.Scenario):
         return scenario
     if isinstance(scenario, (str, Path)):
-        return _core.Scenario.from_path(Path(scenario))
+        from trunkrs.simulation import load_scenario
+
+        return load_scenario(scenario)
     inner = getattr(scenario, "inner", None) or getattr(scenario, "_core", None)
     if isinstance(inner, _core.Scenario):
         return inner
@@ -97,10 +111,17 @@ class PlanResult:
     wall_time_s: float
     threads: int | None
     core: dict[str, Any] = field(repr=False)
+    scenario: Any = field(default=None, repr=False)
+    """The scenario planned for (``None`` for a result read from JSON)."""
 
     @classmethod
     def from_core(
-        cls, d: dict[str, Any], *, wall_time_s: float = float("nan"), threads: int | None = None
+        cls,
+        d: dict[str, Any],
+        *,
+        wall_time_s: float = float("nan"),
+        threads: int | None = None,
+        scenario: Any = None,
     ) -> PlanResult:
         """Build from the dict returned by ``trunkrs._core.plan``/``plan_obstacles``."""
         closest = d.get("closest") or {}
@@ -135,6 +156,7 @@ class PlanResult:
             wall_time_s=float(wall_time_s),
             threads=threads,
             core=d,
+            scenario=scenario,
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -145,11 +167,24 @@ class PlanResult:
         return out
 
     def to_json(self, path: str | Path | None = None, *, indent: int = 2) -> str:
-        """JSON text of :meth:`to_dict`; also written to ``path`` if given."""
+        """JSON text of :meth:`to_dict`; also written (atomically) to ``path`` if given."""
         text = json.dumps(self.to_dict(), indent=indent)
         if path is not None:
-            Path(path).write_text(text + "\n")
+            write_text(path, text + "\n")
         return text
+
+    def simulate(self, scenario: Any = None) -> Any:
+        """The trajectory of the best plan: the scenario with the planned torque and start
+        angle (``plan``) or the planned obstacles (``plan_obstacles``). ``scenario`` defaults to
+        the one planned for; give it for a result read from JSON."""
+        from trunkrs.simulation import simulate
+
+        sc = scenario if scenario is not None else self.scenario
+        if sc is None:
+            raise PlanError("this result does not know its scenario: pass simulate(scenario)")
+        if self.kind == "obstacles":
+            return simulate(sc, obstacles=self.obstacles)
+        return simulate(sc, torque=self.torque, angle=self.angle)
 
     def summary(self) -> str:
         """A few human-readable lines."""
@@ -173,39 +208,6 @@ class PlanResult:
         return "\n".join(lines)
 
 
-class _Bar:
-    """tqdm progress bar over generations: best cost and simulations per second."""
-
-    def __init__(self, enabled: bool, label: str) -> None:
-        self._bar = None
-        if enabled:
-            try:
-                from tqdm.auto import tqdm
-            except ImportError:  # pragma: no cover - tqdm is a dependency
-                return
-            self._bar = tqdm(desc=label, unit="gen", leave=True, file=sys.stderr)
-
-    def update(self, r: dict[str, Any]) -> None:
-        if self._bar is None:
-            return
-        if self._bar.total is None:
-            self._bar.total = int(r["max_generations"]) + 1
-        self._bar.n = int(r["generation"]) + 1
-        best = r.get("best_cost")
-        self._bar.set_postfix(
-            best="none" if best is None else f"{best:.3e} m",
-            evals=r["evaluations"],
-            evals_s=f"{r['evaluations_per_s']:.1f}",
-            stall=r["stall_count"],
-            refresh=False,
-        )
-        self._bar.refresh()
-
-    def close(self) -> None:
-        if self._bar is not None:
-            self._bar.close()
-
-
 def _run(
     core_fn: Callable[..., dict[str, Any]],
     label: str,
@@ -214,17 +216,39 @@ def _run(
     threads: int | None,
     progress: bool,
     callback: Callable[[dict[str, Any]], Any] | None,
-    **overrides: Any,
+    seed: Any,
+    generations: Any,
+    population: Any,
+    stall_generations: Any,
+    direction_weight: Any,
+    target_cost: Any,
+    max_evaluations: Any,
 ) -> PlanResult:
     sc = _as_scenario(scenario)
-    if threads is not None and (not isinstance(threads, int) or threads < 1):
-        raise PlanError(f"invalid value for `threads`: {threads!r} (must be an integer >= 1)")
+    threads = int_arg("threads", threads, 1, PlanError)
+    overrides = {
+        "seed": int_arg("seed", seed, 0, PlanError),
+        "generations": int_arg("generations", generations, 1, PlanError),
+        "population": int_arg("population", population, 2, PlanError),
+        "stall_generations": int_arg("stall_generations", stall_generations, 1, PlanError),
+        "direction_weight": float_arg("direction_weight", direction_weight, PlanError),
+        "target_cost": float_arg("target_cost", target_cost, PlanError),
+        "max_evaluations": int_arg("max_evaluations", max_evaluations, 1, PlanError),
+    }
     if callback is not None and not callable(callback):
         raise PlanError(f"callback must be callable, not {type(callback).__name__}")
-    bar = _Bar(bool(progress) and sys.stderr.isatty(), label)
+    bar = Progress(label, None, "gen", quiet=not progress)
 
     def observe(report: dict[str, Any]) -> Any:
-        bar.update(report)
+        if bar.total is None:
+            bar.set_total(int(report["max_generations"]) + 1)
+        best = report.get("best_cost")
+        bar.update(
+            int(report["generation"]) + 1,
+            best="none" if best is None else f"{best:.3e} m",
+            evals=report["evaluations"],
+            stall=report["stall_count"],
+        )
         if callback is not None:
             return callback(report)
         return None
@@ -236,12 +260,14 @@ def _run(
         partial = getattr(exc, "result", None)
         if isinstance(partial, dict):
             exc.result = PlanResult.from_core(
-                partial, wall_time_s=time.perf_counter() - start, threads=threads
+                partial, wall_time_s=time.perf_counter() - start, threads=threads, scenario=sc
             )
         raise
     finally:
         bar.close()
-    return PlanResult.from_core(d, wall_time_s=time.perf_counter() - start, threads=threads)
+    return PlanResult.from_core(
+        d, wall_time_s=time.perf_counter() - start, threads=threads, scenario=sc
+    )
 
 
 def plan(
@@ -256,6 +282,7 @@ def plan(
     stall_generations: int | None = None,
     direction_weight: float | None = None,
     target_cost: float | None = None,
+    max_evaluations: int | None = None,
 ) -> PlanResult:
     """Plan the constant base torque (N·m) and straight start angle (rad) that bring the tip
     closest to the scenario's target, with the GA settings of its ``[plan]`` table.
@@ -268,9 +295,11 @@ def plan(
     ``seed``, ``generations``, ``population``, ``stall_generations`` override ``[plan]``;
     ``target_cost`` (m) stops as soon as the cost is at most that. ``direction_weight`` (m per
     unit of 1 − cos, default 0.05) weighs the target's velocity/orientation terms, if any.
+    ``max_evaluations`` raises the cap on population × (generations + 1) (default 250 000).
 
     Raises ``ScenarioError`` for an invalid scenario file, ``PlanError`` for invalid planner
-    settings, ``InterruptedRun`` (with ``.result``) on Ctrl-C.
+    settings (wrong types, negative integers, a budget over the cap), ``InterruptedRun`` (with
+    ``.result``, the best so far) on Ctrl-C.
     """
     return _run(
         _core.plan,
@@ -285,6 +314,7 @@ def plan(
         stall_generations=stall_generations,
         direction_weight=direction_weight,
         target_cost=target_cost,
+        max_evaluations=max_evaluations,
     )
 
 
@@ -300,6 +330,7 @@ def plan_obstacles(
     stall_generations: int | None = None,
     direction_weight: float | None = None,
     target_cost: float | None = None,
+    max_evaluations: int | None = None,
 ) -> PlanResult:
     """Plan positions and radii (m) of the scenario's obstacles (as many as its ``[[obstacle]]``
     entries; their values are ignored) within ``plan.position_bounds`` and
@@ -320,6 +351,7 @@ def plan_obstacles(
         stall_generations=stall_generations,
         direction_weight=direction_weight,
         target_cost=target_cost,
+        max_evaluations=max_evaluations,
     )
 
 
@@ -339,6 +371,8 @@ class CostMap:
     blocked: int
     failed: int
     wall_time_s: float
+    interrupted: int = 0
+    """Grid points not computed because the run was interrupted (NaN in the arrays)."""
 
     def argmin(self) -> tuple[float, float, float]:
         """(torque, angle, distance) of the best grid point."""
@@ -349,7 +383,19 @@ class CostMap:
 
 
 def _plan_table(sc: _core.Scenario) -> dict[str, Any]:
-    return json.loads(sc.to_json())["plan"]
+    return dict(sc.plan)
+
+
+def estimate_seconds(scenario: Any, simulations: int, threads: int | None = None) -> float:
+    """Rough wall time of ``simulations`` runs of the scenario, s: one calibration simulation
+    timed here, times the count, divided by the threads (all cores by default)."""
+    from trunkrs.simulation import simulate
+
+    sc = _as_scenario(scenario)
+    t0 = time.perf_counter()
+    simulate(sc)
+    one = time.perf_counter() - t0
+    return one * simulations / max(1, threads or os.cpu_count() or 1)
 
 
 def cost_map(
@@ -358,35 +404,72 @@ def cost_map(
     torques: Sequence[float] | np.ndarray | int = 41,
     *,
     threads: int | None = None,
+    progress: bool | Callable[[int], Any] = False,
+    max_points: int | None = None,
 ) -> CostMap:
     """Evaluate the closest approach on the grid ``torques × angles`` in one parallel batch.
 
     ``angles`` and ``torques`` are sequences of values (rad, N·m) or counts of evenly spaced
     values spanning ``plan.angle_bounds`` and ``plan.torque_bounds``. The ``|τ|`` constraint is
-    not applied (the map shows the whole landscape). Not interruptible: size the grid to taste
-    (each point is one simulation).
+    not applied (the map shows the whole landscape). Each point is one simulation; at most
+    ``max_points`` points (default 10 000, checked before anything runs). ``progress``: True for
+    a progress display on stderr, or a callable ``f(done)``. Ctrl-C raises ``InterruptedRun``
+    whose ``result`` is the partial :class:`CostMap` (NaN where not computed).
     """
     sc = _as_scenario(scenario)
     p = _plan_table(sc)
+    threads = int_arg("threads", threads, 1, PlanError)
+    max_points = int_arg("max_points", max_points, 1, PlanError)
 
     def axis(v: Any, bounds: Sequence[float], name: str) -> list[float]:
-        if isinstance(v, (int, np.integer)) and not isinstance(v, bool):
+        if isinstance(v, bool):
+            raise PlanError(f"invalid value for `{name}`: {v!r} (a count or a sequence)")
+        if isinstance(v, (int, np.integer)):
             if v < 1:
                 raise PlanError(f"invalid value for `{name}`: {v} (need at least 1 grid point)")
+            cap = max_points or DEFAULT_MAX_GRID_POINTS
+            if v > cap:  # one axis alone over the cap: refuse before allocating it
+                raise PlanError(
+                    f"invalid value for `{name}`: {v} grid points (exceeds the cap of {cap}; "
+                    "raise it explicitly with --max-points / max_points= if you mean it)"
+                )
             return [float(x) for x in np.linspace(bounds[0], bounds[1], int(v))]
-        return [float(x) for x in np.asarray(v, dtype=float).ravel()]
+        try:
+            return [float(x) for x in np.asarray(v, dtype=float).ravel()]
+        except (TypeError, ValueError):
+            raise PlanError(f"invalid value for `{name}`: must be a count or numbers") from None
 
     a = axis(angles, p["angle_bounds"], "angles")
     t = axis(torques, p["torque_bounds"], "torques")
+    bar: Progress | None = None
+    callback: Callable[[int], Any] | None = None
+    if callable(progress):
+        callback = progress
+    elif progress:
+        bar = Progress("map", len(a) * len(t), "sim")
+        callback = bar.update
     start = time.perf_counter()
-    d = _core.cost_map(sc, a, t, threads=threads)
-    return CostMap(
-        angles=np.asarray(d["angles"]),
-        torques=np.asarray(d["torques"]),
-        distance=np.asarray(d["distance"]),
-        cost=np.asarray(d["cost"]),
-        t_closest=np.asarray(d["t_closest"]),
-        blocked=int(d["blocked"]),
-        failed=int(d["failed"]),
-        wall_time_s=time.perf_counter() - start,
-    )
+
+    def build(d: dict[str, Any]) -> CostMap:
+        return CostMap(
+            angles=np.asarray(d["angles"]),
+            torques=np.asarray(d["torques"]),
+            distance=np.asarray(d["distance"]),
+            cost=np.asarray(d["cost"]),
+            t_closest=np.asarray(d["t_closest"]),
+            blocked=int(d["blocked"]),
+            failed=int(d["failed"]),
+            wall_time_s=time.perf_counter() - start,
+            interrupted=int(d.get("interrupted", 0)),
+        )
+
+    try:
+        d = _core.cost_map(sc, a, t, threads=threads, progress=callback, max_points=max_points)
+    except InterruptedRun as exc:
+        if isinstance(exc.result, dict):
+            exc.result = build(exc.result)
+        raise
+    finally:
+        if bar is not None:
+            bar.close()
+    return build(d)

@@ -8,11 +8,28 @@ from pathlib import Path
 
 import matplotlib
 
+from trunkrs.outputs import atomic_path
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from trunkrs.errors import ScenarioError  # noqa: E402
 from trunkrs.trajectory import Trajectory  # noqa: E402
+
+#: Most chain poses one figure draws (more are unreadable and slow to render).
+MAX_SNAPSHOTS = 200
+
+
+def check_snapshots(snapshots: object) -> int:
+    """``snapshots`` as an int in [1, MAX_SNAPSHOTS], else a ScenarioError naming it."""
+    if isinstance(snapshots, bool) or not isinstance(snapshots, (int, np.integer)):
+        raise ScenarioError(f"invalid value for `snapshots`: {snapshots!r} (must be an integer)")
+    if not 1 <= snapshots <= MAX_SNAPSHOTS:
+        raise ScenarioError(
+            f"invalid value for `snapshots`: {snapshots} (must be between 1 and {MAX_SNAPSHOTS})"
+        )
+    return int(snapshots)
 
 
 def plot_trajectory(
@@ -26,8 +43,8 @@ def plot_trajectory(
 ) -> Path:
     """Draw ``snapshots`` chain poses evenly spaced in time (numbered at their tips), the
     obstacles (x, y, radius in m) and the tip path; save a PNG at ``path`` and return it."""
+    snapshots = check_snapshots(snapshots)
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     joints = traj.joints
     fig, ax = plt.subplots(figsize=(6.4, 6.0), dpi=120)
     for x, y, r in np.asarray(obstacles, dtype=float).reshape(-1, 3):
@@ -53,6 +70,7 @@ def plot_trajectory(
         title or f"{traj.n_links}-link chain, {duration:.2f} s, snapshots numbered in time"
     )
     fig.tight_layout()
-    fig.savefig(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp)
     plt.close(fig)
     return path

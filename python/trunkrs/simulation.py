@@ -1,14 +1,21 @@
-"""Loading scenarios and running simulations (single and batched) through the compiled core."""
+"""Loading scenarios and running simulations (single and batched) through the compiled core.
+
+Every override (``torque``, ``angle``, ``obstacles``, batch arrays) goes through the core's one
+validation path, the same as a scenario file: a start pose inside an obstacle, a NaN torque or a
+negative radius is a :class:`~trunkrs.errors.ScenarioError` naming the key (and, in a batch, the
+item). Ctrl-C stops a run within a fraction of a second and raises
+:class:`~trunkrs.errors.InterruptedRun` whose ``result`` holds what was finished."""
 
 from __future__ import annotations
 
-import json
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 
 from trunkrs import _core
+from trunkrs._args import float_arg, int_arg
+from trunkrs.errors import InterruptedRun, ScenarioError
 from trunkrs.trajectory import Trajectory
 
 Scenario = _core.Scenario
@@ -17,32 +24,53 @@ ScenarioLike = Scenario | str | Path
 
 
 def load_scenario(path: str | Path) -> Scenario:
-    """Read and validate a scenario TOML file (design notes §2).
+    """Read and validate a scenario TOML file (docs/scenario.md).
 
     Raises ``trunkrs.ScenarioError`` naming the key and the value of anything invalid.
     """
-    return Scenario.from_path(Path(path))
+    p = Path(path)
+    if p.is_dir():
+        raise ScenarioError(f"{str(p)!r} is a directory, not a scenario file")
+    return Scenario.from_path(p)
 
 
 def as_scenario(scenario: ScenarioLike) -> Scenario:
     """Accept a ``Scenario`` or a path to a scenario file."""
     if isinstance(scenario, Scenario):
         return scenario
-    return load_scenario(scenario)
+    if isinstance(scenario, (str, Path)):
+        return load_scenario(scenario)
+    raise ScenarioError(
+        f"scenario must be a trunkrs Scenario or a path, not {type(scenario).__name__}"
+    )
 
 
 def link_lengths(scenario: Scenario) -> np.ndarray:
     """Link lengths of the scenario's chain, m."""
-    return np.asarray(json.loads(scenario.to_json())["chain"]["lengths"], dtype=float)
+    return np.asarray(scenario.link_lengths, dtype=float)
 
 
-def _obstacle_array(obstacles: np.ndarray | Sequence[Sequence[float]] | None) -> np.ndarray | None:
+def _obstacle_array(
+    obstacles: np.ndarray | Sequence[Sequence[float]] | None, name: str = "obstacles"
+) -> np.ndarray | None:
     if obstacles is None:
         return None
-    a = np.asarray(obstacles, dtype=float)
+    try:
+        a = np.asarray(obstacles, dtype=float)
+    except (TypeError, ValueError):
+        raise ScenarioError(
+            f"invalid value for `{name}`: {obstacles!r} (must be numbers: x, y, radius in m)"
+        ) from None
     if a.size == 0:
         return np.zeros((0, 3))
-    return np.ascontiguousarray(a.reshape(-1, 3) if a.ndim == 1 else a)
+    if a.ndim == 1 and a.size % 3 == 0:
+        a = a.reshape(-1, 3)
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ScenarioError(
+            f"invalid value for `{name}`: an array of shape {a.shape} (must be (K, 3): "
+            "x, y, radius in m)"
+        )
+    return np.ascontiguousarray(a)
 
 
 def simulate(
@@ -53,10 +81,33 @@ def simulate(
     obstacles: np.ndarray | Sequence[Sequence[float]] | None = None,
 ) -> Trajectory:
     """Simulate a scenario; optionally override the constant base torque (N·m), the straight
-    start angle (rad, from +x) or the obstacles (``(K, 3)``: x, y, radius in m)."""
+    start angle (rad, from +x) or the obstacles (``(K, 3)``: x, y, radius in m).
+
+    Raises ``ScenarioError`` for an invalid override, ``SolverError`` when the integrator fails,
+    ``InterruptedRun`` on Ctrl-C (``.result``: the :class:`Trajectory` so far)."""
     sc = as_scenario(scenario)
-    d = _core.simulate(sc, torque=torque, angle=angle, obstacles=_obstacle_array(obstacles))
-    return Trajectory.from_core(d, link_lengths(sc))
+    lengths = link_lengths(sc)
+    try:
+        d = _core.simulate(
+            sc,
+            torque=float_arg("torque", torque, ScenarioError),
+            angle=float_arg("angle", angle, ScenarioError),
+            obstacles=_obstacle_array(obstacles),
+        )
+    except InterruptedRun as exc:
+        if isinstance(exc.result, dict):
+            exc.result = Trajectory.from_core(exc.result, lengths)
+        raise
+    return Trajectory.from_core(d, lengths)
+
+
+def _floats(name: str, values: Sequence[float] | np.ndarray | None) -> list[float] | None:
+    if values is None:
+        return None
+    try:
+        return [float(x) for x in np.asarray(values, dtype=float).ravel()]
+    except (TypeError, ValueError):
+        raise ScenarioError(f"invalid value for `{name}`: must be a sequence of numbers") from None
 
 
 def simulate_batch(
@@ -67,21 +118,44 @@ def simulate_batch(
     obstacle_layouts: Sequence[np.ndarray] | None = None,
     threads: int | None = None,
     raise_on_error: bool = True,
+    progress: Callable[[int], object] | None = None,
+    max_items: int | None = None,
 ) -> list[Trajectory | Exception]:
     """Simulate many (torque, angle, obstacle layout) variants of one scenario in parallel, with
-    the GIL released. Sequences given must have equal lengths. With ``raise_on_error=False`` a
-    failed simulation appears in the list as its exception instead of aborting the batch."""
+    the GIL released. Sequences given must have equal lengths; every item is validated before
+    anything runs (messages say ``batch item i``). With ``raise_on_error=False`` a failed or
+    invalid item appears in the list as its exception instead of aborting the batch.
+
+    ``progress(done)`` is called about every 50 ms with the number of finished simulations.
+    At most ``max_items`` items (default 10 000; raise it explicitly for bigger batches).
+    Ctrl-C raises ``InterruptedRun`` whose ``result`` is the list, ``None`` for unfinished
+    items."""
     sc = as_scenario(scenario)
     layouts = None
     if obstacle_layouts is not None:
-        layouts = [_obstacle_array(o) for o in obstacle_layouts]
-    out = _core.simulate_batch(
-        sc,
-        torques=None if torques is None else [float(x) for x in torques],
-        angles=None if angles is None else [float(x) for x in angles],
-        obstacle_layouts=layouts,
-        threads=threads,
-        raise_on_error=raise_on_error,
-    )
+        layouts = [
+            _obstacle_array(o, f"obstacle_layouts[{i}]") for i, o in enumerate(obstacle_layouts)
+        ]
     lengths = link_lengths(sc)
-    return [r if isinstance(r, Exception) else Trajectory.from_core(r, lengths) for r in out]
+
+    def wrap(r: object) -> object:
+        if isinstance(r, dict):
+            return Trajectory.from_core(r, lengths)
+        return r
+
+    try:
+        out = _core.simulate_batch(
+            sc,
+            torques=_floats("torques", torques),
+            angles=_floats("angles", angles),
+            obstacle_layouts=layouts,
+            threads=int_arg("threads", threads, 1, ScenarioError),
+            raise_on_error=bool(raise_on_error),
+            progress=progress,
+            max_items=int_arg("max_items", max_items, 1, ScenarioError),
+        )
+    except InterruptedRun as exc:
+        if isinstance(exc.result, list):
+            exc.result = [wrap(r) for r in exc.result]
+        raise
+    return [wrap(r) for r in out]  # type: ignore[misc]

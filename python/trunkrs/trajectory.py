@@ -1,4 +1,4 @@
-"""The simulated trajectory (design notes §3) as numpy arrays, with its CSV form."""
+"""The simulated trajectory (docs/model.md, "Output formats") as numpy arrays, with its CSV form."""
 
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ class ContactEvent:
     """``"onset"`` or ``"release"``."""
 
 
-@dataclass
+@dataclass(repr=False)
 class Trajectory:
     """A trajectory sampled every ``output_dt``; SI units throughout.
 
@@ -76,8 +76,9 @@ class Trajectory:
         return out
 
     def to_csv(self, path: str | Path | None = None) -> str:
-        """The design §3 CSV (``t,theta_1..,omega_1..,tip_x,tip_y,n_contacts``); written to
-        ``path`` when given. Identical, byte for byte, to what ``trunk-plan simulate`` writes."""
+        """The trajectory CSV (``t,theta_1..,omega_1..,tip_x,tip_y,n_contacts``; docs/model.md);
+        written atomically to ``path`` when given. Identical, byte for byte, to what
+        ``trunk-plan simulate`` writes."""
         from trunkrs import _core
 
         text = _core.trajectory_csv(
@@ -88,9 +89,22 @@ class Trajectory:
             np.ascontiguousarray(self.n_contacts, dtype=np.int64),
         )
         if path is not None:
+            from trunkrs.outputs import write_text
+
             Path(path).parent.mkdir(parents=True, exist_ok=True)
-            Path(path).write_text(text)
+            write_text(path, text)
         return text
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
+
+    def __repr__(self) -> str:
+        if len(self) == 0:
+            return f"Trajectory(n_links={self.n_links}, empty)"
+        tip = self.tip[-1]
+        onsets = sum(1 for e in self.events if e.kind == "onset")
+        return (
+            f"Trajectory(n_links={self.n_links}, samples={len(self)}, "
+            f"t=[{self.t[0]:g}, {self.t[-1]:g}] s, final tip=({tip[0]:.4f}, {tip[1]:.4f}) m, "
+            f"contact onsets={onsets})"
+        )

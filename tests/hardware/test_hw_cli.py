@@ -42,7 +42,7 @@ def test_drive_fault_exits_nonzero_after_motor_off(
     argv = ["drive", "--port", emulator.device, "--torque", "0.03", "--duration", "30"]
     rc = main([*argv, "--timeout", "1", "--watchdog", "3"])
     err = capsys.readouterr().err
-    assert rc == 2
+    assert rc == 4  # hardware failure
     assert "peak_current_exceeded" in err and "motor off (confirmed by the drive)" in err
     assert emulator.safe_stop_received()
 
@@ -68,4 +68,4 @@ def test_piecewise_profile_file_and_custom_motor(
 
 def test_bad_port_is_a_clear_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     rc = main(["drive", "--port", str(tmp_path / "ttyX"), "--torque", "0.01", "--duration", "1"])
-    assert rc == 2 and "cannot open serial port" in capsys.readouterr().err
+    assert rc == 4 and "cannot open serial port" in capsys.readouterr().err

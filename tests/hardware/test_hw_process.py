@@ -70,7 +70,7 @@ def test_sigkill_keeps_every_logged_row(emulator: DriveEmulator, tmp_path: Path)
 
 @pytest.mark.parametrize(
     ("sig", "code", "message"),
-    [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 2, "SIGTERM")],
+    [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 130, "SIGTERM")],
 )
 def test_cli_signal_switches_the_motor_off(
     emulator: DriveEmulator, tmp_path: Path, sig: int, code: int, message: str
@@ -131,7 +131,7 @@ def test_emulate_drive_fault_option_makes_drive_fail_safely(tmp_path: Path) -> N
         device = emu.stdout.readline().strip()
         drive = _drive_cli(device, "--duration", "30", "--watchdog", "3")
         _, err = drive.communicate(timeout=60)
-        assert drive.returncode == 2, err
+        assert drive.returncode == 4, err
         assert "peak_current_exceeded" in err and "motor off (confirmed by the drive)" in err
         emu.send_signal(signal.SIGTERM)
         _, emu_err = emu.communicate(timeout=30)

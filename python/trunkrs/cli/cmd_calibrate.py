@@ -61,9 +61,22 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the calibration and write the JSON file; returns the exit code."""
+    import sys
+
+    from trunkrs.outputs import check_writable
     from trunkrs.vision.calibration import DEFAULT_MAX_RMS_PX, calibrate
     from trunkrs.vision.markers import MarkerConfig
 
+    check_writable(args.out, "--out")
+    cols, rows = args.board
+    if cols < rows:
+        # OpenCV finds a 9x6 board as 6x9 too, with x and y swapped: say which axis is x.
+        print(
+            f"trunkrs calibrate: warning: --board {cols}x{rows} has fewer columns than rows; "
+            f"x will run along the {cols}-corner rows. If your board is {rows}x{cols} (the "
+            f"usual way to name it), pass --board {rows}x{cols}, or x and y are swapped",
+            file=sys.stderr,
+        )
     markers = MarkerConfig.load(args.markers) if args.markers else None
     cal = calibrate(
         args.images,

@@ -4,16 +4,18 @@
         --log run.csv
     trunkrs drive --port PORT --profile torque.toml|run.csv [--duration S] --log run2.csv
 
-Exits 0 after a clean run; on any fault, time-out, or signal the motor is switched off first, then
-the error is printed and the exit status is non-zero (2; 130 for Ctrl-C)."""
+Every argument (duration, rate, watchdog, time-out, profile, motor file, log path) is checked
+before the serial port is opened, so a bad argument never switches the motor on. Exits 0 after a
+clean run; on any fault, time-out, or signal the motor is switched off first, the motor-off line
+is printed, then the error; exit status 2 for a bad argument, 4 for a drive fault or time-out,
+130 for Ctrl-C or SIGTERM."""
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
-
-from trunkrs.errors import HardwareError
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -58,7 +60,16 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rate", type=float, default=200.0, help="control rate, Hz (default 200)")
     p.add_argument("--log", type=Path, default=None, help="write the samples to this CSV")
     p.add_argument(
-        "--watchdog", type=float, default=0.25, help="host watchdog interval, s (default 0.25)"
+        "--watchdog",
+        type=float,
+        default=0.25,
+        help="host watchdog interval, s (> 0; default 0.25)",
+    )
+    p.add_argument(
+        "--no-watchdog",
+        action="store_true",
+        help="DANGEROUS: run without the host watchdog (the motor keeps its last command if the "
+        "host stalls); printed as a warning",
     )
     p.add_argument(
         "--timeout", type=float, default=0.1, help="per-command time-out, s (default 0.1)"
@@ -76,57 +87,94 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def run(args: argparse.Namespace) -> int:
-    """Handler of ``trunkrs drive``; returns the exit status."""
+def _positive(name: str, value: float | None) -> float:
+    from trunkrs.hardware import ProfileError
+
+    if value is None or not math.isfinite(value) or value <= 0:
+        raise ProfileError(f"invalid value for `{name}`: {value} (must be a finite number > 0)")
+    return float(value)
+
+
+def _validate(args: argparse.Namespace) -> tuple[object, object, float, float, float | None]:
+    """Check every argument before the port is opened. Returns (motor, profile, duration s,
+    peak |torque| N·m, watchdog s or None)."""
     from trunkrs.hardware import (
         ConstantTorque,
-        DriveConfig,
-        DriveSession,
-        ElmoDrive,
         PiecewiseLinearTorque,
         ProfileError,
-        SessionConfig,
         load_motor,
         load_profile,
-        run_profile,
     )
+    from trunkrs.outputs import check_writable
+
+    if args.baud <= 0:
+        raise ProfileError(f"invalid value for `--baud`: {args.baud} (must be > 0)")
+    _positive("--rate", args.rate)
+    _positive("--timeout", args.timeout)
+    if args.no_watchdog:
+        watchdog: float | None = None
+    else:
+        if args.watchdog == 0:
+            raise ProfileError(
+                "invalid value for `--watchdog`: 0 (must be > 0; to run without the host "
+                "watchdog, which is dangerous, say --no-watchdog)"
+            )
+        watchdog = _positive("--watchdog", args.watchdog)
+    motor = load_motor(args.motor)
+    if args.torque is not None:
+        if not math.isfinite(args.torque):
+            raise ProfileError(f"invalid value for `--torque`: {args.torque} (must be finite)")
+        if args.duration is None:
+            raise ProfileError("invalid value for `--duration`: missing (required with --torque)")
+        profile: object = ConstantTorque(args.torque)
+        peak_nm = abs(args.torque)
+        duration = args.duration
+    else:
+        profile = load_profile(args.profile)
+        if isinstance(profile, PiecewiseLinearTorque):
+            duration = args.duration if args.duration is not None else float(profile.times_s[-1])
+            peak_nm = float(max(abs(profile.values_nm)))
+        else:
+            assert isinstance(profile, ConstantTorque)
+            if args.duration is None:
+                raise ProfileError(
+                    "invalid value for `--duration`: missing (required for a constant profile)"
+                )
+            duration = args.duration
+            peak_nm = abs(profile.value_nm)
+    duration = _positive("--duration", duration)
+    if args.log is not None:
+        check_writable(args.log, "--log")
+    return motor, profile, duration, peak_nm, watchdog
+
+
+def run(args: argparse.Namespace) -> int:
+    """Handler of ``trunkrs drive``; returns the exit status."""
+    from trunkrs.hardware import DriveConfig, DriveSession, ElmoDrive, SessionConfig, run_profile
     from trunkrs.hardware.execute import estimated_max_rate_hz
 
-    motor = load_motor(args.motor)
+    motor, profile, duration, peak_nm, watchdog = _validate(args)
     limits = (
         f"limit {motor.current_limit_a:g} A (host), CL[1] {motor.continuous_current_a:g} A, "
         f"PL[1] {motor.peak_current_a:g} A; max output torque {motor.max_output_torque_nm:.4g} N·m"
     )
     label = "bundled default motor file (conservative limits)" if args.motor is None else "motor"
     print(f"{label}: {motor.source} — {motor.name}; {limits}")
-    if args.torque is not None:
-        if args.duration is None:
-            raise SystemExit("trunkrs drive: error: --duration is required with --torque")
-        profile: ConstantTorque | PiecewiseLinearTorque = ConstantTorque(args.torque)
-        duration = args.duration
-        peak_nm = abs(args.torque)
-    else:
-        profile = load_profile(args.profile)
-        assert isinstance(profile, PiecewiseLinearTorque | ConstantTorque)
-        if isinstance(profile, PiecewiseLinearTorque):
-            duration = args.duration if args.duration is not None else float(profile.times_s[-1])
-            peak_nm = float(max(abs(profile.values_nm)))
-        else:
-            if args.duration is None:
-                raise SystemExit("trunkrs drive: error: --duration is required for this profile")
-            duration = args.duration
-            peak_nm = abs(profile.value_nm)
+    if watchdog is None:
+        print(
+            "WARNING: --no-watchdog: the host watchdog is OFF; if this process stalls the motor "
+            "keeps its last torque command until the drive's own protections trip",
+            file=sys.stderr,
+        )
     if peak_nm > motor.max_output_torque_nm:
         print(
             f"warning: |torque| up to {peak_nm:g} N·m is clamped to "
             f"{motor.max_output_torque_nm:.4g} N·m by the current limit",
             file=sys.stderr,
         )
-    if args.log is not None and not args.log.parent.resolve().is_dir():
-        raise ProfileError(f"cannot write the log: directory {str(args.log.parent)!r} is missing")
     drive_config = DriveConfig(command_timeout_s=args.timeout)
     session_config = SessionConfig(
-        watchdog_s=args.watchdog if args.watchdog > 0 else None,
+        watchdog_s=watchdog,
         acknowledge_faults=args.clear_faults,
         echo=None if args.echo == "keep" else args.echo == "on",
     )
@@ -147,7 +195,8 @@ def run(args: argparse.Namespace) -> int:
                     file=sys.stderr,
                 )
             summary = run_profile(session, profile, duration, args.rate, args.log)
-    except (HardwareError, KeyboardInterrupt):
+    except BaseException:
+        # Every failure after the session started reports whether the motor is off.
         _print_stop(session)
         raise
     _print_stop(session)
@@ -181,11 +230,13 @@ def _print_stop(session: object) -> None:
 if __name__ == "__main__":  # pragma: no cover
     _parser = argparse.ArgumentParser(prog="trunkrs drive")
     add_arguments(_parser)
+    from trunkrs.errors import TrunkrsError, exit_code
+
     try:
         sys.exit(run(_parser.parse_args()))
-    except HardwareError as _exc:
-        print(f"trunkrs drive: error: {_exc}", file=sys.stderr)
-        sys.exit(2)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as _exc:
         print("trunkrs drive: interrupted", file=sys.stderr)
-        sys.exit(130)
+        sys.exit(exit_code(_exc))
+    except TrunkrsError as _exc:
+        print(f"trunkrs drive: error: {_exc}", file=sys.stderr)
+        sys.exit(exit_code(_exc))

@@ -37,41 +37,77 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--plan", metavar="JSON", help="mark this plan result (from `trunkrs plan`)")
     p.add_argument("--solve", action="store_true", help="also run the GA and mark its solution")
     p.add_argument("--npz", metavar="NPZ", help="also save the grid arrays here")
+    p.add_argument(
+        "--max-points",
+        type=int,
+        default=10_000,
+        metavar="N",
+        help="largest grid accepted (angles × torques, default 10000); raise it explicitly",
+    )
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress display")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Entry point of ``trunkrs map``."""
     import json
+    import sys
     from pathlib import Path
 
     import numpy as np
 
+    from trunkrs.errors import PlanError
+    from trunkrs.outputs import atomic_path, check_all
     from trunkrs.plan_plots import plot_cost_map
-    from trunkrs.planning import PlanResult, _as_scenario, _plan_table, cost_map, plan
+    from trunkrs.planning import PlanResult, _as_scenario, _plan_table, cost_map, estimate_seconds
+    from trunkrs.planning import plan as plan_fn
+    from trunkrs.progress import format_duration
 
-    sc = _as_scenario(args.scenario)
+    check_all(plot=args.plot, npz=args.npz)
     na, nt = args.grid
-    m = cost_map(sc, na, nt, threads=args.threads)
+    if na * nt > args.max_points:
+        raise PlanError(
+            f"invalid value for `--grid`: {na}x{nt} = {na * nt} grid points (exceeds the cap of "
+            f"{args.max_points}; raise it explicitly with --max-points if you mean it)"
+        )
+    sc = _as_scenario(args.scenario)
     result = None
     if args.plan:
-        result = PlanResult.from_core(json.loads(Path(args.plan).read_text()))
-    elif args.solve:
-        result = plan(sc, threads=args.threads)
+        try:
+            result = PlanResult.from_core(json.loads(Path(args.plan).read_text()))
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise PlanError(f"--plan {args.plan!r}: not a plan result JSON ({exc})") from None
+    if not args.quiet:
+        eta = estimate_seconds(sc, na * nt, args.threads)
+        print(
+            f"trunkrs map: {na}x{nt} = {na * nt} simulations, estimated {format_duration(eta)}",
+            file=sys.stderr,
+        )
+    m = cost_map(
+        sc,
+        na,
+        nt,
+        threads=args.threads,
+        progress=not args.quiet,
+        max_points=args.max_points,
+    )
+    if args.solve:
+        result = plan_fn(sc, threads=args.threads, progress=not args.quiet)
     torque, angle, best = m.argmin()
     print(
         f"{na}x{nt} grid in {m.wall_time_s:.1f} s ({m.blocked} blocked, {m.failed} failed); "
         f"best grid point: torque {torque:.4f} N·m, angle {angle:.4f} rad, {best * 1e3:.2f} mm"
     )
     if args.npz:
-        np.savez(
-            args.npz,
-            angles=m.angles,
-            torques=m.torques,
-            distance=m.distance,
-            cost=m.cost,
-            t_closest=m.t_closest,
-        )
+        with atomic_path(args.npz) as tmp, open(tmp, "wb") as fh:
+            np.savez(
+                fh,
+                angles=m.angles,
+                torques=m.torques,
+                distance=m.distance,
+                cost=m.cost,
+                t_closest=m.t_closest,
+            )
     plot_cost_map(m, args.plot, result=result, min_abs_torque=_plan_table(sc)["min_abs_torque"])
     print(f"wrote {args.plot}")
     return 0

@@ -15,7 +15,15 @@ def add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, metavar="S", help="override plan.seed")
     p.add_argument("--generations", type=int, metavar="G", help="override plan.generations")
     p.add_argument("--population", type=int, metavar="P", help="override plan.population")
-    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--max-evaluations",
+        type=int,
+        default=None,
+        metavar="N",
+        help="largest population × (generations + 1) accepted (default 250000); raise it "
+        "explicitly for longer runs",
+    )
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress display")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -25,8 +33,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="plan torque and initial angle to pass the tip through the target",
         description=(
             "Genetic algorithm over (constant torque, straight start angle) minimising the "
-            "closest approach of the tip to [target] (paper Eq. 7). Ctrl-C stops after the "
-            "current generation and reports the best so far."
+            "closest approach of the tip to [target] (paper Eq. 7). Ctrl-C stops at once and "
+            "reports (and writes) the best plan of the completed generations; exit status 130."
         ),
     )
     add_common(p)
@@ -37,14 +45,34 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
     """Run the planner for ``plan``/``plan-obstacles``; returns the exit code."""
     import sys
 
-    from trunkrs.errors import InterruptedRun
-    from trunkrs.planning import _as_scenario
+    from trunkrs.errors import EXIT_INTERRUPTED, InterruptedRun, PlanError
+    from trunkrs.outputs import check_all
+    from trunkrs.planning import DEFAULT_MAX_EVALUATIONS, _as_scenario, estimate_seconds
     from trunkrs.planning import plan as plan_fn
     from trunkrs.planning import plan_obstacles as plan_obstacles_fn
+    from trunkrs.progress import format_duration
 
+    check_all(json=args.json, plot=args.plot)
     sc = _as_scenario(args.scenario)
     fn = plan_obstacles_fn if obstacles else plan_fn
     name = "plan-obstacles" if obstacles else "plan"
+    settings = sc.plan
+    population = args.population if args.population is not None else settings["population"]
+    generations = args.generations if args.generations is not None else settings["generations"]
+    budget = population * (generations + 1) if population > 0 and generations > 0 else 0
+    cap = args.max_evaluations or DEFAULT_MAX_EVALUATIONS
+    if budget > cap:  # the core refuses it too; say it before the calibration run
+        raise PlanError(
+            f"invalid value for `--population × (--generations + 1)`: {budget} (exceeds the "
+            f"cap of {cap}; raise it explicitly with --max-evaluations if you mean it)"
+        )
+    if not args.quiet and budget > 0:
+        eta = estimate_seconds(sc, budget, args.threads)
+        print(
+            f"trunkrs {name}: up to {budget} simulations (fewer if it stalls), "
+            f"at most about {format_duration(eta)}",
+            file=sys.stderr,
+        )
     status = 0
     try:
         result = fn(
@@ -54,13 +82,14 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
             seed=args.seed,
             generations=args.generations,
             population=args.population,
+            max_evaluations=args.max_evaluations,
         )
     except InterruptedRun as exc:
         result = getattr(exc, "result", None)
         if result is None:
             raise
-        print(f"trunkrs {name}: interrupted; best so far:", file=sys.stderr)
-        status = 130
+        print(f"trunkrs {name}: interrupted; the best plan so far follows", file=sys.stderr)
+        status = EXIT_INTERRUPTED
     print(result.summary())
     if args.json:
         result.to_json(args.json)

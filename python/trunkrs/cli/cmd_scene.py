@@ -54,11 +54,13 @@ def run(args: argparse.Namespace) -> int:
     """Extract the scene and write the scenario; returns the exit code."""
     import sys
 
+    from trunkrs.outputs import check_writable
     from trunkrs.vision.calibration import Calibration
     from trunkrs.vision.cli_args import read_template
     from trunkrs.vision.markers import MarkerConfig
     from trunkrs.vision.scene import DEFAULT_SCENARIO, extract_scene, write_scenario
 
+    check_writable(args.out, "--out")
     calib = Calibration.load(args.calib)
     markers = MarkerConfig.load(args.markers) if args.markers else None
     defaults = read_template(args.template) if args.template else DEFAULT_SCENARIO

@@ -3,17 +3,22 @@
 from __future__ import annotations
 
 import argparse
-import json
 import time
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``simulate`` sub-command."""
-    p = sub.add_parser("simulate", help="simulate a scenario; write the trajectory CSV and a plot")
-    p.add_argument("scenario", help="scenario TOML file")
-    p.add_argument("--out", help="trajectory CSV to write (design §3 format)")
+    p = sub.add_parser(
+        "simulate",
+        help="simulate a scenario; write the trajectory CSV and a plot",
+        description="Simulate a scenario file. --torque/--angle go through the same validation "
+        "as the file (a start pose inside an obstacle is refused). Ctrl-C stops at once; "
+        "nothing is written then.",
+    )
+    p.add_argument("scenario", help="scenario TOML file (docs/scenario.md)")
+    p.add_argument("--out", help="trajectory CSV to write (format: docs/model.md)")
     p.add_argument("--plot", help="PNG of chain snapshots, obstacles and tip path")
-    p.add_argument("--snapshots", type=int, default=8, help="chain poses drawn (default 8)")
+    p.add_argument("--snapshots", type=int, default=8, help="chain poses drawn (1..200, default 8)")
     p.add_argument("--torque", type=float, help="override the constant base torque, N·m")
     p.add_argument("--angle", type=float, help="override the straight start angle, rad")
     p.set_defaults(func=run)
@@ -21,9 +26,12 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the simulation and write the requested outputs."""
-    from trunkrs.plots import plot_trajectory
+    from trunkrs.outputs import check_all
+    from trunkrs.plots import check_snapshots, plot_trajectory
     from trunkrs.simulation import load_scenario, simulate
 
+    check_all(out=args.out, plot=args.plot)
+    check_snapshots(args.snapshots)
     sc = load_scenario(args.scenario)
     t0 = time.perf_counter()
     traj = simulate(sc, torque=args.torque, angle=args.angle)
@@ -39,12 +47,11 @@ def run(args: argparse.Namespace) -> int:
         traj.to_csv(args.out)
         print(f"wrote {args.out}")
     if args.plot:
-        doc = json.loads(sc.to_json())
-        obstacles = [(o["x"], o["y"], o["radius"]) for o in doc["obstacles"]]
-        target = doc.get("target")
+        # The plotted obstacles are the simulated ones (the scenario's).
+        target = sc.target
         plot_trajectory(
             traj,
-            obstacles,
+            sc.obstacles,
             args.plot,
             snapshots=args.snapshots,
             target=(target["x"], target["y"]) if target else None,

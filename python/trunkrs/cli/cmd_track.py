@@ -48,10 +48,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Track, write the CSV (and the plot); returns the exit code."""
+    from trunkrs.outputs import check_all
     from trunkrs.vision.calibration import Calibration
     from trunkrs.vision.markers import MarkerConfig
     from trunkrs.vision.tracking import track_video
 
+    png = None
+    if args.plot is not None:
+        png = Path(args.plot) if args.plot else Path(args.out).with_suffix(".png")
+    check_all(out=args.out, plot=png)
     calib = Calibration.load(args.calib)
     markers = MarkerConfig.load(args.markers) if args.markers else None
     traj = track_video(
@@ -72,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot is not None:
         from trunkrs.vision.plots import plot_track
 
-        png = Path(args.plot) if args.plot else Path(args.out).with_suffix(".png")
+        assert png is not None
         plot_track(traj, png, calib=calib)
         msg += f", plot -> {png}"
     print(msg)

@@ -43,9 +43,9 @@ def read_image(image: ImageLike) -> np.ndarray:
         if image.ndim == 2:
             return cv2.cvtColor(image, cv2.COLOR_GRAY2BGR)
         return image
-    p = Path(image)
-    if not p.is_file():
-        raise CalibrationError(f"image {p} does not exist")
+    from trunkrs.vision.paths import require_file
+
+    p = require_file(image, "image", CalibrationError)
     img = cv2.imread(str(p), cv2.IMREAD_COLOR)
     if img is None:
         raise CalibrationError(f"image {p} could not be decoded by OpenCV")
@@ -223,17 +223,19 @@ class Calibration:
         }
 
     def save(self, path: str | Path) -> None:
-        """Write the calibration as JSON to ``path``."""
-        Path(path).write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+        """Write the calibration as JSON to ``path`` (atomically)."""
+        from trunkrs.outputs import write_text
+
+        write_text(path, json.dumps(self.to_dict(), indent=2) + "\n")
 
     @classmethod
     def load(cls, path: str | Path) -> Calibration:
         """Read a calibration JSON file written by :meth:`save`, validating it thoroughly."""
-        p = Path(path)
-        if not p.is_file():
-            raise CalibrationError(
-                f"calibration file {p} does not exist (create one with `trunkrs calibrate`)"
-            )
+        from trunkrs.vision.paths import require_file
+
+        p = require_file(
+            path, "calibration file", CalibrationError, "create one with `trunkrs calibrate`"
+        )
         try:
             data = json.loads(p.read_text())
         except (json.JSONDecodeError, UnicodeDecodeError) as exc:

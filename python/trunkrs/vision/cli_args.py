@@ -35,10 +35,10 @@ def read_template(path: str | Path) -> dict:
         import tomllib
     except ModuleNotFoundError:  # Python 3.10
         raise VisionError("--template needs Python >= 3.11 (tomllib)") from None
-    p = Path(path)
+    from trunkrs.vision.paths import require_file
+
+    p = require_file(path, "template", VisionError)
     try:
         return tomllib.loads(p.read_text())
-    except FileNotFoundError:
-        raise VisionError(f"template {p} does not exist") from None
     except tomllib.TOMLDecodeError as exc:
         raise VisionError(f"template {p} is not valid TOML: {exc}") from None

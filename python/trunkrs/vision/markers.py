@@ -340,11 +340,11 @@ class MarkerConfig:
     @classmethod
     def load(cls, path: str | Path) -> MarkerConfig:
         """Load a JSON marker configuration file."""
-        p = Path(path)
+        from trunkrs.vision.paths import require_file
+
+        p = require_file(path, "marker configuration", MarkerError)
         try:
             data = json.loads(p.read_text())
-        except FileNotFoundError:
-            raise MarkerError(f"marker configuration {p} does not exist") from None
         except json.JSONDecodeError as exc:
             raise MarkerError(f"marker configuration {p} is not valid JSON: {exc}") from None
         if not isinstance(data, dict):

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from trunkrs.outputs import atomic_path
 from trunkrs.vision.calibration import Calibration
 from trunkrs.vision.tracking import TipTrajectory
 
@@ -63,7 +64,8 @@ def plot_track(
     ax.set_ylabel("v [px]")
     ax.legend(loc="upper right")
     out = Path(out_path)
-    fig.savefig(out, bbox_inches="tight")
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, bbox_inches="tight")
     return out
 
 
@@ -94,5 +96,6 @@ def plot_comparison(
     ax.set_ylabel("y [m]")
     ax.legend()
     out = Path(out_path)
-    fig.savefig(out, bbox_inches="tight")
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, bbox_inches="tight")
     return out

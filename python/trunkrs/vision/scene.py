@@ -250,5 +250,17 @@ def scenario_toml(scene: Scene, defaults: Mapping[str, object] | None = None) ->
 def write_scenario(
     path: str | Path, scene: Scene, defaults: Mapping[str, object] | None = None
 ) -> None:
-    """Write the scenario TOML for ``scene`` to ``path``."""
-    Path(path).write_text(scenario_toml(scene, defaults))
+    """Write the scenario TOML for ``scene`` to ``path`` (atomically), after checking it with
+    the core's scenario validation: an extracted scene that is not a valid scenario (a NaN
+    target, a negative radius, an obstacle over the start pose) raises :class:`SceneError`
+    naming the key, and nothing is written."""
+    from trunkrs import _core
+    from trunkrs.errors import ScenarioError
+    from trunkrs.outputs import write_text
+
+    text = scenario_toml(scene, defaults)
+    try:
+        _core.Scenario.from_toml(text, str(path))
+    except ScenarioError as exc:
+        raise SceneError(f"the extracted scene is not a valid scenario: {exc}") from None
+    write_text(path, text)

@@ -61,8 +61,10 @@ class TipTrajectory:
         return self.status == "ok"
 
     def to_csv(self, path: str | Path) -> None:
-        """Write the trajectory as CSV (header row; ``nan`` where missing)."""
-        with open(path, "w", newline="") as fh:
+        """Write the trajectory as CSV (header row; ``nan`` where missing), atomically."""
+        from trunkrs.outputs import atomic_path
+
+        with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(CSV_COLUMNS)
             for i in range(len(self)):
@@ -82,12 +84,11 @@ class TipTrajectory:
     @classmethod
     def from_csv(cls, path: str | Path) -> TipTrajectory:
         """Read a CSV written by :meth:`to_csv`."""
-        p = Path(path)
-        try:
-            with open(p, newline="") as fh:
-                rows = list(csv.reader(fh))
-        except FileNotFoundError:
-            raise TrackingError(f"trajectory file {p} does not exist") from None
+        from trunkrs.vision.paths import require_file
+
+        p = require_file(path, "trajectory file", TrackingError)
+        with open(p, newline="") as fh:
+            rows = list(csv.reader(fh))
         if not rows or tuple(rows[0]) != CSV_COLUMNS:
             raise TrackingError(f"{p} is not a trunkrs tip trajectory (header {CSV_COLUMNS})")
         body = rows[1:]
@@ -109,9 +110,9 @@ class TipTrajectory:
 
 
 def _open(path: str | Path) -> cv2.VideoCapture:
-    p = Path(path)
-    if not p.is_file():
-        raise TrackingError(f"video {p} does not exist")
+    from trunkrs.vision.paths import require_file
+
+    p = require_file(path, "video", TrackingError)
     cap = cv2.VideoCapture(str(p))
     if not cap.isOpened():
         raise TrackingError(f"video {p} could not be opened by OpenCV")
@@ -159,6 +160,8 @@ def track_video(
     """
     if time_source not in ("fps", "container"):
         raise TrackingError(f"time_source must be 'fps' or 'container', got {time_source!r}")
+    if fps is not None and not (math.isfinite(fps) and fps > 0):
+        raise TrackingError(f"invalid value for `fps`: {fps} (must be a frame rate > 0, in Hz)")
     cap = _open(path)
     try:
         fps_used = float(fps) if fps is not None else float(cap.get(cv2.CAP_PROP_FPS) or 0.0)

@@ -73,6 +73,16 @@ fn assess<P: Problem + ?Sized>(problem: &P, x: &[f64]) -> (Outcome, bool) {
     }
     let outcome = match problem.evaluate(x) {
         Some(cost) if cost.is_finite() => Outcome::Feasible { cost },
+        // Cut short by cancellation: not an evaluation, not a failure.
+        _ if problem.cancelled() => {
+            return (
+                Outcome::Infeasible {
+                    violation: FAILED_VIOLATION,
+                    failed: false,
+                },
+                false,
+            )
+        }
         _ => Outcome::Infeasible {
             violation: FAILED_VIOLATION,
             failed: true,

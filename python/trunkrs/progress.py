@@ -1,0 +1,90 @@
+"""Progress of long work: a tqdm bar when stderr is a terminal, otherwise one line every few
+seconds (logs stay readable); ``quiet`` silences both."""
+
+from __future__ import annotations
+
+import sys
+import time
+from types import TracebackType
+from typing import Any
+
+#: Seconds between progress lines when stderr is not a terminal.
+LINE_INTERVAL_S = 5.0
+
+
+class Progress:
+    """Count ``done`` out of ``total`` items (``unit``); use as a context manager or call
+    :meth:`close`. :meth:`update` takes the absolute count and optional postfix values."""
+
+    def __init__(self, label: str, total: int | None, unit: str = "it", *, quiet: bool = False):
+        self.label = label
+        self.total = total
+        self.unit = unit
+        self.quiet = quiet
+        self._bar: Any = None
+        self._start = time.monotonic()
+        self._last_line = self._start
+        self._done = 0
+        if not quiet and sys.stderr.isatty():
+            from tqdm.auto import tqdm
+
+            self._bar = tqdm(desc=label, total=total, unit=unit, file=sys.stderr, leave=True)
+
+    def set_total(self, total: int) -> None:
+        """Set the total once it is known."""
+        self.total = int(total)
+        if self._bar is not None:
+            self._bar.total = self.total
+
+    def update(self, done: int, **postfix: Any) -> None:
+        """Record that ``done`` items are finished."""
+        self._done = int(done)
+        if self.quiet:
+            return
+        if self._bar is not None:
+            self._bar.n = self._done
+            if postfix:
+                self._bar.set_postfix(postfix, refresh=False)
+            self._bar.refresh()
+            return
+        now = time.monotonic()
+        if now - self._last_line >= LINE_INTERVAL_S:
+            self._last_line = now
+            print(self._line(now, postfix), file=sys.stderr, flush=True)
+
+    def _line(self, now: float, postfix: dict[str, Any]) -> str:
+        elapsed = now - self._start
+        of = f"/{self.total}" if self.total else ""
+        text = f"{self.label}: {self._done}{of} {self.unit} in {elapsed:.0f} s"
+        if self.total and self._done:
+            left = elapsed * (self.total - self._done) / self._done
+            text += f", about {left:.0f} s left"
+        if postfix:
+            text += " (" + ", ".join(f"{k} {v}" for k, v in postfix.items()) + ")"
+        return text
+
+    def close(self) -> None:
+        """Finish the bar (no-op without one)."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+
+    def __enter__(self) -> Progress:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
+
+
+def format_duration(seconds: float) -> str:
+    """``95`` → ``"1.6 min"``; for run-time estimates."""
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.1f} min"
+    return f"{seconds / 3600:.1f} h"

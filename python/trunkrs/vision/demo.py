@@ -1,0 +1,119 @@
+"""Sample data for the vision workflow: a calibration set, a workspace snapshot and a short tip
+video rendered by :mod:`trunkrs.vision.synthetic` (a known camera with lens distortion, an
+oblique view, noise and blur), so that ``calibrate``, ``scene``, ``track`` and ``compare`` can
+be tried in a minute without a camera. The ground truth is written next to the images."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from trunkrs.vision.errors import VisionError
+
+
+@dataclass(frozen=True)
+class DemoData:
+    """Paths of the written sample files."""
+
+    folder: Path
+    calibration_images: list[Path]
+    """Tilted board views, then the board lying in the plane of motion (last)."""
+    snapshot: Path
+    video: Path
+    truth: Path
+    readme: Path
+
+
+def _commands(d: Path) -> str:
+    return f"""Sample data written by `trunkrs demo-data` (synthetic camera, known ground truth).
+
+Try, in this order (each takes seconds; board_plane.png sorts last, as calibrate wants):
+
+  trunkrs calibrate {d}/board_*.png --board 9x6 --square 0.03 --out {d}/calib.json
+  trunkrs scene {d}/snapshot.png --calib {d}/calib.json --out {d}/scene.toml
+  trunkrs track {d}/tip.avi --calib {d}/calib.json --out {d}/track.csv --plot
+  trunkrs simulate {d}/scene.toml --out {d}/sim.csv
+  trunkrs compare {d}/track.csv {d}/sim.csv --scenario {d}/scene.toml --plot {d}/compare.png
+
+The tip in the video follows a made-up path, not a simulation, so `compare` shows the workflow,
+not agreement. truth.json holds the true obstacles, target, camera matrix and tip path (world
+metres) to check calibrate, scene and track against.
+"""
+
+
+def write_demo_data(folder: str | Path, *, frames: int | None = None, seed: int = 1) -> DemoData:
+    """Render the sample set into ``folder`` (created if missing). ``frames`` shortens the
+    video (default: the renderer's 36 frames at 120 fps). Deterministic for a given ``seed``."""
+    import cv2
+
+    from trunkrs.outputs import atomic_path, write_text
+    from trunkrs.vision import synthetic as vr
+
+    root = Path(folder)
+    if root.exists() and not root.is_dir():
+        raise VisionError(f"demo-data folder {root} exists and is not a folder")
+    root.mkdir(parents=True, exist_ok=True)
+    n = vr.N_FRAMES if frames is None else int(frames)
+    if n < 2:
+        raise VisionError(f"invalid value for `frames`: {n} (must be >= 2)")
+    rng = np.random.default_rng(seed)
+    cam = vr.Camera()
+    maps = cam.world_maps()
+    scene = vr.Scene()
+
+    def save(name: str, img: np.ndarray) -> Path:
+        p = root / name
+        with atomic_path(p) as tmp:
+            if not cv2.imwrite(str(tmp), img):
+                raise VisionError(f"could not write {p}")
+        return p
+
+    calib = [
+        save(f"board_{k}.png", vr.tilted_board_image(cam, pose, rng))
+        for k, pose in enumerate(vr.TILTED_POSES)
+    ]
+    calib.append(save("board_plane.png", vr.plane_image(cam, maps, rng)))
+    background = vr.static_background(cam, maps, scene)
+    path = vr.tip_path(n)
+    snapshot = save(
+        "snapshot.png",
+        vr.render_world(cam, maps, scene, tuple(path[0]), rng, background=background),
+    )
+    video = root / "tip.avi"
+    with atomic_path(video) as tmp:
+        writer = cv2.VideoWriter(str(tmp), cv2.VideoWriter_fourcc(*"MJPG"), vr.FPS, (vr.W, vr.H))
+        if not writer.isOpened():
+            raise VisionError(f"OpenCV cannot write the MJPG video {video}")
+        for k in range(n):
+            hand = tuple(path[k] + np.array([0.004, -0.006])) if k in vr.HIDDEN else None
+            writer.write(
+                vr.render_world(
+                    cam, maps, scene, tuple(path[k]), rng, hand=hand, background=background
+                )
+            )
+        writer.release()
+    truth = root / "truth.json"
+    write_text(
+        truth,
+        json.dumps(
+            {
+                "board": list(vr.BOARD),
+                "square_m": vr.SQUARE,
+                "fps": vr.FPS,
+                "camera_matrix": cam.K.tolist(),
+                "distortion": cam.dist.tolist(),
+                "obstacles_m": [list(o) for o in scene.obstacles],
+                "target_m": list(scene.target),
+                "tip_path_m": path.tolist(),
+                "hidden_frames": sorted(k for k in vr.HIDDEN if k < n),
+            },
+            indent=2,
+        )
+        + "\n",
+    )
+    readme = root / "README.txt"
+    write_text(readme, _commands(root))
+    return DemoData(root, calib, snapshot, video, truth, readme)
