@@ -137,7 +137,7 @@ def test_ctrl_c_stops_within_a_generation_with_the_best_so_far(tmp_path):
     elapsed = time.perf_counter() - t0
     partial = info.value.result
     assert isinstance(partial, PlanResult)
-    assert partial.stop_reason == "observer"
+    assert partial.stop_reason == "interrupted"
     assert 1 <= partial.generations <= 3 and max(seen) <= 3
     assert partial.feasible and partial.torque is not None
     assert elapsed < 60

@@ -82,7 +82,7 @@ def test_replace_validates() -> None:
 def test_batch_matches_single_runs_for_any_thread_count() -> None:
     sc = small()
     torques = [0.01, 0.02, 0.03, -0.02]
-    angles = [0.0, 0.3, -0.2, 1.0]
+    angles = [0.0, 0.3, -0.2, -1.0]
     one = trunkrs.simulate_batch(sc, torques=torques, angles=angles, threads=1)
     two = trunkrs.simulate_batch(sc, torques=torques, angles=angles, threads=2)
     for k, (a, b) in enumerate(zip(one, two, strict=True)):

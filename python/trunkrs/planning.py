@@ -98,7 +98,8 @@ class PlanResult:
     failed_evaluations: int
     failures: dict[str, int]
     stop_reason: str
-    """``generations``, ``stall``, ``target_reached`` or ``observer`` (callback / Ctrl-C)."""
+    """``generations``, ``stall``, ``target_reached``, ``observer`` (the callback returned False)
+    or ``interrupted`` (Ctrl-C: the best of the completed generations)."""
     seed: int
     settings: dict[str, Any]
     """The scenario's ``[plan]`` with this run's overrides."""
@@ -227,10 +228,10 @@ def _run(
     sc = _as_scenario(scenario)
     threads = int_arg("threads", threads, 1, PlanError)
     overrides = {
-        "seed": int_arg("seed", seed, 0, PlanError),
-        "generations": int_arg("generations", generations, 1, PlanError),
-        "population": int_arg("population", population, 2, PlanError),
-        "stall_generations": int_arg("stall_generations", stall_generations, 1, PlanError),
+        "seed": int_arg("plan.seed", seed, 0, PlanError),
+        "generations": int_arg("plan.generations", generations, 1, PlanError),
+        "population": int_arg("plan.population", population, 2, PlanError),
+        "stall_generations": int_arg("plan.stall_generations", stall_generations, 1, PlanError),
         "direction_weight": float_arg("direction_weight", direction_weight, PlanError),
         "target_cost": float_arg("target_cost", target_cost, PlanError),
         "max_evaluations": int_arg("max_evaluations", max_evaluations, 1, PlanError),

@@ -288,10 +288,10 @@ fn options(
         })
     };
     Ok(PlanOptions {
-        seed: plan_count("seed", seed, 0)?.map(|s| s as u64),
-        generations: plan_count("generations", generations, 1)?,
-        population: plan_count("population", population, 2)?,
-        stall_generations: plan_count("stall_generations", stall_generations, 1)?,
+        seed: plan_count("plan.seed", seed, 0)?.map(|s| s as u64),
+        generations: plan_count("plan.generations", generations, 1)?,
+        population: plan_count("plan.population", population, 2)?,
+        stall_generations: plan_count("plan.stall_generations", stall_generations, 1)?,
         direction_weight,
         target_cost,
         max_evaluations: plan_count("max_evaluations", max_evaluations, 1)?,
