@@ -1,5 +1,5 @@
 """Wall time of a full plan with the paper's GA settings on the Fig. 4 scene, with 1 and 2
-threads, and the speed-up (design §6 targets: ≤ 10 s on 2 cores, ≥ 1.7× from 1 to 2 threads).
+threads, and the speed-up (targets: ≤ 10 s on 2 cores, ≥ 1.7× from 1 to 2 threads).
 
 The two runs must give bit-identical results (same seed); the script checks that. Use
 ``--generations G`` to time a capped run (the speed-up is per generation, so a short run measures

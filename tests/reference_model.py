@@ -23,7 +23,7 @@ function of paper Eq. 3 (per-joint ``b_i``, base joint included); joint stiffnes
 optional in-plane gravity; contact forces mapped with the transposed Jacobian of the contact point
 (paper Eq. 6).
 
-Contact ("plastic", design §1): per (link, obstacle) pair a penalty spring-damper along the
+Contact ("plastic", docs/model.md): per (link, obstacle) pair a penalty spring-damper along the
 normal and a tangential spring-damper on the accumulated material slip ``xi`` with a Coulomb cap.
 The active set only changes at located events (solve_ivp terminal events); the integration is
 restarted at each event with the new active set.

@@ -1,5 +1,5 @@
 """The Rust simulator against the independent NumPy/SciPy implementation in reference_model.py
-(written from the design notes, not from the Rust code): free chains with random per-link
+(written from docs/model.md, not from the Rust code): free chains with random per-link
 parameters and all mass models, and contact scenes with each friction regime."""
 
 from __future__ import annotations

@@ -64,7 +64,7 @@ def _history(entries: Sequence[dict[str, Any]], key: str) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class PlanResult:
-    """The outcome of :func:`plan` or :func:`plan_obstacles` (design §3).
+    """The outcome of :func:`plan` or :func:`plan_obstacles` (format: docs/model.md).
 
     ``core`` holds the core's result exactly as the ``trunk-plan --json`` binary prints it; it is
     identical for any thread count with the same seed. Everything else is derived from it, except

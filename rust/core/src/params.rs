@@ -1,10 +1,10 @@
-//! Physical parameters of the chain, its obstacles, the contact law and the base torque (design §1).
+//! Physical parameters of the chain, its obstacles, the contact law and the base torque (docs/model.md).
 //! All quantities in SI units: m, kg, kg·m², N·m·s/rad, N·m/rad, N/m, N·s/m, s, rad.
 
 use crate::error::{Result, TrunkError};
 use serde::{Deserialize, Serialize};
 
-/// Where each link's mass sits (design §1).
+/// Where each link's mass sits (docs/model.md, "Links and mass models").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "lowercase")]
 pub enum MassModel {
@@ -237,7 +237,7 @@ impl Obstacle {
     }
 }
 
-/// The contact law of design §1: normal and tangential spring-damper, Coulomb cap.
+/// The contact law of docs/model.md: normal and tangential spring-damper, Coulomb cap.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactLaw {
     /// Spring constant k, N/m (normal and tangential). Paper: 5e6.

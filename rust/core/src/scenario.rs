@@ -1,4 +1,4 @@
-//! The scenario file (design §2): parsing, validation and canonical writing.
+//! The scenario file (docs/scenario.md): parsing, validation and canonical writing.
 //!
 //! A scenario is a TOML document with the tables `[chain]` (required), `[start]`, `[torque]`,
 //! `[contact]`, `[[obstacle]]`, `[sim]`, `[target]` and `[plan]`. Syntax errors, unknown keys and
@@ -34,13 +34,13 @@ use std::path::Path;
 
 pub use limits::MAX_LINKS;
 
-/// Default total chain mass, kg (design §1: about 3 g per link for the paper's 10 links).
+/// Default total chain mass, kg (docs/defaults.md: about 3 g per link for the paper's 10 links).
 pub const DEFAULT_MASS: f64 = 0.03;
-/// Default joint damping, N·m·s/rad (design §1).
+/// Default joint damping, N·m·s/rad (docs/defaults.md).
 pub const DEFAULT_DAMPING: f64 = 5e-3;
-/// Default start angle of the straight chain, rad (design §2; −15°).
+/// Default start angle of the straight chain, rad (−15°; docs/scenario.md).
 pub const DEFAULT_START_ANGLE: f64 = -0.2618;
-/// Default constant base torque, N·m (design §2).
+/// Default constant base torque, N·m (docs/scenario.md).
 pub const DEFAULT_TORQUE: f64 = 0.085;
 
 /// A complete, validated scenario.

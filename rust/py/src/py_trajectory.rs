@@ -42,7 +42,7 @@ pub fn to_dict<'py>(py: Python<'py>, t: Trajectory) -> PyResult<Bound<'py, PyAny
     Ok(d.into_any())
 }
 
-/// The design §3 CSV of a trajectory given as arrays (the same bytes the Rust binary writes).
+/// The trajectory CSV (docs/model.md) of a trajectory given as arrays (the same bytes the Rust binary writes).
 #[pyfunction]
 pub fn trajectory_csv(
     t: PyReadonlyArray1<f64>,

@@ -1,4 +1,4 @@
-//! What a planning run returns (design §3), serialisable to JSON.
+//! What a planning run returns (docs/model.md, "Output formats"), serialisable to JSON.
 
 use std::collections::BTreeMap;
 

@@ -1,4 +1,4 @@
-//! The scenario file as written (design §2): one struct per table, every key by the name users type,
+//! The scenario file as written (docs/scenario.md): one struct per table, every key by the name users type,
 //! no defaults applied yet. Serde does the syntax and type checks here (unknown keys are errors in
 //! every table); the parent module applies the defaults and the semantic checks.
 
