@@ -241,3 +241,22 @@ def test_compare_command_reports_and_plots(tmp_path: Path, capsys) -> None:
     rms = float(out.split("RMS deviation ")[1].split(" mm")[0])
     assert rms < 1.0  # the same path, once aligned
     assert "experiment: closest approach" in out and png.stat().st_size > 10_000
+
+
+def test_progress_lines_when_stderr_is_not_a_terminal(capsys, monkeypatch) -> None:
+    import trunkrs.progress as progress
+
+    monkeypatch.setattr(progress, "LINE_INTERVAL_S", 0.0)
+    seen: list[int] = []
+    sc = small().replace(duration=0.2)
+    out = trunkrs.simulate_batch(sc, torques=[0.01, 0.02, 0.03, 0.04], progress=seen.append)
+    assert len(out) == 4 and all(0 <= d <= 4 for d in seen) and seen == sorted(seen)
+    trunkrs.simulate_batch(sc, torques=[0.01, 0.02, 0.03, 0.04, 0.05, 0.06], progress=True)
+    p = progress.Progress("work", 10, "sim")
+    p.update(4, best="1 mm")
+    p.close()
+    err = capsys.readouterr().err
+    assert "work: 4/10 sim in 0 s, about 0 s left (best 1 mm)" in err
+    quiet = progress.Progress("silent", 10, quiet=True)
+    quiet.update(5)
+    assert capsys.readouterr().err == ""

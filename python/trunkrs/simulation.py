@@ -118,7 +118,7 @@ def simulate_batch(
     obstacle_layouts: Sequence[np.ndarray] | None = None,
     threads: int | None = None,
     raise_on_error: bool = True,
-    progress: Callable[[int], object] | None = None,
+    progress: bool | Callable[[int], object] | None = None,
     max_items: int | None = None,
 ) -> list[Trajectory | Exception]:
     """Simulate many (torque, angle, obstacle layout) variants of one scenario in parallel, with
@@ -126,7 +126,9 @@ def simulate_batch(
     anything runs (messages say ``batch item i``). With ``raise_on_error=False`` a failed or
     invalid item appears in the list as its exception instead of aborting the batch.
 
-    ``progress(done)`` is called about every 50 ms with the number of finished simulations.
+    ``progress``: True for a progress display on stderr (a tqdm bar on a terminal, a line every
+    few seconds otherwise), or a callable ``progress(done)`` called about every 50 ms with the
+    number of finished simulations.
     At most ``max_items`` items (default 10 000; raise it explicitly for bigger batches).
     Ctrl-C raises ``InterruptedRun`` whose ``result`` is the list, ``None`` for unfinished
     items."""
@@ -143,6 +145,14 @@ def simulate_batch(
             return Trajectory.from_core(r, lengths)
         return r
 
+    counts = [len(v) for v in (torques, angles, obstacle_layouts) if v is not None]
+    bar = None
+    callback = progress if callable(progress) else None
+    if progress is True:
+        from trunkrs.progress import Progress
+
+        bar = Progress("simulate_batch", counts[0] if counts else 0, "sim")
+        callback = bar.update
     try:
         out = _core.simulate_batch(
             sc,
@@ -151,11 +161,14 @@ def simulate_batch(
             obstacle_layouts=layouts,
             threads=int_arg("threads", threads, 1, ScenarioError),
             raise_on_error=bool(raise_on_error),
-            progress=progress,
+            progress=callback,
             max_items=int_arg("max_items", max_items, 1, ScenarioError),
         )
     except InterruptedRun as exc:
         if isinstance(exc.result, list):
             exc.result = [wrap(r) for r in exc.result]
         raise
+    finally:
+        if bar is not None:
+            bar.close()
     return [wrap(r) for r in out]  # type: ignore[misc]
