@@ -1,5 +1,7 @@
-//! Physical parameters of the chain, its obstacles, the contact law and the base torque (docs/model.md).
-//! All quantities in SI units: m, kg, kg·m², N·m·s/rad, N·m/rad, N/m, N·s/m, s, rad.
+//! Physical parameters of the chain, its obstacles, the contact law and the base torque
+//! (docs/model.md). All quantities in SI units: m, kg, kg·m², N·m·s/rad, N·m/rad, N/m, N·s/m, s,
+//! rad. The types only: their `validate` methods live with every other check in
+//! `scenario/validate.rs`, the one validation module.
 
 use crate::error::{Result, TrunkError};
 use serde::{Deserialize, Serialize};
@@ -53,43 +55,6 @@ pub struct Chain {
     pub rest_angles: Vec<f64>,
     /// Link radius added to every obstacle radius for contact, m.
     pub thickness: f64,
-}
-
-fn check_positive(key: &str, values: &[f64]) -> Result<()> {
-    for (i, &v) in values.iter().enumerate() {
-        if !v.is_finite() || v <= 0.0 {
-            return Err(TrunkError::invalid(
-                format!("{key}[{i}]"),
-                v,
-                "must be finite and > 0",
-            ));
-        }
-    }
-    Ok(())
-}
-
-fn check_non_negative(key: &str, values: &[f64]) -> Result<()> {
-    for (i, &v) in values.iter().enumerate() {
-        if !v.is_finite() || v < 0.0 {
-            return Err(TrunkError::invalid(
-                format!("{key}[{i}]"),
-                v,
-                "must be finite and >= 0",
-            ));
-        }
-    }
-    Ok(())
-}
-
-fn check_len(key: &str, values: &[f64], n: usize) -> Result<()> {
-    if values.len() != n {
-        return Err(TrunkError::invalid(
-            key,
-            format!("a list of {} values", values.len()),
-            format!("must have one value per link ({n})"),
-        ));
-    }
-    Ok(())
 }
 
 impl Chain {
@@ -156,51 +121,6 @@ impl Chain {
     pub fn total_length(&self) -> f64 {
         self.lengths.iter().sum()
     }
-
-    /// Check every field; errors name the field and the offending value.
-    pub fn validate(&self) -> Result<()> {
-        let n = self.n();
-        if n < 1 {
-            return Err(TrunkError::invalid("chain.links", n, "must be >= 1"));
-        }
-        check_positive("chain.link_lengths", &self.lengths)?;
-        check_len("chain.link_masses", &self.masses, n)?;
-        check_positive("chain.link_masses", &self.masses)?;
-        check_len("chain.com_fractions", &self.com_fractions, n)?;
-        for (i, &c) in self.com_fractions.iter().enumerate() {
-            if !(c.is_finite() && c > 0.0 && c <= 1.0) {
-                return Err(TrunkError::invalid(
-                    format!("chain.com_fractions[{i}]"),
-                    c,
-                    "must be in (0, 1]",
-                ));
-            }
-        }
-        check_len("chain.inertias", &self.inertias, n)?;
-        check_non_negative("chain.inertias", &self.inertias)?;
-        check_len("chain.damping", &self.damping, n)?;
-        check_non_negative("chain.damping", &self.damping)?;
-        check_len("chain.stiffness", &self.stiffness, n)?;
-        check_non_negative("chain.stiffness", &self.stiffness)?;
-        check_len("chain.rest_angles", &self.rest_angles, n)?;
-        for (i, &v) in self.rest_angles.iter().enumerate() {
-            if !v.is_finite() {
-                return Err(TrunkError::invalid(
-                    format!("chain.rest_angles[{i}]"),
-                    v,
-                    "must be finite",
-                ));
-            }
-        }
-        if !self.thickness.is_finite() || self.thickness < 0.0 {
-            return Err(TrunkError::invalid(
-                "chain.thickness",
-                self.thickness,
-                "must be finite and >= 0",
-            ));
-        }
-        Ok(())
-    }
 }
 
 /// A fixed circular obstacle.
@@ -212,29 +132,6 @@ pub struct Obstacle {
     pub y: f64,
     /// Radius, m.
     pub radius: f64,
-}
-
-impl Obstacle {
-    /// Validate the obstacle at position `index` in the scenario.
-    pub fn validate(&self, index: usize) -> Result<()> {
-        for (name, v) in [("x", self.x), ("y", self.y)] {
-            if !v.is_finite() {
-                return Err(TrunkError::invalid(
-                    format!("obstacle[{index}].{name}"),
-                    v,
-                    "must be finite",
-                ));
-            }
-        }
-        if !self.radius.is_finite() || self.radius <= 0.0 {
-            return Err(TrunkError::invalid(
-                format!("obstacle[{index}].radius"),
-                self.radius,
-                "must be finite and > 0",
-            ));
-        }
-        Ok(())
-    }
 }
 
 /// The contact law of docs/model.md: normal and tangential spring-damper, Coulomb cap.
@@ -255,34 +152,6 @@ impl Default for ContactLaw {
             damping: 5e4,
             friction: 1.0,
         }
-    }
-}
-
-impl ContactLaw {
-    /// Validate the law.
-    pub fn validate(&self) -> Result<()> {
-        if !self.stiffness.is_finite() || self.stiffness <= 0.0 {
-            return Err(TrunkError::invalid(
-                "contact.stiffness",
-                self.stiffness,
-                "must be finite and > 0",
-            ));
-        }
-        if !self.damping.is_finite() || self.damping < 0.0 {
-            return Err(TrunkError::invalid(
-                "contact.damping",
-                self.damping,
-                "must be finite and >= 0",
-            ));
-        }
-        if self.friction.is_nan() || self.friction < 0.0 {
-            return Err(TrunkError::invalid(
-                "contact.friction",
-                self.friction,
-                "must be >= 0 (inf = uncapped)",
-            ));
-        }
-        Ok(())
     }
 }
 
@@ -324,57 +193,6 @@ impl Torque {
             Torque::Constant(_) => Vec::new(),
             Torque::Piecewise { times, .. } => times.clone(),
         }
-    }
-
-    /// Validate the profile.
-    pub fn validate(&self) -> Result<()> {
-        match self {
-            Torque::Constant(v) => {
-                if !v.is_finite() {
-                    return Err(TrunkError::invalid("torque.value", v, "must be finite"));
-                }
-            }
-            Torque::Piecewise { times, values } => {
-                if times.is_empty() {
-                    return Err(TrunkError::invalid(
-                        "torque.times",
-                        "[]",
-                        "needs at least one point",
-                    ));
-                }
-                if times.len() != values.len() {
-                    return Err(TrunkError::invalid(
-                        "torque.values",
-                        format!("a list of {} values", values.len()),
-                        format!("must have as many values as torque.times ({})", times.len()),
-                    ));
-                }
-                for (i, (&t, &v)) in times.iter().zip(values).enumerate() {
-                    if !t.is_finite() {
-                        return Err(TrunkError::invalid(
-                            format!("torque.times[{i}]"),
-                            t,
-                            "must be finite",
-                        ));
-                    }
-                    if !v.is_finite() {
-                        return Err(TrunkError::invalid(
-                            format!("torque.values[{i}]"),
-                            v,
-                            "must be finite",
-                        ));
-                    }
-                    if i > 0 && t <= times[i - 1] {
-                        return Err(TrunkError::invalid(
-                            format!("torque.times[{i}]"),
-                            t,
-                            "times must be strictly increasing",
-                        ));
-                    }
-                }
-            }
-        }
-        Ok(())
     }
 }
 
@@ -433,37 +251,6 @@ impl Default for SolverSettings {
     }
 }
 
-impl SolverSettings {
-    /// Validate tolerances and budget.
-    pub fn validate(&self) -> Result<()> {
-        if !(self.rtol.is_finite() && self.rtol > 0.0 && self.rtol < 1.0) {
-            return Err(TrunkError::invalid(
-                "sim.rtol",
-                self.rtol,
-                "must be in (0, 1)",
-            ));
-        }
-        if !(self.atol.is_finite() && self.atol > 0.0) {
-            return Err(TrunkError::invalid(
-                "sim.atol",
-                self.atol,
-                "must be finite and > 0",
-            ));
-        }
-        if !(self.max_step.is_finite() && self.max_step >= 0.0) {
-            return Err(TrunkError::invalid(
-                "sim.max_step",
-                self.max_step,
-                "must be finite and >= 0",
-            ));
-        }
-        if self.max_steps == 0 {
-            return Err(TrunkError::invalid("sim.max_steps", 0, "must be >= 1"));
-        }
-        Ok(())
-    }
-}
-
 /// What to simulate for how long, and how finely to report it.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Sim {
@@ -485,47 +272,5 @@ impl Default for Sim {
             gravity: [0.0, 0.0],
             solver: SolverSettings::default(),
         }
-    }
-}
-
-impl Sim {
-    /// Validate duration, sampling, gravity and solver settings.
-    pub fn validate(&self) -> Result<()> {
-        if !(self.duration.is_finite() && self.duration > 0.0) {
-            return Err(TrunkError::invalid(
-                "sim.duration",
-                self.duration,
-                "must be finite and > 0",
-            ));
-        }
-        if !(self.output_dt.is_finite() && self.output_dt > 0.0) {
-            return Err(TrunkError::invalid(
-                "sim.output_dt",
-                self.output_dt,
-                "must be finite and > 0",
-            ));
-        }
-        let samples = self.duration / self.output_dt;
-        if samples > crate::scenario::limits::MAX_OUTPUT_SAMPLES {
-            return Err(TrunkError::invalid(
-                "sim.output_dt",
-                self.output_dt,
-                format!(
-                    "gives {samples:.3e} output samples, more than the cap of {:.0e}; use a \
-                     larger sim.output_dt or a shorter sim.duration",
-                    crate::scenario::limits::MAX_OUTPUT_SAMPLES
-                ),
-            ));
-        }
-        for (i, g) in self.gravity.iter().enumerate() {
-            if !g.is_finite() {
-                return Err(TrunkError::invalid(
-                    format!("sim.gravity[{i}]"),
-                    g,
-                    "must be finite",
-                ));
-            }
-        }
-        self.solver.validate()
     }
 }
