@@ -142,3 +142,29 @@ def test_bad_arguments_exit_with_usage_error(synth, tmp_path):
             ]
         )
     assert exc.value.code == 2
+
+
+def test_demo_data_is_enough_to_calibrate_and_extract_a_scene(tmp_path, capsys):
+    import json
+
+    from trunkrs.cli import main
+
+    demo = tmp_path / "demo"
+    assert main(["demo-data", str(demo), "--frames", "3"]) == 0
+    out = capsys.readouterr().out
+    assert "trunkrs calibrate" in out and (demo / "README.txt").exists()
+    boards = sorted(str(p) for p in demo.glob("board_*.png"))
+    assert boards[-1].endswith("board_plane.png")  # the glob puts the plane view last
+    calib = demo / "calib.json"
+    argv = ["calibrate", *boards, "--board", "9x6", "--square", "0.03", "--out", str(calib)]
+    assert main(argv) == 0
+    scene = demo / "scene.toml"
+    assert (
+        main(["scene", str(demo / "snapshot.png"), "--calib", str(calib), "--out", str(scene)]) == 0
+    )
+    truth = json.loads((demo / "truth.json").read_text())
+    import trunkrs
+
+    sc = trunkrs.load_scenario(scene)
+    found = sorted(map(tuple, sc.obstacles[:, :2].round(2)))
+    assert found == sorted((round(x, 2), round(y, 2)) for x, y, _ in truth["obstacles_m"])
