@@ -35,7 +35,11 @@ use trunkrs_core::scenario::Scenario;
 #[command(
     name = "trunk-plan",
     version,
-    about = "Simulate and plan flexible underactuated multilink manipulators (trunkrs)"
+    about = "Simulate and plan flexible underactuated multilink manipulators (trunkrs)",
+    after_help = "Exit status: 0 ok, 1 internal error, 2 invalid input (nothing was run), \
+                  3 solver failure, 130 interrupted (Ctrl-C/SIGTERM; plan prints the best so \
+                  far). Caps: --max-points (map), --max-evaluations (plan); see docs/cli.md and \
+                  docs/limits.md."
 )]
 struct Cli {
     #[command(subcommand)]
