@@ -43,6 +43,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--markers", metavar="JSON", help="marker configuration (HSV ranges)")
     p.add_argument("--max-frames", type=int, metavar="N", help="stop after N frames")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress display")
     p.set_defaults(func=run)
 
 
@@ -67,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
         time_source="container" if args.container_time else "fps",
         max_speed_m_s=args.max_speed,
         max_frames=args.max_frames,
+        progress=False if args.quiet else None,
     )
     traj.to_csv(args.out)
     n = len(traj)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import math
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -150,7 +149,8 @@ def track_video(
         gate_slack_m: constant allowance of the gate in metres.
         max_frames: stop after this many frames.
         search_scale: downscaling factor of the whole-frame search.
-        progress: show a progress bar (default: when stderr is a terminal).
+        progress: show progress on stderr — a bar on a terminal, a line every few seconds
+            otherwise (default ``None``: shown); ``False`` silences it.
 
     Returns:
         The trajectory; frames without an accepted detection have NaN ``x_m``/``y_m``.
@@ -174,11 +174,9 @@ def track_video(
             n_hint = min(n_hint, max_frames) if n_hint > 0 else max_frames
         spec = as_config(markers)[role]
         tracker = TipTracker(spec, search_scale=search_scale)
-        bar = None
-        if progress or (progress is None and sys.stderr.isatty()):
-            from tqdm import tqdm
+        from trunkrs.progress import Progress
 
-            bar = tqdm(total=n_hint or None, unit="frame", desc="tracking", leave=False)
+        bar = Progress("tracking", n_hint or None, "frame", quiet=progress is False)
         frames, times, us, vs, areas, status = [], [], [], [], [], []
         first = None
         last_ok: tuple[float, float, float] | None = None  # (t, x, y) of last accepted
@@ -220,10 +218,8 @@ def track_video(
                     if status[-1] == "ok":
                         last_ok = (t, x, y)
             i += 1
-            if bar is not None:
-                bar.update(1)
-        if bar is not None:
-            bar.close()
+            bar.update(i)
+        bar.close()
     finally:
         cap.release()
     if first is None:
