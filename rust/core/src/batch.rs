@@ -142,7 +142,9 @@ pub fn simulate_prepared(items: &[Result<Scenario>], control: &Control) -> Vec<R
                 Err(e) => Err(e.clone()),
                 Ok(_) if control.is_cancelled() => Err(TrunkError::Interrupted),
                 Ok(sc) => match simulate_scenario(sc, control) {
-                    Ok(_) if control.is_cancelled() => Err(TrunkError::Interrupted),
+                    Ok(t) if control.is_cancelled() && !reached_end(&t, sc) => {
+                        Err(TrunkError::Interrupted)
+                    }
                     r => r,
                 },
             };
@@ -150,6 +152,13 @@ pub fn simulate_prepared(items: &[Result<Scenario>], control: &Control) -> Vec<R
             r
         })
         .collect()
+}
+
+/// Whether `traj` got to its last output sample (it was not cut short by a cancel).
+fn reached_end(traj: &Trajectory, scenario: &Scenario) -> bool {
+    traj.t
+        .last()
+        .is_some_and(|&t| t + scenario.sim.output_dt > scenario.sim.duration)
 }
 
 /// Simulate every variant in parallel (rayon's current pool).
