@@ -1,14 +1,5 @@
-"""The synthetic renderer of the vision tests now ships with the package (it also makes the
-sample data of ``trunkrs demo-data``); this name is kept for the tests and the benchmark."""
+"""The synthetic renderer moved into the package (``trunkrs.pipeline.render``, where the
+digital-twin rig uses it); this module keeps ``import vision_render`` working for the vision tests
+and the tracking benchmark."""
 
-from trunkrs.vision.synthetic import *  # noqa: F403
-from trunkrs.vision.synthetic import (  # noqa: F401
-    BOARD,
-    FPS,
-    HIDDEN,
-    N_FRAMES,
-    SQUARE,
-    TILTED_POSES,
-    Camera,
-    Scene,
-)
+from trunkrs.pipeline.render import *  # noqa: F403

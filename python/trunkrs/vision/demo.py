@@ -1,5 +1,5 @@
 """Sample data for the vision workflow: a calibration set, a workspace snapshot and a short tip
-video rendered by :mod:`trunkrs.vision.synthetic` (a known camera with lens distortion, an
+video rendered by :mod:`trunkrs.pipeline.render` (a known camera with lens distortion, an
 oblique view, noise and blur), so that ``calibrate``, ``scene``, ``track`` and ``compare`` can
 be tried in a minute without a camera. The ground truth is written next to the images."""
 
@@ -50,7 +50,7 @@ def write_demo_data(folder: str | Path, *, frames: int | None = None, seed: int 
     import cv2
 
     from trunkrs.outputs import atomic_path, write_text
-    from trunkrs.vision import synthetic as vr
+    from trunkrs.pipeline import render as vr
 
     root = Path(folder)
     if root.exists() and not root.is_dir():

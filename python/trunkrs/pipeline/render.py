@@ -1,5 +1,4 @@
-"""Synthetic renderer of a camera view of the workspace: the vision tests, the tracking benchmark
-and `trunkrs demo-data` use it.
+"""Synthetic camera renderer: the vision tests, the tracking benchmark and the digital-twin rig.
 
 Renders a flat world (table, checkerboard, coloured marker discs, a dark arm, an occluding hand)
 through a known pinhole camera with lens distortion and an oblique pose, then adds a lighting
@@ -345,3 +344,39 @@ def tip_path(n: int, rest: int = 4) -> np.ndarray:
     theta = np.radians(-78.0) + np.radians(95.0) * s**1.3
     r = 0.40 - 0.06 * np.sin(np.pi * s)
     return np.column_stack([r * np.cos(theta), r * np.sin(theta)])
+
+
+def paint_chain(
+    img: np.ndarray,
+    cam: Camera,
+    maps: PlaneMaps,
+    joints_xy: np.ndarray,
+    half_width: float = 0.006,
+    bgr: tuple[float, float, float] = ARM_BGR,
+) -> None:
+    """Paint a chain of links as capsules between consecutive joints (``(N+1)×2`` world metres,
+    base first)."""
+    pts = np.asarray(joints_xy, np.float64)
+    for a, b in zip(pts[:-1], pts[1:], strict=True):
+        paint_capsule(img, cam, maps, a, b, half_width, bgr)
+
+
+def render_chain(
+    cam: Camera,
+    maps: PlaneMaps,
+    scene: Scene,
+    joints_xy: np.ndarray,
+    rng: np.random.Generator,
+    *,
+    background: np.ndarray,
+    noise: float = 2.5,
+    blur: float = 0.7,
+) -> np.ndarray:
+    """One camera frame of a simulated chain: the static ``background`` (table, board, obstacle
+    and target markers), the links, the green origin marker and the blue tip marker at the last
+    joint; then lighting, blur (px) and noise (grey levels). Returns uint8 BGR."""
+    img = background.copy()
+    paint_chain(img, cam, maps, joints_xy)
+    paint_disc(img, cam, maps, scene.origin, scene.origin_radius, GREEN_BGR)
+    paint_disc(img, cam, maps, np.asarray(joints_xy)[-1], scene.tip_radius, BLUE_BGR)
+    return finish(img, rng, noise=noise, blur=blur)
