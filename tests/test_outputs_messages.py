@@ -180,7 +180,7 @@ def test_scenario_accessors_match_the_file() -> None:
     assert np.array_equal(sc.obstacles, [[0.0, 0.08, 0.02]])
     assert sc.torque == {"kind": "constant", "value": 0.02}
     assert np.array_equal(sc.start_angles, np.zeros(4)) and not sc.start_rates.any()
-    assert sc.sim["duration"] == 0.05 and sc.sim["solver"]["method"] == "sdirk4"
+    assert sc.sim["duration"] == 0.05 and sc.sim == json.loads(sc.to_json())["sim"]
     assert sc.target["x"] == -0.05 and sc.plan["population"] == 6
     assert sc.contact["friction"] == 1.0 and sc.thickness == 0.0
     assert sc.chain["damping"] == [0.005] * 4

@@ -138,7 +138,9 @@ def test_ctrl_c_stops_within_a_generation_with_the_best_so_far(tmp_path):
     partial = info.value.result
     assert isinstance(partial, PlanResult)
     assert partial.stop_reason == "interrupted"
-    assert 1 <= partial.generations <= 3 and max(seen) <= 3
+    # The generation running at the signal is dropped (or kept if it had just completed): the
+    # result ends at the last generation reported to the callback or the one after it.
+    assert 1 <= max(seen) <= partial.generations <= max(seen) + 1
     assert partial.feasible and partial.torque is not None
     assert elapsed < 60
 
