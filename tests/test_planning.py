@@ -142,9 +142,11 @@ def test_ctrl_c_stops_within_a_generation_with_the_best_so_far(tmp_path):
     elapsed = time.perf_counter() - t0
     partial = info.value.result
     assert isinstance(partial, PlanResult)
-    assert partial.stop_reason == "observer"
-    # At most the generation running when the signal arrived, and one more, complete after it.
-    assert sent_after and 1 <= partial.generations <= sent_after[0] + 2
+    assert partial.stop_reason == "interrupted"
+    # The generation running at the signal is dropped (or kept if it had just completed): the
+    # result ends at the last generation reported to the callback or the one after it, and at
+    # most one more generation completes after the signal is sent.
+    assert sent_after and 1 <= max(seen) <= partial.generations <= max(seen) + 1
     assert max(seen) <= sent_after[0] + 2
     assert partial.feasible and partial.torque is not None
     assert elapsed < 60

@@ -27,7 +27,7 @@ def client():  # noqa: ANN201 - a distributed.Client
 
 def test_chunked_sweep_on_dask_equals_one_local_batch(client, fig2_short: trunkrs.Scenario) -> None:  # noqa: ANN001
     torques = [0.02, 0.028, 0.035, 0.05, -0.03]
-    angles = [-0.3, -0.2618, 0.1, 0.5, 1.0]
+    angles = [-0.3, -0.2618, 0.1, 0.5, -1.0]  # all free of the obstacle
     local = trunkrs.simulate_batch(fig2_short, torques=torques, angles=angles)
     remote = flatten(
         run_sweep(

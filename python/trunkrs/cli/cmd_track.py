@@ -43,15 +43,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--markers", metavar="JSON", help="marker configuration (HSV ranges)")
     p.add_argument("--max-frames", type=int, metavar="N", help="stop after N frames")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress display")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Track, write the CSV (and the plot); returns the exit code."""
+    from trunkrs.outputs import check_all
     from trunkrs.vision.calibration import Calibration
     from trunkrs.vision.markers import MarkerConfig
     from trunkrs.vision.tracking import track_video
 
+    png = None
+    if args.plot is not None:
+        png = Path(args.plot) if args.plot else Path(args.out).with_suffix(".png")
+    check_all(out=args.out, plot=png)
     calib = Calibration.load(args.calib)
     markers = MarkerConfig.load(args.markers) if args.markers else None
     traj = track_video(
@@ -62,6 +68,7 @@ def run(args: argparse.Namespace) -> int:
         time_source="container" if args.container_time else "fps",
         max_speed_m_s=args.max_speed,
         max_frames=args.max_frames,
+        progress=False if args.quiet else None,
     )
     traj.to_csv(args.out)
     n = len(traj)
@@ -72,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot is not None:
         from trunkrs.vision.plots import plot_track
 
-        png = Path(args.plot) if args.plot else Path(args.out).with_suffix(".png")
+        assert png is not None
         plot_track(traj, png, calib=calib)
         msg += f", plot -> {png}"
     print(msg)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import math
-import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -61,8 +60,10 @@ class TipTrajectory:
         return self.status == "ok"
 
     def to_csv(self, path: str | Path) -> None:
-        """Write the trajectory as CSV (header row; ``nan`` where missing)."""
-        with open(path, "w", newline="") as fh:
+        """Write the trajectory as CSV (header row; ``nan`` where missing), atomically."""
+        from trunkrs.outputs import atomic_path
+
+        with atomic_path(path) as tmp, open(tmp, "w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow(CSV_COLUMNS)
             for i in range(len(self)):
@@ -82,12 +83,11 @@ class TipTrajectory:
     @classmethod
     def from_csv(cls, path: str | Path) -> TipTrajectory:
         """Read a CSV written by :meth:`to_csv`."""
-        p = Path(path)
-        try:
-            with open(p, newline="") as fh:
-                rows = list(csv.reader(fh))
-        except FileNotFoundError:
-            raise TrackingError(f"trajectory file {p} does not exist") from None
+        from trunkrs.vision.paths import require_file
+
+        p = require_file(path, "trajectory file", TrackingError)
+        with open(p, newline="") as fh:
+            rows = list(csv.reader(fh))
         if not rows or tuple(rows[0]) != CSV_COLUMNS:
             raise TrackingError(f"{p} is not a trunkrs tip trajectory (header {CSV_COLUMNS})")
         body = rows[1:]
@@ -109,9 +109,9 @@ class TipTrajectory:
 
 
 def _open(path: str | Path) -> cv2.VideoCapture:
-    p = Path(path)
-    if not p.is_file():
-        raise TrackingError(f"video {p} does not exist")
+    from trunkrs.vision.paths import require_file
+
+    p = require_file(path, "video", TrackingError)
     cap = cv2.VideoCapture(str(p))
     if not cap.isOpened():
         raise TrackingError(f"video {p} could not be opened by OpenCV")
@@ -149,7 +149,8 @@ def track_video(
         gate_slack_m: constant allowance of the gate in metres.
         max_frames: stop after this many frames.
         search_scale: downscaling factor of the whole-frame search.
-        progress: show a progress bar (default: when stderr is a terminal).
+        progress: show progress on stderr — a bar on a terminal, a line every few seconds
+            otherwise (default ``None``: shown); ``False`` silences it.
 
     Returns:
         The trajectory; frames without an accepted detection have NaN ``x_m``/``y_m``.
@@ -159,6 +160,8 @@ def track_video(
     """
     if time_source not in ("fps", "container"):
         raise TrackingError(f"time_source must be 'fps' or 'container', got {time_source!r}")
+    if fps is not None and not (math.isfinite(fps) and fps > 0):
+        raise TrackingError(f"invalid value for `fps`: {fps} (must be a frame rate > 0, in Hz)")
     cap = _open(path)
     try:
         fps_used = float(fps) if fps is not None else float(cap.get(cv2.CAP_PROP_FPS) or 0.0)
@@ -171,11 +174,9 @@ def track_video(
             n_hint = min(n_hint, max_frames) if n_hint > 0 else max_frames
         spec = as_config(markers)[role]
         tracker = TipTracker(spec, search_scale=search_scale)
-        bar = None
-        if progress or (progress is None and sys.stderr.isatty()):
-            from tqdm import tqdm
+        from trunkrs.progress import Progress
 
-            bar = tqdm(total=n_hint or None, unit="frame", desc="tracking", leave=False)
+        bar = Progress("tracking", n_hint or None, "frame", quiet=progress is False)
         frames, times, us, vs, areas, status = [], [], [], [], [], []
         first = None
         last_ok: tuple[float, float, float] | None = None  # (t, x, y) of last accepted
@@ -217,10 +218,8 @@ def track_video(
                     if status[-1] == "ok":
                         last_ok = (t, x, y)
             i += 1
-            if bar is not None:
-                bar.update(1)
-        if bar is not None:
-            bar.close()
+            bar.update(i)
+        bar.close()
     finally:
         cap.release()
     if first is None:
