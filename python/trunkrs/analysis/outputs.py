@@ -1,6 +1,6 @@
-"""Safe output files: every output folder is checked writable before the work starts, and every
-file is written to a temporary file in the same folder, then renamed into place (a crash never
-leaves a half-written table or figure)."""
+"""Safe output folders for the analyses: each is created and checked writable before the work
+starts; files are written through :func:`trunkrs.outputs.atomic_path` (temporary file in the same
+folder, then renamed into place)."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from trunkrs.analysis._common import AnalysisError
+from trunkrs.outputs import atomic_path
 
 
 def ensure_writable_dir(path: str | Path) -> Path:
@@ -35,15 +36,9 @@ def ensure_writable_file(path: str | Path) -> Path:
 
 
 def _atomic(path: Path, write: Any) -> Path:
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
-    try:
+    # The package-wide temp-file-and-rename writer (trunkrs.outputs), with a writer callback.
+    with atomic_path(path) as tmp:
         write(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
     return path
 
 

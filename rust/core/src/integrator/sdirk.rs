@@ -188,7 +188,7 @@ pub struct Sdirk {
 
 impl Sdirk {
     /// Start at (t0, y0); `h0` a suggested first step (≤ 0: a small safe default). `atol` holds
-    /// one absolute tolerance per component; rates are weighted per step (see `ErrorWeights`).
+    /// one absolute tolerance per component (see `ErrorWeights`).
     pub fn new(
         sys: &mut System,
         t0: f64,
