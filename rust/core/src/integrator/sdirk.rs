@@ -114,8 +114,12 @@ const NEWTON_TOL: f64 = 1e-3;
 const SAFETY: f64 = 0.9;
 const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 5.0;
-/// Per accepted step, the Newton step cap grows by this factor.
-const NEWTON_CAP_GROWTH: f64 = 1.2;
+/// After a Newton failure at step h, later steps are capped at this fraction of h...
+const NEWTON_CAP_AFTER_FAILURE: f64 = 0.5;
+/// ...and the cap grows back by this factor per accepted step. Measured on Fig. 1 (rtol 1e-5):
+/// growth 1.2 gave 152 Newton rejections and 9.5k right-hand sides, 1.05 gave 19 and 7.7k; the
+/// cap is reset at every restart (a new stepper per segment).
+const NEWTON_CAP_GROWTH: f64 = 1.05;
 /// A Newton contraction rate above this refreshes the Jacobian at the current iterate.
 const SLOW_RATE: f64 = 0.3;
 
@@ -400,7 +404,7 @@ impl Sdirk {
                 sys.stats.rejected(true);
                 // Without the cap the error controller, which sees a smooth solution, proposes
                 // the failed size again at the next step and every step pays for one failure.
-                self.newton_cap = 0.7 * h;
+                self.newton_cap = NEWTON_CAP_AFTER_FAILURE * h;
                 h *= 0.25;
                 continue;
             }
