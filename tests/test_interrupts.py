@@ -22,7 +22,7 @@ def check(r, what: str) -> None:
 
 def test_simulate_stops_at_once(tmp_path: Path) -> None:
     sc = scenario(tmp_path, slow=True)  # minutes of work
-    r = run_and_interrupt(trunkrs_cmd("simulate", sc, "--out", tmp_path / "t.csv"), 2.0)
+    r = run_and_interrupt(trunkrs_cmd("simulate", sc, "--out", tmp_path / "t.csv"), 5.0)
     check(r, "simulate")
     assert "simulation interrupted at t =" in r.stderr
     assert not (tmp_path / "t.csv").exists()  # nothing half-written
