@@ -1,4 +1,4 @@
-//! The result of one simulation (design §3) and its CSV form, the common exchange format.
+//! The result of one simulation (docs/model.md "Output formats") and its CSV form, the common exchange format.
 
 use crate::error::{Result, TrunkError};
 use crate::radau::SolverStats;
@@ -62,7 +62,7 @@ impl Trajectory {
         self.t.is_empty()
     }
 
-    /// The CSV of design §3: `t,theta_1..theta_N,omega_1..omega_N,tip_x,tip_y,n_contacts`.
+    /// The CSV of docs/model.md: `t,theta_1..theta_N,omega_1..omega_N,tip_x,tip_y,n_contacts`.
     pub fn to_csv_string(&self) -> String {
         let n = self.n;
         let mut s = String::with_capacity(self.len() * (2 * n + 4) * 24 + 256);

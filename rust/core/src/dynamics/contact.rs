@@ -1,6 +1,7 @@
-//! Link–obstacle contact (design §1, paper §3 "plastic" contact): detection on the closest point of
-//! each link segment, the event function that switches a contact on and off, and the force law
-//! (normal spring-damper plus a tangential spring-damper on the material slip, Coulomb-capped).
+//! Link–obstacle contact (docs/model.md "Contact law", paper §3 "plastic" contact): detection on
+//! the closest point of each link segment, the event function that switches a contact on and off,
+//! and the force law (normal spring-damper plus a tangential spring-damper on the material slip,
+//! Coulomb-capped).
 
 use crate::geometry::segment_closest;
 use crate::params::ContactLaw;
@@ -47,7 +48,7 @@ pub struct ContactGeometry {
     /// Outward unit normal n = (q − o)/|q − o|.
     pub normal: [f64; 2],
     /// Event function, m: d for the base link, min(d, σ L) otherwise, so that a contact at a
-    /// link's proximal joint is counted once, by the previous link (design §1).
+    /// link's proximal joint is counted once, by the previous link (docs/model.md).
     pub event: f64,
 }
 
@@ -176,7 +177,7 @@ pub fn force_in(
     }
 }
 
-/// The contact law of design §1. `v` is the velocity of the material point at q, `xi` the
+/// The contact law of docs/model.md. `v` is the velocity of the material point at q, `xi` the
 /// accumulated slip, `n` the outward normal.
 #[inline]
 pub fn force(law: &ContactLaw, depth: f64, n: [f64; 2], v: [f64; 2], xi: f64) -> ContactForce {

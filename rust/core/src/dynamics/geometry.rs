@@ -1,7 +1,7 @@
-//! Planar geometry used by contact detection and validation: chain joint positions (design §1) and
+//! Planar geometry used by contact detection and validation: chain joint positions (docs/model.md) and
 //! the closest point of a link segment to an obstacle centre.
 
-/// Joint positions `p_0 = 0, p_i = p_{i-1} + L_i (cos θ_i, sin θ_i)` (design §1), written into
+/// Joint positions `p_0 = 0, p_i = p_{i-1} + L_i (cos θ_i, sin θ_i)` (docs/model.md), written into
 /// `out` (length N+1). Angles are absolute, from +x, CCW.
 pub fn joint_positions_into(lengths: &[f64], angles: &[f64], out: &mut Vec<[f64; 2]>) {
     out.clear();

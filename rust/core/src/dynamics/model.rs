@@ -1,4 +1,4 @@
-//! The equations of motion of the N-link chain (design §1, paper Eq. 1–6) in O(N).
+//! The equations of motion of the N-link chain (docs/model.md, paper Eq. 1–6) in O(N).
 //!
 //! State `y = [θ (N), ω (N), ξ (one per active contact)]`, absolute angles from +x.
 //! `M(θ) θ̈ + bias(θ, ω) = Q` with `M_jk = A_jk cos(θ_j − θ_k) + δ_jk I_j` and
