@@ -120,9 +120,22 @@ impl Jacobian {
         active: &[Active],
         ws: &mut Workspace,
     ) {
+        model.kinematics(&y[..model.n], ws);
+        self.update_after_rhs(model, y, f, active, ws);
+    }
+
+    /// [`Jacobian::update`] when `ws` already holds the kinematics of `y`, as it does right after
+    /// `model.rhs(t, y, ..)` (saves the sines and cosines of every angle).
+    pub fn update_after_rhs(
+        &mut self,
+        model: &Model,
+        y: &[f64],
+        f: &[f64],
+        active: &[Active],
+        ws: &mut Workspace,
+    ) {
         let n = model.n;
         self.n = n;
-        model.kinematics(&y[..n], ws);
         self.mass_points.clear();
         self.mass_points
             .extend((0..n).map(|i| model.mass_point(i, ws)));

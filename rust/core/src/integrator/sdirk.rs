@@ -301,7 +301,18 @@ impl Sdirk {
             // Jacobian from the step start lets Newton wander (measured: 2-3x the iterations and
             // a Newton failure on most steps): full Newton there, a Jacobian at every iterate.
             if it > 1 && !sys.active.is_empty() {
-                self.refresh(sys, true, lambda);
+                // `rhs` just left the kinematics of the iterate in the workspace.
+                self.jac.update_after_rhs(
+                    sys.model,
+                    &self.ycur,
+                    &self.fcur,
+                    &sys.active,
+                    &mut sys.ws,
+                );
+                self.jac
+                    .factor_into(sys.model, lambda, &mut self.fac, &mut self.scratch);
+                sys.stats.jacobian_evaluations += 1;
+                sys.stats.factorizations += 1;
                 refreshed = true;
             }
             // Residual G = Y − base − hγ f(Y); Newton: (λ − J) Δ = −λ G (θ part exactly 0).
