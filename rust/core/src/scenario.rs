@@ -54,11 +54,25 @@ pub struct Scenario {
     pub torque: Torque,
     pub contact: ContactLaw,
     pub obstacles: Vec<Obstacle>,
+    /// Planner role of each obstacle (same order as `obstacles`; missing entries are fixed).
+    #[serde(default)]
+    pub roles: Vec<ObstacleRole>,
     pub sim: Sim,
     pub target: Option<Target>,
     pub plan: PlanSettings,
     /// The mass model the chain's centre-of-mass fractions and inertias were built with.
     pub mass_model: MassModel,
+}
+
+/// What the planner may do with an obstacle (`[[obstacle]]` keys `movable` and `avoid`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct ObstacleRole {
+    /// The planner chooses its x, y and radius within `plan.position_bounds` and
+    /// `plan.radius_bounds`; the file's values are ignored by the planner (they are what
+    /// `simulate` uses).
+    pub movable: bool,
+    /// A gate: the chain must not touch it (a feasibility constraint of the planner).
+    pub avoid: bool,
 }
 
 /// What the planner aims the tip at.
@@ -74,6 +88,9 @@ pub struct Target {
     pub orientation: Option<[f64; 2]>,
     /// Time window `[t0, t1]`, s, in which the target is to be reached.
     pub window: Option<[f64; 2]>,
+    /// Weight of each direction term, m per unit of `1 − cos(angle)` (default 0.05 m).
+    #[serde(default)]
+    pub direction_weight: Option<f64>,
 }
 
 /// Genetic-algorithm settings (defaults are the paper's).
@@ -146,6 +163,11 @@ impl Scenario {
             message: e.to_string(),
         })?;
         Scenario::from_toml_str(&text, &name)
+    }
+
+    /// The role of obstacle `i` (fixed when not given).
+    pub fn role(&self, i: usize) -> ObstacleRole {
+        self.roles.get(i).copied().unwrap_or_default()
     }
 
     /// Number of links N.

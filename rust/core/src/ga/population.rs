@@ -71,8 +71,16 @@ fn assess<P: Problem + ?Sized>(problem: &P, x: &[f64]) -> (Outcome, bool) {
             false,
         );
     }
-    let outcome = match problem.evaluate(x) {
-        Some(cost) if cost.is_finite() => Outcome::Feasible { cost },
+    let outcome = match problem.evaluate_with_violation(x) {
+        Some((cost, post)) if cost.is_finite() && post.is_finite() && post > 0.0 => {
+            Outcome::Infeasible {
+                violation: post,
+                failed: false,
+            }
+        }
+        Some((cost, post)) if cost.is_finite() && !post.is_nan() && post <= 0.0 => {
+            Outcome::Feasible { cost }
+        }
         // Cut short by cancellation: not an evaluation, not a failure.
         _ if problem.cancelled() => {
             return (

@@ -17,6 +17,13 @@ pub trait Problem: Sync {
     /// solver error: it is counted and scored as infeasible, never aborts the run. Must not
     /// panic.
     fn evaluate(&self, x: &[f64]) -> Option<f64>;
+    /// Cost and a violation of constraints that only the evaluation can measure (e.g. a
+    /// simulated chain touching a gate), 0 when satisfied. A point with a positive violation
+    /// is infeasible (ranked by it, not by its cost) but counts as evaluated, not failed.
+    /// Default: [`Problem::evaluate`] with no such constraint.
+    fn evaluate_with_violation(&self, x: &[f64]) -> Option<(f64, f64)> {
+        self.evaluate(x).map(|c| (c, 0.0))
+    }
     /// Total constraint violation, 0 when `x` is feasible. Values ≤ 0 count as feasible;
     /// NaN counts as the largest violation. Must be cheap: it is called for every individual.
     fn constraint_violation(&self, _x: &[f64]) -> f64 {

@@ -2,8 +2,10 @@
 //!
 //! - [`plan`]: find the constant base torque and the straight start angle that bring the tip
 //!   closest to the scenario's `[target]` (obstacles fixed).
-//! - [`plan_obstacles`]: find positions and radii of the scenario's obstacles (as many as it has
-//!   `[[obstacle]]` entries) for the scenario's fixed torque and start.
+//! - [`plan_obstacles`]: find positions and radii of the scenario's movable obstacles
+//!   (`movable = true`; when none is marked, every obstacle that is not a gate) for the
+//!   scenario's fixed torque and start. [`plan`] also places movable obstacles, jointly with
+//!   the torque and angle. Gates (`avoid = true`) are constraints of both ([`scene`]).
 //! - [`cost_map`]: the (angle, torque) landscape of Fig. 4a in one parallel batch.
 //!
 //! The cost is in [`cost`] (Eq. 7 on the continuous path, window, direction terms), the problems
@@ -24,9 +26,12 @@ pub mod cost;
 pub mod landscape;
 pub mod problems;
 pub mod result;
+pub mod scene;
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_movable;
 
 use std::ops::ControlFlow;
 
@@ -40,6 +45,7 @@ pub use cost::{ClosestApproach, Objective, DEFAULT_DIRECTION_WEIGHT};
 pub use landscape::CostMap;
 pub use problems::{ObstacleProblem, TorqueAngleProblem};
 pub use result::{PlanKind, PlanResult, Variable};
+pub use scene::{PlacedObstacle, Roles};
 
 /// Per-run overrides of the scenario's `[plan]` settings (and a few planner-only options).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -126,8 +132,10 @@ pub fn require_target(scenario: &Scenario) -> Result<Target> {
 }
 
 fn objective(scenario: &Scenario, options: &PlanOptions) -> Result<Objective> {
-    let mut obj = Objective::new(require_target(scenario)?, &scenario.chain.lengths);
-    if let Some(w) = options.direction_weight {
+    let target = require_target(scenario)?;
+    let mut obj = Objective::new(target, &scenario.chain.lengths);
+    // The run's option wins over the scenario's `target.direction_weight`.
+    if let Some(w) = options.direction_weight.or(target.direction_weight) {
         if !(w.is_finite() && w >= 0.0) {
             return Err(TrunkError::invalid(
                 "direction_weight",
@@ -156,6 +164,7 @@ pub fn in_pool<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) ->
 #[allow(clippy::too_many_arguments)]
 fn finish(
     kind: PlanKind,
+    roles: &Roles,
     names: Vec<String>,
     bounds: (Vec<f64>, Vec<f64>),
     ga: GaResult,
@@ -175,10 +184,14 @@ fn finish(
         })
         .collect();
     let feasible = ga.best_cost.is_some();
-    let (torque, angle, obstacles) = match kind {
-        PlanKind::TorqueAngle => (Some(ga.best_x[0]), Some(ga.best_x[1]), None),
-        PlanKind::Obstacles => (None, None, Some(ObstacleProblem::layout(&ga.best_x))),
+    let (torque, angle, triples) = match kind {
+        PlanKind::TorqueAngle => (Some(ga.best_x[0]), Some(ga.best_x[1]), &ga.best_x[2..]),
+        PlanKind::Obstacles => (None, None, &ga.best_x[..]),
     };
+    // The layout is reported whenever the planner moved something (always for obstacle
+    // planning): every obstacle in file order, flagged `movable` / `avoid`.
+    let obstacles = (kind == PlanKind::Obstacles || !roles.movable.is_empty())
+        .then(|| roles.placed(&roles.layout(triples)));
     PlanResult {
         kind,
         variables,
@@ -238,7 +251,8 @@ pub fn plan_with(
     });
     Ok(finish(
         PlanKind::TorqueAngle,
-        TorqueAngleProblem::names(),
+        &problem.roles,
+        problem.variable_names(),
         problem.bounds(),
         ga,
         closest,
@@ -248,10 +262,11 @@ pub fn plan_with(
     ))
 }
 
-/// Paper §4.3: plan the positions and radii of the scenario's obstacles (its `[[obstacle]]`
-/// entries give the count; their values are ignored) for the scenario's torque and start.
-/// Bounds `plan.position_bounds`, `plan.radius_bounds`; a layout that intersects the start pose
-/// is infeasible.
+/// Paper §4.3: plan the positions and radii of the scenario's movable obstacles (the file's
+/// values of those are ignored) for the scenario's torque and start; the others stay fixed.
+/// Bounds `plan.position_bounds`, `plan.radius_bounds`; a layout that overlaps the start pose,
+/// the base or another obstacle is infeasible and never simulated, and so is a path that
+/// touches a gate ([`scene`]).
 pub fn plan_obstacles(
     scenario: &Scenario,
     options: &PlanOptions,
@@ -267,14 +282,7 @@ pub fn plan_obstacles_with(
     observer: &mut Observer<'_>,
     control: &Control,
 ) -> Result<PlanResult> {
-    if scenario.obstacles.is_empty() {
-        return Err(TrunkError::invalid(
-            "obstacle",
-            "none",
-            "plan_obstacles needs at least one [[obstacle]] entry (their number is the number of \
-             obstacles to place)",
-        ));
-    }
+    Roles::of(scenario, true).require_movable()?;
     let settings = effective_settings(&scenario.plan, options)?;
     let obj = objective(scenario, options)?;
     let mut sc = scenario.clone();
@@ -289,7 +297,8 @@ pub fn plan_obstacles_with(
     });
     Ok(finish(
         PlanKind::Obstacles,
-        ObstacleProblem::names(problem.count),
+        &problem.roles,
+        problem.names(),
         problem.bounds(),
         ga,
         closest,

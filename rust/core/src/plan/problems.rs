@@ -28,10 +28,11 @@ use crate::error::TrunkError;
 use crate::ga::Problem;
 use crate::geometry::{joint_positions, segment_closest};
 use crate::params::Obstacle;
-use crate::scenario::Scenario;
+use crate::scenario::{PlanSettings, Scenario};
 use crate::simulate::simulate_with;
 
 use super::cost::{ClosestApproach, Objective};
+use super::scene::Roles;
 
 /// Summed penetration of the chain pose `angles` into `obstacles` (0 when free), m.
 pub fn start_penetration(
@@ -94,7 +95,20 @@ pub fn score_variant(
     objective: &Objective,
     control: &Control,
 ) -> Result<ClosestApproach, &'static str> {
-    let run = || -> Result<ClosestApproach, &'static str> {
+    score_gated(scenario, variant, objective, control, None).map(|s| s.0)
+}
+
+/// [`score_variant`] that also measures the gate violation of `roles` (m·s, 0 without
+/// `roles` or gates). The gate is measured on the whole simulated path, which is cut at the
+/// window end when the target has a window.
+pub fn score_gated(
+    scenario: &Scenario,
+    variant: &Variant,
+    objective: &Objective,
+    control: &Control,
+    roles: Option<&Roles>,
+) -> Result<(ClosestApproach, f64), &'static str> {
+    let run = || -> Result<(ClosestApproach, f64), &'static str> {
         if control.is_cancelled() {
             return Err("interrupted");
         }
@@ -114,7 +128,11 @@ pub fn score_variant(
             // Possibly cut short: not a valid score.
             return Err("interrupted");
         }
-        objective.closest_approach(&traj).ok_or("no_samples")
+        let gate = roles.map_or(0.0, |r| r.gate_violation(&traj));
+        objective
+            .closest_approach(&traj)
+            .map(|c| (c, gate))
+            .ok_or("no_samples")
     };
     catch_unwind(AssertUnwindSafe(run)).unwrap_or(Err("panic"))
 }
@@ -147,7 +165,33 @@ pub fn repair_torque(tau: f64, m: f64, lo: f64, hi: f64) -> f64 {
         .unwrap_or(tau)
 }
 
-/// Paper §4.1: constant torque and straight start angle, obstacles fixed.
+/// Evaluate through [`score_gated`], tallying failures.
+fn evaluate_point(
+    failures: &FailureTally,
+    scored: Result<(ClosestApproach, f64), &'static str>,
+) -> Option<(f64, f64)> {
+    match scored {
+        Ok((c, gate)) => Some((c.cost, gate)),
+        Err(kind) => {
+            if kind != "interrupted" {
+                failures.add(kind);
+            }
+            None
+        }
+    }
+}
+
+/// Bounds of `count` obstacle triples `[x, y, r]`.
+fn triple_bounds(plan: &PlanSettings, count: usize) -> (Vec<f64>, Vec<f64>) {
+    let [[x0, x1], [y0, y1]] = plan.position_bounds;
+    let [r0, r1] = plan.radius_bounds;
+    let lower = (0..count).flat_map(|_| [x0, y0, r0]).collect();
+    let upper = (0..count).flat_map(|_| [x1, y1, r1]).collect();
+    (lower, upper)
+}
+
+/// Paper §4.1: constant torque and straight start angle; with obstacles marked `movable`,
+/// their positions and radii too (variables `[torque, angle, x_i, y_i, r_i, ...]`).
 #[derive(Debug)]
 pub struct TorqueAngleProblem<'a> {
     pub scenario: &'a Scenario,
@@ -155,6 +199,8 @@ pub struct TorqueAngleProblem<'a> {
     pub torque_bounds: [f64; 2],
     pub angle_bounds: [f64; 2],
     pub min_abs_torque: f64,
+    /// Movable obstacles and gates.
+    pub roles: Roles,
     pub failures: FailureTally,
     /// Cancellation and progress (simulations finished).
     pub control: Control,
@@ -170,17 +216,25 @@ impl<'a> TorqueAngleProblem<'a> {
             torque_bounds: p.torque_bounds,
             angle_bounds: p.angle_bounds,
             min_abs_torque: p.min_abs_torque,
+            roles: Roles::of(scenario, false),
             failures: FailureTally::default(),
             control: Control::default(),
         }
     }
 
-    /// Variable names, in order.
+    /// Variable names of the plain problem (no movable obstacles), in order.
     pub fn names() -> Vec<String> {
         vec!["torque".into(), "angle".into()]
     }
 
-    /// The simulation variant of a point.
+    /// Variable names of this problem, in order.
+    pub fn variable_names(&self) -> Vec<String> {
+        let mut v = Self::names();
+        v.extend(self.roles.names());
+        v
+    }
+
+    /// The simulation variant of a point of the plain problem (`[torque, angle]`).
     pub fn variant(x: &[f64]) -> Variant {
         Variant {
             torque: Some(x[0]),
@@ -189,49 +243,63 @@ impl<'a> TorqueAngleProblem<'a> {
         }
     }
 
-    /// Score a point (simulates it), `Err(kind)` when the simulation fails.
-    pub fn score(&self, x: &[f64]) -> Result<ClosestApproach, &'static str> {
-        score_variant(
-            self.scenario,
-            &Self::variant(x),
-            &self.objective,
-            &self.control,
-        )
+    /// The simulation variant of a point of this problem (movable obstacles placed).
+    pub fn variant_of(&self, x: &[f64]) -> Variant {
+        let mut v = Self::variant(x);
+        if !self.roles.movable.is_empty() {
+            v.obstacles = Some(self.roles.layout(&x[2..]));
+        }
+        v
     }
 
-    fn start_violation(&self, angle: f64) -> f64 {
-        let ch = &self.scenario.chain;
-        let angles = vec![angle; ch.n()];
-        start_penetration(&ch.lengths, &angles, ch.thickness, &self.scenario.obstacles)
+    /// The full obstacle layout of a point.
+    pub fn layout(&self, x: &[f64]) -> Vec<Obstacle> {
+        self.roles.layout(x.get(2..).unwrap_or(&[]))
+    }
+
+    /// Score a point (simulates it), `Err(kind)` when the simulation fails.
+    pub fn score(&self, x: &[f64]) -> Result<ClosestApproach, &'static str> {
+        self.score_gated(x).map(|s| s.0)
+    }
+
+    /// Score a point and measure its gate violation (m·s).
+    pub fn score_gated(&self, x: &[f64]) -> Result<(ClosestApproach, f64), &'static str> {
+        score_gated(
+            self.scenario,
+            &self.variant_of(x),
+            &self.objective,
+            &self.control,
+            Some(&self.roles),
+        )
     }
 }
 
 impl Problem for TorqueAngleProblem<'_> {
     fn dim(&self) -> usize {
-        2
+        2 + 3 * self.roles.movable.len()
     }
 
     fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
-        (
-            vec![self.torque_bounds[0], self.angle_bounds[0]],
-            vec![self.torque_bounds[1], self.angle_bounds[1]],
-        )
+        let (lo, hi) = triple_bounds(&self.scenario.plan, self.roles.movable.len());
+        let mut lower = vec![self.torque_bounds[0], self.angle_bounds[0]];
+        let mut upper = vec![self.torque_bounds[1], self.angle_bounds[1]];
+        lower.extend(lo);
+        upper.extend(hi);
+        (lower, upper)
     }
 
     fn evaluate(&self, x: &[f64]) -> Option<f64> {
-        match self.score(x) {
-            Ok(c) => Some(c.cost),
-            Err(kind) => {
-                if kind != "interrupted" {
-                    self.failures.add(kind);
-                }
-                None
-            }
-        }
+        self.evaluate_with_violation(x).map(|s| s.0)
+    }
+
+    fn evaluate_with_violation(&self, x: &[f64]) -> Option<(f64, f64)> {
+        evaluate_point(&self.failures, self.score_gated(x))
     }
 
     fn constraint_violation(&self, x: &[f64]) -> f64 {
-        (self.min_abs_torque - x[0].abs()).max(0.0) + self.start_violation(x[1])
+        let angles = vec![x[1]; self.scenario.chain.n()];
+        (self.min_abs_torque - x[0].abs()).max(0.0)
+            + self.roles.layout_violation(&self.layout(x), &angles)
     }
 
     fn repair(&self, x: &mut [f64]) {
@@ -244,15 +312,13 @@ impl Problem for TorqueAngleProblem<'_> {
     }
 }
 
-/// Paper §4.3: positions and radii of the scenario's obstacles; torque and start fixed.
+/// Paper §4.3: positions and radii of the scenario's movable obstacles; torque and start fixed.
 #[derive(Debug)]
 pub struct ObstacleProblem<'a> {
     pub scenario: &'a Scenario,
     pub objective: Objective,
-    /// Number of obstacles K (the scenario's `[[obstacle]]` count).
-    pub count: usize,
-    pub position_bounds: [[f64; 2]; 2],
-    pub radius_bounds: [f64; 2],
+    /// Movable obstacles (all non-gates when none is marked) and gates.
+    pub roles: Roles,
     pub failures: FailureTally,
     /// Cancellation and progress (simulations finished).
     pub control: Control,
@@ -261,84 +327,67 @@ pub struct ObstacleProblem<'a> {
 impl<'a> ObstacleProblem<'a> {
     /// The problem for `scenario` with bounds from its `[plan]` table.
     pub fn new(scenario: &'a Scenario, objective: Objective) -> Self {
-        let p = &scenario.plan;
         ObstacleProblem {
             scenario,
             objective,
-            count: scenario.obstacles.len(),
-            position_bounds: p.position_bounds,
-            radius_bounds: p.radius_bounds,
+            roles: Roles::of(scenario, true),
             failures: FailureTally::default(),
             control: Control::default(),
         }
     }
 
     /// Variable names, in order: `obstacle[i].x`, `obstacle[i].y`, `obstacle[i].radius`.
-    pub fn names(count: usize) -> Vec<String> {
-        (0..count)
-            .flat_map(|i| {
-                ["x", "y", "radius"]
-                    .into_iter()
-                    .map(move |k| format!("obstacle[{i}].{k}"))
-            })
-            .collect()
+    pub fn names(&self) -> Vec<String> {
+        self.roles.names()
     }
 
-    /// The obstacle layout of a point.
-    pub fn layout(x: &[f64]) -> Vec<Obstacle> {
-        x.chunks_exact(3)
-            .map(|c| Obstacle {
-                x: c[0],
-                y: c[1],
-                radius: c[2],
-            })
-            .collect()
+    /// The full obstacle layout of a point (file order).
+    pub fn layout(&self, x: &[f64]) -> Vec<Obstacle> {
+        self.roles.layout(x)
     }
 
     /// Score a point (simulates it), `Err(kind)` when the simulation fails.
     pub fn score(&self, x: &[f64]) -> Result<ClosestApproach, &'static str> {
+        self.score_gated(x).map(|s| s.0)
+    }
+
+    /// Score a point and measure its gate violation (m·s).
+    pub fn score_gated(&self, x: &[f64]) -> Result<(ClosestApproach, f64), &'static str> {
         let variant = Variant {
             torque: None,
             angle: None,
-            obstacles: Some(Self::layout(x)),
+            obstacles: Some(self.layout(x)),
         };
-        score_variant(self.scenario, &variant, &self.objective, &self.control)
+        score_gated(
+            self.scenario,
+            &variant,
+            &self.objective,
+            &self.control,
+            Some(&self.roles),
+        )
     }
 }
 
 impl Problem for ObstacleProblem<'_> {
     fn dim(&self) -> usize {
-        3 * self.count
+        3 * self.roles.movable.len()
     }
 
     fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
-        let [[x0, x1], [y0, y1]] = self.position_bounds;
-        let [r0, r1] = self.radius_bounds;
-        let lower = (0..self.count).flat_map(|_| [x0, y0, r0]).collect();
-        let upper = (0..self.count).flat_map(|_| [x1, y1, r1]).collect();
-        (lower, upper)
+        triple_bounds(&self.scenario.plan, self.roles.movable.len())
     }
 
     fn evaluate(&self, x: &[f64]) -> Option<f64> {
-        match self.score(x) {
-            Ok(c) => Some(c.cost),
-            Err(kind) => {
-                if kind != "interrupted" {
-                    self.failures.add(kind);
-                }
-                None
-            }
-        }
+        self.evaluate_with_violation(x).map(|s| s.0)
+    }
+
+    fn evaluate_with_violation(&self, x: &[f64]) -> Option<(f64, f64)> {
+        evaluate_point(&self.failures, self.score_gated(x))
     }
 
     fn constraint_violation(&self, x: &[f64]) -> f64 {
-        let ch = &self.scenario.chain;
-        start_penetration(
-            &ch.lengths,
-            &self.scenario.start.angles,
-            ch.thickness,
-            &Self::layout(x),
-        )
+        self.roles
+            .layout_violation(&self.layout(x), &self.scenario.start.angles)
     }
 
     fn cancelled(&self) -> bool {

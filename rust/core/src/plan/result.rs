@@ -5,10 +5,10 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::ga::{GaSettings, HistoryEntry, StopReason};
-use crate::params::Obstacle;
 use crate::scenario::{PlanSettings, Target};
 
 use super::cost::ClosestApproach;
+use super::scene::PlacedObstacle;
 
 /// Which problem was solved.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -42,9 +42,10 @@ pub struct PlanResult {
     /// Planned straight start angle, rad (torque/angle planning).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub angle: Option<f64>,
-    /// Planned obstacle layout (obstacle planning).
+    /// The obstacle layout of the plan, every obstacle in file order with its role flags
+    /// (obstacle planning, and torque/angle planning with movable obstacles).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub obstacles: Option<Vec<Obstacle>>,
+    pub obstacles: Option<Vec<PlacedObstacle>>,
     /// Whether the best point satisfies every constraint and simulated successfully.
     pub feasible: bool,
     /// Its cost (Eq. 7, plus direction terms when the target has them), m; `None` if nothing

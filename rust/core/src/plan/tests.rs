@@ -35,6 +35,7 @@ fn target(x: f64, y: f64) -> Target {
         velocity: None,
         orientation: None,
         window: None,
+        direction_weight: None,
     }
 }
 

@@ -8,8 +8,8 @@ use super::validate::{
     check_finite, check_non_negative, check_positive, count, fmt_list, invalid, list_of,
 };
 use super::{
-    PlanSettings, Scenario, Target, DEFAULT_DAMPING, DEFAULT_MASS, DEFAULT_START_ANGLE,
-    DEFAULT_TORQUE, MAX_LINKS,
+    ObstacleRole, PlanSettings, Scenario, Target, DEFAULT_DAMPING, DEFAULT_MASS,
+    DEFAULT_START_ANGLE, DEFAULT_TORQUE, MAX_LINKS,
 };
 use crate::error::{Result, TrunkError};
 use crate::params::{Chain, ContactLaw, Obstacle, Sim, SolverSettings, Start, Torque};
@@ -224,6 +224,14 @@ pub(super) fn build(raw: RawScenario) -> Result<Scenario> {
             radius: o.radius,
         })
         .collect();
+    let roles = raw
+        .obstacle
+        .iter()
+        .map(|o| ObstacleRole {
+            movable: o.movable.unwrap_or(false),
+            avoid: o.avoid.unwrap_or(false),
+        })
+        .collect();
 
     let r = raw.sim.unwrap_or_default();
     let (ds, dv) = (Sim::default(), SolverSettings::default());
@@ -249,6 +257,7 @@ pub(super) fn build(raw: RawScenario) -> Result<Scenario> {
         velocity: t.velocity.map(|v| v.0),
         orientation: t.orientation.map(|v| v.0),
         window: t.window.map(|v| v.0),
+        direction_weight: t.direction_weight,
     });
 
     let p = raw.plan.unwrap_or_default();
@@ -290,6 +299,7 @@ pub(super) fn build(raw: RawScenario) -> Result<Scenario> {
         torque,
         contact,
         obstacles,
+        roles,
         sim,
         target,
         plan,

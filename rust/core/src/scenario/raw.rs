@@ -100,6 +100,10 @@ pub(super) struct RawObstacle {
     pub x: f64,
     pub y: f64,
     pub radius: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub movable: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub avoid: Option<bool>,
 }
 
 #[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]
@@ -134,6 +138,8 @@ pub(super) struct RawTarget {
     pub orientation: Option<Two<f64>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window: Option<Two<f64>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub direction_weight: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Default, Deserialize, Serialize)]

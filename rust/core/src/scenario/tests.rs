@@ -246,7 +246,8 @@ fn design_example_every_field() {
             y: -0.1,
             velocity: None,
             orientation: None,
-            window: None
+            window: None,
+            direction_weight: None
         })
     );
     let p = &s.plan;
@@ -367,7 +368,8 @@ fn tapered_rod_chain_and_bent_pose() {
             y: 0.1,
             velocity: Some([1.0, 0.0]),
             orientation: Some([0.0, 2.0]),
-            window: Some([0.2, 0.7])
+            window: Some([0.2, 0.7]),
+            direction_weight: None
         })
     );
     assert_eq!(

@@ -365,6 +365,11 @@ impl Target {
                 return invalid("target.window", fmt_list(&w), "must satisfy 0 <= t0 < t1");
             }
         }
+        if let Some(w) = self.direction_weight {
+            if !(w.is_finite() && w >= 0.0) {
+                return invalid("target.direction_weight", w, "must be finite and >= 0");
+            }
+        }
         Ok(())
     }
 }
@@ -446,6 +451,7 @@ impl Scenario {
         for (i, o) in self.obstacles.iter().enumerate() {
             o.validate(i)?;
         }
+        self.check_roles()?;
         self.sim.validate()?;
         if self.sim.output_dt > self.sim.duration {
             return invalid(
@@ -541,6 +547,48 @@ impl Scenario {
         }
         for (i, &r) in s.rates.iter().enumerate() {
             check_finite(&format!("start.rates[{i}]"), r)?;
+        }
+        Ok(())
+    }
+
+    /// Obstacle roles: one per obstacle at most, never both movable and avoid, and position
+    /// bounds that leave some place for a movable obstacle off the base.
+    fn check_roles(&self) -> Result<()> {
+        if self.roles.len() > self.obstacles.len() {
+            return invalid(
+                "obstacle",
+                list_of(self.obstacles.len()),
+                format!("has fewer entries than roles ({})", self.roles.len()),
+            );
+        }
+        for i in 0..self.obstacles.len() {
+            let role = self.role(i);
+            if role.movable && role.avoid {
+                return invalid(
+                    format!("obstacle[{i}].avoid"),
+                    true,
+                    "an obstacle cannot be both movable and avoid (a gate stays where the file \
+                     puts it)",
+                );
+            }
+        }
+        if self.roles.iter().any(|r| r.movable) {
+            // The farthest admissible centre from the base (at the origin): if even it lies
+            // within the smallest radius (plus thickness) of the base, no layout is admissible.
+            let [[x0, x1], [y0, y1]] = self.plan.position_bounds;
+            let far = x0.abs().max(x1.abs()).hypot(y0.abs().max(y1.abs()));
+            let reach = self.plan.radius_bounds[0] + self.chain.thickness;
+            if far <= reach {
+                return invalid(
+                    "plan.position_bounds",
+                    format!("[[{x0}, {x1}], [{y0}, {y1}]]"),
+                    format!(
+                        "every admissible centre puts a movable obstacle of radius >= \
+                         plan.radius_bounds[0] ({}) on the base at the origin",
+                        self.plan.radius_bounds[0]
+                    ),
+                );
+            }
         }
         Ok(())
     }

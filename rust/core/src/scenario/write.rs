@@ -108,10 +108,16 @@ impl Scenario {
             obstacle: self
                 .obstacles
                 .iter()
-                .map(|o| RawObstacle {
-                    x: o.x,
-                    y: o.y,
-                    radius: o.radius,
+                .enumerate()
+                .map(|(i, o)| {
+                    let role = self.role(i);
+                    RawObstacle {
+                        x: o.x,
+                        y: o.y,
+                        radius: o.radius,
+                        movable: role.movable.then_some(true),
+                        avoid: role.avoid.then_some(true),
+                    }
                 })
                 .collect(),
             sim: Some(RawSim {
@@ -130,6 +136,7 @@ impl Scenario {
                 velocity: t.velocity.map(Two),
                 orientation: t.orientation.map(Two),
                 window: t.window.map(Two),
+                direction_weight: t.direction_weight,
             }),
             plan: Some(RawPlan {
                 population: Some(to_i64(p.population as u64)),
