@@ -34,7 +34,8 @@ def simulate_plan(scenario: Any, result: PlanResult) -> dict[str, Any]:
     sc = _as_scenario(scenario)
     if result.kind == "obstacles":
         return _core.simulate(sc, obstacles=np.ascontiguousarray(result.obstacles))
-    return _core.simulate(sc, torque=result.torque, angle=result.angle)
+    obstacles = None if result.obstacles is None else np.ascontiguousarray(result.obstacles)
+    return _core.simulate(sc, torque=result.torque, angle=result.angle, obstacles=obstacles)
 
 
 def _joints(theta: np.ndarray, lengths: np.ndarray) -> np.ndarray:
@@ -44,11 +45,64 @@ def _joints(theta: np.ndarray, lengths: np.ndarray) -> np.ndarray:
     return np.concatenate([zeros, np.cumsum(steps, axis=1)], axis=1)
 
 
-def _draw_scene(ax, obstacles: np.ndarray, target: dict[str, Any], plt) -> None:
-    for x, y, r in obstacles:
-        ax.add_patch(plt.Circle((x, y), r, color="tab:red", alpha=0.6, lw=0))
+def _draw_scene(
+    ax, obstacles: np.ndarray, target: dict[str, Any], plt, roles: list[dict[str, bool]]
+) -> None:
+    """Obstacles coloured by role (fixed red, placed orange, gate grey hatched) and the target."""
+    seen = set()
+    for i, (x, y, r) in enumerate(obstacles):
+        role = roles[i] if i < len(roles) else {}
+        kind = "placed" if role.get("movable") else "gate" if role.get("avoid") else "fixed"
+        style = {
+            "fixed": {"color": "tab:red", "alpha": 0.6, "lw": 0},
+            "placed": {"color": "tab:orange", "alpha": 0.8, "lw": 0},
+            "gate": {"fc": "0.85", "ec": "0.3", "hatch": "///", "lw": 1},
+        }[kind]
+        label = None if kind in seen else f"{kind} obstacle"
+        seen.add(kind)
+        ax.add_patch(plt.Circle((x, y), r, label=label, **style))
     ax.plot(target["x"], target["y"], marker="x", color="k", ms=10, mew=2, label="target")
     ax.plot(0.0, 0.0, marker="o", color="tab:green", ms=6, label="base")
+
+
+def _unit(v: Any) -> np.ndarray:
+    v = np.asarray(v, dtype=float)
+    n = float(np.hypot(*v))
+    return v / n if n > 0 else v
+
+
+def _draw_directions(ax, traj: dict[str, Any], lengths: np.ndarray, result: PlanResult) -> None:
+    """Arrows for the desired (at the target, dashed) and achieved (at the closest tip, solid)
+    velocity direction (purple) and last-link orientation (green); all of length 3 cm."""
+    tg = result.target
+    t = np.asarray(traj["t"])
+    k = int(np.clip(np.searchsorted(t, result.t_closest), 0, len(t) - 1))
+    theta = np.asarray(traj["theta"])[k]
+    omega = np.asarray(traj["omega"])[k]
+    vel = np.array(
+        [-np.sum(lengths * omega * np.sin(theta)), np.sum(lengths * omega * np.cos(theta))]
+    )
+    ori = np.array([np.cos(theta[-1]), np.sin(theta[-1])])
+    scale = 0.03
+    for key, got, color in (("velocity", vel, "tab:purple"), ("orientation", ori, "tab:green")):
+        if tg.get(key) is None:
+            continue
+        want = _unit(tg[key]) * scale
+        ax.annotate(
+            "",
+            xy=(tg["x"] + want[0], tg["y"] + want[1]),
+            xytext=(tg["x"], tg["y"]),
+            arrowprops={"arrowstyle": "->", "color": color, "ls": "--", "lw": 1.5},
+        )
+        g = _unit(got) * scale
+        tip = result.tip_closest
+        ax.annotate(
+            "",
+            xy=(tip[0] + g[0], tip[1] + g[1]),
+            xytext=tip,
+            arrowprops={"arrowstyle": "->", "color": color, "lw": 1.5},
+        )
+        ax.plot([], [], color=color, label=f"{key}: wanted (dashed) / got")
 
 
 def plot_plan(
@@ -70,11 +124,13 @@ def plot_plan(
     joints = _joints(np.asarray(traj["theta"]), lengths)
     if result.obstacles is not None:
         obstacles = np.asarray(result.obstacles).reshape(-1, 3)
+        roles = result.obstacle_roles or []
     else:
         obstacles = np.asarray(sc.obstacles, dtype=float).reshape(-1, 3)
+        roles = list(sc.obstacle_roles)
 
     fig, (ax, axc) = plt.subplots(1, 2, figsize=(12, 5.5), gridspec_kw={"width_ratios": [1.1, 1]})
-    _draw_scene(ax, obstacles, result.target, plt)
+    _draw_scene(ax, obstacles, result.target, plt, roles)
     # Snapshots: evenly spaced up to the closest approach, plus the closest approach itself.
     t_end = result.t_closest if result.t_closest is not None else t[-1]
     k_end = int(np.searchsorted(t, t_end))
@@ -88,6 +144,7 @@ def plot_plan(
     ax.plot(tip[:, 0], tip[:, 1], ".", color="tab:purple", ms=1.5, label="tip path")
     if result.tip_closest is not None:
         ax.plot(*result.tip_closest, "o", mfc="none", mec="tab:orange", ms=9, label="closest")
+        _draw_directions(ax, traj, lengths, result)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
@@ -95,6 +152,11 @@ def plot_plan(
     ax.legend(loc="best", fontsize=8)
     var = ", ".join(f"{k} = {v:.4g}" for k, v in result.variables.items())
     dist = "n/a" if result.distance is None else f"{result.distance * 1e3:.2f} mm"
+    for name, a in (("velocity", result.velocity_angle), ("orientation", result.orientation_angle)):
+        if a is not None:
+            dist += f", {name} {np.degrees(a):.1f}°"
+    if len(var) > 90:  # many variables (placed obstacles): the summary says them all
+        var = ", ".join(f"{k} = {v:.4g}" for k, v in list(result.variables.items())[:2]) + ", ..."
     ax.set_title(title or f"{var}\nmin distance {dist}", fontsize=9)
 
     gens = np.arange(len(result.best_history))

@@ -80,7 +80,8 @@ class PlanResult:
     angle: float | None
     """Planned straight start angle, rad (``plan`` only)."""
     obstacles: np.ndarray | None
-    """Planned obstacles, ``(K, 3)`` of x, y, radius in m (``plan_obstacles`` only)."""
+    """The planned layout, ``(K, 3)`` of x, y, radius in m, every obstacle in file order
+    (``plan_obstacles``, and ``plan`` with movable obstacles); roles in ``obstacle_roles``."""
     feasible: bool
     cost: float | None
     """Cost of the best point (Eq. 7, plus direction terms if the target has them), m."""
@@ -114,6 +115,8 @@ class PlanResult:
     core: dict[str, Any] = field(repr=False)
     scenario: Any = field(default=None, repr=False)
     """The scenario planned for (``None`` for a result read from JSON)."""
+    obstacle_roles: list[dict[str, bool]] | None = None
+    """Per obstacle of ``obstacles``: ``{"movable": ..., "avoid": ...}`` (placed / gate)."""
 
     @classmethod
     def from_core(
@@ -135,6 +138,12 @@ class PlanResult:
             obstacles=None
             if obstacles is None
             else np.array([[o["x"], o["y"], o["radius"]] for o in obstacles], dtype=float),
+            obstacle_roles=None
+            if obstacles is None
+            else [
+                {"movable": bool(o.get("movable")), "avoid": bool(o.get("avoid"))}
+                for o in obstacles
+            ],
             feasible=bool(d["feasible"]),
             cost=d.get("cost"),
             distance=closest.get("distance"),
@@ -185,12 +194,20 @@ class PlanResult:
             raise PlanError("this result does not know its scenario: pass simulate(scenario)")
         if self.kind == "obstacles":
             return simulate(sc, obstacles=self.obstacles)
-        return simulate(sc, torque=self.torque, angle=self.angle)
+        return simulate(sc, torque=self.torque, angle=self.angle, obstacles=self.obstacles)
 
     def summary(self) -> str:
         """A few human-readable lines."""
         lines = [f"stop reason: {self.stop_reason}"]
         lines += [f"{k:<20} = {v:.6f}" for k, v in self.variables.items()]
+        if self.obstacles is not None:
+            for i, (o, role) in enumerate(
+                zip(self.obstacles, self.obstacle_roles or [], strict=False)
+            ):
+                kind = "placed" if role["movable"] else "gate" if role["avoid"] else "fixed"
+                lines.append(
+                    f"obstacle[{i}] ({kind}): x {o[0]:.4f} m, y {o[1]:.4f} m, radius {o[2]:.4f} m"
+                )
         if self.distance is not None:
             lines.append(
                 f"closest approach: {self.distance * 1e3:.3f} mm at t = {self.t_closest:.4f} s, "
@@ -224,8 +241,12 @@ def _run(
     direction_weight: Any,
     target_cost: Any,
     max_evaluations: Any,
+    target_keys: dict[str, Any] | None = None,
 ) -> PlanResult:
     sc = _as_scenario(scenario)
+    keys = {k: v for k, v in (target_keys or {}).items() if v is not None}
+    if keys:
+        sc = _with_target(sc, keys)
     threads = int_arg("threads", threads, 1, PlanError)
     overrides = {
         "seed": int_arg("plan.seed", seed, 0, PlanError),
@@ -271,6 +292,18 @@ def _run(
     )
 
 
+def _with_target(sc: Any, keys: dict[str, Any]) -> Any:
+    """``sc`` with ``[target]`` keys replaced; bad values raise ``ScenarioError``/``PlanError``."""
+    pairs = {}
+    for k, v in keys.items():
+        try:
+            a, b = (float(x) for x in v)
+        except (TypeError, ValueError) as exc:
+            raise PlanError(f"invalid value for `{k}`: {v!r} (expected two numbers)") from exc
+        pairs[k] = (a, b)
+    return sc.replace(**pairs)
+
+
 def plan(
     scenario: Any,
     *,
@@ -284,6 +317,10 @@ def plan(
     direction_weight: float | None = None,
     target_cost: float | None = None,
     max_evaluations: int | None = None,
+    target: tuple[float, float] | None = None,
+    velocity: tuple[float, float] | None = None,
+    orientation: tuple[float, float] | None = None,
+    window: tuple[float, float] | None = None,
 ) -> PlanResult:
     """Plan the constant base torque (N·m) and straight start angle (rad) that bring the tip
     closest to the scenario's target, with the GA settings of its ``[plan]`` table.
@@ -297,6 +334,10 @@ def plan(
     ``target_cost`` (m) stops as soon as the cost is at most that. ``direction_weight`` (m per
     unit of 1 − cos, default 0.05) weighs the target's velocity/orientation terms, if any.
     ``max_evaluations`` raises the cap on population × (generations + 1) (default 250 000).
+    ``target`` ((x, y) m), ``velocity`` and ``orientation`` (directions) and ``window``
+    ((t0, t1) s) replace the scenario's ``[target]`` keys. Obstacles marked ``movable = true``
+    are placed jointly with the torque and angle; ``avoid = true`` obstacles are gates the chain
+    must not touch (docs/planner.md, "Movable obstacles and gates").
 
     Raises ``ScenarioError`` for an invalid scenario file, ``PlanError`` for invalid planner
     settings (wrong types, negative integers, a budget over the cap), ``InterruptedRun`` (with
@@ -316,6 +357,12 @@ def plan(
         direction_weight=direction_weight,
         target_cost=target_cost,
         max_evaluations=max_evaluations,
+        target_keys={
+            "target": target,
+            "velocity": velocity,
+            "orientation": orientation,
+            "window": window,
+        },
     )
 
 
@@ -332,12 +379,18 @@ def plan_obstacles(
     direction_weight: float | None = None,
     target_cost: float | None = None,
     max_evaluations: int | None = None,
+    target: tuple[float, float] | None = None,
+    velocity: tuple[float, float] | None = None,
+    orientation: tuple[float, float] | None = None,
+    window: tuple[float, float] | None = None,
 ) -> PlanResult:
-    """Plan positions and radii (m) of the scenario's obstacles (as many as its ``[[obstacle]]``
-    entries; their values are ignored) within ``plan.position_bounds`` and
-    ``plan.radius_bounds``, for the scenario's fixed torque and start (paper §4.3). The target
-    may ask for a tip velocity direction and a last-link orientation; ``direction_weight`` (m per
-    unit of 1 − cos, default 0.05) weighs them against distance. Other arguments as :func:`plan`.
+    """Plan positions and radii (m) of the scenario's movable obstacles (``movable = true``; when
+    none is marked, every obstacle that is not an ``avoid`` gate; the file's values of those are
+    ignored) within ``plan.position_bounds`` and ``plan.radius_bounds``, for the scenario's fixed
+    torque and start (paper §4.3); the other obstacles stay fixed and gates must not be touched.
+    The target may ask for a tip velocity direction and a last-link orientation;
+    ``direction_weight`` (m per unit of 1 − cos, default 0.05) weighs them against distance.
+    Other arguments as :func:`plan`.
     """
     return _run(
         _core.plan_obstacles,
@@ -353,6 +406,12 @@ def plan_obstacles(
         direction_weight=direction_weight,
         target_cost=target_cost,
         max_evaluations=max_evaluations,
+        target_keys={
+            "target": target,
+            "velocity": velocity,
+            "orientation": orientation,
+            "window": window,
+        },
     )
 
 

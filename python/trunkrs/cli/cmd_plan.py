@@ -23,7 +23,30 @@ def add_common(p: argparse.ArgumentParser) -> None:
         help="largest population × (generations + 1) accepted (default 250000); raise it "
         "explicitly for longer runs",
     )
+    for flag, meta, what in (
+        ("--target", "X,Y", "replace target.x, target.y (m)"),
+        ("--velocity", "VX,VY", "replace target.velocity (a direction)"),
+        ("--orientation", "OX,OY", "replace target.orientation (direction of the last link)"),
+        ("--window", "T0,T1", "replace target.window (s)"),
+    ):
+        p.add_argument(flag, type=_pair, metavar=meta, help=what)
+    p.add_argument(
+        "--direction-weight",
+        type=float,
+        metavar="W",
+        help="replace target.direction_weight (m per unit of 1 − cos of each angle error)",
+    )
     p.add_argument("--quiet", "-q", action="store_true", help="no progress display")
+
+
+def _pair(text: str) -> tuple[float, float]:
+    """``A,B`` as two floats (argparse type)."""
+    parts = text.split(",")
+    try:
+        a, b = (float(x) for x in parts)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"expected two numbers A,B, got {text!r}") from exc
+    return a, b
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -83,6 +106,11 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
             generations=args.generations,
             population=args.population,
             max_evaluations=args.max_evaluations,
+            direction_weight=args.direction_weight,
+            target=args.target,
+            velocity=args.velocity,
+            orientation=args.orientation,
+            window=args.window,
         )
     except InterruptedRun as exc:
         result = getattr(exc, "result", None)
@@ -97,7 +125,7 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
     if args.plot:
         from trunkrs.plan_plots import plot_plan
 
-        plot_plan(sc, result, args.plot)
+        plot_plan(result.scenario or sc, result, args.plot)
         print(f"wrote {args.plot}")
     return status
 

@@ -29,7 +29,7 @@ use trunkrs_core::batch::{simulate_scenario, Control, Variant};
 use trunkrs_core::ga::{GenerationReport, StopReason};
 use trunkrs_core::plan::{self, PlanOptions, PlanResult};
 use trunkrs_core::scenario::limits::{DEFAULT_MAX_EVALUATIONS, DEFAULT_MAX_GRID_POINTS};
-use trunkrs_core::scenario::Scenario;
+use trunkrs_core::scenario::{Scenario, TargetOverrides};
 
 #[derive(Parser)]
 #[command(
@@ -113,6 +113,33 @@ struct PlanArgs {
     /// No per-generation progress on stderr.
     #[arg(long, short)]
     quiet: bool,
+    /// Replace target.x and target.y, m: X,Y.
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true, value_name = "X,Y")]
+    target: Option<[f64; 2]>,
+    /// Replace target.velocity (a direction): VX,VY.
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true, value_name = "VX,VY")]
+    velocity: Option<[f64; 2]>,
+    /// Replace target.orientation (direction of the last link): OX,OY.
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true, value_name = "OX,OY")]
+    orientation: Option<[f64; 2]>,
+    /// Replace target.window, s: T0,T1.
+    #[arg(long, value_parser = parse_pair, allow_hyphen_values = true, value_name = "T0,T1")]
+    window: Option<[f64; 2]>,
+    /// Replace target.direction_weight, m per unit of 1 − cos(angle).
+    #[arg(long)]
+    direction_weight: Option<f64>,
+}
+
+/// `A,B` as two numbers.
+fn parse_pair(s: &str) -> Result<[f64; 2], String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    match parts.as_slice() {
+        [a, b] => match (a.parse::<f64>(), b.parse::<f64>()) {
+            (Ok(a), Ok(b)) => Ok([a, b]),
+            _ => Err(format!("expected two numbers A,B, got {s:?}")),
+        },
+        _ => Err(format!("expected two numbers A,B, got {s:?}")),
+    }
 }
 
 fn main() -> ExitCode {
@@ -314,7 +341,13 @@ fn progress_line(r: &GenerationReport, evals_per_s: f64) -> String {
 }
 
 fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Failure> {
-    let sc = Scenario::from_path(&args.scenario)?;
+    let sc = Scenario::from_path(&args.scenario)?.with_target(&TargetOverrides {
+        position: args.target,
+        velocity: args.velocity,
+        orientation: args.orientation,
+        window: args.window,
+        direction_weight: args.direction_weight,
+    })?;
     let options = PlanOptions {
         seed: args.seed,
         generations: args.generations,
@@ -380,6 +413,19 @@ fn print_summary(r: &PlanResult, wall: f64) {
         println!(
             "{:<20} = {:.6}   (bounds [{}, {}])",
             v.name, v.value, v.lower, v.upper
+        );
+    }
+    for (i, o) in r.obstacles.iter().flatten().enumerate() {
+        let role = if o.movable {
+            "placed"
+        } else if o.avoid {
+            "gate"
+        } else {
+            "fixed"
+        };
+        println!(
+            "obstacle[{i}] ({role}): x {:.4} m, y {:.4} m, radius {:.4} m",
+            o.x, o.y, o.radius
         );
     }
     match r.closest {

@@ -93,6 +93,21 @@ pub struct Target {
     pub direction_weight: Option<f64>,
 }
 
+/// Replacements for `[target]` keys (see [`Scenario::with_target`]); `None` keeps the file's.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TargetOverrides {
+    /// Tip position, m.
+    pub position: Option<[f64; 2]>,
+    /// Desired direction of the tip velocity.
+    pub velocity: Option<[f64; 2]>,
+    /// Desired direction of the last link.
+    pub orientation: Option<[f64; 2]>,
+    /// Time window `[t0, t1]`, s.
+    pub window: Option<[f64; 2]>,
+    /// Weight of each direction term, m.
+    pub direction_weight: Option<f64>,
+}
+
 /// Genetic-algorithm settings (defaults are the paper's).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanSettings {
@@ -168,6 +183,51 @@ impl Scenario {
     /// The role of obstacle `i` (fixed when not given).
     pub fn role(&self, i: usize) -> ObstacleRole {
         self.roles.get(i).copied().unwrap_or_default()
+    }
+
+    /// A validated copy with `[target]` keys replaced (the CLIs' and the Python `replace`'s
+    /// target options). A position creates the target if the scenario has none; the other
+    /// keys need a target (errors name `target`).
+    pub fn with_target(&self, o: &TargetOverrides) -> Result<Scenario> {
+        let mut s = self.clone();
+        let mut t = match (s.target, o.position) {
+            (_, Some([x, y])) => Target {
+                x,
+                y,
+                ..s.target.unwrap_or(Target {
+                    x,
+                    y,
+                    velocity: None,
+                    orientation: None,
+                    window: None,
+                    direction_weight: None,
+                })
+            },
+            (Some(t), None) => t,
+            (None, None) if *o == TargetOverrides::default() => return Ok(s),
+            (None, None) => {
+                return Err(TrunkError::invalid(
+                    "target",
+                    "missing",
+                    "target options need a [target] table or a target position",
+                ))
+            }
+        };
+        if o.velocity.is_some() {
+            t.velocity = o.velocity;
+        }
+        if o.orientation.is_some() {
+            t.orientation = o.orientation;
+        }
+        if o.window.is_some() {
+            t.window = o.window;
+        }
+        if o.direction_weight.is_some() {
+            t.direction_weight = o.direction_weight;
+        }
+        s.target = Some(t);
+        s.validate()?;
+        Ok(s)
     }
 
     /// Number of links N.

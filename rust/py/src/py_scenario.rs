@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use serde::Serialize;
 use trunkrs_core::batch::Variant;
 use trunkrs_core::params::Torque;
-use trunkrs_core::scenario::Scenario;
+use trunkrs_core::scenario::{Scenario, TargetOverrides};
 
 /// A value as the Python object of its JSON form (dicts, lists, floats; inf friction is None).
 fn py_value<'py, T: Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
@@ -55,8 +55,9 @@ impl PyScenario {
 
     /// A validated copy with some values replaced: constant `torque` (N·m), straight start `angle`
     /// (rad), `obstacles` ((K, 3) array of x, y, radius in m), `duration` and `output_dt` (s),
-    /// solver `rtol`/`atol`.
-    #[pyo3(signature = (*, torque=None, angle=None, obstacles=None, duration=None, output_dt=None, rtol=None, atol=None))]
+    /// solver `rtol`/`atol`; `[target]` keys `target` ((x, y) m), `velocity` and `orientation`
+    /// (directions), `window` ((t0, t1) s) and `direction_weight` (m).
+    #[pyo3(signature = (*, torque=None, angle=None, obstacles=None, duration=None, output_dt=None, rtol=None, atol=None, target=None, velocity=None, orientation=None, window=None, direction_weight=None))]
     #[allow(clippy::too_many_arguments)]
     fn replace(
         &self,
@@ -67,6 +68,11 @@ impl PyScenario {
         output_dt: Option<f64>,
         rtol: Option<f64>,
         atol: Option<f64>,
+        target: Option<[f64; 2]>,
+        velocity: Option<[f64; 2]>,
+        orientation: Option<[f64; 2]>,
+        window: Option<[f64; 2]>,
+        direction_weight: Option<f64>,
     ) -> PyResult<Self> {
         let variant = Variant {
             torque,
@@ -87,6 +93,14 @@ impl PyScenario {
             s.sim.solver.atol = a;
         }
         // The one validation path shared with simulate, simulate_batch and the CLIs.
+        let o = TargetOverrides {
+            position: target,
+            velocity,
+            orientation,
+            window,
+            direction_weight,
+        };
+        let s = s.with_target(&o).map_err(to_py_err)?;
         let inner = variant.apply(&s).map_err(to_py_err)?;
         Ok(PyScenario { inner })
     }
@@ -136,6 +150,15 @@ impl PyScenario {
 
     /// The base torque: `{"kind": "constant", "value": N·m}` or
     /// `{"kind": "piecewise", "times": [s], "values": [N·m]}`.
+    /// Planner role of each obstacle: a list of dicts `{movable, avoid}` (file order).
+    #[getter]
+    fn obstacle_roles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let roles: Vec<_> = (0..self.inner.obstacles.len())
+            .map(|i| self.inner.role(i))
+            .collect();
+        py_value(py, &roles)
+    }
+
     #[getter]
     fn torque<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let d = pyo3::types::PyDict::new(py);
