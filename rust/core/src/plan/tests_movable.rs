@@ -71,6 +71,11 @@ fn roles_parse_round_trip_and_validate() {
     let again = Scenario::from_toml_str(&sc.to_toml_string(), "<again>").unwrap();
     assert_eq!(again, sc);
 
+    // A layout with fewer obstacles (e.g. given to simulate) is fine: roles go by index.
+    let mut fewer = sc.clone();
+    fewer.obstacles.truncate(1);
+    assert!(fewer.validate().is_ok());
+
     let both = SCENE.replace("avoid = true", "avoid = true\nmovable = true");
     assert_eq!(err_key(&both), "obstacle[0].avoid");
     // A box so small around the base that every centre sits on it.

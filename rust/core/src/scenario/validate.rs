@@ -551,16 +551,11 @@ impl Scenario {
         Ok(())
     }
 
-    /// Obstacle roles: one per obstacle at most, never both movable and avoid, and position
+    /// Obstacle roles: never both movable and avoid, and position
     /// bounds that leave some place for a movable obstacle off the base.
     fn check_roles(&self) -> Result<()> {
-        if self.roles.len() > self.obstacles.len() {
-            return invalid(
-                "obstacle",
-                list_of(self.obstacles.len()),
-                format!("has fewer entries than roles ({})", self.roles.len()),
-            );
-        }
+        // Roles beyond the obstacle count (a layout with fewer obstacles given to simulate)
+        // are ignored: roles go by index.
         for i in 0..self.obstacles.len() {
             let role = self.role(i);
             if role.movable && role.avoid {
@@ -572,7 +567,7 @@ impl Scenario {
                 );
             }
         }
-        if self.roles.iter().any(|r| r.movable) {
+        if (0..self.obstacles.len()).any(|i| self.role(i).movable) {
             // The farthest admissible centre from the base (at the origin): if even it lies
             // within the smallest radius (plus thickness) of the base, no layout is admissible.
             let [[x0, x1], [y0, y1]] = self.plan.position_bounds;
