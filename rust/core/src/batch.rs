@@ -17,7 +17,7 @@ use crate::error::{Result, TrunkError};
 use crate::model::Model;
 use crate::params::{Obstacle, Start, Torque};
 use crate::scenario::Scenario;
-use crate::simulate::simulate_with;
+use crate::simulate::simulate_cancellable;
 use crate::trajectory::Trajectory;
 use rayon::prelude::*;
 
@@ -114,8 +114,10 @@ pub fn prepare(scenario: &Scenario, variant: &Variant) -> Result<(Model, Start)>
 pub fn simulate_scenario(scenario: &Scenario, control: &Control) -> Result<Trajectory> {
     let (model, start) = prepare(scenario, &Variant::default())?;
     let mut observer = |_t: f64, _tip: [f64; 2]| !control.is_cancelled();
-    simulate_with(&model, &start, &scenario.sim, &mut observer)
-        .map_err(|e| e.with_friction(scenario.contact.friction))
+    simulate_cancellable(&model, &start, &scenario.sim, &mut observer, &|| {
+        control.is_cancelled()
+    })
+    .map_err(|e| e.with_friction(scenario.contact.friction))
 }
 
 /// Simulate `scenario` modified by `variant` (validated first).

@@ -594,3 +594,35 @@ fn a_contact_whose_regime_flips_rapidly_goes_over_to_the_live_law() {
         "tip paths at rtol 1e-6 and 1e-8 differ by {err:e} m"
     );
 }
+
+/// A cancel is seen before every integrator step, not only at output samples: with one output
+/// sample at the end, a run cancelled after ten questions stops after at most ten steps.
+#[test]
+fn a_cancel_is_seen_between_steps_even_with_a_coarse_output_grid() {
+    let chain = Chain::uniform(10, 0.4, 0.03, MassModel::Center, 5e-3, 0.0).unwrap();
+    let model = Model::new(
+        &chain,
+        &[],
+        ContactLaw::default(),
+        [0.0, 0.0],
+        Torque::Constant(0.05),
+    )
+    .unwrap();
+    let start = Start::straight(10, 0.0);
+    let coarse = sim(100.0, 100.0, 1e-10, 1e-12);
+    let asked = std::cell::Cell::new(0usize);
+    let cancelled = || {
+        asked.set(asked.get() + 1);
+        asked.get() > 10
+    };
+    let traj = trunkrs_core::simulate::simulate_cancellable(
+        &model,
+        &start,
+        &coarse,
+        &mut |_, _| true,
+        &cancelled,
+    )
+    .unwrap();
+    assert!(traj.stats.steps <= 10, "{:?}", traj.stats);
+    assert_eq!(traj.t, vec![0.0], "only the start sample was reached");
+}

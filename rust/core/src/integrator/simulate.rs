@@ -78,12 +78,32 @@ pub fn simulate_with(
     sim: &Sim,
     observer: &mut dyn FnMut(f64, [f64; 2]) -> bool,
 ) -> Result<Trajectory> {
+    simulate_cancellable(model, start, sim, observer, &|| false)
+}
+
+/// Like [`simulate_with`], also asking `cancelled()` before every integrator step: when it
+/// returns true the run stops at once and the trajectory ends at the last output sample reached
+/// (so a coarse `output_dt` does not delay a cancel).
+pub fn simulate_cancellable(
+    model: &Model,
+    start: &Start,
+    sim: &Sim,
+    observer: &mut dyn FnMut(f64, [f64; 2]) -> bool,
+    cancelled: &dyn Fn() -> bool,
+) -> Result<Trajectory> {
     match sim.solver.method {
-        Method::Sdirk4 => run(model, start, sim, observer, Sdirk::new),
-        Method::Radau5 => run(model, start, sim, observer, Radau::new),
-        Method::Esdirk4 => run(model, start, sim, observer, |s, t, y, r, a, m, h| {
-            Sdirk::new(s, t, y, r, a, m, h).with_tableau(crate::sdirk::esdirk4())
-        }),
+        Method::Sdirk4 => run(model, start, sim, observer, cancelled, Sdirk::new),
+        Method::Radau5 => run(model, start, sim, observer, cancelled, Radau::new),
+        Method::Esdirk4 => run(
+            model,
+            start,
+            sim,
+            observer,
+            cancelled,
+            |s, t, y, r, a, m, h| {
+                Sdirk::new(s, t, y, r, a, m, h).with_tableau(crate::sdirk::esdirk4())
+            },
+        ),
     }
 }
 
@@ -94,6 +114,7 @@ fn run<S: Stepper>(
     start: &Start,
     sim: &Sim,
     observer: &mut dyn FnMut(f64, [f64; 2]) -> bool,
+    cancelled: &dyn Fn() -> bool,
     make: Make<S>,
 ) -> Result<Trajectory> {
     sim.validate()?;
@@ -212,6 +233,10 @@ fn run<S: Stepper>(
             h_next,
         );
         loop {
+            if cancelled() {
+                stats = sys.stats;
+                break 'segments;
+            }
             if sys.stats.steps + sys.stats.rejected_steps >= solver.max_steps {
                 return Err(TrunkError::StepBudget {
                     max_steps: solver.max_steps,

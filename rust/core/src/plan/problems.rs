@@ -29,7 +29,7 @@ use crate::ga::Problem;
 use crate::geometry::{joint_positions, segment_closest};
 use crate::params::Obstacle;
 use crate::scenario::{PlanSettings, Scenario};
-use crate::simulate::simulate_with;
+use crate::simulate::simulate_cancellable;
 
 use super::cost::{ClosestApproach, Objective};
 use super::scene::Roles;
@@ -121,7 +121,8 @@ pub fn score_gated(
                     None => true,
                 }
         };
-        let traj = simulate_with(&model, &start, &scenario.sim, &mut observer)
+        let cancelled = || control.is_cancelled();
+        let traj = simulate_cancellable(&model, &start, &scenario.sim, &mut observer, &cancelled)
             .map_err(|e| failure_kind(&e.with_friction(scenario.contact.friction)))?;
         control.tick();
         if control.is_cancelled() {
