@@ -200,7 +200,8 @@ def _plan_numbers(res: Any) -> dict[str, Any]:
         return None if a is None else round(math.degrees(a), 1)
 
     return {
-        "distance_mm": None if res.distance is None else round(res.distance * 1e3, 2),
+        "feasible": bool(res.feasible),
+        "distance_mm": None if res.distance is None else float(f"{res.distance * 1e3:.4g}"),
         "t_closest_s": res.t_closest,
         "velocity_angle_error_deg": deg(res.velocity_angle),
         "orientation_angle_error_deg": deg(res.orientation_angle),
@@ -232,7 +233,11 @@ def fig4(out: Path, cfg: dict[str, Any], args: argparse.Namespace) -> dict[str, 
         "angle_rad": round(res.angle, 4),
         **_plan_numbers(res),
         "map_points": [n, n],
-        "map_best": {"torque_Nm": t_best, "angle_rad": a_best, "distance_mm": d_best * 1e3},
+        "map_best": {
+            "torque_Nm": round(t_best, 4),
+            "angle_rad": round(a_best, 4),
+            "distance_mm": float(f"{d_best * 1e3:.4g}"),
+        },
         "map_blocked": cmap.blocked,
     }
 
