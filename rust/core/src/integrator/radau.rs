@@ -73,6 +73,7 @@ const NEWTON_MAXITER: usize = 6;
 const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 10.0;
 
+use super::system::rms;
 pub use super::system::{SolverStats, StepFailure, System};
 
 /// Dense output of the last step: y(t) for t in [t_old, t].
@@ -106,11 +107,6 @@ impl Dense {
             out[k - from] = self.y_old[k] + q[0] * x1 + q[1] * x2 + q[2] * x3;
         }
     }
-}
-
-fn rms(v: &[f64], scale: &[f64]) -> f64 {
-    let s: f64 = v.iter().zip(scale).map(|(a, b)| (a / b) * (a / b)).sum();
-    (s / v.len() as f64).sqrt()
 }
 
 /// The integrator state.
@@ -192,10 +188,7 @@ impl Radau {
             err_old = None;
         }
         if self.jac.is_none() {
-            self.jac = Some({
-                sys.stats.jacobian_evaluations += 1;
-                Jacobian::at(sys.model, &self.y, &sys.active, &mut sys.ws)
-            });
+            self.jac = Some(jacobian_at(sys, &self.y));
             self.current_jac = true;
         }
         let mut rejected = false;
@@ -235,7 +228,7 @@ impl Radau {
                     self.lu = Some((lr, lc, h));
                 }
                 let (ok, it, rate) = self.solve_collocation(sys, t, h, &z0, &scale, &mut z);
-                sys.stats.newton_iterations += it;
+                sys.stats.newton(it, sys.active.len());
                 out = (it, rate);
                 if ok {
                     converged = true;
@@ -245,10 +238,7 @@ impl Radau {
                 if self.current_jac {
                     break;
                 }
-                self.jac = Some({
-                    sys.stats.jacobian_evaluations += 1;
-                    Jacobian::at(sys.model, &self.y, &sys.active, &mut sys.ws)
-                });
+                self.jac = Some(jacobian_at(sys, &self.y));
                 self.current_jac = true;
                 self.lu = None;
             }
@@ -256,7 +246,7 @@ impl Radau {
                 h_abs *= 0.5;
                 self.lu = None;
                 rejected = true;
-                sys.stats.rejected_steps += 1;
+                sys.stats.rejected(true);
                 continue;
             }
             let (n_iter, rate) = out;
@@ -294,7 +284,7 @@ impl Radau {
                 h_abs *= MIN_FACTOR.max(safety * factor);
                 self.lu = None;
                 rejected = true;
-                sys.stats.rejected_steps += 1;
+                sys.stats.rejected(false);
                 continue;
             }
             break (h, t_new, y_new, err_norm, n_iter, (rate, safety));
@@ -311,15 +301,12 @@ impl Radau {
         let mut f_new = vec![0.0; n];
         sys.rhs(t_new, &y_new, &mut f_new);
         if recompute_jac {
-            self.jac = Some({
-                sys.stats.jacobian_evaluations += 1;
-                Jacobian::at(sys.model, &y_new, &sys.active, &mut sys.ws)
-            });
+            self.jac = Some(jacobian_at(sys, &y_new));
             self.current_jac = true;
         } else {
             self.current_jac = false;
         }
-        sys.stats.steps += 1;
+        sys.stats.accepted(h, sys.active.len());
         self.h_abs_old = Some(self.h_abs);
         self.err_old = Some(err_norm);
         self.h_abs = h_abs * factor;
@@ -436,6 +423,12 @@ impl Radau {
         }
         (false, NEWTON_MAXITER, rate)
     }
+}
+
+/// A counted Jacobian snapshot at `y`.
+fn jacobian_at(sys: &mut System, y: &[f64]) -> Jacobian {
+    sys.stats.jacobian_evaluations += 1;
+    Jacobian::at(sys.model, y, &sys.active, &mut sys.ws)
 }
 
 fn predict_factor(h_abs: f64, h_abs_old: Option<f64>, err: f64, err_old: Option<f64>) -> f64 {

@@ -135,21 +135,6 @@ pub struct Hermite {
 }
 
 impl Hermite {
-    /// Time derivative of the interpolant at `t` (also outside the step: extrapolation) into
-    /// `out`.
-    pub fn eval_rate(&self, t: f64, out: &mut [f64]) {
-        let s = (t - self.t_old) / self.h;
-        let h = self.h;
-        // d/ds of the cubic Hermite basis, divided by h.
-        let h00 = 6.0 * s * s - 6.0 * s;
-        let h10 = 3.0 * s * s - 4.0 * s + 1.0;
-        let h11 = 3.0 * s * s - 2.0 * s;
-        for (k, o) in out.iter_mut().enumerate() {
-            let (y0, y1, f0, f1) = (self.y0[k], self.y1[k], self.f0[k], self.f1[k]);
-            *o = (h00 * (y0 - y1)) / h + h10 * f0 + h11 * f1;
-        }
-    }
-
     /// Interpolate the whole state at `t` into `out`.
     pub fn eval(&self, t: f64, out: &mut [f64]) {
         let s = (t - self.t_old) / self.h;
@@ -161,6 +146,18 @@ impl Hermite {
                 + s * (s - 1.0) * ((1.0 - 2.0 * s) * (y1 - y0) + (s - 1.0) * h * f0 + s * h * f1);
         }
     }
+}
+
+/// Where a Jacobian snapshot is taken.
+#[derive(Debug, Clone, Copy)]
+enum Snapshot {
+    /// At the step start, where y and f are known.
+    StepStart,
+    /// At the current Newton iterate.
+    Iterate,
+    /// At the current iterate, right after its right-hand side: the workspace still holds its
+    /// kinematics, so the sines and cosines are not taken again.
+    IterateAfterRhs,
 }
 
 /// The integrator state. Every buffer lives here, so a step allocates nothing.
@@ -254,14 +251,25 @@ impl Sdirk {
         self.h
     }
 
-    /// Take a Jacobian snapshot at `y` (right-hand side `f`) and factor `λ I − J`.
-    fn refresh(&mut self, sys: &mut System, at_current: bool, lambda: f64) {
-        let (y, f) = if at_current {
-            (&self.ycur, &self.fcur)
-        } else {
-            (&self.y, &self.f)
-        };
-        self.jac.update(sys.model, y, f, &sys.active, &mut sys.ws);
+    /// Take a Jacobian snapshot and factor `λ I − J`.
+    fn refresh(&mut self, sys: &mut System, at: Snapshot, lambda: f64) {
+        match at {
+            Snapshot::StepStart => {
+                self.jac
+                    .update(sys.model, &self.y, &self.f, &sys.active, &mut sys.ws)
+            }
+            Snapshot::Iterate => {
+                self.jac
+                    .update(sys.model, &self.ycur, &self.fcur, &sys.active, &mut sys.ws)
+            }
+            Snapshot::IterateAfterRhs => self.jac.update_after_rhs(
+                sys.model,
+                &self.ycur,
+                &self.fcur,
+                &sys.active,
+                &mut sys.ws,
+            ),
+        }
         self.jac
             .factor_into(sys.model, lambda, &mut self.fac, &mut self.scratch);
         sys.stats.jacobian_evaluations += 1;
@@ -301,18 +309,7 @@ impl Sdirk {
             // Jacobian from the step start lets Newton wander (measured: 2-3x the iterations and
             // a Newton failure on most steps): full Newton there, a Jacobian at every iterate.
             if it > 1 && !sys.active.is_empty() {
-                // `rhs` just left the kinematics of the iterate in the workspace.
-                self.jac.update_after_rhs(
-                    sys.model,
-                    &self.ycur,
-                    &self.fcur,
-                    &sys.active,
-                    &mut sys.ws,
-                );
-                self.jac
-                    .factor_into(sys.model, lambda, &mut self.fac, &mut self.scratch);
-                sys.stats.jacobian_evaluations += 1;
-                sys.stats.factorizations += 1;
+                self.refresh(sys, Snapshot::IterateAfterRhs, lambda);
                 refreshed = true;
             }
             // Residual G = Y − base − hγ f(Y); Newton: (λ − J) Δ = −λ G (θ part exactly 0).
@@ -356,7 +353,7 @@ impl Sdirk {
                 }
                 // Slow contraction: a Jacobian at the current iterate (once per stage).
                 if rate > SLOW_RATE && !refreshed {
-                    self.refresh(sys, true, lambda);
+                    self.refresh(sys, Snapshot::Iterate, lambda);
                     refreshed = true;
                 }
             }
@@ -382,7 +379,7 @@ impl Sdirk {
             let tab = self.tab;
             let lambda = 1.0 / (h * tab.gamma);
             // One Jacobian and factorisation per attempt, at the step start (y and f known).
-            self.refresh(sys, false, lambda);
+            self.refresh(sys, Snapshot::StepStart, lambda);
             self.weights.fill(&self.y, &self.y, &mut self.scale);
             let mut ok = true;
             for i in 0..tab.stages {

@@ -1,5 +1,5 @@
-//! One simulation: integrate the chain from a start state with Radau IIA, locate every contact
-//! onset and release on the dense output, restart the integrator there with the new active set,
+//! One simulation: integrate the chain from a start state with the chosen stepper, locate every
+//! contact onset, release and regime switch on the dense output, restart the integrator there with the new active set,
 //! and sample the trajectory every `output_dt`. Guards turn every failure into a typed error:
 //! step budget, step-size underflow, divergence (non-finite or runaway state, an obstacle passed
 //! through) and contact chattering.
@@ -327,12 +327,7 @@ fn run<S: Stepper>(
                         let mut live = was.is_some_and(|w| active[w].live);
                         if was.is_some_and(|w| !active[w].live && active[w].regime != regime) {
                             sys.stats.regime_switches += 1;
-                            let h = flips.entry(pair).or_default();
-                            h.push_back(seg_end);
-                            while h.front().is_some_and(|&t0| t0 < seg_end - FLIP_WINDOW) {
-                                h.pop_front();
-                            }
-                            if h.len() > FLIP_EVENTS {
+                            if count_recent(&mut flips, pair, seg_end, FLIP_WINDOW) > FLIP_EVENTS {
                                 live = true;
                                 sys.stats.live_contacts += 1;
                             }
@@ -359,17 +354,13 @@ fn run<S: Stepper>(
                                 EventKind::Release
                             },
                         });
-                        let h = history.entry(pair).or_default();
-                        h.push_back(seg_end);
-                        while h.front().is_some_and(|&t0| t0 < seg_end - CHATTER_WINDOW) {
-                            h.pop_front();
-                        }
-                        if h.len() > CHATTER_EVENTS {
+                        let events = count_recent(&mut history, pair, seg_end, CHATTER_WINDOW);
+                        if events > CHATTER_EVENTS {
                             return Err(TrunkError::Chattering {
                                 t: seg_end,
                                 link: pair.link,
                                 obstacle: pair.obstacle,
-                                events: h.len(),
+                                events,
                                 window: CHATTER_WINDOW,
                             });
                         }
@@ -409,6 +400,17 @@ fn run<S: Stepper>(
     }
     traj.stats = stats;
     Ok(traj)
+}
+
+/// Record an event of `pair` at time `t` and return how many it had within the last `window` s
+/// (the chattering guard and the regime-flip test share it).
+fn count_recent(log: &mut HashMap<Pair, VecDeque<f64>>, pair: Pair, t: f64, window: f64) -> usize {
+    let h = log.entry(pair).or_default();
+    h.push_back(t);
+    while h.front().is_some_and(|&t0| t0 < t - window) {
+        h.pop_front();
+    }
+    h.len()
 }
 
 /// What `any_switch` tests.
