@@ -178,49 +178,14 @@ pub fn force_in(
 }
 
 /// The contact law of docs/model.md. `v` is the velocity of the material point at q, `xi` the
-/// accumulated slip, `n` the outward normal.
+/// accumulated slip, `n` the outward normal. It is [`force_in`] on the regime the law selects at
+/// this state ([`regime_of`]), so the frozen and the live law cannot drift apart. In slip the
+/// spring-damper (Kelvin–Voigt) element sits in series with a Coulomb slider and carries exactly
+/// the cap, `k ξ + c ξ̇ = μ F_n sgn(T)`: the law stays passive and ξ̇ is continuous at the
+/// stick/slip boundary. μ = inf never caps (and never forms inf × 0 = NaN when F_n = 0).
 #[inline]
 pub fn force(law: &ContactLaw, depth: f64, n: [f64; 2], v: [f64; 2], xi: f64) -> ContactForce {
-    let t = [-n[1], n[0]];
-    let vn = v[0] * n[0] + v[1] * n[1];
-    let vt = v[0] * t[0] + v[1] * t[1];
-    let trial_n = law.stiffness * depth - law.damping * vn;
-    let normal_active = trial_n > 0.0;
-    let fn_ = if normal_active { trial_n } else { 0.0 };
-    let mu = law.friction;
-    let (ft, sticking, xi_rate) = if mu == 0.0 {
-        (0.0, false, 0.0)
-    } else {
-        let trial_t = law.stiffness * xi + law.damping * vt;
-        // μ = inf never caps (and must not form inf × 0 = NaN when F_n = 0).
-        let cap = if mu.is_infinite() {
-            f64::INFINITY
-        } else {
-            mu * fn_
-        };
-        if trial_t.abs() <= cap {
-            (-trial_t, true, vt)
-        } else {
-            // Slip: the spring-damper (Kelvin–Voigt) element sits in series with a Coulomb slider,
-            // so the element carries exactly the cap: k ξ + c ξ̇ = μ F_n sgn(T). This keeps the
-            // law passive and makes ξ̇ continuous at the stick/slip boundary (there ξ̇ = v_t).
-            let target = cap * trial_t.signum();
-            let rate = if law.damping > 0.0 {
-                (target - law.stiffness * xi) / law.damping
-            } else {
-                0.0
-            };
-            (-target, false, rate)
-        }
-    };
-    ContactForce {
-        force: [fn_ * n[0] + ft * t[0], fn_ * n[1] + ft * t[1]],
-        normal_force: fn_,
-        tangential_force: ft,
-        xi_rate,
-        normal_active,
-        sticking,
-    }
+    force_in(law, regime_of(law, depth, n, v, xi), depth, n, v, xi)
 }
 
 #[cfg(test)]
