@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 
 from trunkrs.analysis._common import AnalysisError
-from trunkrs.analysis.progress import Progress
 from trunkrs.errors import InterruptedRun
+from trunkrs.progress import Progress
 from trunkrs.simulation import Scenario, simulate_batch
 
 Reducer = Callable[[list[Any]], Any]
@@ -122,14 +122,16 @@ def run_sweep(
         )
 
     out: list[Any] = [None] * len(bounds)
-    with Progress(n, label, enabled=progress) as bar:
+    done = 0
+    with Progress(label, n, "sim", quiet=not progress) as bar:
         if client is None:
             try:
                 for k, (a, b) in enumerate(bounds):
                     out[k] = run_chunk(*args(a, b))
-                    bar.update(b - a)
+                    done += b - a
+                    bar.update(done)
             except KeyboardInterrupt:
-                raise InterruptedRun(f"{label} interrupted after {bar.done} of {n} runs") from None
+                raise InterruptedRun(f"{label} interrupted after {done} of {n} runs") from None
             return out
         from distributed import as_completed
 
@@ -140,10 +142,11 @@ def run_sweep(
                 k = index[fut.key]
                 out[k] = fut.result()
                 a, b = bounds[k]
-                bar.update(b - a)
+                done += b - a
+                bar.update(done)
         except KeyboardInterrupt:
             client.cancel(futures)
-            raise InterruptedRun(f"{label} interrupted after {bar.done} of {n} runs") from None
+            raise InterruptedRun(f"{label} interrupted after {done} of {n} runs") from None
     return out
 
 
