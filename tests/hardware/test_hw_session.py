@@ -315,3 +315,18 @@ def test_ctrl_c_during_the_start_sequence(emulator, open_drive, motor, monkeypat
     cmds = emulator.commands()
     # the stop sequence ran: TC=0 (refused with error 12 before UM=1, harmlessly), MO=0, MO
     assert "TC=0" in cmds[-6:] and cmds[-2:] == ["MO=0", "MO"]
+
+
+def test_garbage_collector_paused_while_the_motor_is_on(emulator, open_drive, motor) -> None:
+    import gc
+
+    assert gc.isenabled()
+    drive = open_drive(emulator)
+    with pytest.raises(RuntimeError, match="user code"):
+        with DriveSession(drive, motor, SLOW_OK_SESSION):
+            assert not gc.isenabled()
+            raise RuntimeError("user code")
+    assert gc.isenabled() and not emulator.motor_on
+    with DriveSession(drive, motor, SessionConfig(pause_gc=False, watchdog_s=1.0)):
+        assert gc.isenabled()
+    assert gc.isenabled()

@@ -9,13 +9,16 @@ Stop sequence: TC=0, MO=0, poll until MO reads 0. The stop sequence runs on ever
 end, exception, time-out, drive fault, Ctrl-C, SIGTERM/SIGHUP (turned into
 :class:`SessionTerminated`), and interpreter exit (``atexit``) for a session left open. While it
 runs, Ctrl-C and SIGTERM are held back so they cannot cut it short. A host watchdog switches the
-motor off when no transaction succeeds for ``SessionConfig.watchdog_s``.
+motor off when no transaction succeeds for ``SessionConfig.watchdog_s``. While the motor is on,
+Python's cyclic garbage collector is paused (``SessionConfig.pause_gc``): a full collection in a
+large process holds the interpreter for a time comparable to the watchdog interval.
 
 Not covered, by nature: SIGKILL or a power loss of the host leave the drive at its last command."""
 
 from __future__ import annotations
 
 import atexit
+import gc
 import math
 import time
 from dataclasses import dataclass, field
@@ -46,7 +49,10 @@ class SessionConfig:
     ``motor_on_timeout_s``: how long MO=1 / MO=0 may take to be confirmed; ``stop_timeout_s``: the
     per-command time-out in the stop sequence; ``acknowledge_faults``: start even if MF reports a
     latched fault (MO=1 clears it); ``echo``: switch the drive's echo on/off at start (``None``
-    keeps it); ``handle_signals``: turn SIGTERM/SIGHUP into :class:`SessionTerminated`."""
+    keeps it); ``handle_signals``: turn SIGTERM/SIGHUP into :class:`SessionTerminated`;
+    ``pause_gc``: collect garbage before the motor goes on and pause the cyclic collector until
+    it is off again (reference counting still frees memory), so that no collection pause stalls
+    the control loop."""
 
     watchdog_s: float | None = 0.25
     motor_on_timeout_s: float = 0.5
@@ -54,6 +60,7 @@ class SessionConfig:
     acknowledge_faults: bool = False
     echo: bool | None = None
     handle_signals: bool = True
+    pause_gc: bool = True
 
 
 @dataclass(frozen=True)
@@ -97,6 +104,7 @@ class DriveSession:
         self.watchdog: HostWatchdog | None = None
         self._signals = TerminationHandlers()
         self._pending_signals: list[int] = []
+        self._gc_paused = False
 
     # -------------------------------------------------------------------------- start / stop
     def start(self) -> None:
@@ -108,6 +116,10 @@ class DriveSession:
         atexit.register(self._atexit_stop)
         if self.config.handle_signals:
             self._signals.install()
+        if self.config.pause_gc and gc.isenabled():
+            gc.collect()
+            gc.disable()
+            self._gc_paused = True
         try:
             self._start_sequence()
         except BaseException:
@@ -216,6 +228,9 @@ class DriveSession:
                 time.sleep(0.01)
             self.active = False
             self.stop_report = report
+            if self._gc_paused:
+                gc.enable()
+                self._gc_paused = False
             atexit.unregister(self._atexit_stop)
         self._signals.restore()  # after deferred_signals has put its own handlers back
         self._pending_signals = pending

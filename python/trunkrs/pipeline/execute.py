@@ -91,11 +91,26 @@ class ExecuteResult:
         return dict(self.__dict__)
 
 
+HARDWARE_WATCHDOG_S = 0.25
+"""Host watchdog interval with a real drive, s."""
+TWIN_WATCHDOG_S = 1.0
+"""Host watchdog interval with the twin, s. The emulated drive answers from a thread of the same
+Python process as the host, so anything that holds that interpreter (the twin's own simulation
+bookkeeping, a loaded shared machine) delays host and drive together; a real drive has no such
+coupling."""
+
+
 def _run_session(
-    port: str, motor: MotorModel, run: PlannedRun, rate_hz: float, log_path: Path, baud: int
+    port: str,
+    motor: MotorModel,
+    run: PlannedRun,
+    rate_hz: float,
+    log_path: Path,
+    baud: int,
+    watchdog_s: float = HARDWARE_WATCHDOG_S,
 ):
     drive = ElmoDrive.open(port, baud)
-    session = DriveSession(drive, motor, SessionConfig(watchdog_s=0.25))
+    session = DriveSession(drive, motor, SessionConfig(watchdog_s=watchdog_s))
     with drive, session:
         summary = run_profile(
             session, ConstantTorque(run.torque_nm), run.duration_s, rate_hz, log_path
@@ -152,7 +167,9 @@ def execute_twin(
 ) -> ExecuteResult:
     """Run the plan on the twin: emulated drive → simulated chain; then render the video."""
     with rig.drive(motor) as (port, _emulator, plant):
-        summary, stop = _run_session(port, motor, run, rate_hz, log_path, 19200)
+        summary, stop = _run_session(
+            port, motor, run, rate_hz, log_path, 19200, watchdog_s=TWIN_WATCHDOG_S
+        )
     if plant.first_torque_s is None or plant.last_torque_s is None:
         raise PipelineError("the twin's chain never received a torque")
     with atomic_path(video_path) as tmp:
