@@ -134,6 +134,17 @@ pub struct Obstacle {
     pub radius: f64,
 }
 
+/// How contact is modelled (docs/model.md "Contact law" and "Rigid contact").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ContactModel {
+    /// The paper's stiff spring-damper with a Coulomb cap (the reference).
+    #[default]
+    Penalty,
+    /// Its rigid limit: a unilateral constraint with Coulomb friction and a plastic impact.
+    Rigid,
+}
+
 /// The contact law of docs/model.md: normal and tangential spring-damper, Coulomb cap.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactLaw {
@@ -143,6 +154,17 @@ pub struct ContactLaw {
     pub damping: f64,
     /// Friction coefficient μ: 1 sticks in practice, 0 frictionless, `f64::INFINITY` uncapped.
     pub friction: f64,
+    /// Penalty (k, c above) or rigid (k and c unused).
+    #[serde(default)]
+    pub model: ContactModel,
+}
+
+impl ContactLaw {
+    /// Is this the rigid contact model?
+    #[inline]
+    pub fn rigid(&self) -> bool {
+        self.model == ContactModel::Rigid
+    }
 }
 
 impl Default for ContactLaw {
@@ -151,6 +173,7 @@ impl Default for ContactLaw {
             stiffness: 5e6,
             damping: 5e4,
             friction: 1.0,
+            model: ContactModel::Penalty,
         }
     }
 }

@@ -22,6 +22,8 @@ pub struct Regime {
     pub normal: bool,
     /// The tangential spring-damper is within the friction cap (stick).
     pub stick: bool,
+    /// Rigid model only: the slip direction while slipping (+1 or −1 along t), else 0.
+    pub dir: i8,
 }
 
 /// An active contact: its identity and its current regime.
@@ -132,6 +134,7 @@ pub fn regime_of(law: &ContactLaw, depth: f64, n: [f64; 2], v: [f64; 2], xi: f64
     Regime {
         normal: gn > 0.0,
         stick: law.friction > 0.0 && gt >= 0.0,
+        dir: 0,
     }
 }
 

@@ -4,4 +4,6 @@
 pub mod aba;
 pub mod contact;
 pub mod geometry;
+pub mod impact;
 pub mod model;
+pub mod rigid;

@@ -10,6 +10,7 @@
 
 use crate::aba::{joint_axis, AbaFactor, Sym3};
 use crate::contact::{self, Active, ContactGeometry, Pair};
+use crate::dynamics::rigid;
 use crate::error::{Result, TrunkError};
 use crate::params::{Chain, ContactLaw, Obstacle, Torque};
 use crate::scalar::Scalar;
@@ -45,11 +46,20 @@ pub struct Workspace {
     axes: Vec<[f64; 3]>,
     bodies: Vec<Sym3<f64>>,
     armature: Vec<f64>,
-    factor: AbaFactor<f64>,
-    tau: Vec<f64>,
+    pub(crate) factor: AbaFactor<f64>,
+    pub(crate) tau: Vec<f64>,
     link_force: Vec<[f64; 2]>,
     link_moment: Vec<f64>,
     joint_vel: Vec<[f64; 2]>,
+    /// Rigid contact: the contact problem of the last right-hand side, its free values and
+    /// targets, and the forces (F_n, F_t) it found, one per active contact.
+    pub(crate) rigid: rigid::Problem,
+    rigid_pairs: Vec<Pair>,
+    rigid_modes: Vec<rigid::Mode>,
+    rigid_free: Vec<[f64; 2]>,
+    rigid_target: Vec<[f64; 2]>,
+    rigid_values: Vec<[f64; 2]>,
+    pub rigid_forces: Vec<[f64; 2]>,
 }
 
 /// What the contact forces were at a state (for output and checks).
@@ -135,6 +145,7 @@ impl Model {
             link_force: vec![[0.0; 2]; n],
             link_moment: vec![0.0; n],
             joint_vel: vec![[0.0; 2]; n + 1],
+            ..Workspace::default()
         }
     }
 
@@ -288,7 +299,13 @@ impl Model {
                 ws.link_moment[i] += cross(x, f);
             }
         }
-        if !active.is_empty() {
+        let rigid_contacts = self.law.rigid() && !active.is_empty();
+        if rigid_contacts {
+            for k in 0..active.len() {
+                out[2 * n + k] = 0.0; // no slip state: ξ is unused by the rigid model
+            }
+        }
+        if !active.is_empty() && !rigid_contacts {
             let mut jv = std::mem::take(&mut ws.joint_vel);
             self.joint_velocities(omega, ws, &mut jv);
             for (k, a) in active.iter().enumerate() {
@@ -341,6 +358,60 @@ impl Model {
             out[n + j] = acc;
         }
         ws.tau = tau;
+        if rigid_contacts {
+            self.rigid_constraint_forces(omega, active, out, ws);
+        }
+    }
+
+    /// Rigid contact: add the constraint forces of the active contacts (on their frozen modes)
+    /// to the accelerations `out[n..2n]`, which hold the unconstrained ones; the forces are left
+    /// in `ws.rigid_forces`. A singular contact problem makes the accelerations NaN, which the
+    /// steppers treat as a failed step.
+    fn rigid_constraint_forces(
+        &self,
+        omega: &[f64],
+        active: &[Active],
+        out: &mut [f64],
+        ws: &mut Workspace,
+    ) {
+        let n = self.n;
+        let mut prob = std::mem::take(&mut ws.rigid);
+        ws.rigid_pairs.clear();
+        ws.rigid_pairs.extend(active.iter().map(|a| a.pair));
+        let pairs = std::mem::take(&mut ws.rigid_pairs);
+        prob.assemble(self, omega, &pairs, ws);
+        prob.project(self, &ws.sin, &ws.cos, &out[n..2 * n], &mut ws.rigid_free);
+        ws.rigid_target.clear();
+        ws.rigid_modes.clear();
+        for (c, p) in prob.points.iter().enumerate() {
+            ws.rigid_free[c][0] += p.bias[0];
+            ws.rigid_free[c][1] += p.bias[1];
+            ws.rigid_target.push(rigid::target(p));
+            ws.rigid_modes.push(rigid::Mode::of(active[c].regime));
+        }
+        let ok = rigid::solve_modes(
+            &prob.w,
+            &ws.rigid_free,
+            &ws.rigid_target,
+            &ws.rigid_modes,
+            self.law.friction,
+            &mut ws.rigid_forces,
+            &mut ws.rigid_values,
+        );
+        if ok {
+            for (c, f) in ws.rigid_forces.iter().enumerate() {
+                for (e, fe) in f.iter().enumerate() {
+                    let z = &prob.z[(2 * c + e) * n..(2 * c + e + 1) * n];
+                    for j in 0..n {
+                        out[n + j] += fe * z[j];
+                    }
+                }
+            }
+        } else {
+            out[n..2 * n].iter_mut().for_each(|v| *v = f64::NAN);
+        }
+        ws.rigid = prob;
+        ws.rigid_pairs = pairs;
     }
 
     /// Kinetic energy ½ Σ m |v|² + ½ Σ I ω², J.

@@ -4,6 +4,7 @@
 
 pub mod newton;
 pub mod radau;
+pub mod rigid_events;
 pub mod sdirk;
 pub mod simulate;
 pub mod stepper;

@@ -51,6 +51,11 @@ pub struct Scratch<T: Scalar> {
     dim: Vec<f64>,
     yp: Vec<f64>,
     fp: Vec<f64>,
+    /// Rigid contact: constraint rows of the right side, unit responses, Schur system.
+    rg_r: Vec<T>,
+    rz: Vec<T>,
+    rs: Vec<T>,
+    rb: Vec<T>,
 }
 
 impl<T: Scalar> Default for Scratch<T> {
@@ -70,6 +75,10 @@ impl<T: Scalar> Default for Scratch<T> {
             dim: Vec::new(),
             yp: Vec::new(),
             fp: Vec::new(),
+            rg_r: Vec::new(),
+            rz: Vec::new(),
+            rs: Vec::new(),
+            rb: Vec::new(),
         }
     }
 }
@@ -160,7 +169,11 @@ impl Jacobian {
                 t: tt,
                 normal_active: regime.normal,
                 sticking: regime.stick && model.law.friction > 0.0,
-                slip_sign: trial_t.signum(),
+                slip_sign: if model.law.rigid() {
+                    f64::from(regime.dir)
+                } else {
+                    trial_t.signum()
+                },
             });
         }
         copy_into(&mut self.y, y);
@@ -203,7 +216,13 @@ impl Jacobian {
             sc.axes.push(joint_axis(self.joints[i]));
         }
         let w = inv * model.law.damping + inv2 * model.law.stiffness;
-        for c in &self.contacts {
+        // Rigid contacts enter the solve as constraints (see `rigid_correction`), not here.
+        let penalty_contacts = if model.law.rigid() {
+            &self.contacts[..0]
+        } else {
+            &self.contacts[..]
+        };
+        for c in penalty_contacts {
             let (n, t) = (c.n, c.t);
             if c.normal_active {
                 // Normal: F = F_n (n − μ σ t) with F_n = k d − c v_n; the friction part only while
@@ -330,6 +349,10 @@ impl Jacobian {
         sc.moment.resize(n, T::zero());
         sc.tau.clear();
         sc.tau.resize(n, T::zero());
+        let rigid = model.law.rigid() && m > 0;
+        if rigid {
+            self.rigid_rows_of_rhs(model, lambda, r_theta, r_omega, sc);
+        }
         // v = r_ω/λ + a_θ r_θ/λ² and the slip-rate derivative ξ̇_θ r_θ (finite differences,
         // real and imaginary parts separately).
         sc.v.clear();
@@ -374,7 +397,7 @@ impl Jacobian {
         // Q_ξ r_ξ/λ²: the tangential springs of sticking contacts.
         let k = model.law.stiffness;
         for (ci, c) in self.contacts.iter().enumerate() {
-            if c.sticking {
+            if c.sticking && !rigid {
                 let f = [
                     r_xi[ci] * (-k * c.t[0]) * inv2,
                     r_xi[ci] * (-k * c.t[1]) * inv2,
@@ -401,7 +424,12 @@ impl Jacobian {
             r_omega[j] = acc; // x_ω
             r_theta[j] = (r_theta[j] + acc) * inv; // x_θ
         }
-        if !self.contacts.is_empty() {
+        if rigid {
+            self.rigid_correction(model, lambda, fac, r_theta, r_omega, sc);
+            for x in r_xi.iter_mut() {
+                *x *= inv; // ξ̇ = 0 in the rigid model
+            }
+        } else if !self.contacts.is_empty() {
             self.joint_rates_into(model, r_omega, &mut jv);
             for (ci, c) in self.contacts.iter().enumerate() {
                 if c.sticking {
@@ -424,6 +452,120 @@ impl Jacobian {
             }
         }
         sc.jv = jv;
+    }
+
+    /// The constraint rows of the rigid contacts (normal; tangential while sticking) and the
+    /// force direction of each multiplier, in the order `rigid_correction` uses.
+    fn rigid_layout(&self, model: &Model) -> Vec<(usize, [f64; 2], [f64; 2], bool)> {
+        let mut out = Vec::with_capacity(2 * self.contacts.len());
+        for (ci, c) in self.contacts.iter().enumerate() {
+            if c.sticking {
+                out.push((ci, c.n, c.n, true));
+                out.push((ci, c.t, c.t, false));
+            } else {
+                let k = model.law.friction * c.slip_sign;
+                let k = if k.is_finite() { k } else { 0.0 };
+                out.push((ci, c.n, [c.n[0] - k * c.t[0], c.n[1] - k * c.t[1]], true));
+            }
+        }
+        out
+    }
+
+    /// Store the constraint targets `G x_ω` of the rigid contacts for the right side `r`:
+    /// linearising `G ω̇ = −bias − 2α ġ − α² g` (normal rows) and `−β v_t` (tangential rows) gives
+    /// `(λ + 2α + α²/λ) G x_ω = G r_ω − (α²/λ) G r_θ` and `(λ + β) G x_ω = G r_ω`; the
+    /// projector M⁻¹-orthogonal to the constraint removes the rest of J from these rows.
+    fn rigid_rows_of_rhs<T: Scalar>(
+        &self,
+        model: &Model,
+        lambda: T,
+        r_theta: &[T],
+        r_omega: &[T],
+        sc: &mut Scratch<T>,
+    ) {
+        use crate::dynamics::rigid::{row, ALPHA, BETA};
+        let inv = T::from(1.0) / lambda;
+        sc.rg_r.clear();
+        for (ci, e, _, normal) in self.rigid_layout(model) {
+            let c = &self.contacts[ci];
+            let gw = row(model, c.link, c.s, e, &self.sin, &self.cos, r_omega);
+            let target = if normal {
+                let gt = row(model, c.link, c.s, e, &self.sin, &self.cos, r_theta);
+                let a2 = T::from(ALPHA * ALPHA);
+                (gw - a2 * inv * gt) / (lambda + T::from(2.0 * ALPHA) + a2 * inv)
+            } else {
+                gw / (lambda + T::from(BETA))
+            };
+            sc.rg_r.push(target);
+        }
+    }
+
+    /// Correct the unconstrained solution `x = (x_θ, x_ω)` so that the constraint rows meet
+    /// their targets: `x_ω += Z μ` with `Z = H⁻¹ Gfᵀ` (one O(N) solve per multiplier) and
+    /// `(G Z) μ = target − G x_ω` (Schur complement of the saddle-point Newton system).
+    fn rigid_correction<T: Scalar>(
+        &self,
+        model: &Model,
+        lambda: T,
+        fac: &AbaFactor<T>,
+        x_theta: &mut [T],
+        x_omega: &mut [T],
+        sc: &mut Scratch<T>,
+    ) {
+        use crate::dynamics::rigid::{row, solve_small};
+        let n = self.n;
+        let inv = T::from(1.0) / lambda;
+        let layout = self.rigid_layout(model);
+        let k = layout.len();
+        sc.rz.clear();
+        sc.rz.resize(k * n, T::zero());
+        for (col, &(ci, _, f, _)) in layout.iter().enumerate() {
+            let c = &self.contacts[ci];
+            for j in 0..n {
+                sc.tau[j] = if j <= c.link {
+                    let p = self.joints[j];
+                    T::from((c.q[0] - p[0]) * f[1] - (c.q[1] - p[1]) * f[0])
+                } else {
+                    T::zero()
+                };
+            }
+            fac.solve(&mut sc.tau);
+            let mut acc = T::zero();
+            for j in 0..n {
+                acc += sc.tau[j];
+                sc.rz[col * n + j] = acc;
+            }
+        }
+        sc.rs.clear();
+        sc.rs.resize(k * k, T::zero());
+        sc.rb.clear();
+        for (r, &(ci, e, _, _)) in layout.iter().enumerate() {
+            let c = &self.contacts[ci];
+            for col in 0..k {
+                sc.rs[r * k + col] = row(
+                    model,
+                    c.link,
+                    c.s,
+                    e,
+                    &self.sin,
+                    &self.cos,
+                    &sc.rz[col * n..(col + 1) * n],
+                );
+            }
+            let gx = row(model, c.link, c.s, e, &self.sin, &self.cos, x_omega);
+            sc.rb.push(sc.rg_r[r] - gx);
+        }
+        if !solve_small(&mut sc.rs, &mut sc.rb, k) {
+            return; // singular constraint set: leave x unconstrained (Newton will not converge)
+        }
+        for col in 0..k {
+            let mu = sc.rb[col];
+            for j in 0..n {
+                let d = mu * sc.rz[col * n + j];
+                x_omega[j] += d;
+                x_theta[j] += d * inv;
+            }
+        }
     }
 }
 

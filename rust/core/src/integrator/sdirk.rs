@@ -308,7 +308,7 @@ impl Sdirk {
             // In contact the stiff direction (the contact normal) turns with the iterate, and a
             // Jacobian from the step start lets Newton wander (measured: 2-3x the iterations and
             // a Newton failure on most steps): full Newton there, a Jacobian at every iterate.
-            if it > 1 && !sys.active.is_empty() {
+            if it > 1 && !sys.active.is_empty() && !sys.model.law.rigid() {
                 self.refresh(sys, Snapshot::IterateAfterRhs, lambda);
                 refreshed = true;
             }

@@ -6,6 +6,7 @@
 
 use crate::contact::{regime_of, Active, Pair, Regime};
 use crate::error::{Result, TrunkError};
+use crate::integrator::rigid_events;
 use crate::model::{Model, Workspace};
 use crate::params::Method;
 use crate::params::{Sim, Start};
@@ -206,6 +207,7 @@ fn run<S: Stepper>(
     };
     let mut gbuf = vec![0.0; n_pairs];
     let mut ybuf = Vec::new();
+    let mut fbuf = Vec::new();
     'segments: while !stop && t < t_end {
         let bound = breakpoints
             .iter()
@@ -265,7 +267,16 @@ fn run<S: Stepper>(
                     ybuf.copy_from_slice(radau.y());
                     Check::All
                 };
-                if any_switch(model, &ybuf, &active, &mut sys.ws, &mut gbuf, check) {
+                if any_switch(
+                    model,
+                    b,
+                    &ybuf,
+                    &active,
+                    &mut sys.ws,
+                    &mut gbuf,
+                    &mut fbuf,
+                    check,
+                ) {
                     flip_at = Some((a, b));
                     break;
                 }
@@ -282,6 +293,7 @@ fn run<S: Stepper>(
                     &mut sys.ws,
                     &mut gbuf,
                     &mut ybuf,
+                    &mut fbuf,
                 ),
             };
             // Emit samples in (t_old, seg_end].
@@ -310,6 +322,58 @@ fn run<S: Stepper>(
                 let mut ystar = vec![0.0; radau.y().len()];
                 dense.eval(seg_end, &mut ystar);
                 event_values(model, &ystar[..n], &mut sys.ws, &mut gbuf);
+                if model.law.rigid() {
+                    let mut state = ystar[..2 * n].to_vec();
+                    let r = rigid_events::restart(
+                        model,
+                        seg_end,
+                        &mut state,
+                        &active,
+                        &gbuf,
+                        &mut sys.ws,
+                    )?;
+                    model.kinematics(&state[..n], &mut sys.ws);
+                    sys.stats.regime_switches += r.switches;
+                    for (pairs, kind) in [
+                        (&r.onsets, EventKind::Onset),
+                        (&r.releases, EventKind::Release),
+                    ] {
+                        for &pair in pairs {
+                            if kind == EventKind::Onset {
+                                sys.stats.onsets += 1;
+                            } else {
+                                sys.stats.releases += 1;
+                            }
+                            let s = model.pair_geometry(pair, &sys.ws).s;
+                            traj.events.push(ContactEvent {
+                                t: seg_end,
+                                link: pair.link,
+                                s,
+                                obstacle: pair.obstacle,
+                                kind,
+                            });
+                            let events = count_recent(&mut history, pair, seg_end, CHATTER_WINDOW);
+                            if events > CHATTER_EVENTS {
+                                return Err(TrunkError::Chattering {
+                                    t: seg_end,
+                                    link: pair.link,
+                                    obstacle: pair.obstacle,
+                                    events,
+                                    window: CHATTER_WINDOW,
+                                });
+                            }
+                        }
+                    }
+                    y = state;
+                    y.extend(std::iter::repeat_n(0.0, r.active.len()));
+                    active = r.active;
+                    t = seg_end;
+                    h_next = radau.next_step();
+                    sys.stats.restart(h_next);
+                    stats = sys.stats;
+                    ws = sys.ws;
+                    continue 'segments;
+                }
                 let mut new_active = Vec::new();
                 let mut new_xi = Vec::new();
                 let mut any_onset = false;
@@ -423,17 +487,36 @@ enum Check {
 }
 
 /// Does any pair's contact status, or any active contact's regime, disagree with the state `y`?
+#[allow(clippy::too_many_arguments)]
 fn any_switch(
     model: &Model,
+    t: f64,
     y: &[f64],
     active: &[Active],
     ws: &mut Workspace,
     g: &mut [f64],
+    fbuf: &mut Vec<f64>,
     check: Check,
 ) -> bool {
     let n = model.n;
     let k_obs = model.obstacles.len();
     event_values(model, &y[..n], ws, g);
+    if model.law.rigid() {
+        // Rigid contacts end by their force, not their geometry (the gap is held at zero).
+        let onset = g.iter().enumerate().any(|(p, &v)| {
+            let pair = Pair {
+                link: p / k_obs,
+                obstacle: p % k_obs,
+            };
+            v > rigid_events::ONSET_DEPTH_CHECK
+                && !active.iter().any(|a| a.pair == pair)
+                && rigid_events::is_onset(model, pair, v, &y[n..2 * n], ws)
+        });
+        if onset || check == Check::Geometry {
+            return onset;
+        }
+        return rigid_events::mode_changed(model, t, y, active, ws, fbuf);
+    }
     let geometric = g.iter().enumerate().any(|(p, &v)| {
         let pair = Pair {
             link: p / k_obs,
@@ -472,6 +555,7 @@ fn locate(
     ws: &mut Workspace,
     g: &mut [f64],
     y: &mut [f64],
+    fbuf: &mut Vec<f64>,
 ) -> f64 {
     let (mut a, mut b) = (a0, b0);
     // Bisection on "something has switched by time t": robust for several simultaneous events.
@@ -481,7 +565,7 @@ fn locate(
         }
         let m = 0.5 * (a + b);
         dense.eval(m, y);
-        if any_switch(model, y, active, ws, g, Check::All) {
+        if any_switch(model, m, y, active, ws, g, fbuf, Check::All) {
             b = m;
         } else {
             a = m;
@@ -531,8 +615,10 @@ fn record_sample(
     for (c, a) in active.iter().enumerate() {
         let d = model.pair_geometry(a.pair, ws).depth;
         max_depth = max_depth.max(d);
-        let xi = y[2 * n + c];
-        e += 0.5 * k * (d.max(0.0).powi(2) + xi * xi);
+        if !model.law.rigid() {
+            let xi = y[2 * n + c];
+            e += 0.5 * k * (d.max(0.0).powi(2) + xi * xi);
+        }
     }
     traj.t.push(t);
     traj.theta.extend_from_slice(theta);

@@ -213,6 +213,7 @@ pub(super) fn build(raw: RawScenario) -> Result<Scenario> {
         stiffness: k.stiffness.unwrap_or(d.stiffness),
         damping: k.damping.unwrap_or(d.damping),
         friction: k.friction.map_or(d.friction, |f| f.0),
+        model: k.model.unwrap_or(d.model),
     };
 
     let obstacles = raw

@@ -92,6 +92,8 @@ pub(super) struct RawContact {
     pub damping: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub friction: Option<Friction>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub model: Option<crate::params::ContactModel>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]

@@ -224,7 +224,8 @@ fn design_example_every_field() {
         ContactLaw {
             stiffness: 5e6,
             damping: 5e4,
-            friction: 1.0
+            friction: 1.0,
+            model: crate::params::ContactModel::Penalty,
         }
     );
     assert_eq!(

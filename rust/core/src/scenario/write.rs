@@ -104,6 +104,7 @@ impl Scenario {
                 stiffness: Some(self.contact.stiffness),
                 damping: Some(self.contact.damping),
                 friction: Some(Friction(self.contact.friction)),
+                model: self.contact.rigid().then_some(self.contact.model),
             }),
             obstacle: self
                 .obstacles

@@ -1,0 +1,314 @@
+//! Events of the rigid contact model (docs/model.md "Rigid contact"): the switching tests the
+//! simulation loop evaluates on the dense output, and the restart at a located event — plastic
+//! impact of new contacts, then the choice of every contact's mode.
+
+use crate::contact::{Active, Pair};
+use crate::dynamics::rigid::{
+    self, solve_modes, Mode, Problem, FORCE_SLACK, MAX_SELECT, ONSET_DEPTH, STICK_SPEED,
+};
+use crate::error::{Result, TrunkError};
+use crate::model::{Model, Workspace};
+
+/// Tolerance of the sign tests on contact-point velocities (m/s) and accelerations (m/s²) in a
+/// mode selection: roundoff of the Delassus solve.
+const VALUE_SLACK: f64 = 1e-9;
+
+/// The cheap pre-test of an onset (the event function alone), before the velocity test.
+pub const ONSET_DEPTH_CHECK: f64 = ONSET_DEPTH;
+
+/// Does inactive pair `pair` come into contact at this state: deeper than [`ONSET_DEPTH`] by its
+/// event function and moving inward? (`event` is the pair's event function value.)
+pub fn is_onset(model: &Model, pair: Pair, event: f64, omega: &[f64], ws: &Workspace) -> bool {
+    event > ONSET_DEPTH && rigid::point(model, pair, omega, ws).vn < 0.0
+}
+
+/// Does any active contact leave its mode at state `y`, time `t`? Evaluates the right-hand side
+/// (the contact forces of the frozen modes).
+pub fn mode_changed(
+    model: &Model,
+    t: f64,
+    y: &[f64],
+    active: &[Active],
+    ws: &mut Workspace,
+    f: &mut Vec<f64>,
+) -> bool {
+    if active.is_empty() {
+        return false;
+    }
+    f.resize(y.len(), 0.0);
+    model.rhs(t, y, active, f, ws);
+    if f.iter().any(|v| !v.is_finite()) {
+        return true;
+    }
+    let mu = model.law.friction;
+    active.iter().enumerate().any(|(c, a)| {
+        let [fn_, ft] = ws.rigid_forces[c];
+        let vt = ws.rigid.points[c].vt;
+        fn_ < -FORCE_SLACK
+            || match Mode::of(a.regime) {
+                Mode::Stick => mu.is_finite() && ft.abs() > mu * fn_ + FORCE_SLACK,
+                Mode::Slip(d) => mu > 0.0 && f64::from(d) * vt < -0.5 * STICK_SPEED,
+                Mode::Off => false,
+            }
+    })
+}
+
+/// What a restart decided.
+#[derive(Debug, Default)]
+pub struct Restart {
+    /// The new active set, in pair order.
+    pub active: Vec<Active>,
+    pub onsets: Vec<Pair>,
+    pub releases: Vec<Pair>,
+    /// Active contacts that stayed on with another mode.
+    pub switches: usize,
+}
+
+/// Restart at a located event: `y` holds (θ, ω) at time `t` and gets the post-impact rates;
+/// `events` are the event-function values of all pairs at θ (pair index `link·K + obstacle`).
+pub fn restart(
+    model: &Model,
+    t: f64,
+    y: &mut [f64],
+    active: &[Active],
+    events: &[f64],
+    ws: &mut Workspace,
+) -> Result<Restart> {
+    let n = model.n;
+    let k_obs = model.obstacles.len().max(1);
+    model.kinematics(&y[..n], ws);
+    let mut pairs: Vec<Pair> = active.iter().map(|a| a.pair).collect();
+    let mut fresh = Vec::new();
+    for (p, &e) in events.iter().enumerate() {
+        let pair = Pair {
+            link: p / k_obs,
+            obstacle: p % k_obs,
+        };
+        if !pairs.contains(&pair) && is_onset(model, pair, e, &y[n..2 * n], ws) {
+            fresh.push(pair);
+        }
+    }
+    pairs.extend(&fresh);
+    pairs.sort();
+    if pairs.len() > MAX_SELECT {
+        return Err(TrunkError::Diverged {
+            t,
+            what: format!(
+                "{} simultaneous rigid contacts (at most {MAX_SELECT} are supported)",
+                pairs.len()
+            ),
+        });
+    }
+    let previous: Vec<Option<Mode>> = pairs
+        .iter()
+        .map(|p| {
+            active
+                .iter()
+                .find(|a| a.pair == *p)
+                .map(|a| Mode::of(a.regime))
+        })
+        .collect();
+    let mu = model.law.friction;
+    let mut prob = Problem::default();
+    let mut free = vec![0.0; n];
+    if !fresh.is_empty() {
+        // Plastic impact, the limit of the penalty law's (dynamics::impact).
+        prob.build(model, t, y, &pairs, ws, &mut free);
+        let v: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.vn, p.vt]).collect();
+        let (impulse, _, _) = crate::dynamics::impact::impulse(&prob.w, &v, mu);
+        for (c, p) in impulse.iter().enumerate() {
+            for (e, pe) in p.iter().enumerate() {
+                let z = &prob.z[(2 * c + e) * n..(2 * c + e + 1) * n];
+                for j in 0..n {
+                    y[n + j] += pe * z[j];
+                }
+            }
+        }
+    }
+    // Modes at the acceleration level on the (post-impact) state.
+    prob.build(model, t, y, &pairs, ws, &mut free);
+    let mut a = Vec::new();
+    prob.project(model, &ws.sin, &ws.cos, &free, &mut a);
+    for (c, p) in prob.points.iter().enumerate() {
+        a[c][0] += p.bias[0];
+        a[c][1] += p.bias[1];
+    }
+    let target: Vec<[f64; 2]> = prob.points.iter().map(rigid::target).collect();
+    let allowed: Vec<Vec<Mode>> = prob
+        .points
+        .iter()
+        .map(|p| motion_modes(p.vn, p.vt, mu))
+        .collect();
+    let points = prob.points.clone();
+    let target_n: Vec<f64> = target.iter().map(|t| t[0]).collect();
+    let prefer: Vec<Mode> = previous
+        .iter()
+        .zip(&allowed)
+        .map(|(prev, al)| match prev {
+            Some(m) if al.contains(m) => *m,
+            _ => al[0],
+        })
+        .collect();
+    let (modes, _, _) = select(
+        &prob.w,
+        &a,
+        &target,
+        &allowed,
+        &prefer,
+        mu,
+        |c, mode, _, value| {
+            let p = &points[c];
+            match mode {
+                // Leaving at rest needs the free motion to open the gap at least as fast as
+                // the (stabilised) constraint would: at F_n = 0 both modes agree.
+                Mode::Off => p.vn > STICK_SPEED || value[0] >= target_n[c] - slack(target_n[c]),
+                // A slip chosen from rest must accelerate the way it slips, relative to the
+                // (stabilised) sticking motion: at the cap both modes agree.
+                Mode::Slip(_) if p.vt.abs() <= STICK_SPEED => {
+                    slips_on(mode, [value[0], value[1] - target[c][1]])
+                }
+                _ => true,
+            }
+        },
+    )
+    .ok_or_else(|| no_mode(t, "contact forces"))?;
+    let mut out = Restart::default();
+    for (c, &pair) in pairs.iter().enumerate() {
+        match (previous[c], modes[c].regime()) {
+            (None, Some(regime)) => {
+                out.onsets.push(pair);
+                out.active.push(Active {
+                    pair,
+                    regime,
+                    live: false,
+                });
+            }
+            (Some(_), None) => out.releases.push(pair),
+            (Some(old), Some(regime)) => {
+                if old != modes[c] {
+                    out.switches += 1;
+                }
+                out.active.push(Active {
+                    pair,
+                    regime,
+                    live: false,
+                });
+            }
+            (None, None) => {}
+        }
+    }
+    Ok(out)
+}
+
+/// Roundoff allowance of a sign test on a value of size `v`.
+#[inline]
+fn slack(v: f64) -> f64 {
+    VALUE_SLACK * (1.0 + v.abs())
+}
+
+/// A slip must move (after an impact) or accelerate (from rest) the way it slips.
+fn slips_on(mode: Mode, value: [f64; 2]) -> bool {
+    match mode {
+        Mode::Slip(d) => f64::from(d) * value[1] >= -slack(value[1]),
+        _ => true,
+    }
+}
+
+fn no_mode(t: f64, what: &str) -> TrunkError {
+    TrunkError::Diverged {
+        t,
+        what: format!(
+            "no consistent rigid-contact mode for the {what} (a Painlevé-type inconsistency); \
+             the penalty model (contact.model = \"penalty\") has a solution"
+        ),
+    }
+}
+
+/// Modes a contact may take at the acceleration level with normal and slip velocities `vn`,
+/// `vt` (a contact whose point moves away is off).
+fn motion_modes(vn: f64, vt: f64, mu: f64) -> Vec<Mode> {
+    let mut m = Vec::with_capacity(4);
+    if vn > STICK_SPEED {
+        m.push(Mode::Off);
+        return m;
+    }
+    if vt.abs() > STICK_SPEED && mu.is_finite() {
+        m.push(Mode::Slip(if vt < 0.0 { -1 } else { 1 }));
+    } else {
+        if mu > 0.0 {
+            m.push(Mode::Stick);
+        }
+        if mu.is_finite() {
+            m.push(Mode::Slip(1));
+            if mu > 0.0 {
+                m.push(Mode::Slip(-1));
+            }
+        }
+    }
+    m.push(Mode::Off);
+    m
+}
+
+type Selection = (Vec<Mode>, Vec<[f64; 2]>, Vec<[f64; 2]>);
+
+/// The first consistent assignment of modes: `prefer` first, then every combination of the
+/// `allowed` modes with fewer contacts off first. Consistent: `F_n ≥ 0` on, `|F_t| ≤ μ F_n`
+/// sticking, and `extra(contact, mode, force, value)` per contact (the off test is the caller's).
+fn select(
+    w: &[f64],
+    a: &[[f64; 2]],
+    target: &[[f64; 2]],
+    allowed: &[Vec<Mode>],
+    prefer: &[Mode],
+    mu: f64,
+    extra: impl Fn(usize, Mode, [f64; 2], [f64; 2]) -> bool,
+) -> Option<Selection> {
+    let m = allowed.len();
+    let mut combos: Vec<Vec<Mode>> = vec![prefer.to_vec()];
+    let mut idx = vec![0usize; m];
+    let mut all = Vec::new();
+    loop {
+        all.push(
+            idx.iter()
+                .zip(allowed)
+                .map(|(&i, al)| al[i])
+                .collect::<Vec<_>>(),
+        );
+        let mut c = 0;
+        while c < m {
+            idx[c] += 1;
+            if idx[c] < allowed[c].len() {
+                break;
+            }
+            idx[c] = 0;
+            c += 1;
+        }
+        if c == m {
+            break;
+        }
+    }
+    all.sort_by_key(|modes| modes.iter().filter(|&&md| md == Mode::Off).count());
+    combos.extend(all);
+    let (mut forces, mut values) = (Vec::new(), Vec::new());
+    for modes in combos {
+        if !solve_modes(w, a, target, &modes, mu, &mut forces, &mut values) {
+            continue;
+        }
+        let ok = modes.iter().enumerate().all(|(c, &md)| {
+            let (f, v) = (forces[c], values[c]);
+            let base = match md {
+                Mode::Off => true,
+                Mode::Stick => {
+                    f[0] >= -0.5 * FORCE_SLACK
+                        && (!mu.is_finite() || f[1].abs() <= mu * f[0] + 0.5 * FORCE_SLACK)
+                }
+                Mode::Slip(_) => f[0] >= -0.5 * FORCE_SLACK,
+            };
+            base && extra(c, md, f, v)
+        });
+        if ok {
+            return Some((modes, forces, values));
+        }
+    }
+    None
+}
