@@ -13,14 +13,18 @@ use crate::model::{Model, Workspace};
 /// mode selection: roundoff of the Delassus solve.
 const VALUE_SLACK: f64 = 1e-9;
 
-/// The cheap pre-test of an onset (the event function alone), before the velocity test.
-pub const ONSET_DEPTH_CHECK: f64 = ONSET_DEPTH;
-
 /// Does inactive pair `pair` come into contact at this state: deeper than [`ONSET_DEPTH`] by its
-/// event function and moving inward? (`event` is the pair's event function value.)
+/// event function and moving inward faster than [`STICK_SPEED`], or deeper than
+/// [`CREEP_DEPTH`]? (`event` is the pair's event function value.) A pair that has just taken
+/// an impact and separated sits at the onset depth with a roundoff-sized normal speed; the
+/// speed bound keeps it from being detected again at once, the depth bound from creeping in.
 pub fn is_onset(model: &Model, pair: Pair, event: f64, omega: &[f64], ws: &Workspace) -> bool {
-    event > ONSET_DEPTH && rigid::point(model, pair, omega, ws).vn < 0.0
+    event > ONSET_DEPTH
+        && (event > CREEP_DEPTH || rigid::point(model, pair, omega, ws).vn < -STICK_SPEED)
 }
+
+/// Depth at which an inactive pair counts as in contact whatever its normal speed, m.
+pub const CREEP_DEPTH: f64 = 1e3 * ONSET_DEPTH;
 
 /// Does any active contact leave its mode at state `y`, time `t`? Evaluates the right-hand side
 /// (the contact forces of the frozen modes).
@@ -111,11 +115,14 @@ pub fn restart(
     let mu = model.law.friction;
     let mut prob = Problem::default();
     let mut free = vec![0.0; n];
+    // Pairs that took an impulse (an impact is an event even when the contact ends at once).
+    let mut struck = vec![false; pairs.len()];
     if !fresh.is_empty() {
         // Plastic impact, the limit of the penalty law's (dynamics::impact).
         prob.build(model, t, y, &pairs, ws, &mut free);
         let v: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.vn, p.vt]).collect();
         let (impulse, _, _) = crate::dynamics::impact::impulse(&prob.w, &v, mu);
+        struck = impulse.iter().map(|p| p[0] > 0.0).collect();
         for (c, p) in impulse.iter().enumerate() {
             for (e, pe) in p.iter().enumerate() {
                 let z = &prob.z[(2 * c + e) * n..(2 * c + e + 1) * n];
@@ -164,7 +171,7 @@ pub fn restart(
                 Mode::Off => p.vn > STICK_SPEED || value[0] >= target_n[c] - slack(target_n[c]),
                 // A slip chosen from rest must accelerate the way it slips, relative to the
                 // (stabilised) sticking motion: at the cap both modes agree.
-                Mode::Slip(_) if p.vt.abs() <= STICK_SPEED => {
+                Mode::Slip(_) if mu > 0.0 && p.vt.abs() <= STICK_SPEED => {
                     slips_on(mode, [value[0], value[1] - target[c][1]])
                 }
                 _ => true,
@@ -194,7 +201,12 @@ pub fn restart(
                     live: false,
                 });
             }
-            (None, None) => {}
+            (None, None) => {
+                if struck[c] {
+                    out.onsets.push(pair);
+                    out.releases.push(pair);
+                }
+            }
         }
     }
     Ok(out)

@@ -508,7 +508,7 @@ fn any_switch(
                 link: p / k_obs,
                 obstacle: p % k_obs,
             };
-            v > rigid_events::ONSET_DEPTH_CHECK
+            v > crate::dynamics::rigid::ONSET_DEPTH
                 && !active.iter().any(|a| a.pair == pair)
                 && rigid_events::is_onset(model, pair, v, &y[n..2 * n], ws)
         });

@@ -1,0 +1,358 @@
+//! The rigid contact model (`contact.model = "rigid"`): its constraint kinematics against finite
+//! differences, its convergence to the penalty law as the penalty spring and damper grow, energy
+//! conservation of frictionless sliding, and resting contact in long steps.
+
+use trunkrs_core::contact::{Active, Pair, Regime};
+use trunkrs_core::dynamics::rigid;
+use trunkrs_core::model::Model;
+use trunkrs_core::params::{
+    Chain, ContactLaw, ContactModel, MassModel, Obstacle, Sim, SolverSettings, Start, Torque,
+};
+use trunkrs_core::simulate::simulate;
+use trunkrs_core::trajectory::{EventKind, Trajectory};
+
+fn sim(duration: f64, dt: f64, rtol: f64) -> Sim {
+    Sim {
+        duration,
+        output_dt: dt,
+        solver: SolverSettings {
+            rtol,
+            atol: rtol * 1e-2,
+            max_steps: 2_000_000,
+            ..Default::default()
+        },
+        ..Default::default()
+    }
+}
+
+fn rigid_law(friction: f64) -> ContactLaw {
+    ContactLaw {
+        friction,
+        model: ContactModel::Rigid,
+        ..ContactLaw::default()
+    }
+}
+
+/// The paper's Fig. 1 scene (10 links, 40 cm, 30 g, b = 5e-3, 0.085 N·m, −15°, one obstacle).
+fn fig1(law: ContactLaw, rtol: f64) -> Trajectory {
+    let chain = Chain::uniform(10, 0.4, 0.03, MassModel::Center, 5e-3, 0.0).unwrap();
+    let obs = [Obstacle {
+        x: 0.0,
+        y: 0.2,
+        radius: 0.05,
+    }];
+    let model = Model::new(&chain, &obs, law, [0.0, 0.0], Torque::Constant(0.085)).unwrap();
+    let start = Start {
+        angles: vec![-0.2618; 10],
+        rates: vec![0.0; 10],
+    };
+    simulate(&model, &start, &sim(0.5, 1e-3, rtol)).unwrap()
+}
+
+fn max_tip_distance(a: &Trajectory, b: &Trajectory) -> f64 {
+    a.tip
+        .iter()
+        .zip(&b.tip)
+        .map(|(p, q)| (p[0] - q[0]).hypot(p[1] - q[1]))
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn constraint_accelerations_meet_their_targets() {
+    // A chain whose link 3 touches an obstacle at an interior point, with arbitrary rates: along
+    // the flow, the normal velocity changes at the rate the (stabilised) constraint asks for, and
+    // so does the slip velocity while sticking. Finite differences of the contact point's own
+    // kinematics (closest point recomputed) check the bias terms ṡ, ṅ and the centripetal part.
+    let chain = Chain::uniform(6, 0.3, 0.02, MassModel::Center, 2e-3, 0.0).unwrap();
+    let theta: Vec<f64> = vec![0.1, 0.25, 0.3, 0.2, -0.1, 0.4];
+    let omega: Vec<f64> = vec![1.0, -2.0, 3.0, 0.5, -1.5, 2.5];
+    // Place the obstacle tangent to link 3 at 40 % of its length.
+    let l = 0.05;
+    let mut p = [0.0, 0.0];
+    for th in &theta[..3] {
+        p = [p[0] + l * th.cos(), p[1] + l * th.sin()];
+    }
+    let u = [theta[3].cos(), theta[3].sin()];
+    let q = [p[0] + 0.4 * l * u[0], p[1] + 0.4 * l * u[1]];
+    let r = 0.02;
+    let obs = [Obstacle {
+        x: q[0] + r * u[1],
+        y: q[1] - r * u[0],
+        radius: r,
+    }];
+    let pair = Pair {
+        link: 3,
+        obstacle: 0,
+    };
+    for (friction, regime) in [
+        (
+            1.0,
+            Regime {
+                normal: true,
+                stick: true,
+                dir: 0,
+            },
+        ),
+        (
+            0.3,
+            Regime {
+                normal: true,
+                stick: false,
+                dir: 1,
+            },
+        ),
+    ] {
+        let model = Model::new(
+            &chain,
+            &obs,
+            rigid_law(friction),
+            [0.0, 0.0],
+            Torque::Constant(0.01),
+        )
+        .unwrap();
+        let active = [Active {
+            pair,
+            regime,
+            live: false,
+        }];
+        let mut ws = model.workspace();
+        let mut y: Vec<f64> = theta.iter().chain(&omega).copied().collect();
+        y.push(0.0);
+        let mut f = vec![0.0; y.len()];
+        model.rhs(0.0, &y, &active, &mut f, &mut ws);
+        let forces = ws.rigid_forces[0];
+        model.kinematics(&y[..6], &mut ws);
+        let p0 = rigid::point(&model, pair, &y[6..12], &ws);
+        let target = rigid::target(&p0);
+        // Central differences along the flow (error O(eps²)).
+        let eps = 1e-6;
+        let at = |sign: f64, ws: &mut trunkrs_core::model::Workspace| {
+            let ys: Vec<f64> = y.iter().zip(&f).map(|(a, b)| a + sign * eps * b).collect();
+            model.kinematics(&ys[..6], ws);
+            rigid::point(&model, pair, &ys[6..12], ws)
+        };
+        let p1 = at(1.0, &mut ws);
+        let pm = at(-1.0, &mut ws);
+        let eps = 2.0 * eps;
+        let gn = (p1.vn - pm.vn) / eps;
+        let gap_rate = (p1.gap - pm.gap) / eps;
+        assert!(
+            (gap_rate - p0.vn).abs() < 1e-8,
+            "ġ {gap_rate} vs v_n {}",
+            p0.vn
+        );
+        assert!(
+            (gn - target[0]).abs() < 1e-6 * (1.0 + target[0].abs()),
+            "μ = {friction}: g̈ {gn} vs target {}",
+            target[0]
+        );
+        let vt_rate = (p1.vt - pm.vt) / eps;
+        if regime.stick {
+            assert!(
+                (vt_rate - target[1]).abs() < 1e-6 * (1.0 + target[1].abs()),
+                "v̇_t {vt_rate} vs target {}",
+                target[1]
+            );
+        } else {
+            // Slip along +t: friction −μ F_n along t.
+            assert!(
+                (forces[1] + friction * forces[0]).abs() < 1e-12,
+                "{forces:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn rigid_contact_is_the_limit_of_the_penalty_law() {
+    // Penalty springs and dampers growing together (c/k = 0.01 s, the paper's ratio): the tip
+    // path approaches the rigid one at first order in 1/k (measured: 0.23, 0.025, 0.0026 mm).
+    let rigid = fig1(rigid_law(1.0), 1e-9);
+    let onsets = rigid
+        .events
+        .iter()
+        .filter(|e| e.kind == EventKind::Onset)
+        .count();
+    assert!(onsets >= 2, "the chain must wrap: {:?}", rigid.events);
+    let mut gaps = Vec::new();
+    for k in [5e3, 5e4, 5e5] {
+        let law = ContactLaw {
+            stiffness: k,
+            damping: k / 100.0,
+            ..ContactLaw::default()
+        };
+        gaps.push(max_tip_distance(&fig1(law, 1e-9), &rigid));
+    }
+    assert!(
+        gaps[0] > 1e-5,
+        "the softest penalty law must differ: {gaps:?}"
+    );
+    assert!(
+        gaps[1] < gaps[0] / 5.0 && gaps[2] < gaps[1] / 5.0,
+        "no first-order convergence to the rigid limit: {gaps:?} m"
+    );
+    assert!(gaps[2] < 1e-5, "{gaps:?}");
+}
+
+#[test]
+fn the_default_penalty_scene_and_its_rigid_limit_agree_within_a_micrometre() {
+    let penalty = fig1(ContactLaw::default(), 1e-9);
+    let rigid = fig1(rigid_law(1.0), 1e-9);
+    let d = max_tip_distance(&penalty, &rigid);
+    assert!(d < 1e-6, "tip distance {d:e} m");
+    assert_eq!(penalty.events.len(), rigid.events.len());
+}
+
+#[test]
+fn a_frictional_impact_follows_the_penalty_impact() {
+    // A two-obstacle scene whose tip link strikes an obstacle while sliding: a closed-form
+    // impact rule (friction against the post-impact slip) moved the tip by 6.6 mm here; the
+    // penalty law's own limit (dynamics::impact) agrees with the penalty law.
+    let chain = Chain::uniform(10, 0.4, 0.03, MassModel::Center, 5e-3, 0.0).unwrap();
+    let obs = [
+        Obstacle {
+            x: -0.158,
+            y: 0.153,
+            radius: 0.03,
+        },
+        Obstacle {
+            x: 0.1,
+            y: -0.2,
+            radius: 0.025,
+        },
+    ];
+    let run = |law: ContactLaw, rtol: f64| {
+        let model = Model::new(
+            &chain,
+            &obs,
+            law,
+            [0.0, 0.0],
+            Torque::Constant(-0.083_689_476_527_297_47),
+        )
+        .unwrap();
+        let start = Start {
+            angles: vec![-0.718_432_950_438_922_6; 10],
+            rates: vec![0.0; 10],
+        };
+        simulate(&model, &start, &sim(0.65, 1e-3, rtol)).unwrap()
+    };
+    let rigid = run(rigid_law(1.0), 1e-8);
+    let penalty = run(ContactLaw::default(), 1e-8);
+    assert!(
+        rigid.events.len() >= 9,
+        "the run must include the late impact: {:?}",
+        rigid.events
+    );
+    let d = max_tip_distance(&penalty, &rigid);
+    assert!(d < 5e-5, "tip distance {d:e} m");
+}
+
+#[test]
+fn frictionless_sliding_conserves_energy_and_impacts_dissipate() {
+    // No damping, no torque, μ = 0: the constraint force does no work, so the energy is constant
+    // between events; each plastic impact can only remove energy.
+    let chain = Chain::uniform(8, 0.32, 0.024, MassModel::Center, 0.0, 0.0).unwrap();
+    let obs = [Obstacle {
+        x: 0.1,
+        y: 0.15,
+        radius: 0.04,
+    }];
+    let model = Model::new(
+        &chain,
+        &obs,
+        rigid_law(0.0),
+        [0.0, 0.0],
+        Torque::Constant(0.0),
+    )
+    .unwrap();
+    let start = Start {
+        angles: vec![0.0; 8],
+        rates: vec![6.0; 8],
+    };
+    let traj = simulate(&model, &start, &sim(0.3, 1e-4, 1e-10)).unwrap();
+    assert!(
+        traj.events.iter().any(|e| e.kind == EventKind::Onset),
+        "the chain must touch"
+    );
+    let mut last_event = 0.0;
+    let mut segment_start: Option<f64> = None;
+    let mut ev = traj.events.iter().map(|e| e.t).peekable();
+    for (i, &t) in traj.t.iter().enumerate() {
+        while ev.peek().is_some_and(|&te| te <= t) {
+            let te = ev.next().unwrap();
+            if let Some(e0) = segment_start {
+                // Energy just before the event vs at the segment start: no gain.
+                assert!(traj.energy[i - 1] <= e0 * (1.0 + 1e-7));
+            }
+            last_event = te;
+            segment_start = None;
+        }
+        match segment_start {
+            None => segment_start = Some(traj.energy[i]),
+            Some(e0) => assert!(
+                (traj.energy[i] - e0).abs() <= 1e-6 * e0,
+                "energy drifts at t = {t} (last event {last_event}): {} vs {e0}",
+                traj.energy[i]
+            ),
+        }
+    }
+    assert!(traj.energy.last().unwrap() < &(traj.energy[0] * (1.0 + 1e-9)));
+}
+
+#[test]
+fn a_chain_pressed_against_an_obstacle_comes_to_rest_in_long_steps() {
+    let chain = Chain::uniform(10, 0.4, 0.03, MassModel::Center, 5e-3, 0.0).unwrap();
+    let obs = [Obstacle {
+        x: 0.02,
+        y: 0.03,
+        radius: 0.015,
+    }];
+    let model = Model::new(
+        &chain,
+        &obs,
+        rigid_law(1.0),
+        [0.0, 0.0],
+        Torque::Constant(0.085),
+    )
+    .unwrap();
+    let start = Start {
+        angles: vec![0.0; 10],
+        rates: vec![0.0; 10],
+    };
+    let traj = simulate(&model, &start, &sim(20.0, 0.01, 1e-6)).unwrap();
+    assert!(traj.n_contacts.last().unwrap() > &0, "pressed at the end");
+    let n = 10;
+    let last = &traj.omega[traj.omega.len() - n..];
+    assert!(last.iter().all(|w| w.abs() < 1e-6), "at rest: {last:?}");
+    assert!(
+        traj.stats.steps < 1000,
+        "{} steps for 20 s",
+        traj.stats.steps
+    );
+}
+
+#[test]
+fn uncapped_friction_glues_without_chattering() {
+    // μ = inf is ill-posed for the penalty law (it chatters); the rigid law sticks and releases
+    // when the normal force would pull.
+    let chain = Chain::uniform(8, 0.32, 0.024, MassModel::Center, 5e-3, 0.0).unwrap();
+    let obs = [Obstacle {
+        x: 0.1,
+        y: 0.15,
+        radius: 0.04,
+    }];
+    let model = Model::new(
+        &chain,
+        &obs,
+        rigid_law(f64::INFINITY),
+        [0.0, 0.0],
+        Torque::Constant(0.05),
+    )
+    .unwrap();
+    let start = Start {
+        angles: vec![0.0; 8],
+        rates: vec![6.0; 8],
+    };
+    let traj = simulate(&model, &start, &sim(0.3, 1e-4, 1e-6)).unwrap();
+    assert!(traj.events.iter().any(|e| e.kind == EventKind::Onset));
+}
