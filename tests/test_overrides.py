@@ -99,3 +99,12 @@ def test_scene_extractor_refuses_an_obstacle_over_the_start_pose(tmp_path: Path)
     assert not out.exists()
     write_scenario(out, Scene([Obstacle(0.1, 0.2, 0.03)], (0.1, 0.2), (0.4, 0.0), 0.0))
     assert trunkrs.load_scenario(out).obstacles.shape == (1, 3)
+
+
+def test_contact_model_override_is_validated_and_round_trips() -> None:
+    sc = trunkrs.load_scenario(Path(__file__).parent.parent / "examples" / "fig1.toml")
+    rigid = sc.replace(contact_model="rigid")
+    assert rigid.contact["model"] == "rigid"
+    assert trunkrs.Scenario.from_toml(rigid.to_toml()).contact["model"] == "rigid"
+    with pytest.raises(ScenarioError, match="contact_model.*soft"):
+        sc.replace(contact_model="soft")

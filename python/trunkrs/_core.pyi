@@ -25,6 +25,12 @@ class Scenario:
         output_dt: float | None = None,
         rtol: float | None = None,
         atol: float | None = None,
+        target: tuple[float, float] | None = None,
+        velocity: tuple[float, float] | None = None,
+        orientation: tuple[float, float] | None = None,
+        window: tuple[float, float] | None = None,
+        direction_weight: float | None = None,
+        contact_model: str | None = None,
     ) -> Scenario: ...
     @property
     def n_links(self) -> int: ...

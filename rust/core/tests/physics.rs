@@ -626,3 +626,27 @@ fn a_cancel_is_seen_between_steps_even_with_a_coarse_output_grid() {
     assert!(traj.stats.steps <= 10, "{:?}", traj.stats);
     assert_eq!(traj.t, vec![0.0], "only the start sample was reached");
 }
+
+#[test]
+fn the_last_sample_is_at_the_duration_even_when_it_rounds() {
+    // 0.35 / 0.001 is 349.99999999999994 in floating point and 350 · 0.001 is above 0.35.
+    let chain = Chain::uniform(3, 0.12, 0.01, MassModel::Center, 1e-3, 0.0).unwrap();
+    let model = Model::new(
+        &chain,
+        &[],
+        ContactLaw::default(),
+        [0.0, 0.0],
+        Torque::Constant(0.01),
+    )
+    .unwrap();
+    let start = Start {
+        angles: vec![0.0; 3],
+        rates: vec![0.0; 3],
+    };
+    for (duration, dt) in [(0.35, 1e-3), (0.7, 0.1), (0.3, 0.1)] {
+        let traj = simulate(&model, &start, &sim(duration, dt, 1e-6, 1e-8)).unwrap();
+        let last = *traj.t.last().unwrap();
+        assert_eq!(last, duration, "last sample of {duration} s at step {dt} s");
+        assert_eq!(traj.t.len(), (duration / dt).round() as usize + 1);
+    }
+}

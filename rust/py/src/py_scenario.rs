@@ -7,8 +7,9 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use serde::Serialize;
 use trunkrs_core::batch::Variant;
-use trunkrs_core::params::Torque;
+use trunkrs_core::params::{ContactModel, Torque};
 use trunkrs_core::scenario::{Scenario, TargetOverrides};
+use trunkrs_core::TrunkError;
 
 /// A value as the Python object of its JSON form (dicts, lists, floats; inf friction is None).
 fn py_value<'py, T: Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
@@ -56,8 +57,9 @@ impl PyScenario {
     /// A validated copy with some values replaced: constant `torque` (N·m), straight start `angle`
     /// (rad), `obstacles` ((K, 3) array of x, y, radius in m), `duration` and `output_dt` (s),
     /// solver `rtol`/`atol`; `[target]` keys `target` ((x, y) m), `velocity` and `orientation`
-    /// (directions), `window` ((t0, t1) s) and `direction_weight` (m).
-    #[pyo3(signature = (*, torque=None, angle=None, obstacles=None, duration=None, output_dt=None, rtol=None, atol=None, target=None, velocity=None, orientation=None, window=None, direction_weight=None))]
+    /// (directions), `window` ((t0, t1) s) and `direction_weight` (m); `contact_model`
+    /// ("penalty" or "rigid").
+    #[pyo3(signature = (*, torque=None, angle=None, obstacles=None, duration=None, output_dt=None, rtol=None, atol=None, target=None, velocity=None, orientation=None, window=None, direction_weight=None, contact_model=None))]
     #[allow(clippy::too_many_arguments)]
     fn replace(
         &self,
@@ -73,6 +75,7 @@ impl PyScenario {
         orientation: Option<[f64; 2]>,
         window: Option<[f64; 2]>,
         direction_weight: Option<f64>,
+        contact_model: Option<String>,
     ) -> PyResult<Self> {
         let variant = Variant {
             torque,
@@ -80,6 +83,19 @@ impl PyScenario {
             obstacles: obstacles.as_ref().map(obstacles_from_array).transpose()?,
         };
         let mut s = self.inner.clone();
+        if let Some(m) = contact_model {
+            s.contact.model = match m.as_str() {
+                "penalty" => ContactModel::Penalty,
+                "rigid" => ContactModel::Rigid,
+                _ => {
+                    return Err(to_py_err(TrunkError::invalid(
+                        "contact_model",
+                        format!("{m:?}"),
+                        "must be \"penalty\" or \"rigid\"",
+                    )))
+                }
+            };
+        }
         if let Some(d) = duration {
             s.sim.duration = d;
         }

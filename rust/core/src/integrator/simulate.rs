@@ -133,7 +133,10 @@ fn run<S: Stepper>(
 
     // Output grid.
     let n_grid = (t_end / sim.output_dt * (1.0 + 1e-12)).floor() as usize;
-    let mut grid: Vec<f64> = (0..=n_grid).map(|k| k as f64 * sim.output_dt).collect();
+    // k·dt may round past the end (0.35 / 0.001 · 0.001 > 0.35): clamp, or the last sample is lost.
+    let mut grid: Vec<f64> = (0..=n_grid)
+        .map(|k| (k as f64 * sim.output_dt).min(t_end))
+        .collect();
     if *grid.last().expect("grid has t = 0") < t_end * (1.0 - 1e-12) {
         grid.push(t_end);
     }
