@@ -91,7 +91,7 @@ def plot_radius_envelope(ens: Ensemble, path: str | Path, *, title: str | None =
     ax.fill_between(env.S, m - s, m + s, color="tab:cyan", alpha=0.35, lw=0, label="±1 SD")
     ax.plot(env.S, m, color="tab:blue", lw=1.6, label="mean")
     _contact_line(ax, ens)
-    ax.set_xlabel("S (normalised arc length of the tip path)")
+    ax.set_xlabel(_s_label(ens))
     ax.set_ylabel("r [m] (tip distance from the base)")
     ax.set_xlim(0, 1)
     ax.grid(True, alpha=0.3)
@@ -103,6 +103,12 @@ def plot_radius_envelope(ens: Ensemble, path: str | Path, *, title: str | None =
     return Path(path)
 
 
+def _s_label(ens: Ensemble) -> str:
+    if ens.along == "time":
+        return "S = t/T (normalised time)"
+    return "S (normalised arc length of the tip path)"
+
+
 def plot_sd(ensembles: Sequence[Ensemble], path: str | Path, *, title: str | None = None) -> Path:
     """Fig. 2c / 3b: the SD of the tip position along S, one line per ensemble."""
     fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=120)
@@ -110,7 +116,7 @@ def plot_sd(ensembles: Sequence[Ensemble], path: str | Path, *, title: str | Non
         (line,) = ax.plot(ens.env.S, ens.env.sd * 100, lw=1.4, label=ens.label)
         if math.isfinite(ens.contact_s):
             ax.axvline(ens.contact_s, color=line.get_color(), ls=":", lw=1.0)
-    ax.set_xlabel("S (normalised arc length of the tip path)")
+    ax.set_xlabel(_s_label(ensembles[0]) if ensembles else "S")
     ax.set_ylabel("SD of the tip position [cm]")
     ax.set_xlim(0, 1)
     ax.set_ylim(bottom=0)

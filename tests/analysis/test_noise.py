@@ -111,3 +111,31 @@ def test_bad_inputs_are_named(fig2_short: trunkrs.Scenario) -> None:
         noise_study(sc, [150], runs=3, progress=False)
     with pytest.raises(AnalysisError, match="noise"):
         noise_study(sc, [-5], runs=3, progress=False)
+
+
+def test_noise_study_along_time_is_the_spread_at_equal_time(
+    fig1_short: trunkrs.Scenario,
+) -> None:
+    # Independent check of along="time": simulate the same inputs directly and take the SD of the
+    # tip positions across runs at each output sample; the first contact's S is t_onset / T.
+    sc = fig1_short  # 0.35 s, first contact near 0.3 s
+    tq, an = noise_inputs(0.085, -0.2618, 10, 6, seed=2)
+    trajs = trunkrs.simulate_batch(sc, torques=tq, angles=an)
+    t_end, n = float(trajs[0].t[-1]), len(trajs[0].t)  # the time grid is the output samples
+    study = noise_study(sc, [10], runs=6, seed=2, points=n, along="time", progress=False)
+    ens = study.ensembles[0]
+    assert ens.along == "time"
+    tips = np.stack([t.tip for t in trajs])
+    sd = np.sqrt(tips.var(axis=0).sum(axis=-1))
+    np.testing.assert_allclose(ens.env.sd, sd, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(ens.env.S * t_end, trajs[0].t, atol=1e-12)
+    onsets = [min(e.t for e in t.events if e.kind == "onset") for t in trajs if t.events]
+    assert onsets, "the scene must touch for this test"
+    assert ens.contact_s == pytest.approx(float(np.median(onsets)) / t_end, rel=1e-12)
+    row = study.table[0]
+    assert row.sd_before_m == pytest.approx(float(np.interp(ens.contact_s, ens.env.S, sd)))
+    # Along the arc the same runs give a different SD profile (the definitions differ).
+    arc = noise_study(sc, [10], runs=6, seed=2, points=n, progress=False).ensembles[0]
+    assert arc.along == "arc" and not np.allclose(arc.env.sd, sd)
+    with pytest.raises(AnalysisError, match="`along`"):
+        noise_study(sc, [10], runs=2, along="distance", progress=False)

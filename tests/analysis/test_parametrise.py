@@ -12,7 +12,9 @@ from trunkrs.analysis import (
     polar_angle,
     radial,
     resample_path,
+    time_envelope,
 )
+from trunkrs.analysis.parametrise import check_along
 
 
 def test_straight_line_arc_length_is_the_distance_travelled() -> None:
@@ -73,3 +75,31 @@ def test_bad_input_names_the_argument() -> None:
         arc_length(np.zeros((1, 2)))
     with pytest.raises(AnalysisError, match="points"):
         envelope([np.zeros((3, 2))], points=1)
+
+
+def test_time_envelope_compares_runs_at_equal_time_where_arc_length_sees_no_spread() -> None:
+    # Two runs over the same segment x ∈ [0, 1]: A at speed 1 until t = 1.2 s, B at speed 2 until
+    # t = 0.5 s and then at rest. Along the arc both are at x = S (SD 0); at equal time the SD of
+    # the two is |x_A − x_B|/2 = t/2 for t ≤ 0.5 and (1 − t)/2 after, up to T = 1 s (B's end).
+    ta = np.linspace(0.0, 1.2, 13)
+    a = np.stack([ta, np.zeros_like(ta)], axis=1)  # x = t
+    tb = np.array([0.0, 0.25, 0.5, 0.75, 1.0])
+    b = np.stack([np.minimum(2.0 * tb, 1.0), np.zeros_like(tb)], axis=1)
+    arc = envelope([a[:11], b], [ta[:11], tb], points=41)  # A up to x = 1, B's whole path
+    np.testing.assert_allclose(arc.sd, 0.0, atol=1e-12)
+    env = time_envelope([a, b], [ta, tb], points=41)
+    t = np.linspace(0.0, 1.0, 41)
+    np.testing.assert_allclose(env.S, t)  # T = 1 s, the shorter run
+    np.testing.assert_allclose(env.t[1], t)
+    np.testing.assert_allclose(env.sd, np.where(t <= 0.5, t / 2, (1.0 - t) / 2), atol=1e-12)
+    np.testing.assert_allclose(env.tips[0, :, 0], t, atol=1e-12)
+
+
+def test_time_envelope_and_along_reject_bad_input() -> None:
+    p = np.zeros((3, 2))
+    with pytest.raises(AnalysisError, match="times"):
+        time_envelope([p, p], [np.arange(3.0)])
+    with pytest.raises(AnalysisError, match="t = 0"):
+        time_envelope([p], [np.zeros(3)])
+    with pytest.raises(AnalysisError, match="`along`"):
+        check_along("length")

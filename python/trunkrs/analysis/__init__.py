@@ -23,6 +23,7 @@ from trunkrs.analysis.obstacle_noise import (
     obstacle_noise_study,
 )
 from trunkrs.analysis.parametrise import (
+    ALONG,
     Envelope,
     arc_length,
     envelope,
@@ -30,12 +31,14 @@ from trunkrs.analysis.parametrise import (
     polar_angle,
     radial,
     resample_path,
+    time_envelope,
 )
 from trunkrs.analysis.rigid_arm import blocked_angle, in_shadow, rigid_area, shadow_interval
 from trunkrs.analysis.scaleout import connect, run_sweep
 from trunkrs.analysis.workspace import WorkspaceResult, workspace
 
 __all__ = [
+    "ALONG",
     "DEFAULT_NOISE",
     "AnalysisError",
     "Ensemble",
@@ -65,5 +68,6 @@ __all__ = [
     "run_sweep",
     "sd_metrics",
     "shadow_interval",
+    "time_envelope",
     "workspace",
 ]

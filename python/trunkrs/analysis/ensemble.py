@@ -9,7 +9,13 @@ from typing import Any
 import numpy as np
 
 from trunkrs.analysis._common import AnalysisError
-from trunkrs.analysis.parametrise import Envelope, envelope, normalised_arc_length
+from trunkrs.analysis.parametrise import (
+    Envelope,
+    check_along,
+    envelope,
+    normalised_arc_length,
+    time_envelope,
+)
 from trunkrs.analysis.scaleout import flatten, run_sweep
 from trunkrs.simulation import Scenario
 from trunkrs.trajectory import Trajectory
@@ -46,6 +52,8 @@ class Ensemble:
     index: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     """Position of each successful run in the sweep's inputs."""
     errors: list[str] = field(default_factory=list)
+    along: str = "arc"
+    """How S is defined: ``"arc"`` (normalised arc length) or ``"time"`` (t/T)."""
 
     @property
     def touched(self) -> np.ndarray:
@@ -68,11 +76,14 @@ def run_ensemble(
     label: str,
     noise_pct: float,
     points: int = 501,
+    along: str = "arc",
     threads: int | None = None,
     client: Any = None,
     progress: bool = True,
 ) -> Ensemble:
-    """Simulate every (torque, angle, layout) in one sweep and collect the ensemble."""
+    """Simulate every (torque, angle, layout) in one sweep and collect the ensemble; S is
+    parametrised ``along`` the arc length or time (:mod:`trunkrs.analysis.parametrise`)."""
+    check_along(along)
     results = flatten(
         run_sweep(
             scenario,
@@ -90,16 +101,20 @@ def run_ensemble(
     if not ok:
         raise AnalysisError(f"invalid ensemble {label!r}: all {len(results)} runs failed")
     trajs = [results[k] for k in ok]
-    env = envelope([t.tip for t in trajs], [t.t for t in trajs], points=points)
     onset_t = np.array([np.nan if first_onset(t) is None else first_onset(t) for t in trajs])
-    onset_s = np.array(
-        [
-            np.nan
-            if not np.isfinite(ot)
-            else float(np.interp(ot, t.t, normalised_arc_length(t.tip)))
-            for t, ot in zip(trajs, onset_t, strict=True)
-        ]
-    )
+    if along == "time":
+        env = time_envelope([t.tip for t in trajs], [t.t for t in trajs], points=points)
+        onset_s = onset_t / float(env.t[0, -1])
+    else:
+        env = envelope([t.tip for t in trajs], [t.t for t in trajs], points=points)
+        onset_s = np.array(
+            [
+                np.nan
+                if not np.isfinite(ot)
+                else float(np.interp(ot, t.t, normalised_arc_length(t.tip)))
+                for t, ot in zip(trajs, onset_t, strict=True)
+            ]
+        )
     return Ensemble(
         label=label,
         noise_pct=float(noise_pct),
@@ -113,4 +128,5 @@ def run_ensemble(
         onset_s=onset_s,
         index=np.asarray(ok, dtype=int),
         errors=errors,
+        along=along,
     )

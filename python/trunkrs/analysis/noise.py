@@ -2,7 +2,8 @@
 the start angle, many runs per amplitude, and how the spread of the tip paths along S changes
 around the first contact with the obstacle.
 
-Definitions (all on the common S grid, see :mod:`trunkrs.analysis.parametrise`):
+Definitions (all on the common S grid, see :mod:`trunkrs.analysis.parametrise`; ``along="arc"``
+makes S the normalised arc length of each run, ``along="time"`` the normalised time t/T):
 
 - ``SD(S)``: the SD of the tip position at S, the root of the summed variances of x and y (m);
 - ``S_c``: the median over the runs that touched of the S at which each first touched;
@@ -34,6 +35,9 @@ DEFAULT_NOISE = (10.0, 25.0, 33.0, 50.0)
 
 FALL_FRACTION = 0.28
 """The paper's "SD decreases to 28 % of the value before the interaction"."""
+
+S_NAMES = {"arc": "the normalised arc length", "time": "the normalised time t/T"}
+"""How each parametrisation of S is named in tables and plots."""
 
 TABLE1_COLUMNS = (
     "noise_pct",
@@ -134,9 +138,10 @@ class NoiseStudy:
             33.0: (0.018, 0.004),
             50.0: (0.02, 0.005),
         }
+        along = self.ensembles[0].along if self.ensembles else "arc"
         lines = [
             f"Noise study: nominal torque {self.nominal_torque:g} N·m, start angle "
-            f"{self.nominal_angle:g} rad, seed {self.seed}.",
+            f"{self.nominal_angle:g} rad, seed {self.seed}, S along {S_NAMES[along]}.",
             "",
             "| noise | runs | SD max [cm] | SD before [cm] | SD after [cm] | SD difference [cm] "
             "| fall to 28 % [ms] | paper SD max [cm] | paper SD difference [cm] |",
@@ -188,6 +193,7 @@ def noise_study(
     runs: int = 100,
     seed: int = 0,
     points: int = 501,
+    along: str = "arc",
     threads: int | None = None,
     client: Any = None,
     progress: bool = True,
@@ -195,6 +201,7 @@ def noise_study(
     """Run Table 1: for each amplitude a in ``noise`` (%), ``runs`` simulations with the torque and
     the start angle each scaled by (1 + a/100·U(−1, 1)). All levels run as one parallel sweep
     (on the Dask cluster of ``client`` when given). Same seed, same table, for any thread count.
+    ``along``: S is the normalised arc length (``"arc"``) or the normalised time (``"time"``).
     """
     sc, torque, angle = nominal_inputs(scenario)
     levels = _check_levels(noise)
@@ -209,6 +216,7 @@ def noise_study(
         label="noise study",
         noise_pct=float("nan"),
         points=points,
+        along=along,
         threads=threads,
         client=client,
         progress=progress,
@@ -240,4 +248,5 @@ def _subset(whole: Ensemble, mask: np.ndarray, noise_pct: float, runs: int) -> E
         onset_s=whole.onset_s[idx],
         index=whole.index[idx],
         errors=[],
+        along=whole.along,
     )

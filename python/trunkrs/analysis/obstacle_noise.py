@@ -73,11 +73,13 @@ def obstacle_noise_study(
     runs: int = 100,
     seed: int = 0,
     points: int = 501,
+    along: str = "arc",
     threads: int | None = None,
     client: Any = None,
     progress: bool = True,
 ) -> ObstacleNoiseResult:
-    """Run Fig. 3: ``runs`` simulations with the obstacle centres perturbed by ±``noise_pct`` %."""
+    """Run Fig. 3: ``runs`` simulations with the obstacle centres perturbed by ±``noise_pct`` %;
+    S along the arc length or time (``along``, as in :func:`trunkrs.analysis.noise_study`)."""
     sc, torque, angle = nominal_inputs(scenario)
     p = check_positive("obstacle_noise", noise_pct)
     runs = check_runs(runs)
@@ -93,6 +95,7 @@ def obstacle_noise_study(
         label=f"obstacle position ±{p:g} %",
         noise_pct=p,
         points=points,
+        along=along,
         threads=threads,
         client=client,
         progress=progress,

@@ -1,5 +1,13 @@
 """Arc-length parametrisation of tip paths (paper §4.1, Fig. 2b) and resampling of many runs onto a
-common grid of the normalised arc length S, with the mean and the SD envelope along S."""
+common grid of the normalised arc length S, with the mean and the SD envelope along S.
+
+Two parametrisations of S ∈ [0, 1] are offered (``along``):
+
+- ``"arc"`` (default): S is each run's own normalised arc length, so runs are compared where they
+  have covered the same fraction of their own path;
+- ``"time"``: S = t/T, the normalised time, so runs are compared at the same instant. This is the
+  SD "over time" the paper's text speaks of; docs/paper.md compares the two on Fig. 2.
+"""
 
 from __future__ import annotations
 
@@ -104,6 +112,46 @@ class Envelope:
     def mean_t(self) -> np.ndarray:
         """Mean time at which the runs pass each S, ``(G,)`` s."""
         return self.t.mean(axis=0)
+
+
+ALONG = ("arc", "time")
+"""The parametrisations of S: per-run normalised arc length, or normalised time t/T."""
+
+
+def check_along(along: str) -> str:
+    """``along`` if it names a parametrisation of :data:`ALONG`."""
+    if along not in ALONG:
+        raise AnalysisError(f"invalid value for `along`: {along!r} (expected one of {list(ALONG)})")
+    return along
+
+
+def time_envelope(
+    paths: Sequence[np.ndarray], times: Sequence[np.ndarray], *, points: int = 501
+) -> Envelope:
+    """Resample every tip path ``(T_k, 2)`` at ``points`` evenly spaced times in [0, T], where T is
+    the shortest run's last time (s); S = t/T. The SD at each S is then the spread of the runs at
+    one instant."""
+    if len(paths) == 0:
+        raise AnalysisError("invalid paths: no runs to resample")
+    if points < 2:
+        raise AnalysisError(f"invalid value for `points`: {points} (need at least 2)")
+    if len(times) != len(paths):
+        raise AnalysisError(f"invalid times: {len(times)} time arrays for {len(paths)} paths")
+    ends = [float(np.asarray(tt, dtype=float)[-1]) for tt in times]
+    duration = min(ends)
+    if not duration > 0.0:
+        raise AnalysisError(f"invalid times: a run ends at t = {duration} s (need > 0)")
+    grid_t = np.linspace(0.0, duration, points)
+    tips = np.stack(
+        [
+            np.stack([np.interp(grid_t, tt, np.asarray(p, dtype=float)[:, j]) for j in (0, 1)], -1)
+            for p, tt in zip(paths, times, strict=True)
+        ]
+    )
+    r = np.hypot(tips[..., 0], tips[..., 1])
+    phi = np.unwrap(np.arctan2(tips[..., 1], tips[..., 0]), axis=1)
+    t = np.tile(grid_t, (len(paths), 1))
+    return Envelope(S=grid_t / duration, tips=tips, r=r, phi=phi, t=t)
 
 
 def envelope(

@@ -67,6 +67,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="K",
         help="Fig. 11: K extra runs without obstacles in the no-contact group (default 5)",
     )
+    p.add_argument(
+        "--along",
+        choices=("arc", "time"),
+        default="arc",
+        help=(
+            "S along each run's normalised arc length (default) or the normalised time t/T "
+            "(the SD across runs at equal time; see docs/paper.md, Fig. 2)"
+        ),
+    )
     p.add_argument("--paths", type=int, default=20, help="tip paths drawn in Figs. 2a/3a")
     add_common(p)
     p.set_defaults(func=run)
@@ -111,6 +120,7 @@ def _inputs(
         args.noise,
         runs=args.runs,
         seed=args.seed,
+        along=args.along,
         threads=args.threads,
         client=client,
         progress=not args.quiet,
@@ -179,6 +189,7 @@ def _obstacle(
         args.obstacle_noise,
         runs=args.runs,
         seed=args.seed,
+        along=args.along,
         threads=args.threads,
         client=client,
         progress=not args.quiet,
