@@ -1,6 +1,7 @@
 """Regenerate our version of every simulation figure and table of the paper in one command.
 
     python examples/reproduce_paper.py --out docs/paper/figs [--quick] [--seed 0] [-q]
+        [--skip fig12,...]
 
 Figures (file names in the output folder; the comparison with the paper is docs/paper.md):
 
@@ -291,16 +292,31 @@ def fig12(out: Path, cfg: dict[str, Any], args: argparse.Namespace) -> dict[str,
     }
 
 
-STEPS: list[tuple[str, Callable[[Path, dict[str, Any], argparse.Namespace], dict[str, Any]]]] = [
-    ("Fig. 1", fig1),
-    ("Figs. 2a-c + Table 1", fig2_table1),
-    ("Figs. 3a-b", fig3),
-    ("Figs. 4a-b", fig4),
-    ("Fig. 7", _movable("movable_a", "fig7")),
-    ("Fig. 8", _movable("movable_b", "fig8")),
-    ("Fig. 9", _movable("movable_c", "fig9")),
-    ("Fig. 12", fig12),
+Step = Callable[[Path, dict[str, Any], argparse.Namespace], dict[str, Any]]
+STEPS: list[tuple[str, str, Step]] = [  # (key for --skip, label, step)
+    ("fig1", "Fig. 1", fig1),
+    ("fig2", "Figs. 2a-c + Table 1", fig2_table1),
+    ("fig3", "Figs. 3a-b", fig3),
+    ("fig4", "Figs. 4a-b", fig4),
+    ("fig7", "Fig. 7", _movable("movable_a", "fig7")),
+    ("fig8", "Fig. 8", _movable("movable_b", "fig8")),
+    ("fig9", "Fig. 9", _movable("movable_c", "fig9")),
+    ("fig12", "Fig. 12", fig12),
 ]
+
+
+def parse_skip(text: str | None) -> set[str]:
+    """The step keys of ``--skip`` (comma-separated), checked against :data:`STEPS`."""
+    if not text:
+        return set()
+    keys = {k.strip() for k in text.split(",") if k.strip()}
+    known = [k for k, _, _ in STEPS]
+    bad = sorted(keys - set(known))
+    if bad:
+        raise TrunkrsError(
+            f"invalid value for `--skip`: {','.join(bad)} (expected some of {known})"
+        )
+    return keys
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -311,6 +327,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0, help="seed of every stochastic step")
     p.add_argument("--threads", type=int, help="worker threads (default: all cores)")
     p.add_argument("--dpi", type=int, default=90, help="PNG resolution (default 90)")
+    p.add_argument(
+        "--skip",
+        metavar="KEYS",
+        help="comma-separated steps to leave out: fig1,fig2,fig3,fig4,fig7,fig8,fig9,fig12",
+    )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     args = p.parse_args(argv)
     mode = "quick" if args.quick else "full"
@@ -318,6 +339,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.dpi < 20 or args.dpi > 600:
             raise TrunkrsError(f"invalid value for `--dpi`: {args.dpi} (expected 20..600)")
+        skip = parse_skip(args.skip)
         out = ensure_writable_dir(Path(args.out))  # before any work
     except TrunkrsError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -329,6 +351,7 @@ def main(argv: list[str] | None = None) -> int:
         "seed": args.seed,
         "threads": args.threads,
         "settings": cfg,
+        "skipped": sorted(skip),
         "trunkrs_version": trunkrs.__version__,
         "python": platform.python_version(),
         "machine": platform.machine(),
@@ -342,7 +365,10 @@ def main(argv: list[str] | None = None) -> int:
             args.quiet,
         )
     t_all = time.perf_counter()
-    for i, (label, step) in enumerate(STEPS, 1):
+    for i, (key, label, step) in enumerate(STEPS, 1):
+        if key in skip:
+            log(f"[{i}/{len(STEPS)}] {label}: skipped (--skip {key})", args.quiet)
+            continue
         log(f"[{i}/{len(STEPS)}] {label} ...", args.quiet)
         t0 = time.perf_counter()
         try:
@@ -359,7 +385,7 @@ def main(argv: list[str] | None = None) -> int:
         write_text(out / "manifest.json", json.dumps(manifest, indent=2, default=float) + "\n")
         log(f"[{i}/{len(STEPS)}] {label}: done in {numbers['wall_time_s']:.1f} s", args.quiet)
     print(
-        f"wrote {len(STEPS)} figure sets and manifest.json to {out} in "
+        f"wrote {len(manifest['figures'])} figure sets and manifest.json to {out} in "
         f"{manifest['total_wall_time_s']:.1f} s ({mode} mode)"
     )
     return 0
