@@ -223,14 +223,17 @@ def plot_cost_map(
             ms=16,
             label=f"GA: ({result.torque:.4f} N·m, {result.angle:.4f} rad)",
         )
-    if min_abs_torque or result is not None:
-        ax.legend(loc="upper right", fontsize=8)
     ax.set_xlabel("initial angle [rad]")
     ax.set_ylabel("torque [N·m]")
     ax.set_title(
         title or f"minimum distance ({cmap.blocked} blocked, {cmap.failed} failed)", fontsize=9
     )
-    fig.tight_layout()
+    if min_abs_torque or result is not None:
+        # Below the axes: inside, it hid the GA's star and the low basin it sits in.
+        fig.legend(loc="lower center", ncol=2, fontsize=8, frameon=False)
+        fig.tight_layout(rect=(0.0, 0.06, 1.0, 1.0))
+    else:
+        fig.tight_layout()
     out = Path(path)
     with atomic_path(out) as tmp:
         fig.savefig(tmp, dpi=120)
