@@ -57,6 +57,9 @@ def test_robustness_writes_table1_and_figures(tmp_path: Path, fig2_short) -> Non
     assert code == 0
     assert (out / "fig3a.png").exists() and (out / "fig3b.png").exists()
     assert (out / "obstacle_noise.csv").read_text().startswith("obstacle_noise_pct,runs")
+    args = ["robustness", _scene(tmp_path, fig2_short), "--noise", "10", "--runs", "2"]
+    assert main([*args, "--free-runs", "0", "--along", "time", "--out", str(out), "-q"]) == 0
+    assert "S along the normalised time t/T" in (out / "table1.md").read_text()
 
 
 def test_workspace_writes_json_and_png(tmp_path: Path, fig2_short) -> None:  # noqa: ANN001
@@ -104,6 +107,9 @@ def test_bad_input_exits_2(tmp_path: Path, fig2_short, capsys) -> None:  # noqa:
     assert "not writable" in capsys.readouterr().err
     with pytest.raises(SystemExit) as e:
         main(["robustness", scene, "--noise", "ten", "--out", str(tmp_path / "y")])
+    assert e.value.code == 2
+    with pytest.raises(SystemExit) as e:
+        main(["robustness", scene, "--along", "distance", "--out", str(tmp_path / "y")])
     assert e.value.code == 2
 
 
