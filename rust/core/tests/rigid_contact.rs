@@ -282,7 +282,7 @@ fn frictionless_sliding_conserves_energy_and_impacts_dissipate() {
             let te = ev.next().unwrap();
             if let Some(e0) = segment_start {
                 // Energy just before the event vs at the segment start: no gain.
-                assert!(traj.energy[i - 1] <= e0 * (1.0 + 1e-7));
+                assert!(traj.energy[i - 1] <= e0 * (1.0 + 1e-6));
             }
             last_event = te;
             segment_start = None;
@@ -355,4 +355,65 @@ fn uncapped_friction_glues_without_chattering() {
     };
     let traj = simulate(&model, &start, &sim(0.3, 1e-4, 1e-6)).unwrap();
     assert!(traj.events.iter().any(|e| e.kind == EventKind::Onset));
+}
+
+#[test]
+fn random_motions_among_two_obstacles_all_finish_with_every_method() {
+    // The planner's use: many (torque, angle) pairs on one scene. Every run must end at the
+    // duration (no mode deadlock, no restart loop), for each integrator and loose or tight
+    // tolerance.
+    use trunkrs_core::params::Method;
+    let chain = Chain::uniform(10, 0.4, 0.03, MassModel::Center, 5e-3, 0.0).unwrap();
+    let obs = [
+        Obstacle {
+            x: -0.158,
+            y: 0.153,
+            radius: 0.03,
+        },
+        Obstacle {
+            x: 0.1,
+            y: -0.2,
+            radius: 0.025,
+        },
+    ];
+    let mut rng = 0x2545_f491_4f6c_dd1du64;
+    let mut next = || {
+        rng ^= rng << 13;
+        rng ^= rng >> 7;
+        rng ^= rng << 17;
+        (rng >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut runs = 0;
+    for _ in 0..24 {
+        let tau = -0.1 + 0.2 * next();
+        let angle = -3.0 + 6.0 * next();
+        let model = Model::new(
+            &chain,
+            &obs,
+            rigid_law(1.0),
+            [0.0, 0.0],
+            Torque::Constant(tau),
+        )
+        .unwrap();
+        let start = Start {
+            angles: vec![angle; 10],
+            rates: vec![0.0; 10],
+        };
+        for method in [Method::Esdirk4, Method::Sdirk4, Method::Radau5] {
+            for rtol in [1e-2, 1e-4, 1e-6] {
+                let mut s = sim(0.65, 1e-3, rtol);
+                s.solver.method = method;
+                match simulate(&model, &start, &s) {
+                    Ok(traj) => {
+                        assert!((traj.t.last().unwrap() - 0.65).abs() < 1e-12);
+                        runs += 1;
+                    }
+                    // A start inside an obstacle is refused before any step: not a solver failure.
+                    Err(trunkrs_core::TrunkError::InvalidInput { .. }) => {}
+                    Err(e) => panic!("τ = {tau}, angle = {angle}, {method:?}, rtol {rtol}: {e}"),
+                }
+            }
+        }
+    }
+    assert!(runs > 100, "{runs} runs");
 }

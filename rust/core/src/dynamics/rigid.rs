@@ -26,9 +26,9 @@ use crate::scalar::Scalar;
 /// Baumgarte rate of the gap, 1/s (`g̈ + 2α ġ + α² g = 0`). The integrator's Newton matrix
 /// includes these terms, so a large rate costs nothing in stability; it bounds the drift of a
 /// 1e-6 relative integration error to well below a micrometre.
-pub const ALPHA: f64 = 200.0;
+pub const ALPHA: f64 = 1000.0;
 /// Baumgarte rate of a sticking contact's slip velocity, 1/s.
-pub const BETA: f64 = 200.0;
+pub const BETA: f64 = 1000.0;
 /// A pair comes into contact when its event function exceeds this depth, m: a contact released
 /// at zero gap is not re-detected by the roundoff of its gap.
 pub const ONSET_DEPTH: f64 = 1e-10;
@@ -37,6 +37,8 @@ pub const ONSET_DEPTH: f64 = 1e-10;
 pub const FORCE_SLACK: f64 = 1e-9;
 /// Below this slip speed, m/s, a contact may be set to stick (or to slip either way).
 pub const STICK_SPEED: f64 = 1e-6;
+/// Relative diagonal regularisation of the contact problems (see `solve_modes`).
+pub const REGULARISATION: f64 = 1e-9;
 /// Largest number of contacts in one mode selection (4^m combinations are tried).
 pub const MAX_SELECT: usize = 6;
 
@@ -326,27 +328,48 @@ pub fn solve_modes(
     let dim = 2 * m;
     // Unknown k acts on the 2m force components as cols[k] = (component, coefficient) × 2:
     // stick → F_n on e_n and F_t on e_t; slip → F_n on e_n − μ σ e_t.
-    let mut cols: Vec<[(usize, f64); 2]> = Vec::with_capacity(dim);
-    let mut rows: Vec<usize> = Vec::with_capacity(dim);
+    // Fixed-size storage: this runs in every right-hand side (at most MAX_SELECT contacts).
+    if dim > 2 * MAX_SELECT {
+        return false;
+    }
+    let mut cols = [[(0usize, 0.0f64); 2]; 2 * MAX_SELECT];
+    let mut rows = [0usize; 2 * MAX_SELECT];
+    let (mut nc, mut nr) = (0, 0);
+    let wmax = (0..dim)
+        .map(|i| w[i * dim + i].abs())
+        .fold(0.0f64, f64::max);
     for (c, &md) in modes.iter().enumerate() {
         match md {
             Mode::Off => {}
+            // A contact point that cannot move along t at all (the base link's, whose slip is
+            // taken by the base joint) has nothing to stick: its tangential force is zero.
+            Mode::Stick if w[(2 * c + 1) * dim + 2 * c + 1] <= 1e-12 * wmax => {
+                cols[nc] = [(2 * c, 1.0), (2 * c + 1, 0.0)];
+                nc += 1;
+                rows[nr] = 2 * c;
+                nr += 1;
+            }
             Mode::Stick => {
-                cols.push([(2 * c, 1.0), (2 * c + 1, 0.0)]);
-                cols.push([(2 * c + 1, 1.0), (2 * c, 0.0)]);
-                rows.push(2 * c);
-                rows.push(2 * c + 1);
+                cols[nc] = [(2 * c, 1.0), (2 * c + 1, 0.0)];
+                cols[nc + 1] = [(2 * c + 1, 1.0), (2 * c, 0.0)];
+                nc += 2;
+                rows[nr] = 2 * c;
+                rows[nr + 1] = 2 * c + 1;
+                nr += 2;
             }
             Mode::Slip(d) => {
                 let k = if mu > 0.0 { -mu * f64::from(d) } else { 0.0 };
-                cols.push([(2 * c, 1.0), (2 * c + 1, k)]);
-                rows.push(2 * c);
+                cols[nc] = [(2 * c, 1.0), (2 * c + 1, k)];
+                nc += 1;
+                rows[nr] = 2 * c;
+                nr += 1;
             }
         }
     }
-    let k = rows.len();
-    let mut mat = vec![0.0; k * k];
-    let mut rhs = vec![0.0; k];
+    let (cols, rows) = (&cols[..nc], &rows[..nr]);
+    let k = nr;
+    let mut mat = [0.0; 4 * MAX_SELECT * MAX_SELECT];
+    let mut rhs = [0.0; 2 * MAX_SELECT];
     for (ri, &r) in rows.iter().enumerate() {
         rhs[ri] = target[r / 2][r % 2] - a[r / 2][r % 2];
         for (ci, col) in cols.iter().enumerate() {
@@ -356,7 +379,15 @@ pub fn solve_modes(
                 .sum();
         }
     }
-    if !solve_small(&mut mat, &mut rhs, k) {
+    // Two contacts at one point (a joint touching the obstacle is the end of one link and the
+    // start of the next) give equal rows: the total force is determined, its split is not. A
+    // relative regularisation of 1e-9 picks the even split instead of huge cancelling forces;
+    // it changes a well-posed solution by about 1e-9 relative.
+    let dmax = (0..k).map(|i| mat[i * k + i].abs()).fold(0.0f64, f64::max);
+    for i in 0..k {
+        mat[i * k + i] += REGULARISATION * dmax;
+    }
+    if !solve_small(&mut mat[..k * k], &mut rhs[..k], k) {
         return false;
     }
     forces.clear();

@@ -55,7 +55,10 @@ pub struct Scratch<T: Scalar> {
     rg_r: Vec<T>,
     rz: Vec<T>,
     rs: Vec<T>,
+    rs_work: Vec<T>,
     rb: Vec<T>,
+    /// `rz` and `rs` hold the responses of the factor last made by `factor_into`.
+    rz_ready: bool,
 }
 
 impl<T: Scalar> Default for Scratch<T> {
@@ -78,7 +81,9 @@ impl<T: Scalar> Default for Scratch<T> {
             rg_r: Vec::new(),
             rz: Vec::new(),
             rs: Vec::new(),
+            rs_work: Vec::new(),
             rb: Vec::new(),
+            rz_ready: false,
         }
     }
 }
@@ -96,6 +101,8 @@ pub struct Jacobian {
     joints: Vec<[f64; 2]>,
     mass_points: Vec<[f64; 2]>,
     contacts: Vec<JacContact>,
+    /// Rigid contacts: (contact, row direction, force direction, normal row?) per multiplier.
+    rigid_rows: Vec<(usize, [f64; 2], [f64; 2], bool)>,
 }
 
 impl Jacobian {
@@ -176,6 +183,20 @@ impl Jacobian {
                 },
             });
         }
+        self.rigid_rows.clear();
+        if model.law.rigid() {
+            for (ci, c) in self.contacts.iter().enumerate() {
+                if c.sticking {
+                    self.rigid_rows.push((ci, c.n, c.n, true));
+                    self.rigid_rows.push((ci, c.t, c.t, false));
+                } else {
+                    let k = model.law.friction * c.slip_sign;
+                    let k = if k.is_finite() { k } else { 0.0 };
+                    let f = [c.n[0] - k * c.t[0], c.n[1] - k * c.t[1]];
+                    self.rigid_rows.push((ci, c.n, f, true));
+                }
+            }
+        }
         copy_into(&mut self.y, y);
         copy_into(&mut self.f, f);
         copy_into(&mut self.active, active);
@@ -251,6 +272,11 @@ impl Jacobian {
             }
         }
         f.factor(&sc.bodies, &sc.armature, &sc.axes);
+        sc.rz_ready = false;
+        if !self.rigid_rows.is_empty() {
+            self.rigid_responses(model, f, sc);
+            sc.rz_ready = true;
+        }
     }
 
     #[inline]
@@ -349,7 +375,7 @@ impl Jacobian {
         sc.moment.resize(n, T::zero());
         sc.tau.clear();
         sc.tau.resize(n, T::zero());
-        let rigid = model.law.rigid() && m > 0;
+        let rigid = !self.rigid_rows.is_empty();
         if rigid {
             self.rigid_rows_of_rhs(model, lambda, r_theta, r_omega, sc);
         }
@@ -454,23 +480,6 @@ impl Jacobian {
         sc.jv = jv;
     }
 
-    /// The constraint rows of the rigid contacts (normal; tangential while sticking) and the
-    /// force direction of each multiplier, in the order `rigid_correction` uses.
-    fn rigid_layout(&self, model: &Model) -> Vec<(usize, [f64; 2], [f64; 2], bool)> {
-        let mut out = Vec::with_capacity(2 * self.contacts.len());
-        for (ci, c) in self.contacts.iter().enumerate() {
-            if c.sticking {
-                out.push((ci, c.n, c.n, true));
-                out.push((ci, c.t, c.t, false));
-            } else {
-                let k = model.law.friction * c.slip_sign;
-                let k = if k.is_finite() { k } else { 0.0 };
-                out.push((ci, c.n, [c.n[0] - k * c.t[0], c.n[1] - k * c.t[1]], true));
-            }
-        }
-        out
-    }
-
     /// Store the constraint targets `G x_ω` of the rigid contacts for the right side `r`:
     /// linearising `G ω̇ = −bias − 2α ġ − α² g` (normal rows) and `−β v_t` (tangential rows) gives
     /// `(λ + 2α + α²/λ) G x_ω = G r_ω − (α²/λ) G r_θ` and `(λ + β) G x_ω = G r_ω`; the
@@ -486,7 +495,7 @@ impl Jacobian {
         use crate::dynamics::rigid::{row, ALPHA, BETA};
         let inv = T::from(1.0) / lambda;
         sc.rg_r.clear();
-        for (ci, e, _, normal) in self.rigid_layout(model) {
+        for &(ci, e, _, normal) in &self.rigid_rows {
             let c = &self.contacts[ci];
             let gw = row(model, c.link, c.s, e, &self.sin, &self.cos, r_omega);
             let target = if normal {
@@ -515,11 +524,61 @@ impl Jacobian {
         use crate::dynamics::rigid::{row, solve_small};
         let n = self.n;
         let inv = T::from(1.0) / lambda;
-        let layout = self.rigid_layout(model);
-        let k = layout.len();
+        let k = self.rigid_rows.len();
+        if !sc.rz_ready {
+            self.rigid_responses(model, fac, sc);
+        }
+        sc.rs_work.clear();
+        sc.rs_work.extend_from_slice(&sc.rs);
+        sc.rb.clear();
+        for (r, &(ci, e, _, _)) in self.rigid_rows.iter().enumerate() {
+            let c = &self.contacts[ci];
+            let gx = row(model, c.link, c.s, e, &self.sin, &self.cos, x_omega);
+            sc.rb.push(sc.rg_r[r] - gx);
+        }
+        // A row the multipliers cannot move (a base-link contact along the link, which the base
+        // joint holds): its multiplier is zero, as in the contact problem of the right side.
+        let smax = (0..k)
+            .map(|r| {
+                let (re, im) = sc.rs[r * k + r].parts();
+                re.hypot(im)
+            })
+            .fold(0.0f64, f64::max);
+        for r in 0..k {
+            let (re, im) = sc.rs[r * k + r].parts();
+            if re.hypot(im) <= 1e-12 * smax {
+                for col in 0..k {
+                    sc.rs_work[r * k + col] = T::zero();
+                    sc.rs_work[col * k + r] = T::zero();
+                }
+                sc.rs_work[r * k + r] = T::from(1.0);
+                sc.rb[r] = T::zero();
+            }
+        }
+        if !solve_small(&mut sc.rs_work, &mut sc.rb, k) {
+            return; // singular constraint set: leave x unconstrained (Newton will not converge)
+        }
+        for col in 0..k {
+            let mu = sc.rb[col];
+            for j in 0..n {
+                let d = mu * sc.rz[col * n + j];
+                x_omega[j] += d;
+                x_theta[j] += d * inv;
+            }
+        }
+    }
+
+    /// `Z = H⁻¹ Gfᵀ` (one O(N) solve per multiplier) and the Schur matrix `G Z` of the rigid
+    /// contacts for factor `fac`, into `sc`. [`Jacobian::factor_into`] does this once per
+    /// factorisation; a solve with a scratch that was not filled by it computes them itself.
+    fn rigid_responses<T: Scalar>(&self, model: &Model, fac: &AbaFactor<T>, sc: &mut Scratch<T>) {
+        use crate::dynamics::rigid::row;
+        let n = self.n;
+        let k = self.rigid_rows.len();
         sc.rz.clear();
         sc.rz.resize(k * n, T::zero());
-        for (col, &(ci, _, f, _)) in layout.iter().enumerate() {
+        sc.tau.resize(n, T::zero());
+        for (col, &(ci, _, f, _)) in self.rigid_rows.iter().enumerate() {
             let c = &self.contacts[ci];
             for j in 0..n {
                 sc.tau[j] = if j <= c.link {
@@ -538,8 +597,7 @@ impl Jacobian {
         }
         sc.rs.clear();
         sc.rs.resize(k * k, T::zero());
-        sc.rb.clear();
-        for (r, &(ci, e, _, _)) in layout.iter().enumerate() {
+        for (r, &(ci, e, _, _)) in self.rigid_rows.iter().enumerate() {
             let c = &self.contacts[ci];
             for col in 0..k {
                 sc.rs[r * k + col] = row(
@@ -551,19 +609,6 @@ impl Jacobian {
                     &self.cos,
                     &sc.rz[col * n..(col + 1) * n],
                 );
-            }
-            let gx = row(model, c.link, c.s, e, &self.sin, &self.cos, x_omega);
-            sc.rb.push(sc.rg_r[r] - gx);
-        }
-        if !solve_small(&mut sc.rs, &mut sc.rb, k) {
-            return; // singular constraint set: leave x unconstrained (Newton will not converge)
-        }
-        for col in 0..k {
-            let mu = sc.rb[col];
-            for j in 0..n {
-                let d = mu * sc.rz[col * n + j];
-                x_omega[j] += d;
-                x_theta[j] += d * inv;
             }
         }
     }

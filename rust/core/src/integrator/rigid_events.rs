@@ -15,12 +15,17 @@ const VALUE_SLACK: f64 = 1e-9;
 
 /// Does inactive pair `pair` come into contact at this state: deeper than [`ONSET_DEPTH`] by its
 /// event function and moving inward faster than [`STICK_SPEED`], or deeper than
-/// [`CREEP_DEPTH`]? (`event` is the pair's event function value.) A pair that has just taken
+/// [`CREEP_DEPTH`] and not moving out? (`event` is the pair's event function value.) A pair that has just taken
 /// an impact and separated sits at the onset depth with a roundoff-sized normal speed; the
 /// speed bound keeps it from being detected again at once, the depth bound from creeping in.
 pub fn is_onset(model: &Model, pair: Pair, event: f64, omega: &[f64], ws: &Workspace) -> bool {
-    event > ONSET_DEPTH
-        && (event > CREEP_DEPTH || rigid::point(model, pair, omega, ws).vn < -STICK_SPEED)
+    if event <= ONSET_DEPTH {
+        return false;
+    }
+    let vn = rigid::point(model, pair, omega, ws).vn;
+    // A pair moving apart is never an onset, however deep (a contact just released can carry
+    // the drift of its constraint, about the integration tolerance).
+    vn < -STICK_SPEED || (event > CREEP_DEPTH && vn < STICK_SPEED)
 }
 
 /// Depth at which an inactive pair counts as in contact whatever its normal speed, m.
@@ -117,6 +122,40 @@ pub fn restart(
     let mut free = vec![0.0; n];
     // Pairs that took an impulse (an impact is an event even when the contact ends at once).
     let mut struck = vec![false; pairs.len()];
+    // The contacts that were on carry the drift of their stabilised constraint, of the order of
+    // the integration tolerance: remove the gap drift by one Gauss–Newton step along M⁻¹ Jᵀ.
+    let zero = vec![[0.0, 0.0]; pairs.len()];
+    let (mut dp, mut after) = (Vec::new(), Vec::new());
+    if previous.iter().any(|p| p.is_some()) {
+        prob.build(model, t, y, &pairs, ws, &mut free);
+        let gaps: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.gap, 0.0]).collect();
+        let normal_rows: Vec<Mode> = previous
+            .iter()
+            .map(|p| {
+                if p.is_some() {
+                    Mode::Slip(1)
+                } else {
+                    Mode::Off
+                }
+            })
+            .collect();
+        if solve_modes(
+            &prob.w,
+            &gaps,
+            &zero,
+            &normal_rows,
+            0.0,
+            &mut dp,
+            &mut after,
+        ) {
+            for (c, p) in dp.iter().enumerate() {
+                let z = &prob.z[(2 * c) * n..(2 * c + 1) * n];
+                for j in 0..n {
+                    y[j] += p[0] * z[j];
+                }
+            }
+        }
+    }
     if !fresh.is_empty() {
         // Plastic impact, the limit of the penalty law's (dynamics::impact).
         prob.build(model, t, y, &pairs, ws, &mut free);
@@ -128,6 +167,36 @@ pub fn restart(
                 let z = &prob.z[(2 * c + e) * n..(2 * c + e + 1) * n];
                 for j in 0..n {
                     y[n + j] += pe * z[j];
+                }
+            }
+        }
+    }
+    // Velocities at rest up to drift or roundoff (normal speed, and slip speed, below
+    // STICK_SPEED) are set to exactly zero by a frictionless projection: the mode chosen next
+    // then follows the forces, not the sign of that residue, and is not left again at once.
+    prob.build(model, t, y, &pairs, ws, &mut free);
+    let rows: Vec<Mode> = prob
+        .points
+        .iter()
+        .map(|p| {
+            if p.vn.abs() > STICK_SPEED {
+                Mode::Off
+            } else if p.vt.abs() <= STICK_SPEED {
+                Mode::Stick
+            } else {
+                Mode::Slip(1)
+            }
+        })
+        .collect();
+    if rows.iter().any(|r| *r != Mode::Off) {
+        let v: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.vn, p.vt]).collect();
+        if solve_modes(&prob.w, &v, &zero, &rows, 0.0, &mut dp, &mut after) {
+            for (c, p) in dp.iter().enumerate() {
+                for (e, pe) in p.iter().enumerate() {
+                    let z = &prob.z[(2 * c + e) * n..(2 * c + e + 1) * n];
+                    for j in 0..n {
+                        y[n + j] += pe * z[j];
+                    }
                 }
             }
         }
@@ -250,11 +319,11 @@ fn motion_modes(vn: f64, vt: f64, mu: f64) -> Vec<Mode> {
         if mu > 0.0 {
             m.push(Mode::Stick);
         }
-        if mu.is_finite() {
+        if mu == 0.0 {
             m.push(Mode::Slip(1));
-            if mu > 0.0 {
-                m.push(Mode::Slip(-1));
-            }
+        } else if mu.is_finite() {
+            m.push(Mode::Slip(1));
+            m.push(Mode::Slip(-1));
         }
     }
     m.push(Mode::Off);

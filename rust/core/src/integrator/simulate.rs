@@ -171,6 +171,15 @@ fn run<S: Stepper>(
             link: p / k_obs,
             obstacle: p % k_obs,
         };
+        if model.law.rigid() {
+            // The penalty law pushes a penetrating start out; a rigid constraint cannot start
+            // violated (the scenario loader refuses such starts for both models).
+            return Err(TrunkError::invalid(
+                "start.angles",
+                format!("link {} inside obstacle[{}]", pair.link, pair.obstacle),
+                "the rigid contact model needs a start pose outside every obstacle",
+            ));
+        }
         let (geo, _, _, v) = model.switching(pair, &y, 0.0, &ws);
         let regime = regime_of(&model.law, geo.depth, geo.normal, v, 0.0);
         active.push(Active {
