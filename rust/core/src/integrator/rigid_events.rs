@@ -56,7 +56,11 @@ pub fn mode_changed(
         fn_ < -FORCE_SLACK
             || match Mode::of(a.regime) {
                 Mode::Stick => mu.is_finite() && ft.abs() > mu * fn_ + FORCE_SLACK,
-                Mode::Slip(d) => mu > 0.0 && f64::from(d) * vt < -0.5 * STICK_SPEED,
+                Mode::Slip(d) => {
+                    mu > 0.0
+                        && (f64::from(d) * vt < -0.5 * STICK_SPEED
+                            || jams(&ws.rigid.w, c, active.len(), d, mu, 0.5 * JAM))
+                }
                 Mode::Off => false,
             }
     })
@@ -171,84 +175,134 @@ pub fn restart(
             }
         }
     }
-    // Velocities at rest up to drift or roundoff (normal speed, and slip speed, below
-    // STICK_SPEED) are set to exactly zero by a frictionless projection: the mode chosen next
-    // then follows the forces, not the sign of that residue, and is not left again at once.
-    prob.build(model, t, y, &pairs, ws, &mut free);
-    let rows: Vec<Mode> = prob
-        .points
-        .iter()
-        .map(|p| {
-            if p.vn.abs() > STICK_SPEED {
-                Mode::Off
-            } else if p.vt.abs() <= STICK_SPEED {
-                Mode::Stick
-            } else {
-                Mode::Slip(1)
-            }
-        })
-        .collect();
-    if rows.iter().any(|r| *r != Mode::Off) {
-        let v: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.vn, p.vt]).collect();
-        if solve_modes(&prob.w, &v, &zero, &rows, 0.0, &mut dp, &mut after) {
-            for (c, p) in dp.iter().enumerate() {
-                for (e, pe) in p.iter().enumerate() {
-                    let z = &prob.z[(2 * c + e) * n..(2 * c + e + 1) * n];
-                    for j in 0..n {
-                        y[n + j] += pe * z[j];
+    let mut jammed = false;
+    let modes = loop {
+        // Velocities at rest up to drift or roundoff (normal speed, and slip speed, below
+        // STICK_SPEED) are set to exactly zero by a frictionless projection: the mode chosen next
+        // then follows the forces, not the sign of that residue, and is not left again at once.
+        prob.build(model, t, y, &pairs, ws, &mut free);
+        let rows: Vec<Mode> = prob
+            .points
+            .iter()
+            .map(|p| {
+                if p.vn.abs() > STICK_SPEED {
+                    Mode::Off
+                } else if p.vt.abs() <= STICK_SPEED {
+                    Mode::Stick
+                } else {
+                    Mode::Slip(1)
+                }
+            })
+            .collect();
+        if rows.iter().any(|r| *r != Mode::Off) {
+            let v: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.vn, p.vt]).collect();
+            if solve_modes(&prob.w, &v, &zero, &rows, 0.0, &mut dp, &mut after) {
+                for (c, p) in dp.iter().enumerate() {
+                    for (e, pe) in p.iter().enumerate() {
+                        let z = &prob.z[(2 * c + e) * n..(2 * c + e + 1) * n];
+                        for j in 0..n {
+                            y[n + j] += pe * z[j];
+                        }
                     }
                 }
             }
         }
-    }
-    // Modes at the acceleration level on the (post-impact) state.
-    prob.build(model, t, y, &pairs, ws, &mut free);
-    let mut a = Vec::new();
-    prob.project(model, &ws.sin, &ws.cos, &free, &mut a);
-    for (c, p) in prob.points.iter().enumerate() {
-        a[c][0] += p.bias[0];
-        a[c][1] += p.bias[1];
-    }
-    let target: Vec<[f64; 2]> = prob.points.iter().map(rigid::target).collect();
-    let allowed: Vec<Vec<Mode>> = prob
-        .points
-        .iter()
-        .map(|p| motion_modes(p.vn, p.vt, mu))
-        .collect();
-    let points = prob.points.clone();
-    let target_n: Vec<f64> = target.iter().map(|t| t[0]).collect();
-    let prefer: Vec<Mode> = previous
-        .iter()
-        .zip(&allowed)
-        .map(|(prev, al)| match prev {
-            Some(m) if al.contains(m) => *m,
-            _ => al[0],
-        })
-        .collect();
-    let (modes, _, _) = select(
-        &prob.w,
-        &a,
-        &target,
-        &allowed,
-        &prefer,
-        mu,
-        |c, mode, _, value| {
-            let p = &points[c];
-            match mode {
-                // Leaving at rest needs the free motion to open the gap at least as fast as
-                // the (stabilised) constraint would: at F_n = 0 both modes agree.
-                Mode::Off => p.vn > STICK_SPEED || value[0] >= target_n[c] - slack(target_n[c]),
-                // A slip chosen from rest must accelerate the way it slips, relative to the
-                // (stabilised) sticking motion: at the cap both modes agree.
-                Mode::Slip(_) if mu > 0.0 && p.vt.abs() <= STICK_SPEED => {
-                    slips_on(mode, [value[0], value[1] - target[c][1]])
+        // Modes at the acceleration level on the (post-impact) state.
+        prob.build(model, t, y, &pairs, ws, &mut free);
+        let mut a = Vec::new();
+        prob.project(model, &ws.sin, &ws.cos, &free, &mut a);
+        for (c, p) in prob.points.iter().enumerate() {
+            a[c][0] += p.bias[0];
+            a[c][1] += p.bias[1];
+        }
+        let target: Vec<[f64; 2]> = prob.points.iter().map(rigid::target).collect();
+        let allowed: Vec<Vec<Mode>> = prob
+            .points
+            .iter()
+            .map(|p| motion_modes(p.vn, p.vt, mu))
+            .collect();
+        let points = prob.points.clone();
+        let target_n: Vec<f64> = target.iter().map(|t| t[0]).collect();
+        let prefer: Vec<Mode> = previous
+            .iter()
+            .zip(&allowed)
+            .map(|(prev, al)| match prev {
+                Some(m) if al.contains(m) => *m,
+                _ => al[0],
+            })
+            .collect();
+        let chosen = select(
+            &prob.w,
+            &a,
+            &target,
+            &allowed,
+            &prefer,
+            mu,
+            |c, mode, _, value| {
+                let p = &points[c];
+                match mode {
+                    // Leaving at rest needs the free motion to open the gap at least as fast as
+                    // the (stabilised) constraint would: at F_n = 0 both modes agree.
+                    Mode::Off => p.vn > STICK_SPEED || value[0] >= target_n[c] - slack(target_n[c]),
+                    // A slip chosen from rest must accelerate the way it slips, relative to the
+                    // (stabilised) sticking motion: at the cap both modes agree.
+                    Mode::Slip(_) if mu > 0.0 && p.vt.abs() <= STICK_SPEED => {
+                        slips_on(mode, [value[0], value[1] - target[c][1]])
+                    }
+                    _ => true,
                 }
-                _ => true,
+            },
+        );
+        match chosen {
+            Some((modes, _, _)) => break modes,
+            None if !jammed => {
+                // No mode is consistent: a slip whose friction drives the point into the
+                // obstacle or nearly so (W_nn − μ σ W_nt ≤ JAM · W_nn, Painlevé's case). The
+                // penalty law's normal force then grows until the slip stops ("impact without
+                // collision"); its rigid limit is the impulse with P_t = −μ σ P_n that brings
+                // the slip speed of those contacts to zero. Then choose again.
+                jammed = true;
+                let m = pairs.len();
+                let dim = 2 * m;
+                let set: Vec<(usize, f64)> = prob
+                    .points
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, p)| p.vn.abs() <= STICK_SPEED && p.vt.abs() > 0.0)
+                    .map(|(c, p)| (c, p.vt.signum()))
+                    .collect();
+                let k = set.len();
+                let mut mat = vec![0.0; k * k];
+                let mut rhs = vec![0.0; k];
+                for (r, &(c, _)) in set.iter().enumerate() {
+                    rhs[r] = -prob.points[c].vt;
+                    for (col, &(d, sd)) in set.iter().enumerate() {
+                        let row = (2 * c + 1) * dim;
+                        mat[r * k + col] = prob.w[row + 2 * d] - mu * sd * prob.w[row + 2 * d + 1];
+                    }
+                }
+                if k == 0
+                    || !rigid::solve_small(&mut mat, &mut rhs, k)
+                    || rhs.iter().any(|p| *p < 0.0)
+                {
+                    return Err(no_mode(t, "contact forces"));
+                }
+                for (r, &(c, sd)) in set.iter().enumerate() {
+                    for (e, pe) in [rhs[r], -mu * sd * rhs[r]].into_iter().enumerate() {
+                        let z = &prob.z[(2 * c + e) * n..(2 * c + e + 1) * n];
+                        for j in 0..n {
+                            y[n + j] += pe * z[j];
+                        }
+                    }
+                }
             }
-        },
-    )
-    .ok_or_else(|| no_mode(t, "contact forces"))?;
-    let mut out = Restart::default();
+            None => return Err(no_mode(t, "contact forces")),
+        }
+    };
+    let mut out = Restart {
+        switches: usize::from(jammed),
+        ..Restart::default()
+    };
     for (c, &pair) in pairs.iter().enumerate() {
         match (previous[c], modes[c].regime()) {
             (None, Some(regime)) => {
@@ -285,6 +339,22 @@ pub fn restart(
 #[inline]
 fn slack(v: f64) -> f64 {
     VALUE_SLACK * (1.0 + v.abs())
+}
+
+/// A slip whose effective normal mobility `W_nn − μ σ W_nt` falls below this fraction of
+/// `W_nn` is treated as jammed (Painlevé's case, see `restart`): its normal force grows without
+/// bound as the mobility goes to zero, which no step size can follow.
+const JAM: f64 = 0.05;
+
+/// Is slip `d` of contact `c` (of `m`) jammed, by the fraction `frac` of `W_nn`?
+fn jams(w: &[f64], c: usize, m: usize, d: i8, mu: f64, frac: f64) -> bool {
+    if !(mu > 0.0 && mu.is_finite()) {
+        return false;
+    }
+    let dim = 2 * m;
+    let wnn = w[2 * c * dim + 2 * c];
+    let wnt = w[2 * c * dim + 2 * c + 1];
+    wnn - mu * f64::from(d) * wnt <= frac * wnn
 }
 
 /// A slip must move (after an impact) or accelerate (from rest) the way it slips.
@@ -383,7 +453,7 @@ fn select(
                     f[0] >= -0.5 * FORCE_SLACK
                         && (!mu.is_finite() || f[1].abs() <= mu * f[0] + 0.5 * FORCE_SLACK)
                 }
-                Mode::Slip(_) => f[0] >= -0.5 * FORCE_SLACK,
+                Mode::Slip(d) => f[0] >= -0.5 * FORCE_SLACK && !jams(w, c, m, d, mu, JAM),
             };
             base && extra(c, md, f, v)
         });
