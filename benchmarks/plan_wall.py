@@ -13,6 +13,7 @@ Run (long; not part of CI)::
     python benchmarks/plan_wall.py                   # full runs
     python benchmarks/plan_wall.py --generations 10  # capped runs
     python benchmarks/plan_wall.py --out benchmarks/results_plan.md
+    python benchmarks/plan_wall.py --contact-model rigid   # the rigid limit of the contact law
 """
 
 from __future__ import annotations
@@ -38,12 +39,21 @@ def main(argv=None) -> int:
     p.add_argument("--threads", default="1,2", help="thread counts to compare")
     p.add_argument("--repeat", type=int, default=1, help="runs per thread count (best kept)")
     p.add_argument("--out", type=Path, default=None, help="also write the table here (markdown)")
+    p.add_argument(
+        "--contact-model",
+        choices=("penalty", "rigid"),
+        default=None,
+        help="override [contact] model (default: the scenario's)",
+    )
     args = p.parse_args(argv)
     if args.out is not None:  # fail before the long work if the report cannot be written
         args.out.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=args.out.parent, prefix=".w-"):
             pass
     sc = _core.Scenario.from_path(Path(args.scenario))
+    if args.contact_model is not None:
+        sc = sc.replace(contact_model=args.contact_model)
+    model = sc.contact["model"]
     load0 = os.getloadavg()[0]
 
     results = {}
@@ -74,7 +84,9 @@ def main(argv=None) -> int:
     lines = [
         "Produced by `python benchmarks/plan_wall.py"
         + (f" --generations {args.generations}" if args.generations else "")
-        + f"` on {Path(args.scenario).name}; load average {load0:.1f} at the start, "
+        + (f" --contact-model {args.contact_model}" if args.contact_model else "")
+        + f"` on {Path(args.scenario).name} (contact model: {model}); "
+        f"load average {load0:.1f} at the start, "
         f"{os.getloadavg()[0]:.1f} at the end.",
         "",
         "| threads | wall | CPU | CPU/wall | generations | simulations | simulations/s |",

@@ -8,7 +8,8 @@ because the machine may be shared (CPU ≪ wall means the process waited for a c
 
 Sections (docs/benchmarks.md explains each baseline and why it is fair):
 1. Fig. 1 scene, 0.5 s: convergence study (tip error, wall, CPU and solver counters for rtol
-   1e-2 … 1e-7) and the fastest tolerance at ≤ 0.1 mm.
+   1e-2 … 1e-7) and the fastest tolerance at ≤ 0.1 mm; 1b. the same scene with the rigid
+   contact model (`contact.model = "rigid"`), its error taken against the penalty reference.
 2. Free 10-link chain, 0.5 s: trunkrs against a plain vectorised NumPy/SciPy
    ``solve_ivp(Radau, rtol=1e-6)`` of the same equations (benchmarks/scipy_chain.py) and against
    MuJoCo, each at equal tip accuracy.
@@ -139,6 +140,56 @@ def fig1(quick: bool) -> tuple[list[str], dict[str, Any]]:
         headline["fig1"] = best
     else:
         out.append("No tolerance in the sweep reached ≤ 0.1 mm.")
+    return out, headline
+
+
+def fig1_rigid(quick: bool) -> tuple[list[str], dict[str, Any]]:
+    """Fig. 1 with the rigid contact model, against the PENALTY reference (the paper's law is
+    the reference; the rigid model is its limit), next to the penalty model at the same rtol."""
+    sc = trunkrs.load_scenario(EXAMPLES / "fig1.toml")
+    progress("Fig. 1 rigid: converged penalty reference (radau5, rtol 1e-9)")
+    ref = reference(sc).tip
+    rigid_ref = reference(sc.replace(contact_model="rigid")).tip
+    model_gap = max_tip_error(rigid_ref, ref)
+    out = [
+        f"Converged rigid against converged penalty (both Radau5 rtol 1e-9): {mm(model_gap)} "
+        "(the penalty law's compliance).",
+        "",
+        "| rtol (atol = rtol·1e-2) | model | max tip error vs penalty reference | wall | CPU | "
+        "steps | steps_contact | rhs_evaluations |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    best: tuple[float, float, float, float] | None = None
+    points: list[tuple[float, float]] = []
+    rtols = (1e-2, 1e-3, 1e-4) if quick else (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
+    for rtol in rtols:
+        for model in ("rigid", "penalty"):
+            progress(f"Fig. 1 {model}: rtol {rtol:.0e}")
+            s = sc.replace(rtol=rtol, atol=rtol * 1e-2, contact_model=model)
+            traj, err_text = try_simulate(s)
+            if traj is None:
+                out.append(f"| {rtol:.0e} | {model} | failed: {err_text} | | | | | |")
+                continue
+            err = max_tip_error(traj.tip, ref)
+            t = timed(lambda s=s: trunkrs.simulate(s), 3, 3 if quick else 9, 0.5 if quick else 2.0)
+            st = traj.stats
+            out.append(
+                f"| {rtol:.0e} | {model} | {mm(err)} | {ms(t.wall_s)} | {ms(t.cpu_s)} | "
+                f"{stat(st, 'steps')} | {stat(st, 'steps_contact')} | "
+                f"{stat(st, 'rhs_evaluations')} |"
+            )
+            if model == "rigid":
+                points.append((err, t.wall_s))
+                if err <= TIP_TOL_M and (best is None or t.cpu_s < best[3]):
+                    best = (rtol, err, t.wall_s, t.cpu_s)
+    out.append("")
+    headline: dict[str, Any] = {"plot_fig1_rigid": points}
+    if best:
+        out.append(
+            f"Cheapest rigid run (by CPU time) at ≤ 0.1 mm from the penalty reference: **rtol "
+            f"{best[0]:.0e}: {ms(best[2])} wall ({ms(best[3])} CPU), tip error {mm(best[1])}**."
+        )
+        headline["fig1_rigid"] = best
     return out, headline
 
 
@@ -366,6 +417,19 @@ def resting(quick: bool) -> tuple[list[str], dict[str, Any]]:
             f"| {d:g} s | {ms(wall)} | {ms(cpu)} | {stat(st, 'steps')} | "
             f"{stat(st, 'rejected_steps')} | {rate:.1e} rad/s | ok |"
         )
+    progress("resting: 20 s, rigid contact model")
+    s = sc0.replace(duration=20.0, contact_model="rigid")
+    c0, t0 = time.process_time(), time.perf_counter()
+    rig, err_text = try_simulate(s)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    if rig is None:
+        out.append(f"| 20 s, rigid model | {ms(wall)} | {ms(cpu)} | | | | {err_text} |")
+    else:
+        rate = float(np.abs(rig.omega[-1]).max())
+        out.append(
+            f"| 20 s, rigid model | {ms(wall)} | {ms(cpu)} | {stat(rig.stats, 'steps')} | "
+            f"{stat(rig.stats, 'rejected_steps')} | {rate:.1e} rad/s | ok |"
+        )
     out += ["", "Steps and mean step per window (differences of runs of increasing duration):", ""]
     out += ["| window | steps | steps per simulated second | mean step |", "|---|---|---|---|"]
     prev_d, prev_steps = 0.0, 0
@@ -535,6 +599,12 @@ def summary(h: dict[str, Any]) -> list[str]:
             f"| Fig. 1 scene, 0.5 s | {ms(wall)} wall, {ms(cpu)} CPU at rtol {rtol:.0e}, tip "
             f"error {mm(err)} | ≤ 1 ms at ≤ 0.1 mm |"
         )
+    if "fig1_rigid" in h:
+        rtol, err, wall, cpu = h["fig1_rigid"]
+        out.append(
+            f"| Fig. 1 scene, rigid contact model | {ms(wall)} wall, {ms(cpu)} CPU at rtol "
+            f"{rtol:.0e}, tip error {mm(err)} against the penalty reference | ≤ 1 ms at ≤ 0.1 mm |"
+        )
     if "scipy_equal" in h:
         ratio, ours, base = h["scipy_equal"]
         out.append(
@@ -634,6 +704,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     c0, t0 = time.process_time(), time.perf_counter()
     sections: list[tuple[str, Callable[[bool], tuple[list[str], dict[str, Any]]]]] = [
         ("1. Fig. 1 scene, 0.5 s: convergence study", fig1),
+        ("1b. Fig. 1 with the rigid contact model", fig1_rigid),
         ("2. Free 10-link chain, 0.5 s: trunkrs, SciPy, MuJoCo", free_chain),
         ("3. Resting contact (examples/resting.toml)", resting),
         ("4. Scaling in N (free chain, 0.2 s)", scaling),
