@@ -38,28 +38,16 @@ impl Lcg {
     }
 }
 
-fn solve_dense(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Vec<f64> {
+/// The dense oracle: nalgebra's LU with partial pivoting.
+fn solve_dense(a: Vec<Vec<f64>>, b: Vec<f64>) -> Vec<f64> {
     let n = b.len();
-    for c in 0..n {
-        let p = (c..n)
-            .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
-            .unwrap();
-        a.swap(c, p);
-        b.swap(c, p);
-        for r in c + 1..n {
-            let f = a[r][c] / a[c][c];
-            for k in c..n {
-                a[r][k] -= f * a[c][k];
-            }
-            b[r] -= f * b[c];
-        }
-    }
-    let mut x = vec![0.0; n];
-    for r in (0..n).rev() {
-        let s: f64 = (r + 1..n).map(|k| a[r][k] * x[k]).sum();
-        x[r] = (b[r] - s) / a[r][r];
-    }
-    x
+    let m = nalgebra::DMatrix::from_fn(n, n, |i, j| a[i][j]);
+    m.lu()
+        .solve(&nalgebra::DVector::from_vec(b))
+        .expect("non-singular mass matrix")
+        .iter()
+        .copied()
+        .collect()
 }
 
 #[test]

@@ -24,6 +24,8 @@
 //! classical Runge–Kutta at the stability limit moved the tip of a two-obstacle run by 0.1 mm),
 //! while the impact lasts many times 1 / λ_min(W).
 
+use nalgebra::{DMatrix, DVector};
+
 /// The impact is over when no contact approaches faster than this fraction of the largest
 /// pre-impact contact speed (or than this many m/s when all are slower than 1 mm/s × 1e-3).
 pub const END_SPEED: f64 = 1e-12;
@@ -57,56 +59,8 @@ fn force_matrix(regime: u8, mu: f64) -> [f64; 4] {
     }
 }
 
-/// Dense k × k matrix product `a b`.
-fn matmul(a: &[f64], b: &[f64], k: usize, out: &mut [f64]) {
-    for i in 0..k {
-        for j in 0..k {
-            let mut acc = 0.0;
-            for l in 0..k {
-                acc += a[i * k + l] * b[l * k + j];
-            }
-            out[i * k + j] = acc;
-        }
-    }
-}
-
-/// `exp(b h)` for a k × k matrix by scaling and squaring with a degree-14 Taylor polynomial
-/// (after scaling the norm is ≤ 1/2: truncation below 1e-19).
-fn expm(b: &[f64], h: f64, k: usize) -> Vec<f64> {
-    let norm = (0..k)
-        .map(|i| (0..k).map(|j| (b[i * k + j] * h).abs()).sum::<f64>())
-        .fold(0.0f64, f64::max);
-    let sq = if norm > 0.5 {
-        (norm / 0.5).log2().ceil() as i32
-    } else {
-        0
-    };
-    let scale = h / 2f64.powi(sq);
-    let a: Vec<f64> = b.iter().map(|x| x * scale).collect();
-    // Horner: I + A (I + A/2 (I + A/3 (...)))
-    let mut e = vec![0.0; k * k];
-    for i in 0..k {
-        e[i * k + i] = 1.0;
-    }
-    let mut tmp = vec![0.0; k * k];
-    for d in (1..=14).rev() {
-        matmul(&a, &e, k, &mut tmp);
-        for (x, t) in e.iter_mut().zip(&tmp) {
-            *x = t / d as f64;
-        }
-        for i in 0..k {
-            e[i * k + i] += 1.0;
-        }
-    }
-    for _ in 0..sq {
-        matmul(&e, &e, k, &mut tmp);
-        e.copy_from_slice(&tmp);
-    }
-    e
-}
-
 /// The augmented generator of (v, P) for regimes `r`: d/ds [v; P] = [[W D, 0], [D, 0]] [v; P].
-fn generator(w: &[f64], r: &[u8], mu: f64) -> Vec<f64> {
+fn generator(w: &[f64], r: &[u8], mu: f64) -> DMatrix<f64> {
     let m = r.len();
     let dim = 2 * m;
     let k = 2 * dim;
@@ -119,24 +73,22 @@ fn generator(w: &[f64], r: &[u8], mu: f64) -> Vec<f64> {
             }
         }
     }
-    let mut b = vec![0.0; k * k];
+    let mut b = DMatrix::zeros(k, k);
     for i in 0..dim {
         for j in 0..dim {
-            let wd: f64 = (0..dim).map(|l| w[i * dim + l] * d[l * dim + j]).sum();
-            b[i * k + j] = wd;
-            b[(dim + i) * k + j] = d[i * dim + j];
+            b[(i, j)] = (0..dim).map(|l| w[i * dim + l] * d[l * dim + j]).sum();
+            b[(dim + i, j)] = d[i * dim + j];
         }
     }
     b
 }
 
-fn advance(e: &[f64], x: &[f64], k: usize) -> Vec<f64> {
-    (0..k)
-        .map(|i| (0..k).map(|j| e[i * k + j] * x[j]).sum())
-        .collect()
+/// `exp(b h) x`: nalgebra's matrix exponential (scaling and squaring with Padé approximants).
+fn advance(b: &DMatrix<f64>, h: f64, x: &DVector<f64>) -> DVector<f64> {
+    (b * h).exp() * x
 }
 
-fn regimes_of(x: &[f64], m: usize, mu: f64) -> Vec<u8> {
+fn regimes_of(x: &DVector<f64>, m: usize, mu: f64) -> Vec<u8> {
     (0..m)
         .map(|c| regime([x[2 * c], x[2 * c + 1]], mu))
         .collect()
@@ -153,7 +105,7 @@ pub fn impulse(w: &[f64], v0: &[[f64; 2]], mu: f64) -> (Vec<[f64; 2]>, Vec<[f64;
     let wnorm = (0..dim)
         .map(|i| (0..dim).map(|j| w[i * dim + j].abs()).sum::<f64>())
         .fold(0.0f64, f64::max);
-    let mut x = vec![0.0; k];
+    let mut x = DVector::zeros(k);
     for c in 0..m {
         x[2 * c] = v0[c][0];
         x[2 * c + 1] = v0[c][1];
@@ -163,7 +115,7 @@ pub fn impulse(w: &[f64], v0: &[[f64; 2]], mu: f64) -> (Vec<[f64; 2]>, Vec<[f64;
         .map(|v| v[0].abs().max(v[1].abs()))
         .fold(0.0f64, f64::max);
     let end = END_SPEED * scale.max(1e-6);
-    let approaching = |x: &[f64]| (0..m).any(|c| -x[2 * c] > end);
+    let approaching = |x: &DVector<f64>| (0..m).any(|c| -x[2 * c] > end);
     let mut steps = 0;
     if wnorm > 0.0 && wnorm.is_finite() {
         let h0 = 0.01 / wnorm;
@@ -171,7 +123,7 @@ pub fn impulse(w: &[f64], v0: &[[f64; 2]], mu: f64) -> (Vec<[f64; 2]>, Vec<[f64;
         let mut r = regimes_of(&x, m, mu);
         while approaching(&x) && steps < MAX_STEPS {
             let b = generator(w, &r, mu);
-            let trial = advance(&expm(&b, h, k), &x, k);
+            let trial = advance(&b, h, &x);
             steps += 1;
             if regimes_of(&trial, m, mu) == r {
                 x = trial;
@@ -182,7 +134,7 @@ pub fn impulse(w: &[f64], v0: &[[f64; 2]], mu: f64) -> (Vec<[f64; 2]>, Vec<[f64;
             let (mut lo, mut hi) = (0.0, h);
             while hi - lo > 1e-9 * h && steps < MAX_STEPS {
                 let mid = 0.5 * (lo + hi);
-                let xm = advance(&expm(&b, mid, k), &x, k);
+                let xm = advance(&b, mid, &x);
                 steps += 1;
                 if regimes_of(&xm, m, mu) == r {
                     lo = mid;
@@ -190,7 +142,7 @@ pub fn impulse(w: &[f64], v0: &[[f64; 2]], mu: f64) -> (Vec<[f64; 2]>, Vec<[f64;
                     hi = mid;
                 }
             }
-            x = advance(&expm(&b, hi, k), &x, k);
+            x = advance(&b, hi, &x);
             r = regimes_of(&x, m, mu);
             h = h0.max(hi);
         }
