@@ -49,6 +49,24 @@ fn fig1(law: ContactLaw, rtol: f64) -> Trajectory {
     simulate(&model, &start, &sim(0.5, 1e-3, rtol)).unwrap()
 }
 
+/// The chain of Fig. 1 among the two obstacles of examples/fig4.toml.
+fn two_obstacle_scene() -> (Chain, [Obstacle; 2]) {
+    let chain = Chain::uniform(10, 0.4, 0.03, MassModel::Center, 5e-3, 0.0).unwrap();
+    let obs = [
+        Obstacle {
+            x: -0.158,
+            y: 0.153,
+            radius: 0.03,
+        },
+        Obstacle {
+            x: 0.1,
+            y: -0.2,
+            radius: 0.025,
+        },
+    ];
+    (chain, obs)
+}
+
 fn max_tip_distance(a: &Trajectory, b: &Trajectory) -> f64 {
     a.tip
         .iter()
@@ -208,19 +226,7 @@ fn a_frictional_impact_follows_the_penalty_impact() {
     // A two-obstacle scene whose tip link strikes an obstacle while sliding: a closed-form
     // impact rule (friction against the post-impact slip) moved the tip by 6.6 mm here; the
     // penalty law's own limit (dynamics::impact) agrees with the penalty law.
-    let chain = Chain::uniform(10, 0.4, 0.03, MassModel::Center, 5e-3, 0.0).unwrap();
-    let obs = [
-        Obstacle {
-            x: -0.158,
-            y: 0.153,
-            radius: 0.03,
-        },
-        Obstacle {
-            x: 0.1,
-            y: -0.2,
-            radius: 0.025,
-        },
-    ];
+    let (chain, obs) = two_obstacle_scene();
     let run = |law: ContactLaw, rtol: f64| {
         let model = Model::new(
             &chain,
@@ -363,19 +369,7 @@ fn random_motions_among_two_obstacles_all_finish_with_every_method() {
     // duration (no mode deadlock, no restart loop), for each integrator and loose or tight
     // tolerance.
     use trunkrs_core::params::Method;
-    let chain = Chain::uniform(10, 0.4, 0.03, MassModel::Center, 5e-3, 0.0).unwrap();
-    let obs = [
-        Obstacle {
-            x: -0.158,
-            y: 0.153,
-            radius: 0.03,
-        },
-        Obstacle {
-            x: 0.1,
-            y: -0.2,
-            radius: 0.025,
-        },
-    ];
+    let (chain, obs) = two_obstacle_scene();
     let mut rng = 0x2545_f491_4f6c_dd1du64;
     let mut next = || {
         rng ^= rng << 13;

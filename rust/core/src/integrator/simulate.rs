@@ -351,29 +351,16 @@ fn run<S: Stepper>(
                         (&r.releases, EventKind::Release),
                     ] {
                         for &pair in pairs {
-                            if kind == EventKind::Onset {
-                                sys.stats.onsets += 1;
-                            } else {
-                                sys.stats.releases += 1;
-                            }
-                            let s = model.pair_geometry(pair, &sys.ws).s;
-                            traj.events.push(ContactEvent {
-                                t: seg_end,
-                                link: pair.link,
-                                s,
-                                obstacle: pair.obstacle,
+                            record_event(
+                                model,
+                                &sys.ws,
+                                &mut traj,
+                                &mut sys.stats,
+                                &mut history,
+                                pair,
+                                seg_end,
                                 kind,
-                            });
-                            let events = count_recent(&mut history, pair, seg_end, CHATTER_WINDOW);
-                            if events > CHATTER_EVENTS {
-                                return Err(TrunkError::Chattering {
-                                    t: seg_end,
-                                    link: pair.link,
-                                    obstacle: pair.obstacle,
-                                    events,
-                                    window: CHATTER_WINDOW,
-                                });
-                            }
+                            )?;
                         }
                     }
                     y = state;
@@ -412,34 +399,22 @@ fn run<S: Stepper>(
                         new_xi.push(xi);
                     }
                     if now != was.is_some() {
-                        if now {
-                            sys.stats.onsets += 1;
-                            any_onset = true;
+                        any_onset |= now;
+                        let kind = if now {
+                            EventKind::Onset
                         } else {
-                            sys.stats.releases += 1;
-                        }
-                        let s = model.pair_geometry(pair, &sys.ws).s;
-                        traj.events.push(ContactEvent {
-                            t: seg_end,
-                            link: pair.link,
-                            s,
-                            obstacle: pair.obstacle,
-                            kind: if now {
-                                EventKind::Onset
-                            } else {
-                                EventKind::Release
-                            },
-                        });
-                        let events = count_recent(&mut history, pair, seg_end, CHATTER_WINDOW);
-                        if events > CHATTER_EVENTS {
-                            return Err(TrunkError::Chattering {
-                                t: seg_end,
-                                link: pair.link,
-                                obstacle: pair.obstacle,
-                                events,
-                                window: CHATTER_WINDOW,
-                            });
-                        }
+                            EventKind::Release
+                        };
+                        record_event(
+                            model,
+                            &sys.ws,
+                            &mut traj,
+                            &mut sys.stats,
+                            &mut history,
+                            pair,
+                            seg_end,
+                            kind,
+                        )?;
                     }
                 }
                 y = ystar[..2 * n].to_vec();
@@ -476,6 +451,44 @@ fn run<S: Stepper>(
     }
     traj.stats = stats;
     Ok(traj)
+}
+
+/// Record a contact onset or release of `pair` at time `t` (counter, trajectory event, and the
+/// chattering guard, which turns too many events of one pair into an error).
+#[allow(clippy::too_many_arguments)]
+fn record_event(
+    model: &Model,
+    ws: &Workspace,
+    traj: &mut Trajectory,
+    stats: &mut SolverStats,
+    history: &mut HashMap<Pair, VecDeque<f64>>,
+    pair: Pair,
+    t: f64,
+    kind: EventKind,
+) -> Result<()> {
+    if kind == EventKind::Onset {
+        stats.onsets += 1;
+    } else {
+        stats.releases += 1;
+    }
+    traj.events.push(ContactEvent {
+        t,
+        link: pair.link,
+        s: model.pair_geometry(pair, ws).s,
+        obstacle: pair.obstacle,
+        kind,
+    });
+    let events = count_recent(history, pair, t, CHATTER_WINDOW);
+    if events > CHATTER_EVENTS {
+        return Err(TrunkError::Chattering {
+            t,
+            link: pair.link,
+            obstacle: pair.obstacle,
+            events,
+            window: CHATTER_WINDOW,
+        });
+    }
+    Ok(())
 }
 
 /// Record an event of `pair` at time `t` and return how many it had within the last `window` s
