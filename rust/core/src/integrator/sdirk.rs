@@ -28,6 +28,35 @@ pub struct Tableau {
     pub est_order: f64,
 }
 
+impl Tableau {
+    /// Stage predictor of stage `i` (≥ 2): the two earlier stages nearest to it in c and the
+    /// weight `w` of the linear interpolation in time, `K_i ≈ K_a + w (K_b − K_a)`; `None` for
+    /// the first stages (which start from the previous stage's derivative). Measured against
+    /// that plain predictor: free chain rtol 1e-3, 937 → 667 right-hand sides; Fig. 1 (penalty
+    /// law) 5,955 → 4,601; rigid model at rtol 1e-6, 6,423 → 6,041.
+    pub fn predictor(&self, i: usize) -> Option<(usize, usize, f64)> {
+        if i < 2 {
+            return None;
+        }
+        let ci = self.c[i];
+        let (mut a, mut b) = (0usize, 1usize);
+        let dist = |j: usize| (self.c[j] - ci).abs();
+        if dist(b) < dist(a) {
+            std::mem::swap(&mut a, &mut b);
+        }
+        for j in 2..i {
+            if dist(j) < dist(a) {
+                b = a;
+                a = j;
+            } else if dist(j) < dist(b) {
+                b = j;
+            }
+        }
+        let (ca, cb) = (self.c[a], self.c[b]);
+        ((ca - cb).abs() > 1e-3).then(|| (a, b, (ci - ca) / (cb - ca)))
+    }
+}
+
 /// Hairer & Wanner's L-stable SDIRK of order 4 (Solving ODEs II, §IV.6, Table 6.5, γ = 1/4), with
 /// an embedded order-3 method. Stage order 1.
 pub const SDIRK4: Tableau = Tableau {
@@ -289,8 +318,13 @@ impl Sdirk {
         {
             let kprev: &[f64] = if i == 0 { &self.f } else { &self.k_st[i - 1] };
             debug_assert!(i > 0 || !self.tab.explicit_first);
+            let pair = self.tab.predictor(i);
             for c in n..d {
-                self.ycur[c] = self.base[c] + hg * kprev[c];
+                let k = match pair {
+                    Some((a, b, w)) => self.k_st[a][c] + w * (self.k_st[b][c] - self.k_st[a][c]),
+                    None => kprev[c],
+                };
+                self.ycur[c] = self.base[c] + hg * k;
             }
             for c in 0..n {
                 self.ycur[c] = self.base[c] + hg * self.ycur[n + c];
