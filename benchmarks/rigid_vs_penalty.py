@@ -65,7 +65,8 @@ def main(argv: list[str] | None = None) -> int:
         d = float(np.hypot(*(p.tip - r.tip).T).max())
         diffs.append(d)
         if d > 1e-4:
-            print(f"  torque {torques[i]!r} N·m, angle {angles[i]!r} rad: {d * 1e3:.3f} mm")
+            tau, ang = float(torques[i]), float(angles[i])
+            print(f"  torque {tau!r} N·m, angle {ang!r} rad: {d * 1e3:.3f} mm")
     if not diffs:
         print("no run finished with both models")
         return 1
