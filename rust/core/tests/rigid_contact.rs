@@ -67,6 +67,22 @@ fn two_obstacle_scene() -> (Chain, [Obstacle; 2]) {
     (chain, obs)
 }
 
+/// An 8-link chain (32 cm, 24 g, joint damping `b`) swung at 6 rad/s into one obstacle, 0.3 s.
+fn swing(b: f64, law: ContactLaw, tau: f64, rtol: f64) -> Trajectory {
+    let chain = Chain::uniform(8, 0.32, 0.024, MassModel::Center, b, 0.0).unwrap();
+    let obs = [Obstacle {
+        x: 0.1,
+        y: 0.15,
+        radius: 0.04,
+    }];
+    let model = Model::new(&chain, &obs, law, [0.0, 0.0], Torque::Constant(tau)).unwrap();
+    let start = Start {
+        angles: vec![0.0; 8],
+        rates: vec![6.0; 8],
+    };
+    simulate(&model, &start, &sim(0.3, 1e-4, rtol)).unwrap()
+}
+
 fn max_tip_distance(a: &Trajectory, b: &Trajectory) -> f64 {
     a.tip
         .iter()
@@ -257,25 +273,7 @@ fn a_frictional_impact_follows_the_penalty_impact() {
 fn frictionless_sliding_conserves_energy_and_impacts_dissipate() {
     // No damping, no torque, μ = 0: the constraint force does no work, so the energy is constant
     // between events; each plastic impact can only remove energy.
-    let chain = Chain::uniform(8, 0.32, 0.024, MassModel::Center, 0.0, 0.0).unwrap();
-    let obs = [Obstacle {
-        x: 0.1,
-        y: 0.15,
-        radius: 0.04,
-    }];
-    let model = Model::new(
-        &chain,
-        &obs,
-        rigid_law(0.0),
-        [0.0, 0.0],
-        Torque::Constant(0.0),
-    )
-    .unwrap();
-    let start = Start {
-        angles: vec![0.0; 8],
-        rates: vec![6.0; 8],
-    };
-    let traj = simulate(&model, &start, &sim(0.3, 1e-4, 1e-10)).unwrap();
+    let traj = swing(0.0, rigid_law(0.0), 0.0, 1e-10);
     assert!(
         traj.events.iter().any(|e| e.kind == EventKind::Onset),
         "the chain must touch"
@@ -341,25 +339,7 @@ fn a_chain_pressed_against_an_obstacle_comes_to_rest_in_long_steps() {
 fn uncapped_friction_glues_without_chattering() {
     // μ = inf is ill-posed for the penalty law (it chatters); the rigid law sticks and releases
     // when the normal force would pull.
-    let chain = Chain::uniform(8, 0.32, 0.024, MassModel::Center, 5e-3, 0.0).unwrap();
-    let obs = [Obstacle {
-        x: 0.1,
-        y: 0.15,
-        radius: 0.04,
-    }];
-    let model = Model::new(
-        &chain,
-        &obs,
-        rigid_law(f64::INFINITY),
-        [0.0, 0.0],
-        Torque::Constant(0.05),
-    )
-    .unwrap();
-    let start = Start {
-        angles: vec![0.0; 8],
-        rates: vec![6.0; 8],
-    };
-    let traj = simulate(&model, &start, &sim(0.3, 1e-4, 1e-6)).unwrap();
+    let traj = swing(5e-3, rigid_law(f64::INFINITY), 0.05, 1e-6);
     assert!(traj.events.iter().any(|e| e.kind == EventKind::Onset));
 }
 
