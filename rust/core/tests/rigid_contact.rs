@@ -337,10 +337,52 @@ fn a_chain_pressed_against_an_obstacle_comes_to_rest_in_long_steps() {
 
 #[test]
 fn uncapped_friction_glues_without_chattering() {
-    // μ = inf is ill-posed for the penalty law (it chatters); the rigid law sticks and releases
-    // when the normal force would pull.
+    // μ = inf makes the penalty law chatter; the rigid contact glues (no slip, hence no
+    // stick/slip switch) and stays pressed by the torque.
     let traj = swing(5e-3, rigid_law(f64::INFINITY), 0.05, 1e-6);
-    assert!(traj.events.iter().any(|e| e.kind == EventKind::Onset));
+    assert_eq!(
+        traj.events
+            .iter()
+            .filter(|e| e.kind == EventKind::Onset)
+            .count(),
+        1,
+        "{:?}",
+        traj.events
+    );
+    assert_eq!(traj.stats.regime_switches, 0);
+    assert!(traj.n_contacts.last().unwrap() > &0);
+}
+
+#[test]
+fn uncapped_friction_without_a_rigid_motion_is_a_typed_error_naming_the_friction() {
+    // Pulled back by the torque, the glued contact would have to pull, and releasing it drives
+    // the point in: no rigid motion exists with μ = inf (a finite μ lets it slip).
+    let chain = Chain::uniform(8, 0.32, 0.024, MassModel::Center, 5e-3, 0.0).unwrap();
+    let obs = [Obstacle {
+        x: 0.1,
+        y: 0.15,
+        radius: 0.04,
+    }];
+    let start = Start {
+        angles: vec![0.0; 8],
+        rates: vec![6.0; 8],
+    };
+    let run = |mu: f64| {
+        let model = Model::new(
+            &chain,
+            &obs,
+            rigid_law(mu),
+            [0.0, 0.0],
+            Torque::Constant(-0.3),
+        )
+        .unwrap();
+        simulate(&model, &start, &sim(0.3, 1e-4, 1e-6))
+    };
+    match run(f64::INFINITY) {
+        Err(e) => assert!(e.to_string().contains("friction = inf"), "{e}"),
+        Ok(t) => panic!("expected no rigid motion, got {:?}", t.events),
+    }
+    assert!(run(1.0).is_ok());
 }
 
 #[test]

@@ -255,6 +255,9 @@ pub fn restart(
         );
         match chosen {
             Some((modes, _, _)) => break modes,
+            // With uncapped friction nothing can slip: a stuck contact that would have to pull,
+            // and whose release would drive the point in, has no rigid motion at all.
+            None if !mu.is_finite() => return Err(no_mode_uncapped(t)),
             None if !jammed => {
                 // No mode is consistent: a slip whose friction drives the point into the
                 // obstacle or nearly so (W_nn − μ σ W_nt ≤ JAM · W_nn, Painlevé's case). The
@@ -362,6 +365,16 @@ fn slips_on(mode: Mode, value: [f64; 2]) -> bool {
     match mode {
         Mode::Slip(d) => f64::from(d) * value[1] >= -slack(value[1]),
         _ => true,
+    }
+}
+
+fn no_mode_uncapped(t: f64) -> TrunkError {
+    TrunkError::Diverged {
+        t,
+        what: "with contact.friction = inf a stuck rigid contact would have to pull, and its \
+               release would drive the point into the obstacle: no rigid motion exists; use a \
+               finite friction"
+            .to_string(),
     }
 }
 
