@@ -433,3 +433,31 @@ fn random_motions_among_two_obstacles_all_finish_with_every_method() {
     }
     assert!(runs > 100, "{runs} runs");
 }
+
+#[test]
+fn redundant_contacts_at_a_joint_do_not_stall_the_newton_solve() {
+    // The base link and link 1 both pressed against one small obstacle near their common joint:
+    // with link 1 sticking, the three constraint rows act on two rates, and the Newton Schur
+    // system is singular. Without its regularisation the steps shrank to 1e-15 s at t ≈ 1.5 s.
+    let chain = Chain::uniform(10, 0.4, 0.03, MassModel::Center, 5e-3, 0.0).unwrap();
+    let obs = [Obstacle {
+        x: 0.02,
+        y: 0.03,
+        radius: 0.015,
+    }];
+    let model = Model::new(
+        &chain,
+        &obs,
+        rigid_law(1.0),
+        [0.0, 0.0],
+        Torque::Constant(0.082_395_961_777_815_25),
+    )
+    .unwrap();
+    let start = Start {
+        angles: vec![1.511_391_723_224_183_4; 10],
+        rates: vec![0.0; 10],
+    };
+    let traj = simulate(&model, &start, &sim(2.0, 0.01, 1e-6)).unwrap();
+    assert_eq!(*traj.t.last().unwrap(), 2.0);
+    assert!(traj.stats.steps < 5000, "{} steps", traj.stats.steps);
+}

@@ -555,6 +555,11 @@ impl Jacobian {
                 sc.rb[r] = T::zero();
             }
         }
+        // The same relative regularisation as the right side's contact problem, for redundant
+        // rows (two contacts at one joint, or a base-link and a next-link contact together).
+        for r in 0..k {
+            sc.rs_work[r * k + r] += T::from(crate::dynamics::rigid::REGULARISATION * smax);
+        }
         if !solve_small(&mut sc.rs_work, &mut sc.rb, k) {
             return; // singular constraint set: leave x unconstrained (Newton will not converge)
         }
