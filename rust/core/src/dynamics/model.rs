@@ -399,14 +399,7 @@ impl Model {
             &mut ws.rigid_values,
         );
         if ok {
-            for (c, f) in ws.rigid_forces.iter().enumerate() {
-                for (e, fe) in f.iter().enumerate() {
-                    let z = &prob.z[(2 * c + e) * n..(2 * c + e + 1) * n];
-                    for j in 0..n {
-                        out[n + j] += fe * z[j];
-                    }
-                }
-            }
+            prob.add_responses(n, &ws.rigid_forces, &mut out[n..2 * n]);
         } else {
             out[n..2 * n].iter_mut().for_each(|v| *v = f64::NAN);
         }

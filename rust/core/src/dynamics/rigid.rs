@@ -248,6 +248,22 @@ impl Problem {
         }
     }
 
+    /// Add `Σ_c M⁻¹ Jᵀ (F_n n + F_t t)` — the absolute accelerations of contact forces, or the
+    /// rate jump of contact impulses — to `out` (length N).
+    pub fn add_responses(&self, n: usize, forces: &[[f64; 2]], out: &mut [f64]) {
+        for (c, f) in forces.iter().enumerate() {
+            for (e, fe) in f.iter().enumerate() {
+                if *fe == 0.0 {
+                    continue;
+                }
+                let z = &self.z[(2 * c + e) * n..(2 * c + e + 1) * n];
+                for (o, zj) in out.iter_mut().zip(z) {
+                    *o += fe * zj;
+                }
+            }
+        }
+    }
+
     /// Normal and tangential components, at every point, of `J x` for absolute rates `x`.
     pub fn project(
         &self,

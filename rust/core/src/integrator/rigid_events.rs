@@ -152,12 +152,8 @@ pub fn restart(
             &mut dp,
             &mut after,
         ) {
-            for (c, p) in dp.iter().enumerate() {
-                let z = &prob.z[(2 * c) * n..(2 * c + 1) * n];
-                for j in 0..n {
-                    y[j] += p[0] * z[j];
-                }
-            }
+            // Normal rows only (solved frictionless): dp[c][1] = 0.
+            prob.add_responses(n, &dp, &mut y[..n]);
         }
     }
     if !fresh.is_empty() {
@@ -166,14 +162,7 @@ pub fn restart(
         let v: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.vn, p.vt]).collect();
         let (impulse, _, _) = crate::dynamics::impact::impulse(&prob.w, &v, mu);
         struck = impulse.iter().map(|p| p[0] > 0.0).collect();
-        for (c, p) in impulse.iter().enumerate() {
-            for (e, pe) in p.iter().enumerate() {
-                let z = &prob.z[(2 * c + e) * n..(2 * c + e + 1) * n];
-                for j in 0..n {
-                    y[n + j] += pe * z[j];
-                }
-            }
-        }
+        prob.add_responses(n, &impulse, &mut y[n..2 * n]);
     }
     let mut jammed = false;
     let modes = loop {
@@ -197,14 +186,7 @@ pub fn restart(
         if rows.iter().any(|r| *r != Mode::Off) {
             let v: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.vn, p.vt]).collect();
             if solve_modes(&prob.w, &v, &zero, &rows, 0.0, &mut dp, &mut after) {
-                for (c, p) in dp.iter().enumerate() {
-                    for (e, pe) in p.iter().enumerate() {
-                        let z = &prob.z[(2 * c + e) * n..(2 * c + e + 1) * n];
-                        for j in 0..n {
-                            y[n + j] += pe * z[j];
-                        }
-                    }
-                }
+                prob.add_responses(n, &dp, &mut y[n..2 * n]);
             }
         }
         // Modes at the acceleration level on the (post-impact) state.
@@ -290,14 +272,11 @@ pub fn restart(
                 {
                     return Err(no_mode(t, "contact forces"));
                 }
+                let mut impulse = vec![[0.0, 0.0]; m];
                 for (r, &(c, sd)) in set.iter().enumerate() {
-                    for (e, pe) in [rhs[r], -mu * sd * rhs[r]].into_iter().enumerate() {
-                        let z = &prob.z[(2 * c + e) * n..(2 * c + e + 1) * n];
-                        for j in 0..n {
-                            y[n + j] += pe * z[j];
-                        }
-                    }
+                    impulse[c] = [rhs[r], -mu * sd * rhs[r]];
                 }
+                prob.add_responses(n, &impulse, &mut y[n..2 * n]);
             }
             None => return Err(no_mode(t, "contact forces")),
         }
