@@ -24,6 +24,7 @@ Sections (docs/benchmarks.md explains each baseline and why it is fair):
 from __future__ import annotations
 
 import argparse
+import functools
 import math
 import os
 import platform
@@ -86,11 +87,17 @@ def try_simulate(sc: trunkrs.Scenario) -> tuple[Any, str | None]:
 # ---------------------------------------------------------------- 1. Fig. 1 convergence study
 
 
+@functools.cache
+def fig1_reference() -> np.ndarray:
+    """The converged penalty-law tip path of Fig. 1 (shared by sections 1 and 1b)."""
+    progress("Fig. 1: converged reference (radau5, rtol 1e-9)")
+    return reference(trunkrs.load_scenario(EXAMPLES / "fig1.toml")).tip
+
+
 def fig1(quick: bool) -> tuple[list[str], dict[str, Any]]:
     """Convergence study of the Fig. 1 scene."""
     sc = trunkrs.load_scenario(EXAMPLES / "fig1.toml")
-    progress("Fig. 1: converged reference (radau5, rtol 1e-9)")
-    ref = reference(sc).tip
+    ref = fig1_reference()
     cols = (
         "steps_free",
         "steps_contact",
@@ -145,43 +152,40 @@ def fig1(quick: bool) -> tuple[list[str], dict[str, Any]]:
 
 def fig1_rigid(quick: bool) -> tuple[list[str], dict[str, Any]]:
     """Fig. 1 with the rigid contact model, against the PENALTY reference (the paper's law is
-    the reference; the rigid model is its limit), next to the penalty model at the same rtol."""
+    the reference; the rigid model is its limit). The penalty runs are section 1's."""
     sc = trunkrs.load_scenario(EXAMPLES / "fig1.toml")
-    progress("Fig. 1 rigid: converged penalty reference (radau5, rtol 1e-9)")
-    ref = reference(sc).tip
+    ref = fig1_reference()
+    progress("Fig. 1 rigid: converged rigid reference (radau5, rtol 1e-9)")
     rigid_ref = reference(sc.replace(contact_model="rigid")).tip
     model_gap = max_tip_error(rigid_ref, ref)
     out = [
         f"Converged rigid against converged penalty (both Radau5 rtol 1e-9): {mm(model_gap)} "
         "(the penalty law's compliance).",
         "",
-        "| rtol (atol = rtol·1e-2) | model | max tip error vs penalty reference | wall | CPU | "
+        "| rtol (atol = rtol·1e-2) | max tip error vs penalty reference | wall | CPU | "
         "steps | steps_contact | rhs_evaluations |",
-        "|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|",
     ]
     best: tuple[float, float, float, float] | None = None
     points: list[tuple[float, float]] = []
     rtols = (1e-2, 1e-3, 1e-4) if quick else (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
     for rtol in rtols:
-        for model in ("rigid", "penalty"):
-            progress(f"Fig. 1 {model}: rtol {rtol:.0e}")
-            s = sc.replace(rtol=rtol, atol=rtol * 1e-2, contact_model=model)
-            traj, err_text = try_simulate(s)
-            if traj is None:
-                out.append(f"| {rtol:.0e} | {model} | failed: {err_text} | | | | | |")
-                continue
-            err = max_tip_error(traj.tip, ref)
-            t = timed(lambda s=s: trunkrs.simulate(s), 3, 3 if quick else 9, 0.5 if quick else 2.0)
-            st = traj.stats
-            out.append(
-                f"| {rtol:.0e} | {model} | {mm(err)} | {ms(t.wall_s)} | {ms(t.cpu_s)} | "
-                f"{stat(st, 'steps')} | {stat(st, 'steps_contact')} | "
-                f"{stat(st, 'rhs_evaluations')} |"
-            )
-            if model == "rigid":
-                points.append((err, t.wall_s))
-                if err <= TIP_TOL_M and (best is None or t.cpu_s < best[3]):
-                    best = (rtol, err, t.wall_s, t.cpu_s)
+        progress(f"Fig. 1 rigid: rtol {rtol:.0e}")
+        s = sc.replace(rtol=rtol, atol=rtol * 1e-2, contact_model="rigid")
+        traj, err_text = try_simulate(s)
+        if traj is None:
+            out.append(f"| {rtol:.0e} | failed: {err_text} | | | | | |")
+            continue
+        err = max_tip_error(traj.tip, ref)
+        t = timed(lambda s=s: trunkrs.simulate(s), 3, 3 if quick else 9, 0.5 if quick else 2.0)
+        st = traj.stats
+        out.append(
+            f"| {rtol:.0e} | {mm(err)} | {ms(t.wall_s)} | {ms(t.cpu_s)} | "
+            f"{stat(st, 'steps')} | {stat(st, 'steps_contact')} | {stat(st, 'rhs_evaluations')} |"
+        )
+        points.append((err, t.wall_s))
+        if err <= TIP_TOL_M and (best is None or t.cpu_s < best[3]):
+            best = (rtol, err, t.wall_s, t.cpu_s)
     out.append("")
     headline: dict[str, Any] = {"plot_fig1_rigid": points}
     if best:
