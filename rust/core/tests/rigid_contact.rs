@@ -83,6 +83,30 @@ fn swing(b: f64, law: ContactLaw, tau: f64, rtol: f64) -> Trajectory {
     simulate(&model, &start, &sim(0.3, 1e-4, rtol)).unwrap()
 }
 
+/// The chain of examples/resting.toml (rigid, μ = 1) pushed by `tau` against the small obstacle
+/// near its base from a straight start at `angle`, for `duration` s at rtol 1e-6.
+fn pressed(tau: f64, angle: f64, duration: f64) -> Trajectory {
+    let chain = Chain::uniform(10, 0.4, 0.03, MassModel::Center, 5e-3, 0.0).unwrap();
+    let obs = [Obstacle {
+        x: 0.02,
+        y: 0.03,
+        radius: 0.015,
+    }];
+    let model = Model::new(
+        &chain,
+        &obs,
+        rigid_law(1.0),
+        [0.0, 0.0],
+        Torque::Constant(tau),
+    )
+    .unwrap();
+    let start = Start {
+        angles: vec![angle; 10],
+        rates: vec![0.0; 10],
+    };
+    simulate(&model, &start, &sim(duration, 0.01, 1e-6)).unwrap()
+}
+
 fn max_tip_distance(a: &Trajectory, b: &Trajectory) -> f64 {
     a.tip
         .iter()
@@ -305,25 +329,7 @@ fn frictionless_sliding_conserves_energy_and_impacts_dissipate() {
 
 #[test]
 fn a_chain_pressed_against_an_obstacle_comes_to_rest_in_long_steps() {
-    let chain = Chain::uniform(10, 0.4, 0.03, MassModel::Center, 5e-3, 0.0).unwrap();
-    let obs = [Obstacle {
-        x: 0.02,
-        y: 0.03,
-        radius: 0.015,
-    }];
-    let model = Model::new(
-        &chain,
-        &obs,
-        rigid_law(1.0),
-        [0.0, 0.0],
-        Torque::Constant(0.085),
-    )
-    .unwrap();
-    let start = Start {
-        angles: vec![0.0; 10],
-        rates: vec![0.0; 10],
-    };
-    let traj = simulate(&model, &start, &sim(20.0, 0.01, 1e-6)).unwrap();
+    let traj = pressed(0.085, 0.0, 20.0);
     assert!(traj.n_contacts.last().unwrap() > &0, "pressed at the end");
     let n = 10;
     let last = &traj.omega[traj.omega.len() - n..];
@@ -439,25 +445,7 @@ fn redundant_contacts_at_a_joint_do_not_stall_the_newton_solve() {
     // The base link and link 1 both pressed against one small obstacle near their common joint:
     // with link 1 sticking, the three constraint rows act on two rates, and the Newton Schur
     // system is singular. Without its regularisation the steps shrank to 1e-15 s at t ≈ 1.5 s.
-    let chain = Chain::uniform(10, 0.4, 0.03, MassModel::Center, 5e-3, 0.0).unwrap();
-    let obs = [Obstacle {
-        x: 0.02,
-        y: 0.03,
-        radius: 0.015,
-    }];
-    let model = Model::new(
-        &chain,
-        &obs,
-        rigid_law(1.0),
-        [0.0, 0.0],
-        Torque::Constant(0.082_395_961_777_815_25),
-    )
-    .unwrap();
-    let start = Start {
-        angles: vec![1.511_391_723_224_183_4; 10],
-        rates: vec![0.0; 10],
-    };
-    let traj = simulate(&model, &start, &sim(2.0, 0.01, 1e-6)).unwrap();
+    let traj = pressed(0.082_395_961_777_815_25, 1.511_391_723_224_183_4, 2.0);
     assert_eq!(*traj.t.last().unwrap(), 2.0);
     assert!(traj.stats.steps < 5000, "{} steps", traj.stats.steps);
 }
