@@ -449,3 +449,55 @@ fn redundant_contacts_at_a_joint_do_not_stall_the_newton_solve() {
     assert_eq!(*traj.t.last().unwrap(), 2.0);
     assert!(traj.stats.steps < 5000, "{} steps", traj.stats.steps);
 }
+
+#[test]
+fn loose_tolerances_do_not_step_through_obstacles() {
+    // A clockwise sweep into obstacle 0 of the Fig. 4 scene: link 7 strikes it at t ≈ 0.380 s.
+    // At loose tolerances the steps before the strike are long enough for the link to pass the
+    // obstacle's centre between two onset tests; the contact was then never made and the chain
+    // went through the obstacle (0.57 m from the converged motion at rtol 1e-4).
+    let (chain, obs) = two_obstacle_scene();
+    let run = |law: ContactLaw, rtol: f64| {
+        let model = Model::new(
+            &chain,
+            &obs,
+            law,
+            [0.0, 0.0],
+            Torque::Constant(-0.075_401_450_546_397_88),
+        )
+        .unwrap();
+        let start = Start {
+            angles: vec![-1.776_657_968_078_167_6; 10],
+            rates: vec![0.0; 10],
+        };
+        let mut s = sim(0.65, 1e-3, rtol);
+        s.solver.atol = 1e-7;
+        simulate(&model, &start, &s).unwrap()
+    };
+    let reference = run(rigid_law(1.0), 1e-8);
+    let first = reference.events[0];
+    assert_eq!((first.link, first.obstacle), (7, 0));
+    assert!((first.t - 0.380).abs() < 1e-3, "{}", first.t);
+    let penalty = ContactLaw {
+        friction: 1.0,
+        ..ContactLaw::default()
+    };
+    for (name, law) in [("rigid", rigid_law(1.0)), ("penalty", penalty)] {
+        for rtol in [1e-2, 1e-3, 1e-4] {
+            let traj = run(law, rtol);
+            let onset = traj
+                .events
+                .iter()
+                .find(|e| e.kind == EventKind::Onset)
+                .unwrap_or_else(|| panic!("{name}, rtol {rtol}: no contact at all"));
+            assert_eq!((onset.link, onset.obstacle), (7, 0), "{name}, rtol {rtol}");
+            assert!(
+                (onset.t - first.t).abs() < 2e-3,
+                "{name}, rtol {rtol}: {}",
+                onset.t
+            );
+            let d = max_tip_distance(&traj, &reference);
+            assert!(d < 5e-3, "{name}, rtol {rtol}: tip {:.2} mm off", d * 1e3);
+        }
+    }
+}

@@ -8,4 +8,5 @@ pub mod rigid_events;
 pub mod sdirk;
 pub mod simulate;
 pub mod stepper;
+pub mod sweep_bound;
 pub mod system;

@@ -127,22 +127,17 @@ pub fn restart(
     // Pairs that took an impulse (an impact is an event even when the contact ends at once).
     let mut struck = vec![false; pairs.len()];
     // The contacts that were on carry the drift of their stabilised constraint, of the order of
-    // the integration tolerance: remove the gap drift by one Gauss–Newton step along M⁻¹ Jᵀ.
+    // the integration tolerance, and a new contact is found a little inside the obstacle: remove
+    // both by one Gauss–Newton step along M⁻¹ Jᵀ. A new contact that the restart releases at
+    // once must leave from the surface: left inside, integration noise in its normal speed
+    // found it again as an onset, and it chattered (Radau at rtol 1e-2 on a chain wrapping
+    // round an obstacle, 100 onset/release pairs in 40 ns).
     let zero = vec![[0.0, 0.0]; pairs.len()];
     let (mut dp, mut after) = (Vec::new(), Vec::new());
-    if previous.iter().any(|p| p.is_some()) {
+    if !pairs.is_empty() {
         prob.build(model, t, y, &pairs, ws, &mut free);
         let gaps: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.gap, 0.0]).collect();
-        let normal_rows: Vec<Mode> = previous
-            .iter()
-            .map(|p| {
-                if p.is_some() {
-                    Mode::Slip(1)
-                } else {
-                    Mode::Off
-                }
-            })
-            .collect();
+        let normal_rows = vec![Mode::Slip(1); pairs.len()];
         if solve_modes(
             &prob.w,
             &gaps,

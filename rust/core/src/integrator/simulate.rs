@@ -7,6 +7,7 @@
 use crate::contact::{regime_of, Active, Pair, Regime};
 use crate::error::{Result, TrunkError};
 use crate::integrator::rigid_events;
+use crate::integrator::sweep_bound::sweep_bound;
 use crate::model::{Model, Workspace};
 use crate::params::Method;
 use crate::params::{Sim, Start};
@@ -257,7 +258,17 @@ fn run<S: Stepper>(
                     t: radau.t(),
                 });
             }
-            if let Err(StepFailure::TooSmall { h }) = radau.step(&mut sys, bound) {
+            // Conservative advancement: the onset tests must not be able to miss a contact.
+            let sweep = sweep_bound(model, radau.y(), &active, &mut sys.ws);
+            let step_bound = if radau.t() + sweep < bound {
+                if radau.next_step() > sweep {
+                    sys.stats.sweep_limited += 1;
+                }
+                radau.t() + sweep
+            } else {
+                bound
+            };
+            if let Err(StepFailure::TooSmall { h }) = radau.step(&mut sys, step_bound) {
                 return Err(TrunkError::StepSizeUnderflow { t: radau.t(), h });
             }
             check_state(model, radau.y(), radau.t())?;

@@ -38,6 +38,9 @@ pub struct SolverStats {
     pub restarts: usize,
     pub restart_first_step_min_s: f64,
     pub restart_first_step_sum_s: f64,
+    /// Steps bounded by conservative advancement (integrator/sweep_bound.rs): the controller
+    /// would have stepped further than a link may move near an obstacle.
+    pub sweep_limited: usize,
     /// Which block of the state dominated the error norm of each error test (accepted or not).
     pub error_dominated_by_angles: usize,
     pub error_dominated_by_rates: usize,

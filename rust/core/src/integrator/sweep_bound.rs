@@ -1,0 +1,49 @@
+//! Conservative advancement: the largest step after which the onset tests cannot have missed a
+//! contact by a link passing through an obstacle.
+//!
+//! Onsets are tested on the dense output at the thirds of each step and at its end. If a link
+//! moves further than its gap to an obstacle plus half the obstacle's radius between two tests,
+//! it can pass the obstacle's centre unseen. The closest-point normal then points the other way,
+//! the link looks as if it were leaving, and no contact is ever made: the chain goes through the
+//! obstacle. Loose tolerances allow steps that long. Measured on 150 random motions of the
+//! two-obstacle Fig. 4 scene with the rigid model at rtol 1e-4: 16 ended more than 1 mm (up to
+//! 0.57 m) from the converged motion before this bound, none after it
+//! (`tests/rigid_contact.rs::loose_tolerances_do_not_step_through_obstacles`).
+
+use crate::contact::Active;
+use crate::model::{Model, Workspace};
+
+/// Largest step from state `y` (angles then rates, rad and rad/s) such that, at the current
+/// speeds, no link not in contact with an obstacle moves further than its gap to that obstacle
+/// plus half the obstacle's radius, s (infinite at rest or without obstacles). The samples at the
+/// thirds of a step keep that true while a link's speed at most triples within the step.
+pub fn sweep_bound(model: &Model, y: &[f64], active: &[Active], ws: &mut Workspace) -> f64 {
+    let n = model.n;
+    if model.obstacles.is_empty() {
+        return f64::INFINITY;
+    }
+    model.kinematics(&y[..n], ws);
+    let omega = &y[n..2 * n];
+    let mut bound = f64::INFINITY;
+    // Velocity of the link's proximal joint, m/s; a point of a straight link moves no faster
+    // than the faster of its two joints.
+    let mut v0 = [0.0, 0.0];
+    for link in 0..n {
+        let f = omega[link] * model.lengths[link];
+        let v1 = [v0[0] - f * ws.sin[link], v0[1] + f * ws.cos[link]];
+        let speed = v0[0].hypot(v0[1]).max(v1[0].hypot(v1[1]));
+        v0 = v1;
+        if speed == 0.0 {
+            continue;
+        }
+        for (obstacle, o) in model.obstacles.iter().enumerate() {
+            let pair = crate::contact::Pair { link, obstacle };
+            if active.iter().any(|a| a.pair == pair) {
+                continue;
+            }
+            let gap = (-model.pair_geometry(pair, ws).depth).max(0.0);
+            bound = bound.min((gap + 0.5 * o[2]) / speed);
+        }
+    }
+    bound
+}
