@@ -8,7 +8,7 @@ pub fn joint_positions_into(lengths: &[f64], angles: &[f64], out: &mut Vec<[f64;
     let mut p = [0.0, 0.0];
     out.push(p);
     for (l, th) in lengths.iter().zip(angles) {
-        let (s, c) = th.sin_cos();
+        let (s, c) = libm::sincos(*th); // as the simulator's kinematics, bit for bit
         p = [p[0] + l * c, p[1] + l * s];
         out.push(p);
     }

@@ -154,7 +154,8 @@ impl Model {
         let mut p = [0.0, 0.0];
         ws.joints[0] = p;
         for i in 0..self.n {
-            let (s, c) = theta[i].sin_cos();
+            // libm: about 1.6x faster than glibc's sincos here, within 1 ulp (Cargo.toml).
+            let (s, c) = libm::sincos(theta[i]);
             ws.sin[i] = s;
             ws.cos[i] = c;
             p = [p[0] + self.lengths[i] * c, p[1] + self.lengths[i] * s];
@@ -407,10 +408,10 @@ impl Model {
         ws.rigid_pairs = pairs;
     }
 
-    /// Kinetic energy ½ Σ m |v|² + ½ Σ I ω², J.
+    /// Kinetic energy ½ Σ m |v|² + ½ Σ I ω², J (leaves the kinematics of `theta` in `ws`).
     pub fn kinetic_energy(&self, theta: &[f64], omega: &[f64], ws: &mut Workspace) -> f64 {
         self.kinematics(theta, ws);
-        let mut jv = Vec::with_capacity(self.n + 1);
+        let mut jv = std::mem::take(&mut ws.joint_vel);
         self.joint_velocities(omega, ws, &mut jv);
         let mut e = 0.0;
         for i in 0..self.n {
@@ -418,6 +419,7 @@ impl Model {
             e += 0.5 * self.masses[i] * (v[0] * v[0] + v[1] * v[1])
                 + 0.5 * self.inertias[i] * omega[i] * omega[i];
         }
+        ws.joint_vel = jv;
         e
     }
 

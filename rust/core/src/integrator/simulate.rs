@@ -644,8 +644,8 @@ fn record_sample(
     let n = model.n;
     let theta = &y[..n];
     let omega = &y[n..2 * n];
+    // `kinetic_energy` leaves the kinematics of θ in `ws`.
     let mut e = model.kinetic_energy(theta, omega, ws) + model.joint_spring_energy(theta);
-    model.kinematics(theta, ws);
     let k = model.law.stiffness;
     let mut max_depth: f64 = 0.0;
     for (c, a) in active.iter().enumerate() {
