@@ -117,11 +117,9 @@ impl<T: Scalar> AbaFactor<T> {
         let n = bodies.len();
         self.axes.clear();
         self.axes.extend_from_slice(axes);
-        self.u.clear();
+        // Every entry is written below: size the buffers, do not clear them.
         self.u.resize(n, [T::zero(); 3]);
-        self.v.clear();
         self.v.resize(n, [T::zero(); 3]);
-        self.inv_d.clear();
         self.inv_d.resize(n, T::zero());
         let mut child = Sym3::<T>::zero();
         for i in (0..n).rev() {

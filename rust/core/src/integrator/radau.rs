@@ -146,7 +146,7 @@ impl Radau {
         let h_abs = if h0 > 0.0 {
             h0
         } else {
-            initial_step(sys, t0, &y0, &f, rtol, &atol, max_step)
+            crate::integrator::system::initial_step(sys, t0, &y0, &f, rtol, &atol, max_step)
         };
         Radau {
             t: t0,
@@ -440,36 +440,4 @@ fn predict_factor(h_abs: f64, h_abs_old: Option<f64>, err: f64, err_old: Option<
         return MAX_FACTOR;
     }
     multiplier.min(1.0) * err.powf(-0.25)
-}
-
-/// Hairer–Nørsett–Wanner initial step heuristic (as SciPy's `select_initial_step`, order 3).
-fn initial_step(
-    sys: &mut System,
-    t0: f64,
-    y0: &[f64],
-    f0: &[f64],
-    rtol: f64,
-    atol: &[f64],
-    max_step: f64,
-) -> f64 {
-    let n = y0.len();
-    let scale: Vec<f64> = (0..n).map(|k| atol[k] + y0[k].abs() * rtol).collect();
-    let d0 = rms(y0, &scale);
-    let d1 = rms(f0, &scale);
-    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
-        1e-6
-    } else {
-        0.01 * d0 / d1
-    };
-    let y1: Vec<f64> = (0..n).map(|k| y0[k] + h0 * f0[k]).collect();
-    let mut f1 = vec![0.0; n];
-    sys.rhs(t0 + h0, &y1, &mut f1);
-    let df: Vec<f64> = (0..n).map(|k| f1[k] - f0[k]).collect();
-    let d2 = rms(&df, &scale) / h0;
-    let h1 = if d1 <= 1e-15 && d2 <= 1e-15 {
-        (1e-6f64).max(h0 * 1e-3)
-    } else {
-        (0.01 / d1.max(d2)).powf(1.0 / 4.0)
-    };
-    (100.0 * h0).min(h1).min(max_step)
 }

@@ -217,7 +217,7 @@ pub struct Sdirk {
 }
 
 impl Sdirk {
-    /// Start at (t0, y0); `h0` a suggested first step (≤ 0: a small safe default). `atol` holds
+    /// Start at (t0, y0); `h0` a suggested first step (≤ 0: the starting-step heuristic). `atol` holds
     /// one absolute tolerance per component (see `ErrorWeights`).
     pub fn new(
         sys: &mut System,
@@ -231,7 +231,11 @@ impl Sdirk {
         let d = y0.len();
         let mut f = vec![0.0; d];
         sys.rhs(t0, &y0, &mut f);
-        let h = if h0 > 0.0 { h0 } else { 1e-6 };
+        let h = if h0 > 0.0 {
+            h0
+        } else {
+            crate::integrator::system::initial_step(sys, t0, &y0, &f, rtol, &atol, max_step)
+        };
         let z = || vec![0.0; d];
         Sdirk {
             t: t0,

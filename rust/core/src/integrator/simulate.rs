@@ -195,6 +195,7 @@ fn run<S: Stepper>(
     let mut next_out = 0usize;
     let mut stats = SolverStats::default();
     let mut h_next = 0.0;
+    let mut restart_pending = false;
     let mut history: HashMap<Pair, VecDeque<f64>> = HashMap::new();
     let mut flips: HashMap<Pair, VecDeque<f64>> = HashMap::new();
     let mut stop = false;
@@ -247,6 +248,11 @@ fn run<S: Stepper>(
             max_step,
             h_next,
         );
+        if restart_pending {
+            // The first step the stepper takes, whether given or estimated.
+            sys.stats.restart(radau.next_step());
+            restart_pending = false;
+        }
         loop {
             if cancelled() {
                 stats = sys.stats;
@@ -378,8 +384,15 @@ fn run<S: Stepper>(
                     y.extend(std::iter::repeat_n(0.0, r.active.len()));
                     active = r.active;
                     t = seg_end;
-                    h_next = radau.next_step();
-                    sys.stats.restart(h_next);
+                    // An impact makes the rates jump and excites the chain's fast modes: the
+                    // controller's step then fails 3-4 times in a row (measured on Fig. 4
+                    // motions). The starting-step heuristic sees the jump in f instead.
+                    h_next = if r.onsets.is_empty() && r.switches == 0 {
+                        radau.next_step()
+                    } else {
+                        0.0
+                    };
+                    restart_pending = true;
                     stats = sys.stats;
                     ws = sys.ws;
                     continue 'segments;
@@ -445,7 +458,7 @@ fn run<S: Stepper>(
                 } else {
                     h_ctrl
                 };
-                sys.stats.restart(h_next);
+                restart_pending = true;
                 stats = sys.stats;
                 ws = sys.ws;
                 continue 'segments;

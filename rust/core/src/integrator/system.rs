@@ -158,3 +158,35 @@ pub fn record_dominant(v: &[f64], scale: &[f64], n: usize, stats: &mut SolverSta
         stats.error_dominated_by_slip += 1;
     }
 }
+
+/// Hairer–Nørsett–Wanner initial step heuristic (as SciPy's `select_initial_step`, order 3).
+pub fn initial_step(
+    sys: &mut System,
+    t0: f64,
+    y0: &[f64],
+    f0: &[f64],
+    rtol: f64,
+    atol: &[f64],
+    max_step: f64,
+) -> f64 {
+    let n = y0.len();
+    let scale: Vec<f64> = (0..n).map(|k| atol[k] + y0[k].abs() * rtol).collect();
+    let d0 = rms(y0, &scale);
+    let d1 = rms(f0, &scale);
+    let h0 = if d0 < 1e-5 || d1 < 1e-5 {
+        1e-6
+    } else {
+        0.01 * d0 / d1
+    };
+    let y1: Vec<f64> = (0..n).map(|k| y0[k] + h0 * f0[k]).collect();
+    let mut f1 = vec![0.0; n];
+    sys.rhs(t0 + h0, &y1, &mut f1);
+    let df: Vec<f64> = (0..n).map(|k| f1[k] - f0[k]).collect();
+    let d2 = rms(&df, &scale) / h0;
+    let h1 = if d1 <= 1e-15 && d2 <= 1e-15 {
+        (1e-6f64).max(h0 * 1e-3)
+    } else {
+        (0.01 / d1.max(d2)).powf(1.0 / 4.0)
+    };
+    (100.0 * h0).min(h1).min(max_step)
+}
