@@ -32,7 +32,6 @@ use crate::params::{Chain, ContactLaw, MassModel, Obstacle, Sim, Start, Torque};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-#[cfg(test)]
 use crate::params::SolverSettings;
 
 pub use limits::MAX_LINKS;
@@ -130,6 +129,13 @@ pub struct PlanSettings {
     pub radius_bounds: [f64; 2],
     /// `[[xmin, xmax], [ymin, ymax]]` for movable obstacle centres, m.
     pub position_bounds: [[f64; 2]; 2],
+    /// Screening relative tolerance: the integrator `rtol` of the GA's simulations (`None`:
+    /// `sim.rtol`). The reported best point is re-simulated at `[sim]`'s tolerances.
+    #[serde(default)]
+    pub rtol: Option<f64>,
+    /// Screening absolute tolerance of the GA's simulations (`None`: `sim.atol`).
+    #[serde(default)]
+    pub atol: Option<f64>,
 }
 
 // 3.1416 is the paper's bound, not an approximation of π.
@@ -149,6 +155,8 @@ impl Default for PlanSettings {
             angle_bounds: [-3.1416, 3.1416],
             radius_bounds: [0.005, 0.05],
             position_bounds: [[-0.4, 0.4], [-0.4, 0.4]],
+            rtol: None,
+            atol: None,
         }
     }
 }
@@ -158,6 +166,22 @@ impl PlanSettings {
     pub fn elite(&self) -> usize {
         self.elite_count
             .unwrap_or_else(|| (0.05 * self.population as f64).ceil() as usize)
+    }
+
+    /// The integrator settings of the GA's (screening) simulations: `solver` (the scenario's
+    /// `[sim]` settings) with `plan.rtol` / `plan.atol` in place of its tolerances when given.
+    pub fn screening_solver(&self, solver: &SolverSettings) -> SolverSettings {
+        SolverSettings {
+            rtol: self.rtol.unwrap_or(solver.rtol),
+            atol: self.atol.unwrap_or(solver.atol),
+            ..*solver
+        }
+    }
+
+    /// True when `plan.rtol` or `plan.atol` differs from `solver`'s (the GA screens at other
+    /// tolerances than the scenario's).
+    pub fn screens(&self, solver: &SolverSettings) -> bool {
+        self.screening_solver(solver) != *solver
     }
 }
 

@@ -17,6 +17,15 @@
 //! operator parameters keep the GA's defaults. [`PlanOptions`] overrides some of them per run;
 //! the overridden settings are validated with the scenario's rules (errors name `plan.*`).
 //!
+//! # Screening and verification
+//! `plan.rtol` / `plan.atol` (or [`PlanOptions::rtol`] / [`PlanOptions::atol`]) set the
+//! integrator tolerances of the GA's simulations, which only have to rank candidates; absent,
+//! they are `[sim]`'s. The best point is then re-simulated once at the scenario's own `[sim]`
+//! settings: the result's `cost`, `closest` and feasibility come from that verification, and
+//! the GA's own cost of the point (at the screening tolerances) is `screen_cost`. Without
+//! screening tolerances the two runs are identical and so are the two costs. [`cost_map`] is
+//! not a search but a reported landscape, so it always simulates at `[sim]`'s tolerances.
+//!
 //! # Threads
 //! Simulations of a generation run on rayon's current pool; wrap the call in
 //! [`in_pool`] (or your own `ThreadPool::install`) to choose the thread count. The result is
@@ -32,6 +41,8 @@ pub mod scene;
 mod tests;
 #[cfg(test)]
 mod tests_movable;
+#[cfg(test)]
+mod tests_screen;
 
 use std::ops::ControlFlow;
 
@@ -61,6 +72,10 @@ pub struct PlanOptions {
     /// Cap on population × (generations + 1) simulations (default
     /// [`DEFAULT_MAX_EVALUATIONS`]); checked before the run starts.
     pub max_evaluations: Option<usize>,
+    /// Override `plan.rtol`: the screening relative tolerance of the GA's simulations.
+    pub rtol: Option<f64>,
+    /// Override `plan.atol`: the screening absolute tolerance of the GA's simulations.
+    pub atol: Option<f64>,
 }
 
 /// The observer type of the planning functions: called once per generation on the calling
@@ -83,6 +98,12 @@ pub fn effective_settings(plan: &PlanSettings, options: &PlanOptions) -> Result<
     }
     if let Some(s) = options.stall_generations {
         p.stall_generations = s;
+    }
+    if options.rtol.is_some() {
+        p.rtol = options.rtol;
+    }
+    if options.atol.is_some() {
+        p.atol = options.atol;
     }
     p.validate()?;
     let cap = options.max_evaluations.unwrap_or(DEFAULT_MAX_EVALUATIONS);
@@ -168,7 +189,7 @@ fn finish(
     names: Vec<String>,
     bounds: (Vec<f64>, Vec<f64>),
     ga: GaResult,
-    closest: Option<ClosestApproach>,
+    verified: Verification,
     objective: &Objective,
     settings: PlanSettings,
     failures: std::collections::BTreeMap<String, usize>,
@@ -183,7 +204,10 @@ fn finish(
             upper: bounds.1[i],
         })
         .collect();
-    let feasible = ga.best_cost.is_some();
+    // Feasible when the GA's best point is, and its verification at the scenario's tolerances
+    // simulated and touched no gate (always so when the GA did not screen).
+    let feasible = ga.best_cost.is_some() && verified.ok();
+    let violation = ga.best_violation.max(verified.gate_violation);
     let (torque, angle, triples) = match kind {
         PlanKind::TorqueAngle => (Some(ga.best_x[0]), Some(ga.best_x[1]), &ga.best_x[2..]),
         PlanKind::Obstacles => (None, None, &ga.best_x[..]),
@@ -199,9 +223,13 @@ fn finish(
         angle,
         obstacles,
         feasible,
-        cost: ga.best_cost,
-        violation: ga.best_violation,
-        closest: if feasible { closest } else { None },
+        cost: verified.closest.map(|c| c.cost),
+        screen_cost: ga.best_cost,
+        screen_rtol: verified.screen_rtol,
+        screen_atol: verified.screen_atol,
+        verify_failure: verified.failure.map(str::to_string),
+        violation,
+        closest: verified.closest,
         target: objective.target,
         direction_weight: objective.direction_weight,
         generations: ga.generations,
@@ -239,15 +267,12 @@ pub fn plan_with(
 ) -> Result<PlanResult> {
     let settings = effective_settings(&scenario.plan, options)?;
     let obj = objective(scenario, options)?;
-    let mut sc = scenario.clone();
-    sc.plan = settings.clone();
-    let mut problem = TorqueAngleProblem::new(&sc, obj.clone());
+    let (sc, screen) = screening_scenarios(scenario, &settings);
+    let mut problem = TorqueAngleProblem::new(&screen, obj.clone());
     problem.control = control.clone();
     let ga = minimize(&problem, &ga_settings(&settings, options), observer)?;
-    let closest = best_score(&ga, |x| {
-        TorqueAngleProblem::new(&sc, problem.objective.clone())
-            .score(x)
-            .ok()
+    let verified = verify(&ga, &screen, |x| {
+        TorqueAngleProblem::new(&sc, problem.objective.clone()).score_gated(x)
     });
     Ok(finish(
         PlanKind::TorqueAngle,
@@ -255,7 +280,7 @@ pub fn plan_with(
         problem.variable_names(),
         problem.bounds(),
         ga,
-        closest,
+        verified,
         &obj,
         settings,
         problem.failures.snapshot(),
@@ -285,15 +310,12 @@ pub fn plan_obstacles_with(
     Roles::of(scenario, true).require_movable()?;
     let settings = effective_settings(&scenario.plan, options)?;
     let obj = objective(scenario, options)?;
-    let mut sc = scenario.clone();
-    sc.plan = settings.clone();
-    let mut problem = ObstacleProblem::new(&sc, obj.clone());
+    let (sc, screen) = screening_scenarios(scenario, &settings);
+    let mut problem = ObstacleProblem::new(&screen, obj.clone());
     problem.control = control.clone();
     let ga = minimize(&problem, &ga_settings(&settings, options), observer)?;
-    let closest = best_score(&ga, |x| {
-        ObstacleProblem::new(&sc, problem.objective.clone())
-            .score(x)
-            .ok()
+    let verified = verify(&ga, &screen, |x| {
+        ObstacleProblem::new(&sc, problem.objective.clone()).score_gated(x)
     });
     Ok(finish(
         PlanKind::Obstacles,
@@ -301,20 +323,67 @@ pub fn plan_obstacles_with(
         problem.names(),
         problem.bounds(),
         ga,
-        closest,
+        verified,
         &obj,
         settings,
         problem.failures.snapshot(),
     ))
 }
 
-/// The closest approach of the best point, re-simulated without the run's cancel flag (so an
-/// interrupted run still reports it), or `None` when nothing feasible was found.
-fn best_score(
+/// The scenario with the run's `[plan]` settings (its `[sim]` untouched: the verification's),
+/// and its copy whose solver has the screening tolerances (the GA's).
+fn screening_scenarios(scenario: &Scenario, settings: &PlanSettings) -> (Scenario, Scenario) {
+    let mut sc = scenario.clone();
+    sc.plan = settings.clone();
+    let mut screen = sc.clone();
+    screen.sim.solver = settings.screening_solver(&sc.sim.solver);
+    (sc, screen)
+}
+
+/// The best point re-simulated at the scenario's `[sim]` settings.
+#[derive(Debug, Clone, Default)]
+struct Verification {
+    /// Its closest approach; `None` when nothing feasible was found or the re-simulation failed.
+    closest: Option<ClosestApproach>,
+    /// Gate violation of the re-simulated path, m·s.
+    gate_violation: f64,
+    /// Failure kind of the re-simulation (`step_budget`, ...).
+    failure: Option<&'static str>,
+    /// The tolerances the GA simulated at.
+    screen_rtol: f64,
+    screen_atol: f64,
+}
+
+impl Verification {
+    /// The re-simulation succeeded and touched no gate.
+    fn ok(&self) -> bool {
+        self.closest.is_some() && self.gate_violation == 0.0
+    }
+}
+
+/// Re-simulate the best point with `score` (the scenario at its own tolerances) and without
+/// the run's cancel flag, so an interrupted run still reports a verified point. Nothing is
+/// simulated when nothing feasible was found.
+fn verify(
     ga: &GaResult,
-    score: impl FnOnce(&[f64]) -> Option<ClosestApproach>,
-) -> Option<ClosestApproach> {
-    ga.best_cost.and_then(|_| score(&ga.best_x))
+    screen: &Scenario,
+    score: impl FnOnce(&[f64]) -> std::result::Result<(ClosestApproach, f64), &'static str>,
+) -> Verification {
+    let mut v = Verification {
+        screen_rtol: screen.sim.solver.rtol,
+        screen_atol: screen.sim.solver.atol,
+        ..Verification::default()
+    };
+    if ga.best_cost.is_some() {
+        match score(&ga.best_x) {
+            Ok((c, gate)) => {
+                v.closest = Some(c);
+                v.gate_violation = gate;
+            }
+            Err(kind) => v.failure = Some(kind),
+        }
+    }
+    v
 }
 
 /// The Fig. 4a landscape for the scenario's target (see [`landscape::cost_map`]).

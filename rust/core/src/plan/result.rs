@@ -48,12 +48,25 @@ pub struct PlanResult {
     pub obstacles: Option<Vec<PlacedObstacle>>,
     /// Whether the best point satisfies every constraint and simulated successfully.
     pub feasible: bool,
-    /// Its cost (Eq. 7, plus direction terms when the target has them), m; `None` if nothing
-    /// feasible was found.
+    /// Its cost (Eq. 7, plus direction terms when the target has them), m, verified: from
+    /// re-simulating the point at the scenario's `[sim]` tolerances. `None` if nothing
+    /// feasible was found or the re-simulation failed (`verify_failure`).
     pub cost: Option<f64>,
-    /// Its constraint violation (0 when feasible).
+    /// The GA's own cost of the best point, m: from its simulation at the screening tolerances
+    /// (`screen_rtol`, `screen_atol`); equal to `cost` when those are `[sim]`'s.
+    pub screen_cost: Option<f64>,
+    /// Relative tolerance of the GA's simulations (`plan.rtol`, else `sim.rtol`).
+    pub screen_rtol: f64,
+    /// Absolute tolerance of the GA's simulations (`plan.atol`, else `sim.atol`).
+    pub screen_atol: f64,
+    /// Why the re-simulation at the scenario's tolerances failed (a failure kind such as
+    /// `step_budget`), when it did; the plan is then reported infeasible.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub verify_failure: Option<String>,
+    /// Its constraint violation (0 when feasible; includes the verified gate violation).
     pub violation: f64,
-    /// Closest approach of the best point (time, tip, distance), from re-simulating it.
+    /// Closest approach of the best point (time, tip, distance), from re-simulating it at the
+    /// scenario's `[sim]` tolerances.
     pub closest: Option<ClosestApproach>,
     /// The target aimed at.
     pub target: Target,

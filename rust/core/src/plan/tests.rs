@@ -70,11 +70,11 @@ angle_bounds = [-1.0, 2.0]
 min_abs_torque = 0.01
 "#;
 
-fn small() -> Scenario {
+pub(super) fn small() -> Scenario {
     Scenario::from_toml_str(SMALL, "<small>").expect("valid small scene")
 }
 
-fn quiet() -> impl FnMut(&GenerationReport) -> ControlFlow<()> {
+pub(super) fn quiet() -> impl FnMut(&GenerationReport) -> ControlFlow<()> {
     |_| ControlFlow::Continue(())
 }
 

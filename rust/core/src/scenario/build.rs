@@ -292,6 +292,8 @@ pub(super) fn build(raw: RawScenario) -> Result<Scenario> {
         position_bounds: p
             .position_bounds
             .map_or(dp.position_bounds, |b| b.0.map(|r| r.0)),
+        rtol: p.rtol,
+        atol: p.atol,
     };
 
     let scenario = Scenario {

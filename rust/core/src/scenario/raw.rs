@@ -171,6 +171,10 @@ pub(super) struct RawPlan {
     pub radius_bounds: Option<Two<f64>>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub position_bounds: Option<Two<Two<f64>>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rtol: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub atol: Option<f64>,
 }
 
 /// A per-link quantity: one number for every link, or a list of N.

@@ -123,6 +123,8 @@ torque_bounds = [-0.2, 0.15]
 angle_bounds = [-1.5, 1.5]
 radius_bounds = [0.01, 0.04]
 position_bounds = [[-0.3, 0.3], [-0.2, 0.35]]
+rtol = 1e-4
+atol = 1e-6
 "#;
 
 fn parse(text: &str) -> Result<Scenario> {
@@ -388,6 +390,8 @@ fn tapered_rod_chain_and_bent_pose() {
             angle_bounds: [-1.5, 1.5],
             radius_bounds: [0.01, 0.04],
             position_bounds: [[-0.3, 0.3], [-0.2, 0.35]],
+            rtol: Some(1e-4),
+            atol: Some(1e-6),
         }
     );
     assert_eq!(s.plan.elite(), 4);
@@ -983,6 +987,49 @@ fn bad_solver_settings() {
     expect_invalid(&with("[sim]\nmax_step = -1\n"), "sim.max_step", "-1");
     expect_invalid(&with("[sim]\nmax_steps = 0\n"), "sim.max_steps", "0");
     expect_invalid(&with("[sim]\nmax_steps = -5\n"), "sim.max_steps", "-5");
+}
+
+#[test]
+fn bad_screening_tolerances() {
+    // plan.rtol / plan.atol follow sim.rtol / sim.atol's rules and name their own key.
+    for (text, key, value) in [
+        ("[plan]\nrtol = 1\n", "plan.rtol", "1"),
+        ("[plan]\nrtol = 0\n", "plan.rtol", "0"),
+        ("[plan]\nrtol = -1e-4\n", "plan.rtol", "-0.0001"),
+        ("[plan]\nrtol = nan\n", "plan.rtol", "NaN"),
+        ("[plan]\natol = 0\n", "plan.atol", "0"),
+        ("[plan]\natol = -1e-7\n", "plan.atol", "-0.0000001"),
+        ("[plan]\natol = inf\n", "plan.atol", "inf"),
+    ] {
+        let reason = expect_invalid(&with(text), key, value);
+        let sim_key = key.replace("plan.", "sim.");
+        let sim_text = text.replace("[plan]", "[sim]");
+        assert_eq!(reason, expect_invalid(&with(&sim_text), &sim_key, value));
+    }
+    expect_parse(&with("[plan]\nrtol = \"loose\"\n"), &["plan.rtol"]);
+}
+
+#[test]
+fn screening_tolerances_default_to_sim() {
+    let s = ok(&with("[sim]\nrtol = 1e-5\natol = 1e-8\n"));
+    assert_eq!((s.plan.rtol, s.plan.atol), (None, None));
+    assert!(!s.plan.screens(&s.sim.solver));
+    assert_eq!(s.plan.screening_solver(&s.sim.solver), s.sim.solver);
+    let s = ok(&with("[sim]\nrtol = 1e-5\natol = 1e-8\n[plan]\nrtol = 1e-3\n"));
+    let screen = s.plan.screening_solver(&s.sim.solver);
+    assert_eq!((screen.rtol, screen.atol), (1e-3, 1e-8));
+    assert_eq!(screen.max_steps, s.sim.solver.max_steps);
+    assert!(s.plan.screens(&s.sim.solver));
+    // Absent stays absent in the canonical form, so it keeps following [sim].
+    let out = ok(CHAIN).to_toml_string();
+    let plan_table = out.split("[plan]").nth(1).unwrap_or_default();
+    assert!(
+        !plan_table.contains("rtol") && !plan_table.contains("atol"),
+        "{out}"
+    );
+    let out = s.to_toml_string();
+    let back = ok(&out);
+    assert_eq!((back.plan.rtol, back.plan.atol), (Some(1e-3), None), "{out}");
 }
 
 #[test]

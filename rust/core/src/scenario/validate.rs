@@ -273,23 +273,27 @@ impl Torque {
     }
 }
 
+/// An integrator relative tolerance (`sim.rtol`, `plan.rtol`): in (0, 1).
+pub(super) fn check_rtol(key: &str, v: f64) -> Result<()> {
+    if !(v.is_finite() && v > 0.0 && v < 1.0) {
+        return invalid(key, v, "must be in (0, 1)");
+    }
+    Ok(())
+}
+
+/// An integrator absolute tolerance (`sim.atol`, `plan.atol`): finite and > 0.
+pub(super) fn check_atol(key: &str, v: f64) -> Result<()> {
+    if !(v.is_finite() && v > 0.0) {
+        return invalid(key, v, "must be finite and > 0");
+    }
+    Ok(())
+}
+
 impl SolverSettings {
     /// Validate tolerances and budget.
     pub fn validate(&self) -> Result<()> {
-        if !(self.rtol.is_finite() && self.rtol > 0.0 && self.rtol < 1.0) {
-            return Err(TrunkError::invalid(
-                "sim.rtol",
-                self.rtol,
-                "must be in (0, 1)",
-            ));
-        }
-        if !(self.atol.is_finite() && self.atol > 0.0) {
-            return Err(TrunkError::invalid(
-                "sim.atol",
-                self.atol,
-                "must be finite and > 0",
-            ));
-        }
+        check_rtol("sim.rtol", self.rtol)?;
+        check_atol("sim.atol", self.atol)?;
         if !(self.max_step.is_finite() && self.max_step >= 0.0) {
             return Err(TrunkError::invalid(
                 "sim.max_step",
@@ -430,6 +434,13 @@ impl PlanSettings {
         }
         for (i, b) in self.position_bounds.iter().enumerate() {
             check_bounds(&format!("plan.position_bounds[{i}]"), *b)?;
+        }
+        // The screening tolerances follow `sim.rtol` / `sim.atol`'s rules.
+        if let Some(r) = self.rtol {
+            check_rtol("plan.rtol", r)?;
+        }
+        if let Some(a) = self.atol {
+            check_atol("plan.atol", a)?;
         }
         Ok(())
     }

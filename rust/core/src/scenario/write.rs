@@ -152,6 +152,9 @@ impl Scenario {
                 angle_bounds: Some(Two(p.angle_bounds)),
                 radius_bounds: Some(Two(p.radius_bounds)),
                 position_bounds: Some(Two(p.position_bounds.map(Two))),
+                // Absent stays absent: "use [sim]'s" must survive a later change of [sim].
+                rtol: p.rtol,
+                atol: p.atol,
             }),
         }
     }
