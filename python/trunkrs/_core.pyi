@@ -86,6 +86,32 @@ def trajectory_csv(
 def batch_wall_time(
     scenario: Scenario, torques: list[float], angles: list[float], threads: int | None = None
 ) -> float: ...
-def plan(scenario: Scenario, *args: Any, **kwargs: Any) -> dict[str, Any]: ...
-def plan_obstacles(scenario: Scenario, *args: Any, **kwargs: Any) -> dict[str, Any]: ...
+def plan(
+    scenario: Scenario,
+    threads: int | None = None,
+    progress: Callable[[dict[str, Any]], object] | None = None,
+    seed: int | None = None,
+    generations: int | None = None,
+    population: int | None = None,
+    stall_generations: int | None = None,
+    direction_weight: float | None = None,
+    target_cost: float | None = None,
+    max_evaluations: int | None = None,
+    plan_rtol: float | None = None,
+    plan_atol: float | None = None,
+) -> dict[str, Any]: ...
+def plan_obstacles(
+    scenario: Scenario,
+    threads: int | None = None,
+    progress: Callable[[dict[str, Any]], object] | None = None,
+    seed: int | None = None,
+    generations: int | None = None,
+    population: int | None = None,
+    stall_generations: int | None = None,
+    direction_weight: float | None = None,
+    target_cost: float | None = None,
+    max_evaluations: int | None = None,
+    plan_rtol: float | None = None,
+    plan_atol: float | None = None,
+) -> dict[str, Any]: ...
 def cost_map(scenario: Scenario, *args: Any, **kwargs: Any) -> Any: ...

@@ -13,6 +13,12 @@ the callback may return ``False`` to stop the run. Ctrl-C stops within a fractio
 whose ``result`` attribute is the :class:`PlanResult` of the best point of the completed
 generations.
 
+Screening (docs/planner.md, "Screening tolerance"): ``[plan] rtol`` / ``atol`` (or the
+``plan_rtol=`` / ``plan_atol=`` arguments) set the integrator tolerances of the GA's simulations,
+which only rank candidates. The best point is then re-simulated at the scenario's ``[sim]``
+tolerances: :attr:`PlanResult.cost` and :attr:`PlanResult.distance` come from that verification,
+:attr:`PlanResult.screen_cost` is the GA's own cost of the point.
+
 Resource caps (docs/limits.md): a run may need at most ``max_evaluations`` simulations
 (population × (generations + 1), default 250 000) and a cost map at most ``max_points`` grid
 points (default 10 000); both are checked before anything runs and can be raised explicitly.
@@ -83,10 +89,13 @@ class PlanResult:
     """The planned layout, ``(K, 3)`` of x, y, radius in m, every obstacle in file order
     (``plan_obstacles``, and ``plan`` with movable obstacles); roles in ``obstacle_roles``."""
     feasible: bool
+    """The best point satisfies every constraint, and its re-simulation at the scenario's
+    tolerances succeeded and touched no gate."""
     cost: float | None
-    """Cost of the best point (Eq. 7, plus direction terms if the target has them), m."""
+    """Cost of the best point (Eq. 7, plus direction terms if the target has them), m, verified:
+    re-simulated at the scenario's ``[sim]`` tolerances."""
     distance: float | None
-    """Minimum tip–target distance of the planned motion, m."""
+    """Minimum tip–target distance of the planned motion, m (verified, as ``cost``)."""
     t_closest: float | None
     """Time of the closest approach, s."""
     tip_closest: tuple[float, float] | None
@@ -117,6 +126,16 @@ class PlanResult:
     """The scenario planned for (``None`` for a result read from JSON)."""
     obstacle_roles: list[dict[str, bool]] | None = None
     """Per obstacle of ``obstacles``: ``{"movable": ..., "avoid": ...}`` (placed / gate)."""
+    screen_cost: float | None = None
+    """The GA's own cost of the best point, m, from its simulation at the screening tolerances
+    (equal to ``cost`` when those are the scenario's)."""
+    screen_rtol: float | None = None
+    """Relative tolerance of the GA's simulations (``plan.rtol``, else ``sim.rtol``)."""
+    screen_atol: float | None = None
+    """Absolute tolerance of the GA's simulations (``plan.atol``, else ``sim.atol``)."""
+    verify_failure: str | None = None
+    """Failure kind (e.g. ``"step_budget"``) when the re-simulation of the best point at the
+    scenario's tolerances failed; the plan is then infeasible."""
 
     @classmethod
     def from_core(
@@ -167,6 +186,10 @@ class PlanResult:
             threads=threads,
             core=d,
             scenario=scenario,
+            screen_cost=d.get("screen_cost"),
+            screen_rtol=d.get("screen_rtol"),
+            screen_atol=d.get("screen_atol"),
+            verify_failure=d.get("verify_failure"),
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -219,6 +242,18 @@ class PlanResult:
                 lines.append(f"orientation error: {np.degrees(self.orientation_angle):.2f} deg")
         else:
             lines.append("no feasible plan found")
+        if self.verify_failure is not None:
+            lines.append(
+                "the best screened point failed its re-simulation at the scenario's tolerances "
+                f"({self.verify_failure})"
+            )
+        screened = self.settings.get("rtol") is not None or self.settings.get("atol") is not None
+        if screened and self.screen_cost is not None:
+            lines.append(
+                f"screening cost {self.screen_cost:.6f} m (GA simulations at rtol "
+                f"{self.screen_rtol:g}, atol {self.screen_atol:g}; the closest approach above is "
+                "re-simulated at [sim]'s)"
+            )
         lines.append(
             f"{self.generations} generations, {self.evaluations} simulations "
             f"({self.failed_evaluations} failed), seed {self.seed}, {self.wall_time_s:.2f} s wall"
@@ -241,6 +276,8 @@ def _run(
     direction_weight: Any,
     target_cost: Any,
     max_evaluations: Any,
+    plan_rtol: Any = None,
+    plan_atol: Any = None,
     target_keys: dict[str, Any] | None = None,
 ) -> PlanResult:
     sc = _as_scenario(scenario)
@@ -256,6 +293,9 @@ def _run(
         "direction_weight": float_arg("direction_weight", direction_weight, PlanError),
         "target_cost": float_arg("target_cost", target_cost, PlanError),
         "max_evaluations": int_arg("max_evaluations", max_evaluations, 1, PlanError),
+        # Ranges are the core's rules (those of sim.rtol / sim.atol), errors naming the key.
+        "plan_rtol": float_arg("plan.rtol", plan_rtol, PlanError),
+        "plan_atol": float_arg("plan.atol", plan_atol, PlanError),
     }
     if callback is not None and not callable(callback):
         raise PlanError(f"callback must be callable, not {type(callback).__name__}")
@@ -317,6 +357,8 @@ def plan(
     direction_weight: float | None = None,
     target_cost: float | None = None,
     max_evaluations: int | None = None,
+    plan_rtol: float | None = None,
+    plan_atol: float | None = None,
     target: tuple[float, float] | None = None,
     velocity: tuple[float, float] | None = None,
     orientation: tuple[float, float] | None = None,
@@ -334,6 +376,9 @@ def plan(
     ``target_cost`` (m) stops as soon as the cost is at most that. ``direction_weight`` (m per
     unit of 1 − cos, default 0.05) weighs the target's velocity/orientation terms, if any.
     ``max_evaluations`` raises the cap on population × (generations + 1) (default 250 000).
+    ``plan_rtol`` / ``plan_atol`` override ``[plan] rtol`` / ``atol``: the integrator tolerances
+    of the GA's (screening) simulations; the best point is re-simulated at ``[sim]``'s, which
+    give ``cost`` and ``distance``, and the GA's own cost is ``screen_cost``.
     ``target`` ((x, y) m), ``velocity`` and ``orientation`` (directions) and ``window``
     ((t0, t1) s) replace the scenario's ``[target]`` keys. Obstacles marked ``movable = true``
     are placed jointly with the torque and angle; ``avoid = true`` obstacles are gates the chain
@@ -357,6 +402,8 @@ def plan(
         direction_weight=direction_weight,
         target_cost=target_cost,
         max_evaluations=max_evaluations,
+        plan_rtol=plan_rtol,
+        plan_atol=plan_atol,
         target_keys={
             "target": target,
             "velocity": velocity,
@@ -379,6 +426,8 @@ def plan_obstacles(
     direction_weight: float | None = None,
     target_cost: float | None = None,
     max_evaluations: int | None = None,
+    plan_rtol: float | None = None,
+    plan_atol: float | None = None,
     target: tuple[float, float] | None = None,
     velocity: tuple[float, float] | None = None,
     orientation: tuple[float, float] | None = None,
@@ -406,6 +455,8 @@ def plan_obstacles(
         direction_weight=direction_weight,
         target_cost=target_cost,
         max_evaluations=max_evaluations,
+        plan_rtol=plan_rtol,
+        plan_atol=plan_atol,
         target_keys={
             "target": target,
             "velocity": velocity,

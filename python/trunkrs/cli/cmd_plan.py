@@ -36,6 +36,19 @@ def add_common(p: argparse.ArgumentParser) -> None:
         metavar="W",
         help="replace target.direction_weight (m per unit of 1 − cos of each angle error)",
     )
+    p.add_argument(
+        "--plan-rtol",
+        type=float,
+        metavar="R",
+        help="override plan.rtol: relative tolerance of the GA's screening simulations "
+        "(the best point is re-simulated at sim.rtol)",
+    )
+    p.add_argument(
+        "--plan-atol",
+        type=float,
+        metavar="A",
+        help="override plan.atol: absolute tolerance of the GA's screening simulations",
+    )
     p.add_argument("--quiet", "-q", action="store_true", help="no progress display")
 
 
@@ -68,7 +81,7 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
     """Run the planner for ``plan``/``plan-obstacles``; returns the exit code."""
     import sys
 
-    from trunkrs.errors import EXIT_INTERRUPTED, InterruptedRun, PlanError
+    from trunkrs.errors import EXIT_INTERRUPTED, InterruptedRun, PlanError, ScenarioError
     from trunkrs.outputs import check_all
     from trunkrs.planning import DEFAULT_MAX_EVALUATIONS, _as_scenario, estimate_seconds
     from trunkrs.planning import plan as plan_fn
@@ -89,8 +102,15 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
             f"invalid value for `--population × (--generations + 1)`: {budget} (exceeds the "
             f"cap of {cap}; raise it explicitly with --max-evaluations if you mean it)"
         )
-    if not args.quiet and budget > 0:
-        eta = estimate_seconds(sc, budget, args.threads)
+    # The calibration run of the estimate simulates at the GA's (screening) tolerances.
+    rtol = args.plan_rtol if args.plan_rtol is not None else settings.get("rtol")
+    atol = args.plan_atol if args.plan_atol is not None else settings.get("atol")
+    try:
+        screen = sc.replace(rtol=rtol, atol=atol)
+    except ScenarioError:
+        screen = None  # invalid: the planner refuses it below, naming plan.rtol / plan.atol
+    if not args.quiet and budget > 0 and screen is not None:
+        eta = estimate_seconds(screen, budget, args.threads)
         print(
             f"trunkrs {name}: up to {budget} simulations (fewer if it stalls), "
             f"at most about {format_duration(eta)}",
@@ -106,6 +126,8 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
             generations=args.generations,
             population=args.population,
             max_evaluations=args.max_evaluations,
+            plan_rtol=args.plan_rtol,
+            plan_atol=args.plan_atol,
             direction_weight=args.direction_weight,
             target=args.target,
             velocity=args.velocity,

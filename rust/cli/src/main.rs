@@ -4,6 +4,7 @@
 //! trunk-plan simulate SCENARIO --out traj.csv [--torque T] [--angle A]
 //! trunk-plan plan SCENARIO [--json] [--threads N] [--seed S] [--generations G] [--population P]
 //! trunk-plan plan-obstacles SCENARIO [--json] [--threads N] [...]
+//! trunk-plan plan SCENARIO --plan-rtol 1e-4   # screen at a looser tolerance, verify at [sim]'s
 //! trunk-plan map SCENARIO [--grid 41x41] [--threads N] --out map.json
 //! ```
 //!
@@ -128,6 +129,13 @@ struct PlanArgs {
     /// Replace target.direction_weight, m per unit of 1 − cos(angle).
     #[arg(long)]
     direction_weight: Option<f64>,
+    /// Override plan.rtol: relative tolerance of the GA's screening simulations (the best
+    /// point is verified at sim.rtol).
+    #[arg(long, allow_negative_numbers = true, value_name = "R")]
+    plan_rtol: Option<f64>,
+    /// Override plan.atol: absolute tolerance of the GA's screening simulations.
+    #[arg(long, allow_negative_numbers = true, value_name = "A")]
+    plan_atol: Option<f64>,
 }
 
 /// `A,B` as two numbers.
@@ -353,6 +361,8 @@ fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Fa
         generations: args.generations,
         population: args.population,
         max_evaluations: Some(args.max_evaluations),
+        rtol: args.plan_rtol,
+        atol: args.plan_atol,
         ..PlanOptions::default()
     };
     // Validate the settings (and the budget cap) before the first simulation.
@@ -446,6 +456,20 @@ fn print_summary(r: &PlanResult, wall: f64) {
             }
         }
         None => println!("no feasible plan found (violation {:.3e})", r.violation),
+    }
+    if let Some(kind) = &r.verify_failure {
+        println!(
+            "the best screened point failed its re-simulation at the scenario's tolerances \
+             ({kind})"
+        );
+    }
+    let screened = r.settings.rtol.is_some() || r.settings.atol.is_some();
+    if let (true, Some(c)) = (screened, r.screen_cost) {
+        println!(
+            "screening cost {c:.6} m (GA simulations at rtol {:e}, atol {:e}; the closest \
+             approach above is re-simulated at [sim]'s)",
+            r.screen_rtol, r.screen_atol
+        );
     }
     println!(
         "{} generations, {} simulations ({} failed), seed {}, {:.2} s wall",

@@ -274,6 +274,7 @@ fn options(
     direction_weight: Option<f64>,
     target_cost: Option<f64>,
     max_evaluations: Option<i64>,
+    tolerances: (Option<f64>, Option<f64>),
 ) -> PyResult<PlanOptions> {
     let plan_count = |name: &str, v: Option<i64>, min: i64| -> PyResult<Option<usize>> {
         count_arg(name, v, min).map_err(|_| {
@@ -295,6 +296,9 @@ fn options(
         direction_weight,
         target_cost,
         max_evaluations: plan_count("max_evaluations", max_evaluations, 1)?,
+        // Ranges are checked by the core (`effective_settings`), errors naming plan.rtol/atol.
+        rtol: tolerances.0,
+        atol: tolerances.1,
     })
 }
 
@@ -308,13 +312,16 @@ fn threads_arg(py: Python<'_>, threads: Option<i64>) -> PyResult<Option<usize>> 
 }
 
 /// Plan the constant base torque and straight start angle that bring the tip closest to the
-/// scenario's target (paper §4.1). Returns the plan result as a dict. `progress(dict)` is
+/// scenario's target (paper §4.1). Returns the plan result as a dict. `plan_rtol` /
+/// `plan_atol` override `plan.rtol` / `plan.atol`, the screening tolerances of the GA's
+/// simulations; the best point is re-simulated at `[sim]`'s (`cost`, `closest`), the GA's own
+/// cost of it is `screen_cost`. `progress(dict)` is
 /// called after every generation (keys: generation, max_generations, best_cost, mean_cost,
 /// best_x, evaluations, failed_evaluations, feasible_count, stall_count, elapsed_s,
 /// evaluations_per_s); returning False stops the run. Ctrl-C raises
 /// `trunkrs.errors.InterruptedRun` whose `result` is the partial result.
 #[pyfunction]
-#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None))]
+#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None, plan_rtol=None, plan_atol=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan<'py>(
     py: Python<'py>,
@@ -328,6 +335,8 @@ fn plan<'py>(
     direction_weight: Option<f64>,
     target_cost: Option<f64>,
     max_evaluations: Option<i64>,
+    plan_rtol: Option<f64>,
+    plan_atol: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let o = options(
         py,
@@ -338,6 +347,7 @@ fn plan<'py>(
         direction_weight,
         target_cost,
         max_evaluations,
+        (plan_rtol, plan_atol),
     )?;
     let threads = threads_arg(py, threads)?;
     run(py, &scenario.inner, false, o, threads, progress)
@@ -347,7 +357,7 @@ fn plan<'py>(
 /// `[[obstacle]]` count) for its fixed torque and start (paper §4.3). Same arguments and result
 /// shape as `plan`.
 #[pyfunction]
-#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None))]
+#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None, plan_rtol=None, plan_atol=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan_obstacles<'py>(
     py: Python<'py>,
@@ -361,6 +371,8 @@ fn plan_obstacles<'py>(
     direction_weight: Option<f64>,
     target_cost: Option<f64>,
     max_evaluations: Option<i64>,
+    plan_rtol: Option<f64>,
+    plan_atol: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let o = options(
         py,
@@ -371,6 +383,7 @@ fn plan_obstacles<'py>(
         direction_weight,
         target_cost,
         max_evaluations,
+        (plan_rtol, plan_atol),
     )?;
     let threads = threads_arg(py, threads)?;
     run(py, &scenario.inner, true, o, threads, progress)

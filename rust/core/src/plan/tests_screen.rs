@@ -170,7 +170,10 @@ fn a_failed_verification_makes_the_plan_infeasible() {
         assert!(r.cost.is_none() && r.closest.is_none());
         assert_eq!(r.verify_failure.as_deref(), Some("step_budget"));
         let json = r.to_json_pretty();
-        assert!(json.contains("\"verify_failure\": \"step_budget\""), "{json}");
+        assert!(
+            json.contains("\"verify_failure\": \"step_budget\""),
+            "{json}"
+        );
     } else {
         panic!(
             "expected a feasible screening run whose verification fails: {:?} {:?}",

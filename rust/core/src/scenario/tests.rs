@@ -1015,7 +1015,9 @@ fn screening_tolerances_default_to_sim() {
     assert_eq!((s.plan.rtol, s.plan.atol), (None, None));
     assert!(!s.plan.screens(&s.sim.solver));
     assert_eq!(s.plan.screening_solver(&s.sim.solver), s.sim.solver);
-    let s = ok(&with("[sim]\nrtol = 1e-5\natol = 1e-8\n[plan]\nrtol = 1e-3\n"));
+    let s = ok(&with(
+        "[sim]\nrtol = 1e-5\natol = 1e-8\n[plan]\nrtol = 1e-3\n",
+    ));
     let screen = s.plan.screening_solver(&s.sim.solver);
     assert_eq!((screen.rtol, screen.atol), (1e-3, 1e-8));
     assert_eq!(screen.max_steps, s.sim.solver.max_steps);
@@ -1029,7 +1031,11 @@ fn screening_tolerances_default_to_sim() {
     );
     let out = s.to_toml_string();
     let back = ok(&out);
-    assert_eq!((back.plan.rtol, back.plan.atol), (Some(1e-3), None), "{out}");
+    assert_eq!(
+        (back.plan.rtol, back.plan.atol),
+        (Some(1e-3), None),
+        "{out}"
+    );
 }
 
 #[test]
