@@ -14,22 +14,93 @@ Run (long; not part of CI)::
     python benchmarks/plan_wall.py --generations 10  # capped runs
     python benchmarks/plan_wall.py --out benchmarks/results_plan.md
     python benchmarks/plan_wall.py --contact-model rigid   # the rigid limit of the contact law
+    python benchmarks/plan_wall.py --plan-rtol 1e-4        # GA screens at rtol 1e-4
+
+With ``--plan-rtol R`` / ``--plan-atol A`` the GA's simulations run at those (screening)
+tolerances and the best point is re-simulated at the scenario's ``[sim]`` tolerances; the table
+shows the GA's screening cost next to that verified distance.
+
+``--accuracy N`` measures instead what screening costs in accuracy and gains in CPU time: N
+random motions (torque uniform within ``plan.torque_bounds`` with |τ| ≥ ``plan.min_abs_torque``,
+straight start uniform within ``plan.angle_bounds``, starts inside an obstacle redrawn) are
+scored with the planner's cost at the screening tolerance, at ``[sim]``'s and at a converged
+reference (rtol 1e-9, atol 1e-10), one thread::
+
+    python benchmarks/plan_wall.py --accuracy 150 --contact-model rigid --plan-rtol 1e-4
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
 from trunkrs import _core
-from trunkrs.planning import plan
+from trunkrs.planning import cost_map, plan
 
 HERE = Path(__file__).resolve().parent
 FIG4 = HERE.parent / "examples" / "fig4.toml"
+#: Converged reference of the accuracy study.
+REF_RTOL, REF_ATOL = 1e-9, 1e-10
+
+
+def _mm(v: float | None) -> float:
+    return float("nan") if v is None else v * 1e3
+
+
+def accuracy(sc: _core.Scenario, n: int, rtol: float, atol: float | None, seed: int) -> list[str]:
+    """Cost errors of ``n`` random motions at the screening and the scenario tolerance against
+    the converged reference, and the CPU time of each set; returns the report lines."""
+    p, solver = sc.plan, sc.sim["solver"]
+    atol = solver["atol"] if atol is None else atol
+    rng = np.random.default_rng(seed)
+    motions: list[tuple[float, float]] = []
+    while len(motions) < n:
+        tau = rng.uniform(*p["torque_bounds"])
+        angle = rng.uniform(*p["angle_bounds"])
+        if abs(tau) < p["min_abs_torque"]:
+            continue
+        if math.isnan(
+            cost_map(sc.replace(duration=sc.sim["output_dt"]), [angle], [tau]).cost[0, 0]
+        ):
+            continue  # start pose inside an obstacle (blocked)
+        motions.append((tau, angle))
+    levels = {
+        "screening": sc.replace(rtol=rtol, atol=atol),
+        "scenario": sc,
+        "reference": sc.replace(rtol=REF_RTOL, atol=REF_ATOL),
+    }
+    costs, cpu = {}, {}
+    for name, s in levels.items():
+        c0 = time.process_time()
+        costs[name] = np.array([cost_map(s, [a], [t], threads=1).cost[0, 0] for t, a in motions])
+        cpu[name] = time.process_time() - c0
+    ok = np.all([np.isfinite(c) for c in costs.values()], axis=0)
+    lines = [
+        f"{n} random motions of {sc!r}, contact model {sc.contact['model']}, seed {seed}; "
+        f"{int(np.sum(~ok))} failed at some tolerance and are left out. Cost error against the "
+        f"reference (rtol {REF_RTOL:g}, atol {REF_ATOL:g}), mm:",
+        "",
+        "| tolerances | median | 90th percentile | max | CPU (all motions) |",
+        "|---|---|---|---|---|",
+    ]
+    for name, label in (
+        ("screening", f"screening rtol {rtol:g}, atol {atol:g}"),
+        ("scenario", f"[sim] rtol {solver['rtol']:g}, atol {solver['atol']:g}"),
+    ):
+        err = np.abs(costs[name][ok] - costs["reference"][ok]) * 1e3
+        lines.append(
+            f"| {label} | {np.median(err):.4f} | {np.percentile(err, 90):.4f} | "
+            f"{np.max(err):.4f} | {cpu[name]:.2f} s |"
+        )
+    lines.append(f"| reference | — | — | — | {cpu['reference']:.2f} s |")
+    lines += ["", f"CPU ratio [sim] / screening: **{cpu['scenario'] / cpu['screening']:.2f}×**."]
+    return lines
 
 
 def main(argv=None) -> int:
@@ -45,6 +116,16 @@ def main(argv=None) -> int:
         default=None,
         help="override [contact] model (default: the scenario's)",
     )
+    p.add_argument("--plan-rtol", type=float, default=None, help="screening rtol (plan.rtol)")
+    p.add_argument("--plan-atol", type=float, default=None, help="screening atol (plan.atol)")
+    p.add_argument(
+        "--accuracy",
+        type=int,
+        default=None,
+        metavar="N",
+        help="measure the screening error on N random motions instead of timing plans",
+    )
+    p.add_argument("--seed", type=int, default=1, help="seed of --accuracy's motions")
     args = p.parse_args(argv)
     if args.out is not None:  # fail before the long work if the report cannot be written
         args.out.parent.mkdir(parents=True, exist_ok=True)
@@ -55,6 +136,29 @@ def main(argv=None) -> int:
         sc = sc.replace(contact_model=args.contact_model)
     model = sc.contact["model"]
     load0 = os.getloadavg()[0]
+    screen = ""
+    if args.plan_rtol is not None:
+        screen += f" --plan-rtol {args.plan_rtol:g}"
+    if args.plan_atol is not None:
+        screen += f" --plan-atol {args.plan_atol:g}"
+    if args.accuracy is not None:
+        lines = accuracy(
+            sc,
+            args.accuracy,
+            args.plan_rtol if args.plan_rtol is not None else 1e-4,
+            args.plan_atol,
+            args.seed,
+        )
+        lines.insert(
+            0,
+            f"Produced by `python benchmarks/plan_wall.py --accuracy {args.accuracy}"
+            + (f" --contact-model {args.contact_model}" if args.contact_model else "")
+            + f"{screen}`; load average {load0:.1f} at the start, "
+            f"{os.getloadavg()[0]:.1f} at the end.\n",
+        )
+        print("\n".join(lines))
+        _write(args.out, lines)
+        return 0
 
     results = {}
     try:
@@ -62,16 +166,23 @@ def main(argv=None) -> int:
             best = None
             for _ in range(args.repeat):
                 c0, t0 = time.process_time(), time.perf_counter()
-                r = plan(sc, threads=k, progress=False, generations=args.generations)
+                r = plan(
+                    sc,
+                    threads=k,
+                    progress=False,
+                    generations=args.generations,
+                    plan_rtol=args.plan_rtol,
+                    plan_atol=args.plan_atol,
+                )
                 wall, cpu = time.perf_counter() - t0, time.process_time() - c0
                 if best is None or wall < best[0]:
                     best = (wall, cpu)
             results[k] = (best[0], best[1], r)
-            d = r.distance * 1e3 if r.distance is not None else float("nan")
             print(
                 f"threads {k}: {best[0]:8.2f} s wall  {best[1]:8.2f} s CPU  "
                 f"{r.generations} generations  {r.evaluations} simulations "
-                f"({r.evaluations / best[0]:.1f}/s)  distance {d:.3f} mm  stop {r.stop_reason}",
+                f"({r.evaluations / best[0]:.1f}/s)  screening cost {_mm(r.screen_cost):.3f} mm  "
+                f"verified distance {_mm(r.distance):.3f} mm  stop {r.stop_reason}",
                 flush=True,
             )
     except KeyboardInterrupt:
@@ -85,18 +196,22 @@ def main(argv=None) -> int:
         "Produced by `python benchmarks/plan_wall.py"
         + (f" --generations {args.generations}" if args.generations else "")
         + (f" --contact-model {args.contact_model}" if args.contact_model else "")
-        + f"` on {Path(args.scenario).name} (contact model: {model}); "
+        + f"{screen}` on {Path(args.scenario).name} (contact model: {model}; GA simulations "
+        f"at rtol {ref['screen_rtol']:g}, atol {ref['screen_atol']:g}, the best point "
+        "re-simulated at [sim]'s); "
         f"load average {load0:.1f} at the start, "
         f"{os.getloadavg()[0]:.1f} at the end.",
         "",
-        "| threads | wall | CPU | CPU/wall | generations | simulations | simulations/s |",
-        "|---|---|---|---|---|---|---|",
+        "| threads | wall | CPU | CPU/wall | generations | simulations | simulations/s "
+        "| screening cost | verified distance |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for k in ks:
         wall, cpu, r = results[k]
         lines.append(
             f"| {k} | {wall:.2f} s | {cpu:.2f} s | {cpu / wall:.2f} | {r.generations} | "
-            f"{r.evaluations} | {r.evaluations / wall:.0f} |"
+            f"{r.evaluations} | {r.evaluations / wall:.0f} | {_mm(r.screen_cost):.3f} mm | "
+            f"{_mm(r.distance):.3f} mm |"
         )
     lines.append("")
     if len(ks) >= 2:
@@ -106,13 +221,19 @@ def main(argv=None) -> int:
             print(msg)
             lines.append(f"Speed-up {ks[0]} → {k} threads: **{base / results[k][0]:.2f}×** wall.")
     lines.append(f"Bit-identical results across thread counts: **{same}**.")
-    if args.out is not None:
-        fd, tmp = tempfile.mkstemp(dir=args.out.parent, prefix=f".{args.out.name}-")
-        with os.fdopen(fd, "w") as f:
-            f.write("\n".join(lines) + "\n")
-        os.chmod(tmp, 0o644)  # mkstemp makes files private; a report is for everyone
-        os.replace(tmp, args.out)
+    _write(args.out, lines)
     return 0 if same else 1
+
+
+def _write(out: Path | None, lines: list[str]) -> None:
+    """Write the report atomically (nothing when ``out`` is None)."""
+    if out is None:
+        return
+    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}-")
+    with os.fdopen(fd, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    os.chmod(tmp, 0o644)  # mkstemp makes files private; a report is for everyone
+    os.replace(tmp, out)
 
 
 if __name__ == "__main__":
