@@ -53,21 +53,22 @@ def _mm(v: float | None) -> float:
     return float("nan") if v is None else v * 1e3
 
 
-def accuracy(sc: _core.Scenario, n: int, rtol: float, atol: float | None, seed: int) -> list[str]:
+def accuracy(
+    sc: _core.Scenario, name: str, n: int, rtol: float, atol: float | None, seed: int
+) -> list[str]:
     """Cost errors of ``n`` random motions at the screening and the scenario tolerance against
     the converged reference, and the CPU time of each set; returns the report lines."""
     p, solver = sc.plan, sc.sim["solver"]
     atol = solver["atol"] if atol is None else atol
     rng = np.random.default_rng(seed)
     motions: list[tuple[float, float]] = []
+    probe = sc.replace(duration=sc.sim["output_dt"])  # one sample: is the start blocked?
     while len(motions) < n:
         tau = rng.uniform(*p["torque_bounds"])
         angle = rng.uniform(*p["angle_bounds"])
         if abs(tau) < p["min_abs_torque"]:
             continue
-        if math.isnan(
-            cost_map(sc.replace(duration=sc.sim["output_dt"]), [angle], [tau]).cost[0, 0]
-        ):
+        if math.isnan(cost_map(probe, [angle], [tau]).cost[0, 0]):
             continue  # start pose inside an obstacle (blocked)
         motions.append((tau, angle))
     levels = {
@@ -76,27 +77,27 @@ def accuracy(sc: _core.Scenario, n: int, rtol: float, atol: float | None, seed: 
         "reference": sc.replace(rtol=REF_RTOL, atol=REF_ATOL),
     }
     costs, cpu = {}, {}
-    for name, s in levels.items():
+    for level, s in levels.items():
         c0 = time.process_time()
-        costs[name] = np.array([cost_map(s, [a], [t], threads=1).cost[0, 0] for t, a in motions])
-        cpu[name] = time.process_time() - c0
+        costs[level] = np.array([cost_map(s, [a], [t], threads=1).cost[0, 0] for t, a in motions])
+        cpu[level] = time.process_time() - c0
     ok = np.all([np.isfinite(c) for c in costs.values()], axis=0)
     lines = [
-        f"{n} random motions of {sc!r}, contact model {sc.contact['model']}, seed {seed}; "
+        f"{n} random motions of {name}, contact model {sc.contact['model']}, seed {seed}; "
         f"{int(np.sum(~ok))} failed at some tolerance and are left out. Cost error against the "
         f"reference (rtol {REF_RTOL:g}, atol {REF_ATOL:g}), mm:",
         "",
         "| tolerances | median | 90th percentile | max | CPU (all motions) |",
         "|---|---|---|---|---|",
     ]
-    for name, label in (
+    for level, label in (
         ("screening", f"screening rtol {rtol:g}, atol {atol:g}"),
         ("scenario", f"[sim] rtol {solver['rtol']:g}, atol {solver['atol']:g}"),
     ):
-        err = np.abs(costs[name][ok] - costs["reference"][ok]) * 1e3
+        err = np.abs(costs[level][ok] - costs["reference"][ok]) * 1e3
         lines.append(
             f"| {label} | {np.median(err):.4f} | {np.percentile(err, 90):.4f} | "
-            f"{np.max(err):.4f} | {cpu[name]:.2f} s |"
+            f"{np.max(err):.4f} | {cpu[level]:.2f} s |"
         )
     lines.append(f"| reference | — | — | — | {cpu['reference']:.2f} s |")
     lines += ["", f"CPU ratio [sim] / screening: **{cpu['scenario'] / cpu['screening']:.2f}×**."]
@@ -144,6 +145,7 @@ def main(argv=None) -> int:
     if args.accuracy is not None:
         lines = accuracy(
             sc,
+            Path(args.scenario).name,
             args.accuracy,
             args.plan_rtol if args.plan_rtol is not None else 1e-4,
             args.plan_atol,
