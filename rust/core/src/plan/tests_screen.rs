@@ -153,8 +153,11 @@ fn plan_obstacles_screens_and_verifies() {
 
 #[test]
 fn a_failed_verification_makes_the_plan_infeasible() {
-    // A step budget that the loose screening runs fit in and the scenario's runs do not.
+    // A step budget that the loose screening runs fit in and the scenario's runs do not: the
+    // scenario asks for a very tight tolerance, so its runs take many times the loose steps.
     let mut sc = small();
+    sc.sim.solver.rtol = 1e-10;
+    sc.sim.solver.atol = 1e-12;
     let v = TorqueAngleProblem::variant(&[0.04, 0.2]);
     let steps = |rtol: f64| {
         let s = at_tolerance(&sc, rtol, sc.sim.solver.atol);
@@ -162,7 +165,7 @@ fn a_failed_verification_makes_the_plan_infeasible() {
         t.stats.steps + t.stats.rejected_steps
     };
     let (loose, tight) = (steps(0.3), steps(sc.sim.solver.rtol));
-    assert!(2 * loose < tight, "loose {loose} tight {tight}");
+    assert!(4 * loose < tight, "loose {loose} tight {tight}");
     sc.sim.solver.max_steps = 2 * loose;
     let r = plan(&sc, &screened(0.3), &mut quiet()).unwrap();
     if r.screen_cost.is_some() && r.verify_failure.is_some() {
