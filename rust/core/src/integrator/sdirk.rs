@@ -214,6 +214,9 @@ pub struct Sdirk {
     delta: Vec<f64>,
     scale: Vec<f64>,
     err: Vec<f64>,
+    /// Time derivative of f at the step start, from the last accepted step's final two stages
+    /// (empty before the first accepted step): the first implicit stage's predictor.
+    fdot: Vec<f64>,
 }
 
 impl Sdirk {
@@ -263,6 +266,7 @@ impl Sdirk {
             delta: z(),
             scale: z(),
             err: z(),
+            fdot: Vec::new(),
         }
     }
 
@@ -323,9 +327,17 @@ impl Sdirk {
             let kprev: &[f64] = if i == 0 { &self.f } else { &self.k_st[i - 1] };
             debug_assert!(i > 0 || !self.tab.explicit_first);
             let pair = self.tab.predictor(i);
+            // The first implicit stage extrapolates f along its time derivative from the last
+            // step. Measured on 150 random Fig. 4 motions: penalty law 8-12 % fewer right-hand
+            // sides at rtol 1e-2 … 1e-6; with rigid contacts 1-2 % more (their rates bend at
+            // the constraint), so not there.
+            let extrapolate = self.tab.explicit_first
+                && !self.fdot.is_empty()
+                && (!sys.model.law.rigid() || sys.active.is_empty());
             for c in n..d {
                 let k = match pair {
                     Some((a, b, w)) => self.k_st[a][c] + w * (self.k_st[b][c] - self.k_st[a][c]),
+                    None if i == 1 && extrapolate => kprev[c] + self.tab.c[1] * h * self.fdot[c],
                     None => kprev[c],
                 };
                 self.ycur[c] = self.base[c] + hg * k;
@@ -498,6 +510,13 @@ impl Sdirk {
             copy_into(&mut dense.y1, &self.ycur);
             let last = tab.stages - 1;
             copy_into(&mut dense.f1, &self.k_st[last]);
+            if tab.explicit_first {
+                let dc = (tab.c[last] - tab.c[last - 1]) * h;
+                self.fdot.resize(d, 0.0);
+                for c in 0..d {
+                    self.fdot[c] = (self.k_st[last][c] - self.k_st[last - 1][c]) / dc;
+                }
+            }
             self.y.copy_from_slice(&self.ycur);
             self.f.copy_from_slice(&self.k_st[last]);
             self.t = t_new;
