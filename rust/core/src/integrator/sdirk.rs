@@ -149,10 +149,8 @@ const NEWTON_CAP_AFTER_FAILURE: f64 = 0.5;
 /// growth 1.2 gave 152 Newton rejections and 9.5k right-hand sides, 1.05 gave 19 and 7.7k; the
 /// cap is reset at every restart (a new stepper per segment).
 const NEWTON_CAP_GROWTH: f64 = 1.05;
-/// A Newton contraction rate above this refreshes the Jacobian at the current iterate (once per
-/// stage). Instructions (callgrind) for 20 random Fig. 4 motions with the rigid model, 0.3 → 0.1:
-/// −1.8 % at rtol 1e-4, −2.2 % at 1e-6; the penalty law within ±0.5 %.
-const SLOW_RATE: f64 = 0.1;
+/// A Newton contraction rate above this refreshes the Jacobian at the current iterate.
+const SLOW_RATE: f64 = 0.3;
 
 /// Cubic Hermite dense output over the last step.
 #[derive(Debug, Clone, Default)]
