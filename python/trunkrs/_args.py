@@ -33,3 +33,15 @@ def float_arg(name: str, value: Any, error: type[TrunkrsError]) -> float | None:
             f"invalid value for `{name}`: {value!r} (must be a number, not {type(value).__name__})"
         )
     return float(value)
+
+
+def str_arg(name: str, value: Any, error: type[TrunkrsError]) -> str | None:
+    """``value`` as a str (``None`` passes through). Its allowed values are checked by the core,
+    so the message is the one of the scenario key it would set."""
+    if value is None:
+        return None
+    if not isinstance(value, str):
+        raise error(
+            f"invalid value for `{name}`: {value!r} (must be a string, not {type(value).__name__})"
+        )
+    return value

@@ -99,6 +99,7 @@ def plan(
     max_evaluations: int | None = None,
     plan_rtol: float | None = None,
     plan_atol: float | None = None,
+    plan_contact_model: str | None = None,
 ) -> dict[str, Any]: ...
 def plan_obstacles(
     scenario: Scenario,
@@ -113,5 +114,6 @@ def plan_obstacles(
     max_evaluations: int | None = None,
     plan_rtol: float | None = None,
     plan_atol: float | None = None,
+    plan_contact_model: str | None = None,
 ) -> dict[str, Any]: ...
 def cost_map(scenario: Scenario, *args: Any, **kwargs: Any) -> Any: ...

@@ -15,8 +15,10 @@ generations.
 
 Screening (docs/planner.md, "Screening tolerance"): ``[plan] rtol`` / ``atol`` (or the
 ``plan_rtol=`` / ``plan_atol=`` arguments) set the integrator tolerances of the GA's simulations,
-which only rank candidates. The best point is then re-simulated at the scenario's ``[sim]``
-tolerances: :attr:`PlanResult.cost` and :attr:`PlanResult.distance` come from that verification,
+which only rank candidates, and ``[plan] contact_model`` (or ``plan_contact_model=``) their
+contact model (``"rigid"``, the penalty law's fast exact limit, or ``"penalty"``). The best point
+is then re-simulated at the scenario's ``[sim]`` tolerances with its ``[contact]`` model:
+:attr:`PlanResult.cost` and :attr:`PlanResult.distance` come from that verification,
 :attr:`PlanResult.screen_cost` is the GA's own cost of the point.
 
 Resource caps (docs/limits.md): a run may need at most ``max_evaluations`` simulations
@@ -37,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from trunkrs import _core
-from trunkrs._args import float_arg, int_arg
+from trunkrs._args import float_arg, int_arg, str_arg
 from trunkrs.errors import InterruptedRun, PlanError
 from trunkrs.outputs import write_text
 from trunkrs.progress import Progress
@@ -133,6 +135,9 @@ class PlanResult:
     """Relative tolerance of the GA's simulations (``plan.rtol``, else ``sim.rtol``)."""
     screen_atol: float | None = None
     """Absolute tolerance of the GA's simulations (``plan.atol``, else ``sim.atol``)."""
+    screen_contact_model: str | None = None
+    """Contact model of the GA's simulations, ``"penalty"`` or ``"rigid"``
+    (``plan.contact_model``, else ``contact.model``); the verification uses ``contact.model``."""
     verify_failure: str | None = None
     """Failure kind (e.g. ``"step_budget"``) when the re-simulation of the best point at the
     scenario's tolerances failed; the plan is then infeasible."""
@@ -189,6 +194,7 @@ class PlanResult:
             screen_cost=d.get("screen_cost"),
             screen_rtol=d.get("screen_rtol"),
             screen_atol=d.get("screen_atol"),
+            screen_contact_model=d.get("screen_contact_model"),
             verify_failure=d.get("verify_failure"),
         )
 
@@ -247,12 +253,15 @@ class PlanResult:
                 "the best screened point failed its re-simulation at the scenario's tolerances "
                 f"({self.verify_failure})"
             )
-        screened = self.settings.get("rtol") is not None or self.settings.get("atol") is not None
+        screened = any(self.settings.get(k) is not None for k in ("rtol", "atol", "contact_model"))
         if screened and self.screen_cost is not None:
+            # The verification's model is the scenario's (unknown for a result read from JSON).
+            verified = "" if self.scenario is None else f", {self.scenario.contact['model']} contact"
             lines.append(
                 f"screening cost {self.screen_cost:.6f} m (GA simulations at rtol "
-                f"{self.screen_rtol:g}, atol {self.screen_atol:g}; the closest approach above is "
-                "re-simulated at [sim]'s)"
+                f"{self.screen_rtol:g}, atol {self.screen_atol:g}, {self.screen_contact_model} "
+                f"contact; the closest approach above is re-simulated at [sim]'s tolerances"
+                f"{verified})"
             )
         lines.append(
             f"{self.generations} generations, {self.evaluations} simulations "
@@ -278,6 +287,7 @@ def _run(
     max_evaluations: Any,
     plan_rtol: Any = None,
     plan_atol: Any = None,
+    plan_contact_model: Any = None,
     target_keys: dict[str, Any] | None = None,
 ) -> PlanResult:
     sc = _as_scenario(scenario)
@@ -296,6 +306,8 @@ def _run(
         # Ranges are the core's rules (those of sim.rtol / sim.atol), errors naming the key.
         "plan_rtol": float_arg("plan.rtol", plan_rtol, PlanError),
         "plan_atol": float_arg("plan.atol", plan_atol, PlanError),
+        # Its values ("penalty", "rigid") are the core's rule, errors naming the key.
+        "plan_contact_model": str_arg("plan.contact_model", plan_contact_model, PlanError),
     }
     if callback is not None and not callable(callback):
         raise PlanError(f"callback must be callable, not {type(callback).__name__}")
@@ -359,6 +371,7 @@ def plan(
     max_evaluations: int | None = None,
     plan_rtol: float | None = None,
     plan_atol: float | None = None,
+    plan_contact_model: str | None = None,
     target: tuple[float, float] | None = None,
     velocity: tuple[float, float] | None = None,
     orientation: tuple[float, float] | None = None,
@@ -377,8 +390,10 @@ def plan(
     unit of 1 − cos, default 0.05) weighs the target's velocity/orientation terms, if any.
     ``max_evaluations`` raises the cap on population × (generations + 1) (default 250 000).
     ``plan_rtol`` / ``plan_atol`` override ``[plan] rtol`` / ``atol``: the integrator tolerances
-    of the GA's (screening) simulations; the best point is re-simulated at ``[sim]``'s, which
-    give ``cost`` and ``distance``, and the GA's own cost is ``screen_cost``.
+    of the GA's (screening) simulations, and ``plan_contact_model`` (``"penalty"`` or
+    ``"rigid"``) overrides ``[plan] contact_model``, their contact model; the best point is
+    re-simulated at ``[sim]``'s tolerances with ``[contact]``'s model, which give ``cost`` and
+    ``distance``, and the GA's own cost is ``screen_cost``.
     ``target`` ((x, y) m), ``velocity`` and ``orientation`` (directions) and ``window``
     ((t0, t1) s) replace the scenario's ``[target]`` keys. Obstacles marked ``movable = true``
     are placed jointly with the torque and angle; ``avoid = true`` obstacles are gates the chain
@@ -404,6 +419,7 @@ def plan(
         max_evaluations=max_evaluations,
         plan_rtol=plan_rtol,
         plan_atol=plan_atol,
+        plan_contact_model=plan_contact_model,
         target_keys={
             "target": target,
             "velocity": velocity,
@@ -428,6 +444,7 @@ def plan_obstacles(
     max_evaluations: int | None = None,
     plan_rtol: float | None = None,
     plan_atol: float | None = None,
+    plan_contact_model: str | None = None,
     target: tuple[float, float] | None = None,
     velocity: tuple[float, float] | None = None,
     orientation: tuple[float, float] | None = None,
@@ -457,6 +474,7 @@ def plan_obstacles(
         max_evaluations=max_evaluations,
         plan_rtol=plan_rtol,
         plan_atol=plan_atol,
+        plan_contact_model=plan_contact_model,
         target_keys={
             "target": target,
             "velocity": velocity,

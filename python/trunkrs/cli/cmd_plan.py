@@ -49,7 +49,23 @@ def add_common(p: argparse.ArgumentParser) -> None:
         metavar="A",
         help="override plan.atol: absolute tolerance of the GA's screening simulations",
     )
+    p.add_argument(
+        "--plan-contact-model",
+        type=_contact_model,
+        metavar="{penalty,rigid}",
+        help="override plan.contact_model: contact model of the GA's screening simulations "
+        "(the best point is re-simulated with contact.model)",
+    )
     p.add_argument("--quiet", "-q", action="store_true", help="no progress display")
+
+
+def _contact_model(text: str) -> str:
+    """A contact model name (argparse type); the error names the scenario key."""
+    if text not in ("penalty", "rigid"):
+        raise argparse.ArgumentTypeError(
+            f'invalid value for `plan.contact_model`: "{text}" (must be "penalty" or "rigid")'
+        )
+    return text
 
 
 def _pair(text: str) -> tuple[float, float]:
@@ -102,11 +118,13 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
             f"invalid value for `--population × (--generations + 1)`: {budget} (exceeds the "
             f"cap of {cap}; raise it explicitly with --max-evaluations if you mean it)"
         )
-    # The calibration run of the estimate simulates at the GA's (screening) tolerances.
+    # The calibration run of the estimate simulates at the GA's (screening) tolerances, with
+    # its contact model.
     rtol = args.plan_rtol if args.plan_rtol is not None else settings.get("rtol")
     atol = args.plan_atol if args.plan_atol is not None else settings.get("atol")
+    model = args.plan_contact_model or settings.get("contact_model")
     try:
-        screen = sc.replace(rtol=rtol, atol=atol)
+        screen = sc.replace(rtol=rtol, atol=atol, contact_model=model)
     except ScenarioError:
         screen = None  # invalid: the planner refuses it below, naming plan.rtol / plan.atol
     if not args.quiet and budget > 0 and screen is not None:
@@ -128,6 +146,7 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
             max_evaluations=args.max_evaluations,
             plan_rtol=args.plan_rtol,
             plan_atol=args.plan_atol,
+            plan_contact_model=args.plan_contact_model,
             direction_weight=args.direction_weight,
             target=args.target,
             velocity=args.velocity,

@@ -5,6 +5,7 @@
 //! trunk-plan plan SCENARIO [--json] [--threads N] [--seed S] [--generations G] [--population P]
 //! trunk-plan plan-obstacles SCENARIO [--json] [--threads N] [...]
 //! trunk-plan plan SCENARIO --plan-rtol 1e-4   # screen at a looser tolerance, verify at [sim]'s
+//! trunk-plan plan SCENARIO --plan-contact-model rigid   # screen rigid, verify with [contact]'s
 //! trunk-plan map SCENARIO [--grid 41x41] [--threads N] --out map.json
 //! ```
 //!
@@ -28,9 +29,10 @@ use clap::{Args, Parser, Subcommand};
 use exit::Failure;
 use trunkrs_core::batch::{simulate_scenario, Control, Variant};
 use trunkrs_core::ga::{GenerationReport, StopReason};
+use trunkrs_core::params::ContactModel;
 use trunkrs_core::plan::{self, PlanOptions, PlanResult};
 use trunkrs_core::scenario::limits::{DEFAULT_MAX_EVALUATIONS, DEFAULT_MAX_GRID_POINTS};
-use trunkrs_core::scenario::{Scenario, TargetOverrides};
+use trunkrs_core::scenario::{contact_model_named, Scenario, TargetOverrides};
 
 #[derive(Parser)]
 #[command(
@@ -136,6 +138,23 @@ struct PlanArgs {
     /// Override plan.atol: absolute tolerance of the GA's screening simulations.
     #[arg(long, allow_negative_numbers = true, value_name = "A")]
     plan_atol: Option<f64>,
+    /// Override plan.contact_model: contact model of the GA's screening simulations, penalty
+    /// or rigid (the best point is verified with contact.model).
+    #[arg(long, value_parser = parse_contact_model, value_name = "penalty|rigid")]
+    plan_contact_model: Option<ContactModel>,
+}
+
+/// `--plan-contact-model`: the values of `contact.model`, refused with the core's message.
+fn parse_contact_model(s: &str) -> Result<ContactModel, String> {
+    contact_model_named("plan.contact_model", s).map_err(|e| e.to_string())
+}
+
+/// A contact model as the scenario file spells it.
+fn model_name(m: ContactModel) -> &'static str {
+    match m {
+        ContactModel::Penalty => "penalty",
+        ContactModel::Rigid => "rigid",
+    }
 }
 
 /// `A,B` as two numbers.
@@ -363,6 +382,7 @@ fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Fa
         max_evaluations: Some(args.max_evaluations),
         rtol: args.plan_rtol,
         atol: args.plan_atol,
+        contact_model: args.plan_contact_model,
         ..PlanOptions::default()
     };
     // Validate the settings (and the budget cap) before the first simulation.
@@ -409,7 +429,7 @@ fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Fa
         // A closed stdout (e.g. `| head`) is not an error worth a panic.
         let _ = writeln!(std::io::stdout().lock(), "{text}");
     } else {
-        print_summary(&result, wall);
+        print_summary(&result, sc.contact.model, wall);
     }
     if was_interrupted {
         return Err(interrupted("printed the best plan so far"));
@@ -417,7 +437,8 @@ fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Fa
     Ok(())
 }
 
-fn print_summary(r: &PlanResult, wall: f64) {
+/// The human-readable result; `model` is the scenario's contact model (the verification's).
+fn print_summary(r: &PlanResult, model: ContactModel, wall: f64) {
     println!("stop reason: {:?}", r.stop_reason);
     for v in &r.variables {
         println!(
@@ -463,12 +484,17 @@ fn print_summary(r: &PlanResult, wall: f64) {
              ({kind})"
         );
     }
-    let screened = r.settings.rtol.is_some() || r.settings.atol.is_some();
+    let screened = r.settings.rtol.is_some()
+        || r.settings.atol.is_some()
+        || r.settings.contact_model.is_some();
     if let (true, Some(c)) = (screened, r.screen_cost) {
         println!(
-            "screening cost {c:.6} m (GA simulations at rtol {:e}, atol {:e}; the closest \
-             approach above is re-simulated at [sim]'s)",
-            r.screen_rtol, r.screen_atol
+            "screening cost {c:.6} m (GA simulations at rtol {:e}, atol {:e}, {} contact; the \
+             closest approach above is re-simulated at [sim]'s tolerances, {} contact)",
+            r.screen_rtol,
+            r.screen_atol,
+            model_name(r.screen_contact_model),
+            model_name(model)
         );
     }
     println!(

@@ -28,13 +28,14 @@ mod validate;
 mod write;
 
 use crate::error::{Result, TrunkError};
-use crate::params::{Chain, ContactLaw, MassModel, Obstacle, Sim, Start, Torque};
+use crate::params::{Chain, ContactLaw, ContactModel, MassModel, Obstacle, Sim, Start, Torque};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 use crate::params::SolverSettings;
 
 pub use limits::MAX_LINKS;
+pub use validate::contact_model_named;
 
 /// Default total chain mass, kg (docs/defaults.md: about 3 g per link for the paper's 10 links).
 pub const DEFAULT_MASS: f64 = 0.03;
@@ -136,6 +137,10 @@ pub struct PlanSettings {
     /// Screening absolute tolerance of the GA's simulations (`None`: `sim.atol`).
     #[serde(default)]
     pub atol: Option<f64>,
+    /// Screening contact model: the contact model of the GA's simulations (`None`:
+    /// `contact.model`). The reported best point is re-simulated with `[contact]`'s.
+    #[serde(default)]
+    pub contact_model: Option<ContactModel>,
 }
 
 // 3.1416 is the paper's bound, not an approximation of π.
@@ -157,6 +162,7 @@ impl Default for PlanSettings {
             position_bounds: [[-0.4, 0.4], [-0.4, 0.4]],
             rtol: None,
             atol: None,
+            contact_model: None,
         }
     }
 }
@@ -182,6 +188,16 @@ impl PlanSettings {
     /// tolerances than the scenario's).
     pub fn screens(&self, solver: &SolverSettings) -> bool {
         self.screening_solver(solver) != *solver
+    }
+
+    /// The contact law of the GA's (screening) simulations: `contact` (the scenario's
+    /// `[contact]`) with `plan.contact_model` in place of its model when given. The rigid model
+    /// ignores k and c, so they are kept for a penalty screening of a rigid scenario.
+    pub fn screening_contact(&self, contact: &ContactLaw) -> ContactLaw {
+        ContactLaw {
+            model: self.contact_model.unwrap_or(contact.model),
+            ..*contact
+        }
     }
 }
 

@@ -24,7 +24,7 @@ use pyo3::types::PyDict;
 use trunkrs_core::ga::GenerationReport;
 use trunkrs_core::plan::{self as core_plan, Control, PlanOptions, PlanResult};
 use trunkrs_core::scenario::limits::DEFAULT_MAX_GRID_POINTS;
-use trunkrs_core::scenario::Scenario;
+use trunkrs_core::scenario::{contact_model_named, Scenario};
 use trunkrs_core::TrunkError;
 
 use crate::py_scenario::PyScenario;
@@ -275,6 +275,7 @@ fn options(
     target_cost: Option<f64>,
     max_evaluations: Option<i64>,
     tolerances: (Option<f64>, Option<f64>),
+    contact_model: Option<&str>,
 ) -> PyResult<PlanOptions> {
     let plan_count = |name: &str, v: Option<i64>, min: i64| -> PyResult<Option<usize>> {
         count_arg(name, v, min).map_err(|_| {
@@ -299,6 +300,11 @@ fn options(
         // Ranges are checked by the core (`effective_settings`), errors naming plan.rtol/atol.
         rtol: tolerances.0,
         atol: tolerances.1,
+        // The values of `contact.model`; a wrong one is a PlanError naming plan.contact_model.
+        contact_model: contact_model
+            .map(|m| contact_model_named("plan.contact_model", m))
+            .transpose()
+            .map_err(|e| plan_err(py, e))?,
     })
 }
 
@@ -314,14 +320,16 @@ fn threads_arg(py: Python<'_>, threads: Option<i64>) -> PyResult<Option<usize>> 
 /// Plan the constant base torque and straight start angle that bring the tip closest to the
 /// scenario's target (paper §4.1). Returns the plan result as a dict. `plan_rtol` /
 /// `plan_atol` override `plan.rtol` / `plan.atol`, the screening tolerances of the GA's
-/// simulations; the best point is re-simulated at `[sim]`'s (`cost`, `closest`), the GA's own
-/// cost of it is `screen_cost`. `progress(dict)` is
+/// simulations, and `plan_contact_model` (`"penalty"` or `"rigid"`) overrides
+/// `plan.contact_model`, their contact model; the best point is re-simulated at `[sim]`'s
+/// tolerances with `[contact]`'s model (`cost`, `closest`), the GA's own cost of it is
+/// `screen_cost`. `progress(dict)` is
 /// called after every generation (keys: generation, max_generations, best_cost, mean_cost,
 /// best_x, evaluations, failed_evaluations, feasible_count, stall_count, elapsed_s,
 /// evaluations_per_s); returning False stops the run. Ctrl-C raises
 /// `trunkrs.errors.InterruptedRun` whose `result` is the partial result.
 #[pyfunction]
-#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None, plan_rtol=None, plan_atol=None))]
+#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None, plan_rtol=None, plan_atol=None, plan_contact_model=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan<'py>(
     py: Python<'py>,
@@ -337,6 +345,7 @@ fn plan<'py>(
     max_evaluations: Option<i64>,
     plan_rtol: Option<f64>,
     plan_atol: Option<f64>,
+    plan_contact_model: Option<&str>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let o = options(
         py,
@@ -348,6 +357,7 @@ fn plan<'py>(
         target_cost,
         max_evaluations,
         (plan_rtol, plan_atol),
+        plan_contact_model,
     )?;
     let threads = threads_arg(py, threads)?;
     run(py, &scenario.inner, false, o, threads, progress)
@@ -357,7 +367,7 @@ fn plan<'py>(
 /// `[[obstacle]]` count) for its fixed torque and start (paper §4.3). Same arguments and result
 /// shape as `plan`.
 #[pyfunction]
-#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None, plan_rtol=None, plan_atol=None))]
+#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None, plan_rtol=None, plan_atol=None, plan_contact_model=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan_obstacles<'py>(
     py: Python<'py>,
@@ -373,6 +383,7 @@ fn plan_obstacles<'py>(
     max_evaluations: Option<i64>,
     plan_rtol: Option<f64>,
     plan_atol: Option<f64>,
+    plan_contact_model: Option<&str>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let o = options(
         py,
@@ -384,6 +395,7 @@ fn plan_obstacles<'py>(
         target_cost,
         max_evaluations,
         (plan_rtol, plan_atol),
+        plan_contact_model,
     )?;
     let threads = threads_arg(py, threads)?;
     run(py, &scenario.inner, true, o, threads, progress)

@@ -7,9 +7,8 @@ use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use serde::Serialize;
 use trunkrs_core::batch::Variant;
-use trunkrs_core::params::{ContactModel, Torque};
-use trunkrs_core::scenario::{Scenario, TargetOverrides};
-use trunkrs_core::TrunkError;
+use trunkrs_core::params::Torque;
+use trunkrs_core::scenario::{contact_model_named, Scenario, TargetOverrides};
 
 /// A value as the Python object of its JSON form (dicts, lists, floats; inf friction is None).
 fn py_value<'py, T: Serialize>(py: Python<'py>, v: &T) -> PyResult<Bound<'py, PyAny>> {
@@ -84,17 +83,8 @@ impl PyScenario {
         };
         let mut s = self.inner.clone();
         if let Some(m) = contact_model {
-            s.contact.model = match m.as_str() {
-                "penalty" => ContactModel::Penalty,
-                "rigid" => ContactModel::Rigid,
-                _ => {
-                    return Err(to_py_err(TrunkError::invalid(
-                        "contact_model",
-                        format!("{m:?}"),
-                        "must be \"penalty\" or \"rigid\"",
-                    )))
-                }
-            };
+            // The rule of `contact.model`, shared with `plan_contact_model=`.
+            s.contact.model = contact_model_named("contact_model", &m).map_err(to_py_err)?;
         }
         if let Some(d) = duration {
             s.sim.duration = d;

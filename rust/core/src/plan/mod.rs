@@ -26,6 +26,11 @@
 //! screening tolerances the two runs are identical and so are the two costs. [`cost_map`] is
 //! not a search but a reported landscape, so it always simulates at `[sim]`'s tolerances.
 //!
+//! `plan.contact_model` (or [`PlanOptions::contact_model`]) is the screening contact model in
+//! the same sense: the GA's simulations use it, the verification uses `[contact]`'s model, so
+//! the fast rigid limit can rank candidates while the reported distance is the penalty law's
+//! (the paper's model). Absent, it is `contact.model`.
+//!
 //! # Threads
 //! Simulations of a generation run on rayon's current pool; wrap the call in
 //! [`in_pool`] (or your own `ThreadPool::install`) to choose the thread count. The result is
@@ -49,6 +54,7 @@ use std::ops::ControlFlow;
 pub use crate::batch::Control;
 use crate::error::{Result, TrunkError};
 use crate::ga::{minimize, GaResult, GaSettings, GenerationReport, Problem};
+use crate::params::ContactModel;
 use crate::scenario::limits::{check_cap, DEFAULT_MAX_EVALUATIONS, DEFAULT_MAX_GRID_POINTS};
 use crate::scenario::{PlanSettings, Scenario, Target};
 
@@ -76,6 +82,8 @@ pub struct PlanOptions {
     pub rtol: Option<f64>,
     /// Override `plan.atol`: the screening absolute tolerance of the GA's simulations.
     pub atol: Option<f64>,
+    /// Override `plan.contact_model`: the contact model of the GA's simulations.
+    pub contact_model: Option<ContactModel>,
 }
 
 /// The observer type of the planning functions: called once per generation on the calling
@@ -104,6 +112,9 @@ pub fn effective_settings(plan: &PlanSettings, options: &PlanOptions) -> Result<
     }
     if options.atol.is_some() {
         p.atol = options.atol;
+    }
+    if options.contact_model.is_some() {
+        p.contact_model = options.contact_model;
     }
     p.validate()?;
     let cap = options.max_evaluations.unwrap_or(DEFAULT_MAX_EVALUATIONS);
@@ -227,6 +238,7 @@ fn finish(
         screen_cost: ga.best_cost,
         screen_rtol: verified.screen_rtol,
         screen_atol: verified.screen_atol,
+        screen_contact_model: verified.screen_contact_model,
         verify_failure: verified.failure.map(str::to_string),
         violation,
         closest: verified.closest,
@@ -330,17 +342,18 @@ pub fn plan_obstacles_with(
     ))
 }
 
-/// The scenario with the run's `[plan]` settings (its `[sim]` untouched: the verification's),
-/// and its copy whose solver has the screening tolerances (the GA's).
+/// The scenario with the run's `[plan]` settings (its `[sim]` and `[contact]` untouched: the
+/// verification's), and its copy with the screening tolerances and contact model (the GA's).
 fn screening_scenarios(scenario: &Scenario, settings: &PlanSettings) -> (Scenario, Scenario) {
     let mut sc = scenario.clone();
     sc.plan = settings.clone();
     let mut screen = sc.clone();
     screen.sim.solver = settings.screening_solver(&sc.sim.solver);
+    screen.contact = settings.screening_contact(&sc.contact);
     (sc, screen)
 }
 
-/// The best point re-simulated at the scenario's `[sim]` settings.
+/// The best point re-simulated at the scenario's `[sim]` settings and `[contact]` model.
 #[derive(Debug, Clone, Default)]
 struct Verification {
     /// Its closest approach; `None` when nothing feasible was found or the re-simulation failed.
@@ -349,9 +362,10 @@ struct Verification {
     gate_violation: f64,
     /// Failure kind of the re-simulation (`step_budget`, ...).
     failure: Option<&'static str>,
-    /// The tolerances the GA simulated at.
+    /// The tolerances and the contact model the GA simulated with.
     screen_rtol: f64,
     screen_atol: f64,
+    screen_contact_model: ContactModel,
 }
 
 impl Verification {
@@ -361,9 +375,9 @@ impl Verification {
     }
 }
 
-/// Re-simulate the best point with `score` (the scenario at its own tolerances) and without
-/// the run's cancel flag, so an interrupted run still reports a verified point. Nothing is
-/// simulated when nothing feasible was found.
+/// Re-simulate the best point with `score` (the scenario at its own tolerances and contact
+/// model) and without the run's cancel flag, so an interrupted run still reports a verified
+/// point. Nothing is simulated when nothing feasible was found.
 fn verify(
     ga: &GaResult,
     screen: &Scenario,
@@ -372,6 +386,7 @@ fn verify(
     let mut v = Verification {
         screen_rtol: screen.sim.solver.rtol,
         screen_atol: screen.sim.solver.atol,
+        screen_contact_model: screen.contact.model,
         ..Verification::default()
     };
     if ga.best_cost.is_some() {

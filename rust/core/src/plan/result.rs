@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 use crate::ga::{GaSettings, HistoryEntry, StopReason};
+use crate::params::ContactModel;
 use crate::scenario::{PlanSettings, Target};
 
 use super::cost::ClosestApproach;
@@ -59,6 +60,9 @@ pub struct PlanResult {
     pub screen_rtol: f64,
     /// Absolute tolerance of the GA's simulations (`plan.atol`, else `sim.atol`).
     pub screen_atol: f64,
+    /// Contact model of the GA's simulations (`plan.contact_model`, else `contact.model`); the
+    /// verification (`cost`, `closest`) always uses the scenario's `contact.model`.
+    pub screen_contact_model: ContactModel,
     /// Why the re-simulation at the scenario's tolerances failed (a failure kind such as
     /// `step_budget`), when it did; the plan is then reported infeasible.
     #[serde(skip_serializing_if = "Option::is_none")]

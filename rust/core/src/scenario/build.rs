@@ -294,6 +294,7 @@ pub(super) fn build(raw: RawScenario) -> Result<Scenario> {
             .map_or(dp.position_bounds, |b| b.0.map(|r| r.0)),
         rtol: p.rtol,
         atol: p.atol,
+        contact_model: p.contact_model,
     };
 
     let scenario = Scenario {

@@ -175,6 +175,8 @@ pub(super) struct RawPlan {
     pub rtol: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub atol: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub contact_model: Option<crate::params::ContactModel>,
 }
 
 /// A per-link quantity: one number for every link, or a list of N.

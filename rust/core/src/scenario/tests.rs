@@ -125,6 +125,7 @@ radius_bounds = [0.01, 0.04]
 position_bounds = [[-0.3, 0.3], [-0.2, 0.35]]
 rtol = 1e-4
 atol = 1e-6
+contact_model = "rigid"
 "#;
 
 fn parse(text: &str) -> Result<Scenario> {
@@ -392,6 +393,7 @@ fn tapered_rod_chain_and_bent_pose() {
             position_bounds: [[-0.3, 0.3], [-0.2, 0.35]],
             rtol: Some(1e-4),
             atol: Some(1e-6),
+            contact_model: Some(crate::params::ContactModel::Rigid),
         }
     );
     assert_eq!(s.plan.elite(), 4);
@@ -1036,6 +1038,75 @@ fn screening_tolerances_default_to_sim() {
         (Some(1e-3), None),
         "{out}"
     );
+}
+
+#[test]
+fn bad_screening_contact_model() {
+    // plan.contact_model takes the values of contact.model, and a wrong one is the same parse
+    // error, naming its own key and the value.
+    for (table, key) in [
+        ("[plan]\ncontact_model", "plan.contact_model"),
+        ("[contact]\nmodel", "contact.model"),
+    ] {
+        for bad in ["\"soft\"", "\"Rigid\"", "\"\"", "1", "true"] {
+            let msg = expect_parse(&with(&format!("{table} = {bad}\n")), &[key]);
+            let shown = bad.trim_matches('"');
+            assert!(msg.contains(shown), "{msg}");
+        }
+        let msg = expect_parse(&with(&format!("{table} = \"soft\"\n")), &[key]);
+        assert!(msg.contains("penalty") && msg.contains("rigid"), "{msg}");
+    }
+    // The string doors (Python keywords) share the rule and name their key.
+    use crate::params::ContactModel;
+    assert_eq!(
+        contact_model_named("plan.contact_model", "rigid").ok(),
+        Some(ContactModel::Rigid)
+    );
+    assert_eq!(
+        contact_model_named("plan.contact_model", "penalty").ok(),
+        Some(ContactModel::Penalty)
+    );
+    match contact_model_named("plan.contact_model", "Rigid") {
+        Err(TrunkError::InvalidInput { key, value, .. }) => {
+            assert_eq!(
+                (key.as_str(), value.as_str()),
+                ("plan.contact_model", "\"Rigid\"")
+            );
+        }
+        other => panic!("expected InvalidInput, got {other:?}"),
+    }
+}
+
+#[test]
+fn screening_contact_model_defaults_to_contact_and_round_trips() {
+    use crate::params::ContactModel;
+    let s = ok(&with("[contact]\nstiffness = 1e6\n"));
+    assert_eq!(s.plan.contact_model, None);
+    assert_eq!(s.plan.screening_contact(&s.contact), s.contact);
+    let s = ok(&with(
+        "[contact]\nstiffness = 1e6\n[plan]\ncontact_model = \"rigid\"\n",
+    ));
+    assert_eq!(s.plan.contact_model, Some(ContactModel::Rigid));
+    assert_eq!(s.contact.model, ContactModel::Penalty);
+    let screen = s.plan.screening_contact(&s.contact);
+    assert_eq!(screen.model, ContactModel::Rigid);
+    assert_eq!(
+        (screen.stiffness, screen.friction),
+        (1e6, s.contact.friction)
+    );
+    // Written back and read again: kept; absent writes nothing (it keeps following [contact]).
+    let out = s.to_toml_string();
+    assert!(out.contains("contact_model = \"rigid\""), "{out}");
+    assert_eq!(ok(&out), s);
+    let out = ok(CHAIN).to_toml_string();
+    assert!(!out.contains("contact_model"), "{out}");
+    // A penalty screening of a rigid scenario is kept too (not confused with the default).
+    let s = ok(&with(
+        "[contact]\nmodel = \"rigid\"\n[plan]\ncontact_model = \"penalty\"\n",
+    ));
+    let back = ok(&s.to_toml_string());
+    assert_eq!(back.plan.contact_model, Some(ContactModel::Penalty));
+    assert_eq!(back.contact.model, ContactModel::Rigid);
 }
 
 #[test]

@@ -5,7 +5,9 @@
 
 use crate::error::{Result, TrunkError};
 use crate::geometry::{joint_positions, segment_closest};
-use crate::params::{Chain, ContactLaw, MassModel, Obstacle, Sim, SolverSettings, Torque};
+use crate::params::{
+    Chain, ContactLaw, ContactModel, MassModel, Obstacle, Sim, SolverSettings, Torque,
+};
 
 use super::limits;
 use super::{PlanSettings, Scenario, Target, MAX_LINKS};
@@ -270,6 +272,17 @@ impl Torque {
             }
         }
         Ok(())
+    }
+}
+
+/// A contact model by its scenario name (`contact.model`, `plan.contact_model`): `"penalty"`
+/// or `"rigid"`, exactly as the TOML file spells them. For the doors that take a string (the
+/// Python keywords); an error names `key` and the quoted value.
+pub fn contact_model_named(key: &str, name: &str) -> Result<ContactModel> {
+    match name {
+        "penalty" => Ok(ContactModel::Penalty),
+        "rigid" => Ok(ContactModel::Rigid),
+        _ => invalid(key, format!("{name:?}"), "must be \"penalty\" or \"rigid\""),
     }
 }
 

@@ -155,6 +155,7 @@ impl Scenario {
                 // Absent stays absent: "use [sim]'s" must survive a later change of [sim].
                 rtol: p.rtol,
                 atol: p.atol,
+                contact_model: p.contact_model,
             }),
         }
     }
