@@ -256,7 +256,9 @@ class PlanResult:
         screened = any(self.settings.get(k) is not None for k in ("rtol", "atol", "contact_model"))
         if screened and self.screen_cost is not None:
             # The verification's model is the scenario's (unknown for a result read from JSON).
-            verified = "" if self.scenario is None else f", {self.scenario.contact['model']} contact"
+            verified = (
+                "" if self.scenario is None else f", {self.scenario.contact['model']} contact"
+            )
             lines.append(
                 f"screening cost {self.screen_cost:.6f} m (GA simulations at rtol "
                 f"{self.screen_rtol:g}, atol {self.screen_atol:g}, {self.screen_contact_model} "

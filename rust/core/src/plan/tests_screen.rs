@@ -221,3 +221,161 @@ fn bad_screening_options_name_the_key_and_value() {
     bad.plan.atol = Some(-1e-9);
     assert_eq!(invalid(bad.validate().unwrap_err()).0, "plan.atol");
 }
+
+// ---------------------------------------------------------------------------------------------
+// Screening contact model (`plan.contact_model`)
+// ---------------------------------------------------------------------------------------------
+
+use crate::params::ContactModel;
+
+/// The scenario with its contact model replaced.
+fn with_model(sc: &Scenario, model: ContactModel) -> Scenario {
+    let mut s = sc.clone();
+    s.contact.model = model;
+    s
+}
+
+fn rigid_screening(rtol: Option<f64>) -> PlanOptions {
+    PlanOptions {
+        rtol,
+        contact_model: Some(ContactModel::Rigid),
+        ..PlanOptions::default()
+    }
+}
+
+#[test]
+fn rigid_screening_is_verified_with_the_scenario_contact_model() {
+    let sc = small();
+    assert_eq!(sc.contact.model, ContactModel::Penalty);
+    let r = plan(&sc, &rigid_screening(Some(1e-4)), &mut quiet()).unwrap();
+    assert!(r.feasible && r.verify_failure.is_none());
+    assert_eq!(r.screen_contact_model, ContactModel::Rigid);
+    assert_eq!(r.settings.contact_model, Some(ContactModel::Rigid));
+    assert_eq!(r.screen_rtol, 1e-4);
+    let v = TorqueAngleProblem::variant(&[r.torque.unwrap(), r.angle.unwrap()]);
+    let obj = objective_of(&sc);
+    let ctl = Control::default();
+    // The best motion touches the obstacle, so the two models give different costs.
+    let traj = simulate_variant(&sc, &v).unwrap();
+    assert!(traj.n_contacts.iter().any(|&k| k > 0), "no contact");
+    // The reported closest approach is an independent penalty simulation at [sim]'s tolerances ...
+    let exact = score_variant(&sc, &v, &obj, &ctl).unwrap();
+    assert_eq!(r.closest, Some(exact));
+    assert_eq!(r.cost, Some(exact.cost));
+    // ... not a rigid one at them ...
+    let rigid_sim = score_variant(&with_model(&sc, ContactModel::Rigid), &v, &obj, &ctl).unwrap();
+    assert_ne!(r.cost, Some(rigid_sim.cost));
+    // ... and the GA's own cost is a rigid simulation at the screening tolerance.
+    let screen_sc = at_tolerance(
+        &with_model(&sc, ContactModel::Rigid),
+        1e-4,
+        sc.sim.solver.atol,
+    );
+    let screen = score_variant(&screen_sc, &v, &obj, &ctl).unwrap();
+    assert_eq!(r.screen_cost, Some(screen.cost));
+    assert_eq!(r.history.last().unwrap().best_cost, r.screen_cost);
+    let json = r.to_json_pretty();
+    assert!(
+        json.contains("\"screen_contact_model\": \"rigid\""),
+        "{json}"
+    );
+    assert!(json.contains("\"contact_model\": \"rigid\""), "{json}");
+}
+
+#[test]
+fn rigid_screening_alone_keeps_the_tolerances() {
+    // Only the model is screened: the GA simulates rigid at [sim]'s tolerances.
+    let sc = small();
+    let r = plan(&sc, &rigid_screening(None), &mut quiet()).unwrap();
+    assert_eq!(
+        (r.screen_rtol, r.screen_atol, r.screen_contact_model),
+        (sc.sim.solver.rtol, sc.sim.solver.atol, ContactModel::Rigid)
+    );
+    let v = TorqueAngleProblem::variant(&[r.torque.unwrap(), r.angle.unwrap()]);
+    let obj = objective_of(&sc);
+    let rigid = with_model(&sc, ContactModel::Rigid);
+    let screen = score_variant(&rigid, &v, &obj, &Control::default()).unwrap();
+    assert_eq!(r.screen_cost, Some(screen.cost));
+    let exact = score_variant(&sc, &v, &obj, &Control::default()).unwrap();
+    assert_eq!(r.cost, Some(exact.cost));
+    assert_ne!(r.screen_cost, r.cost);
+    // The search itself ran on the rigid model: its history differs from a penalty run's.
+    let penalty = plan(&sc, &PlanOptions::default(), &mut quiet()).unwrap();
+    assert_eq!(penalty.screen_contact_model, ContactModel::Penalty);
+    assert_eq!(penalty.settings.contact_model, None);
+    assert_ne!(penalty.history, r.history);
+}
+
+#[test]
+fn penalty_screening_of_a_rigid_scenario_is_verified_rigid() {
+    let mut sc = with_model(&small(), ContactModel::Rigid);
+    sc.plan.contact_model = Some(ContactModel::Penalty);
+    sc.validate().unwrap();
+    let r = plan(&sc, &PlanOptions::default(), &mut quiet()).unwrap();
+    assert_eq!(r.screen_contact_model, ContactModel::Penalty);
+    let v = TorqueAngleProblem::variant(&[r.torque.unwrap(), r.angle.unwrap()]);
+    let obj = objective_of(&sc);
+    let exact = score_variant(&sc, &v, &obj, &Control::default()).unwrap();
+    assert_eq!(r.closest, Some(exact));
+    let penalty = with_model(&sc, ContactModel::Penalty);
+    let screen = score_variant(&penalty, &v, &obj, &Control::default()).unwrap();
+    assert_eq!(r.screen_cost, Some(screen.cost));
+    // The run's option wins over the file's; a model equal to [contact]'s is no screening.
+    let r = plan(&sc, &rigid_screening(None), &mut quiet()).unwrap();
+    assert_eq!(r.screen_contact_model, ContactModel::Rigid);
+    assert_eq!(r.cost, r.screen_cost);
+}
+
+#[test]
+fn rigid_screened_plans_are_identical_for_one_and_two_threads() {
+    let sc = small();
+    let opts = rigid_screening(Some(1e-4));
+    let one = in_pool(Some(1), || plan(&sc, &opts, &mut quiet()))
+        .unwrap()
+        .unwrap();
+    let two = in_pool(Some(2), || plan(&sc, &opts, &mut quiet()))
+        .unwrap()
+        .unwrap();
+    assert_eq!(one, two);
+    assert_eq!(one.to_json_pretty(), two.to_json_pretty());
+    assert_eq!(one.screen_contact_model, ContactModel::Rigid);
+}
+
+#[test]
+fn plan_obstacles_screens_rigid_and_verifies_penalty() {
+    let mut sc = small();
+    sc.plan.population = 8;
+    sc.plan.generations = 2;
+    // Every obstacle of these bounds sits on the tip's path (the torque is fixed), so the best
+    // layout is touched and the two models differ.
+    sc.plan.position_bounds = [[0.17, 0.19], [0.21, 0.23]];
+    sc.plan.radius_bounds = [0.015, 0.025];
+    let r = plan_obstacles(&sc, &rigid_screening(None), &mut quiet()).unwrap();
+    assert!(r.feasible);
+    assert_eq!(r.screen_contact_model, ContactModel::Rigid);
+    let problem = ObstacleProblem::new(&sc, objective_of(&sc));
+    let x: Vec<f64> = r.variables.iter().map(|v| v.value).collect();
+    assert_eq!(r.closest, Some(problem.score(&x).unwrap()));
+    let rigid_sc = with_model(&sc, ContactModel::Rigid);
+    let rigid = ObstacleProblem::new(&rigid_sc, objective_of(&sc));
+    assert_eq!(r.screen_cost, Some(rigid.score(&x).unwrap().cost));
+    assert_ne!(r.screen_cost, r.cost);
+}
+
+#[test]
+fn screening_contact_model_option_is_applied_and_validated() {
+    let sc = small();
+    let p = effective_settings(&sc.plan, &rigid_screening(None)).unwrap();
+    assert_eq!(p.contact_model, Some(ContactModel::Rigid));
+    assert_eq!(p.screening_contact(&sc.contact).model, ContactModel::Rigid);
+    // Other bad settings are still refused with their key when a model is given.
+    let bad = PlanOptions {
+        rtol: Some(2.0),
+        contact_model: Some(ContactModel::Rigid),
+        ..PlanOptions::default()
+    };
+    assert_eq!(
+        invalid(plan(&sc, &bad, &mut quiet()).unwrap_err()).0,
+        "plan.rtol"
+    );
+}

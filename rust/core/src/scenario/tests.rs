@@ -1048,10 +1048,14 @@ fn bad_screening_contact_model() {
         ("[plan]\ncontact_model", "plan.contact_model"),
         ("[contact]\nmodel", "contact.model"),
     ] {
-        for bad in ["\"soft\"", "\"Rigid\"", "\"\"", "1", "true"] {
-            let msg = expect_parse(&with(&format!("{table} = {bad}\n")), &[key]);
-            let shown = bad.trim_matches('"');
-            assert!(msg.contains(shown), "{msg}");
+        for bad in ["soft", "Rigid", ""] {
+            expect_parse(
+                &with(&format!("{table} = \"{bad}\"\n")),
+                &[key, &format!("`{bad}`")],
+            );
+        }
+        for bad in ["1", "true", "[\"rigid\"]"] {
+            expect_parse(&with(&format!("{table} = {bad}\n")), &[key, "string"]);
         }
         let msg = expect_parse(&with(&format!("{table} = \"soft\"\n")), &[key]);
         assert!(msg.contains("penalty") && msg.contains("rigid"), "{msg}");
