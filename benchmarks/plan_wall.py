@@ -15,18 +15,26 @@ Run (long; not part of CI)::
     python benchmarks/plan_wall.py --out benchmarks/results_plan.md
     python benchmarks/plan_wall.py --contact-model rigid   # the rigid limit of the contact law
     python benchmarks/plan_wall.py --plan-rtol 1e-4        # GA screens at rtol 1e-4
+    python benchmarks/plan_wall.py --plan-rtol 1e-4 --plan-contact-model rigid  # ... rigid
 
 With ``--plan-rtol R`` / ``--plan-atol A`` the GA's simulations run at those (screening)
 tolerances and the best point is re-simulated at the scenario's ``[sim]`` tolerances; the table
-shows the GA's screening cost next to that verified distance.
+shows the GA's screening cost next to that verified distance. ``--plan-contact-model M`` makes
+the GA simulate with contact model M (``plan.contact_model``) while the verification keeps the
+scenario's ``[contact] model``; ``--contact-model`` instead changes the scenario's model, so the
+verification too.
 
 ``--accuracy N`` measures instead what screening costs in accuracy and gains in CPU time: N
 random motions (torque uniform within ``plan.torque_bounds`` with |τ| ≥ ``plan.min_abs_torque``,
 straight start uniform within ``plan.angle_bounds``, starts inside an obstacle redrawn) are
 scored with the planner's cost at the screening tolerance, at ``[sim]``'s and at a converged
-reference (rtol 1e-9, atol 1e-10), one thread::
+reference (rtol 1e-9, atol 1e-10), one thread. With ``--plan-contact-model`` the screening runs
+use that model and the reference the scenario's (the penalty law for fig4), so the error is
+that of rigid screening against the penalty reference; a row with the screening model at
+``[sim]``'s tolerances separates the model's share from the tolerance's::
 
     python benchmarks/plan_wall.py --accuracy 150 --contact-model rigid --plan-rtol 1e-4
+    python benchmarks/plan_wall.py --accuracy 150 --plan-contact-model rigid --plan-rtol 1e-4
 """
 
 from __future__ import annotations
@@ -54,12 +62,22 @@ def _mm(v: float | None) -> float:
 
 
 def accuracy(
-    sc: _core.Scenario, name: str, n: int, rtol: float, atol: float | None, seed: int
+    sc: _core.Scenario,
+    name: str,
+    n: int,
+    rtol: float,
+    atol: float | None,
+    seed: int,
+    screen_model: str | None = None,
 ) -> list[str]:
-    """Cost errors of ``n`` random motions at the screening and the scenario tolerance against
-    the converged reference, and the CPU time of each set; returns the report lines."""
+    """Cost errors of ``n`` random motions at the screening tolerance (with the screening
+    contact model ``screen_model``, default the scenario's) and at the scenario's tolerance
+    against the converged reference of the scenario's model, and the CPU time of each set;
+    returns the report lines."""
     p, solver = sc.plan, sc.sim["solver"]
     atol = solver["atol"] if atol is None else atol
+    model = sc.contact["model"]
+    screen_model = model if screen_model is None else screen_model
     rng = np.random.default_rng(seed)
     motions: list[tuple[float, float]] = []
     probe = sc.replace(duration=sc.sim["output_dt"])  # one sample: is the start blocked?
@@ -72,10 +90,12 @@ def accuracy(
             continue  # start pose inside an obstacle (blocked)
         motions.append((tau, angle))
     levels = {
-        "screening": sc.replace(rtol=rtol, atol=atol),
+        "screening": sc.replace(rtol=rtol, atol=atol, contact_model=screen_model),
         "scenario": sc,
         "reference": sc.replace(rtol=REF_RTOL, atol=REF_ATOL),
     }
+    if screen_model != model:  # the model's own share of the screening error
+        levels["screen_model"] = sc.replace(contact_model=screen_model)
     costs, cpu = {}, {}
     for level, s in levels.items():
         c0 = time.process_time()
@@ -83,17 +103,23 @@ def accuracy(
         cpu[level] = time.process_time() - c0
     ok = np.all([np.isfinite(c) for c in costs.values()], axis=0)
     lines = [
-        f"{n} random motions of {name}, contact model {sc.contact['model']}, seed {seed}; "
-        f"{int(np.sum(~ok))} failed at some tolerance and are left out. Cost error against the "
-        f"reference (rtol {REF_RTOL:g}, atol {REF_ATOL:g}), mm:",
+        f"{n} random motions of {name}, contact model {model} (screening: {screen_model}), "
+        f"seed {seed}; {int(np.sum(~ok))} failed at some tolerance and are left out. Cost error "
+        f"against the {model} reference (rtol {REF_RTOL:g}, atol {REF_ATOL:g}), mm:",
         "",
         "| tolerances | median | 90th percentile | max | CPU (all motions) |",
         "|---|---|---|---|---|",
     ]
-    for level, label in (
-        ("screening", f"screening rtol {rtol:g}, atol {atol:g}"),
-        ("scenario", f"[sim] rtol {solver['rtol']:g}, atol {solver['atol']:g}"),
-    ):
+    rows = [("screening", f"screening {screen_model}, rtol {rtol:g}, atol {atol:g}")]
+    if "screen_model" in levels:
+        rows.append(
+            (
+                "screen_model",
+                f"{screen_model}, [sim] rtol {solver['rtol']:g}, atol {solver['atol']:g}",
+            )
+        )
+    rows.append(("scenario", f"{model}, [sim] rtol {solver['rtol']:g}, atol {solver['atol']:g}"))
+    for level, label in rows:
         err = np.abs(costs[level][ok] - costs["reference"][ok]) * 1e3
         lines.append(
             f"| {label} | {np.median(err):.4f} | {np.percentile(err, 90):.4f} | "
@@ -120,6 +146,13 @@ def main(argv=None) -> int:
     p.add_argument("--plan-rtol", type=float, default=None, help="screening rtol (plan.rtol)")
     p.add_argument("--plan-atol", type=float, default=None, help="screening atol (plan.atol)")
     p.add_argument(
+        "--plan-contact-model",
+        choices=("penalty", "rigid"),
+        default=None,
+        help="screening contact model (plan.contact_model); the best point is verified with "
+        "the scenario's [contact] model",
+    )
+    p.add_argument(
         "--accuracy",
         type=int,
         default=None,
@@ -142,6 +175,8 @@ def main(argv=None) -> int:
         screen += f" --plan-rtol {args.plan_rtol:g}"
     if args.plan_atol is not None:
         screen += f" --plan-atol {args.plan_atol:g}"
+    if args.plan_contact_model is not None:
+        screen += f" --plan-contact-model {args.plan_contact_model}"
     if args.accuracy is not None:
         lines = accuracy(
             sc,
@@ -150,6 +185,7 @@ def main(argv=None) -> int:
             args.plan_rtol if args.plan_rtol is not None else 1e-4,
             args.plan_atol,
             args.seed,
+            args.plan_contact_model,
         )
         lines.insert(
             0,
@@ -175,6 +211,7 @@ def main(argv=None) -> int:
                     generations=args.generations,
                     plan_rtol=args.plan_rtol,
                     plan_atol=args.plan_atol,
+                    plan_contact_model=args.plan_contact_model,
                 )
                 wall, cpu = time.perf_counter() - t0, time.process_time() - c0
                 if best is None or wall < best[0]:
@@ -199,8 +236,9 @@ def main(argv=None) -> int:
         + (f" --generations {args.generations}" if args.generations else "")
         + (f" --contact-model {args.contact_model}" if args.contact_model else "")
         + f"{screen}` on {Path(args.scenario).name} (contact model: {model}; GA simulations "
-        f"at rtol {ref['screen_rtol']:g}, atol {ref['screen_atol']:g}, the best point "
-        "re-simulated at [sim]'s); "
+        f"at rtol {ref['screen_rtol']:g}, atol {ref['screen_atol']:g} with the "
+        f"{ref['screen_contact_model']} model, the best point re-simulated at [sim]'s "
+        f"tolerances with the {model} model); "
         f"load average {load0:.1f} at the start, "
         f"{os.getloadavg()[0]:.1f} at the end.",
         "",
