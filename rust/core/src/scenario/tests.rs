@@ -5,7 +5,7 @@
 
 use super::*;
 
-/// Design §2's full example, verbatim.
+/// The full example scenario of the file format (docs/scenario.md), verbatim.
 const DESIGN_EXAMPLE: &str = r#"
 [chain]
 links = 10            # N
