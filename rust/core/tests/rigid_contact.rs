@@ -67,6 +67,20 @@ fn two_obstacle_scene() -> (Chain, [Obstacle; 2]) {
     (chain, obs)
 }
 
+/// The chain of [`two_obstacle_scene`] from rest, straight at `angle`, under the constant torque
+/// `tau` for 0.65 s (the planner's runs on examples/fig4.toml), with atol `atol`.
+fn two_obstacle_run(law: ContactLaw, tau: f64, angle: f64, rtol: f64, atol: f64) -> Trajectory {
+    let (chain, obs) = two_obstacle_scene();
+    let model = Model::new(&chain, &obs, law, [0.0, 0.0], Torque::Constant(tau)).unwrap();
+    let start = Start {
+        angles: vec![angle; 10],
+        rates: vec![0.0; 10],
+    };
+    let mut s = sim(0.65, 1e-3, rtol);
+    s.solver.atol = atol;
+    simulate(&model, &start, &s).unwrap()
+}
+
 /// An 8-link chain (32 cm, 24 g, joint damping `b`) swung at 6 rad/s into one obstacle, 0.3 s.
 fn swing(b: f64, law: ContactLaw, tau: f64, rtol: f64) -> Trajectory {
     let chain = Chain::uniform(8, 0.32, 0.024, MassModel::Center, b, 0.0).unwrap();
@@ -266,21 +280,14 @@ fn a_frictional_impact_follows_the_penalty_impact() {
     // A two-obstacle scene whose tip link strikes an obstacle while sliding: a closed-form
     // impact rule (friction against the post-impact slip) moved the tip by 6.6 mm here; the
     // penalty law's own limit (dynamics::impact) agrees with the penalty law.
-    let (chain, obs) = two_obstacle_scene();
     let run = |law: ContactLaw, rtol: f64| {
-        let model = Model::new(
-            &chain,
-            &obs,
+        two_obstacle_run(
             law,
-            [0.0, 0.0],
-            Torque::Constant(-0.083_689_476_527_297_47),
+            -0.083_689_476_527_297_47,
+            -0.718_432_950_438_922_6,
+            rtol,
+            rtol * 1e-2,
         )
-        .unwrap();
-        let start = Start {
-            angles: vec![-0.718_432_950_438_922_6; 10],
-            rates: vec![0.0; 10],
-        };
-        simulate(&model, &start, &sim(0.65, 1e-3, rtol)).unwrap()
     };
     let rigid = run(rigid_law(1.0), 1e-8);
     let penalty = run(ContactLaw::default(), 1e-8);
@@ -456,23 +463,14 @@ fn loose_tolerances_do_not_step_through_obstacles() {
     // At loose tolerances the steps before the strike are long enough for the link to pass the
     // obstacle's centre between two onset tests; the contact was then never made and the chain
     // went through the obstacle (0.57 m from the converged motion at rtol 1e-4).
-    let (chain, obs) = two_obstacle_scene();
     let run = |law: ContactLaw, rtol: f64| {
-        let model = Model::new(
-            &chain,
-            &obs,
+        two_obstacle_run(
             law,
-            [0.0, 0.0],
-            Torque::Constant(-0.075_401_450_546_397_88),
+            -0.075_401_450_546_397_88,
+            -1.776_657_968_078_167_6,
+            rtol,
+            1e-7,
         )
-        .unwrap();
-        let start = Start {
-            angles: vec![-1.776_657_968_078_167_6; 10],
-            rates: vec![0.0; 10],
-        };
-        let mut s = sim(0.65, 1e-3, rtol);
-        s.solver.atol = 1e-7;
-        simulate(&model, &start, &s).unwrap()
     };
     let reference = run(rigid_law(1.0), 1e-8);
     let first = reference.events[0];
