@@ -14,41 +14,15 @@ import time
 
 import numpy as np
 import pytest
+from plan_scenes import small_plan_toml
 from trunkrs import _core
 from trunkrs.errors import InterruptedRun, PlanError, ScenarioError
 from trunkrs.planning import PlanResult, cost_map, plan, plan_obstacles
 
-SMALL = """
-[chain]
-links = 3
-length = 0.3
-mass = 0.01
-damping = 2e-3
-[start]
-angle = 0.3
-[torque]
-value = 0.03
-[[obstacle]]
-x = -0.05
-y = 0.15
-radius = 0.03
-[sim]
-duration = 0.2
-[target]
-x = {tx}
-y = {ty}
-[plan]
-population = {pop}
-generations = {gens}
-torque_bounds = [-0.05, 0.05]
-angle_bounds = [-1.0, 2.0]
-min_abs_torque = 0.01
-"""
-
 
 def write_scene(tmp_path, name="small.toml", tx=0.0, ty=0.2, pop=10, gens=3):
     path = tmp_path / name
-    path.write_text(SMALL.format(tx=tx, ty=ty, pop=pop, gens=gens))
+    path.write_text(small_plan_toml(tx=tx, ty=ty, pop=pop, gens=gens))
     return path
 
 
@@ -199,7 +173,7 @@ def test_cli_plan_obstacles_and_errors(scene, tmp_path, capsys):
     assert main(args) == 0
     assert png.exists()
     bad = tmp_path / "bad.toml"
-    bad.write_text(SMALL.format(tx=0.0, ty=0.2, pop=1, gens=3))
+    bad.write_text(small_plan_toml(tx=0.0, ty=0.2, pop=1, gens=3))
     assert main(["plan", str(bad), "-q"]) == 2
     assert "plan.population" in capsys.readouterr().err
 
@@ -215,19 +189,19 @@ def test_bad_settings_raise_clear_errors(scene, tmp_path):
         plan(42, progress=False)
     # An invalid [plan] table in the file is a scenario error naming the key.
     bad = tmp_path / "bad.toml"
-    bad.write_text(SMALL.format(tx=0.0, ty=0.2, pop=1, gens=3))
+    bad.write_text(small_plan_toml(tx=0.0, ty=0.2, pop=1, gens=3))
     with pytest.raises(ScenarioError, match="plan.population"):
         plan(bad, progress=False)
     band = tmp_path / "band.toml"
     band.write_text(
-        SMALL.format(tx=0.0, ty=0.2, pop=4, gens=1).replace(
+        small_plan_toml(tx=0.0, ty=0.2, pop=4, gens=1).replace(
             "torque_bounds = [-0.05, 0.05]", "torque_bounds = [-0.005, 0.005]"
         )
     )
     with pytest.raises(ScenarioError, match="plan.torque_bounds"):
         plan(band, progress=False)
     # No target, no obstacles.
-    text = SMALL.format(tx=0.0, ty=0.2, pop=4, gens=1)
+    text = small_plan_toml(tx=0.0, ty=0.2, pop=4, gens=1)
     no_target = _core.Scenario.from_toml(text.replace("[target]\nx = 0.0\ny = 0.2\n", ""))
     with pytest.raises(PlanError, match="target"):
         plan(no_target, progress=False)

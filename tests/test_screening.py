@@ -12,38 +12,11 @@ import subprocess
 
 import numpy as np
 import pytest
+from plan_scenes import small_plan_toml
 from trunkrs import _core
 from trunkrs.errors import PlanError, ScenarioError
 from trunkrs.planning import cost_map, plan, plan_obstacles
 from trust_helpers import build_binary, env, trunkrs_cmd
-
-SMALL = """
-[chain]
-links = 3
-length = 0.3
-mass = 0.01
-damping = 2e-3
-[start]
-angle = 0.3
-[torque]
-value = 0.03
-[[obstacle]]
-x = -0.05
-y = 0.15
-radius = 0.03
-[sim]
-duration = 0.2
-[target]
-x = 0.0
-y = 0.2
-[plan]
-population = 10
-generations = 3
-torque_bounds = [-0.05, 0.05]
-angle_bounds = [-1.0, 2.0]
-min_abs_torque = 0.01
-{extra}
-"""
 
 #: Far from sim.rtol = 1e-6, so the screening cost visibly differs from the verified one.
 LOOSE = 1e-3
@@ -61,12 +34,12 @@ BAD = [
 
 
 def scene(extra: str = "") -> _core.Scenario:
-    return _core.Scenario.from_toml(SMALL.format(extra=extra), "small.toml")
+    return _core.Scenario.from_toml(small_plan_toml(extra=extra), "small.toml")
 
 
 def write(tmp_path, extra: str = "", name: str = "small.toml"):
     path = tmp_path / name
-    path.write_text(SMALL.format(extra=extra))
+    path.write_text(small_plan_toml(extra=extra))
     return path
 
 
