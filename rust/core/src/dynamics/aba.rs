@@ -139,30 +139,77 @@ impl<T: Scalar> AbaFactor<T> {
     }
 
     /// Solve `H y = tau` in place (tau: joint-space generalised forces → y: joint accelerations).
+    /// Zipped slices instead of indexing: no bounds checks in the two passes (this solve is
+    /// about a quarter of a planner run's time).
     pub fn solve(&self, tau: &mut [T]) {
         let n = tau.len();
+        let (axes, u, v, inv_d) = (
+            &self.axes[..n],
+            &self.u[..n],
+            &self.v[..n],
+            &self.inv_d[..n],
+        );
         let mut pa = [T::zero(); 3];
         // Backward: u_i = τ_i − S_iᵀ pA_i, then the parent's pA gains U_i u_i / D_i.
-        for i in (0..n).rev() {
-            let s = self.axes[i];
-            let ui = tau[i] - (pa[0] * s[0] + pa[1] * s[1] + pa[2] * s[2]);
-            tau[i] = ui;
-            let f = ui * self.inv_d[i];
-            let u = self.u[i];
-            pa[0] += u[0] * f;
-            pa[1] += u[1] * f;
-            pa[2] += u[2] * f;
+        for (((t, s), ui), d) in tau.iter_mut().zip(axes).zip(u).zip(inv_d).rev() {
+            let r = *t - (pa[0] * s[0] + pa[1] * s[1] + pa[2] * s[2]);
+            *t = r;
+            let f = r * *d;
+            pa[0] += ui[0] * f;
+            pa[1] += ui[1] * f;
+            pa[2] += ui[2] * f;
         }
         // Forward: y_i = (u_i − V_iᵀ a_parent) / D_i, a_i = a_parent + S_i y_i.
         let mut a = [T::zero(); 3];
-        for i in 0..n {
-            let u = self.v[i];
-            let yi = (tau[i] - (u[0] * a[0] + u[1] * a[1] + u[2] * a[2])) * self.inv_d[i];
-            tau[i] = yi;
-            let s = self.axes[i];
-            a[0] += yi * s[0];
-            a[1] += yi * s[1];
-            a[2] += yi * s[2];
+        for (((t, s), vi), d) in tau.iter_mut().zip(axes).zip(v).zip(inv_d) {
+            let y = (*t - (vi[0] * a[0] + vi[1] * a[1] + vi[2] * a[2])) * *d;
+            *t = y;
+            a[0] += y * s[0];
+            a[1] += y * s[1];
+            a[2] += y * s[2];
+        }
+    }
+}
+
+impl AbaFactor<f64> {
+    /// [`AbaFactor::solve`] for several right-hand sides of length `n` stored one after another
+    /// in `taus`, in place. One solve is a chain of dependent multiply-adds, so its speed is set
+    /// by their latency; up to four independent chains run side by side here.
+    pub fn solve_many(&self, taus: &mut [f64], n: usize) {
+        const LANES: usize = 4;
+        let (axes, u, v, inv_d) = (
+            &self.axes[..n],
+            &self.u[..n],
+            &self.v[..n],
+            &self.inv_d[..n],
+        );
+        for group in taus.chunks_mut(LANES * n) {
+            let k = group.len() / n;
+            let mut pa = [[0.0f64; 3]; LANES];
+            for i in (0..n).rev() {
+                let (s, ui, d) = (axes[i], u[i], inv_d[i]);
+                for (j, p) in pa.iter_mut().enumerate().take(k) {
+                    let t = &mut group[j * n + i];
+                    let r = *t - (p[0] * s[0] + p[1] * s[1] + p[2] * s[2]);
+                    *t = r;
+                    let f = r * d;
+                    p[0] += ui[0] * f;
+                    p[1] += ui[1] * f;
+                    p[2] += ui[2] * f;
+                }
+            }
+            let mut a = [[0.0f64; 3]; LANES];
+            for i in 0..n {
+                let (s, vi, d) = (axes[i], v[i], inv_d[i]);
+                for (j, q) in a.iter_mut().enumerate().take(k) {
+                    let t = &mut group[j * n + i];
+                    let y = (*t - (vi[0] * q[0] + vi[1] * q[1] + vi[2] * q[2])) * d;
+                    *t = y;
+                    q[0] += y * s[0];
+                    q[1] += y * s[1];
+                    q[2] += y * s[2];
+                }
+            }
         }
     }
 }
@@ -170,5 +217,52 @@ impl<T: Scalar> AbaFactor<T> {
 impl<T: Scalar> Default for AbaFactor<T> {
     fn default() -> Self {
         Self::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A factor of a random 7-joint chain with point masses and some armature.
+    fn factor() -> AbaFactor<f64> {
+        let mut x = 0.37_f64;
+        let mut next = || {
+            x = (x * 3.7 + 0.11).fract();
+            x
+        };
+        let n = 7;
+        let mut bodies = Vec::new();
+        let mut axes = Vec::new();
+        let mut p = [0.0, 0.0];
+        for _ in 0..n {
+            axes.push(joint_axis(p));
+            p = [p[0] + 0.05 * next(), p[1] + 0.05 * (next() - 0.5)];
+            let mut b = Sym3::zero();
+            b.add_point(p, 0.01 + next(), 0.0, 0.01 + next());
+            bodies.push(b);
+        }
+        let armature: Vec<f64> = (0..n).map(|_| 1e-3 * next()).collect();
+        let mut f = AbaFactor::new();
+        f.factor(&bodies, &armature, &axes);
+        f
+    }
+
+    #[test]
+    fn many_right_hand_sides_solve_like_one_at_a_time() {
+        let f = factor();
+        let n = f.axes.len();
+        for k in 1..=9 {
+            let rhs: Vec<f64> = (0..k * n)
+                .map(|i| ((i * 7919) % 101) as f64 - 50.0)
+                .collect();
+            let mut many = rhs.clone();
+            f.solve_many(&mut many, n);
+            for (col, want) in rhs.chunks(n).zip(many.chunks(n)) {
+                let mut one = col.to_vec();
+                f.solve(&mut one);
+                assert_eq!(one, want, "{k} right-hand sides");
+            }
+        }
     }
 }

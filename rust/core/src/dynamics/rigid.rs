@@ -122,30 +122,23 @@ pub fn point(model: &Model, pair: Pair, omega: &[f64], ws: &Workspace) -> Point 
     }
 }
 
-/// Absolute-angle accelerations `out` of a unit force `f` at point `q` of link `link`, given the
-/// factor of the mass matrix in `ws` (that of the last `rhs` at these angles).
-pub fn unit_response(
+/// Joint-space generalised forces `out` (length N) of a unit force `f` at point `q` of link
+/// `link` (paper Eq. 6), for the kinematics in `ws`.
+fn unit_force_torques(
     model: &Model,
     link: usize,
     q: [f64; 2],
     f: [f64; 2],
-    ws: &mut Workspace,
+    ws: &Workspace,
     out: &mut [f64],
 ) {
-    let n = model.n;
-    for j in 0..n {
-        ws.tau[j] = if j <= link {
+    for (j, o) in out.iter_mut().enumerate().take(model.n) {
+        *o = if j <= link {
             let p = ws.joints[j];
             (q[0] - p[0]) * f[1] - (q[1] - p[1]) * f[0]
         } else {
             0.0
         };
-    }
-    ws.factor.solve(&mut ws.tau);
-    let mut acc = 0.0;
-    for j in 0..n {
-        acc += ws.tau[j];
-        out[j] = acc;
     }
 }
 
@@ -211,22 +204,30 @@ impl Problem {
         self.points.clear();
         self.points
             .extend(pairs.iter().map(|&p| point(model, p, omega, ws)));
+        // Unit responses M⁻¹ Jᵀ e of every contact direction: joint-space forces, all solved in
+        // one pass with the mass-matrix factor of `ws`, then turned into absolute accelerations.
         self.z.clear();
         self.z.resize(2 * m * n, 0.0);
         for c in 0..m {
             let p = self.points[c];
             for (e, dir) in [p.n, p.t].into_iter().enumerate() {
                 let col = 2 * c + e;
-                let mut out = std::mem::take(&mut self.z);
-                unit_response(
+                unit_force_torques(
                     model,
                     p.pair.link,
                     p.q,
                     dir,
                     ws,
-                    &mut out[col * n..(col + 1) * n],
+                    &mut self.z[col * n..(col + 1) * n],
                 );
-                self.z = out;
+            }
+        }
+        ws.factor.solve_many(&mut self.z, n);
+        for col in self.z.chunks_mut(n) {
+            let mut acc = 0.0;
+            for v in col.iter_mut() {
+                acc += *v;
+                *v = acc;
             }
         }
         self.w.clear();
