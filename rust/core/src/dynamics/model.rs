@@ -350,28 +350,31 @@ impl Model {
             ws.armature[i] = 0.0;
         }
         ws.factor.factor(&ws.bodies, &ws.armature, &ws.axes);
-        ws.factor.solve(&mut tau);
-        // Relative accelerations → absolute θ̈ (prefix sums).
-        let mut acc = 0.0;
-        for j in 0..n {
-            acc += tau[j];
-            out[j] = omega[j];
-            out[n + j] = acc;
+        out[..n].copy_from_slice(omega);
+        if rigid_contacts {
+            // The free accelerations are solved in one pass with the contacts' unit responses.
+            self.rigid_constraint_forces(omega, active, &mut tau, out, ws);
+        } else {
+            ws.factor.solve(&mut tau);
+            // Relative accelerations → absolute θ̈ (prefix sums).
+            let mut acc = 0.0;
+            for j in 0..n {
+                acc += tau[j];
+                out[n + j] = acc;
+            }
         }
         ws.tau = tau;
-        if rigid_contacts {
-            self.rigid_constraint_forces(omega, active, out, ws);
-        }
     }
 
-    /// Rigid contact: add the constraint forces of the active contacts (on their frozen modes)
-    /// to the accelerations `out[n..2n]`, which hold the unconstrained ones; the forces are left
-    /// in `ws.rigid_forces`. A singular contact problem makes the accelerations NaN, which the
-    /// steppers treat as a failed step.
+    /// Rigid contact: write into `out[n..2n]` the accelerations of the joint-space forces `tau`
+    /// (overwritten) plus those of the constraint forces of the active contacts (on their frozen
+    /// modes); the forces are left in `ws.rigid_forces`. A singular contact problem makes the
+    /// accelerations NaN, which the steppers treat as a failed step.
     fn rigid_constraint_forces(
         &self,
         omega: &[f64],
         active: &[Active],
+        tau: &mut [f64],
         out: &mut [f64],
         ws: &mut Workspace,
     ) {
@@ -380,7 +383,8 @@ impl Model {
         ws.rigid_pairs.clear();
         ws.rigid_pairs.extend(active.iter().map(|a| a.pair));
         let pairs = std::mem::take(&mut ws.rigid_pairs);
-        prob.assemble(self, omega, &pairs, ws);
+        prob.assemble(self, omega, &pairs, ws, Some(tau));
+        out[n..2 * n].copy_from_slice(tau);
         prob.project(self, &ws.sin, &ws.cos, &out[n..2 * n], &mut ws.rigid_free);
         ws.rigid_target.clear();
         ws.rigid_modes.clear();

@@ -193,12 +193,21 @@ impl Problem {
         let mut f = vec![0.0; 2 * n];
         model.rhs(t, &y[..2 * n], &[], &mut f, ws);
         free.copy_from_slice(&f[n..2 * n]);
-        self.assemble(model, &y[n..2 * n], pairs, ws);
+        self.assemble(model, &y[n..2 * n], pairs, ws, None);
     }
 
     /// Points, responses and `W` for `pairs` at rates `omega`; needs the kinematics and the mass
-    /// factor of the current angles in `ws` (as left by `model.rhs`).
-    pub fn assemble(&mut self, model: &Model, omega: &[f64], pairs: &[Pair], ws: &mut Workspace) {
+    /// factor of the current angles in `ws` (as left by `model.rhs`). `free`, if given, holds
+    /// joint-space generalised forces (N) and is replaced by the absolute accelerations they
+    /// cause, solved in the same pass as the unit responses.
+    pub fn assemble(
+        &mut self,
+        model: &Model,
+        omega: &[f64],
+        pairs: &[Pair],
+        ws: &mut Workspace,
+        free: Option<&mut [f64]>,
+    ) {
         let n = model.n;
         let m = pairs.len();
         self.points.clear();
@@ -222,6 +231,9 @@ impl Problem {
                 );
             }
         }
+        if let Some(f) = &free {
+            self.z.extend_from_slice(f);
+        }
         ws.factor.solve_many(&mut self.z, n);
         for col in self.z.chunks_mut(n) {
             let mut acc = 0.0;
@@ -229,6 +241,10 @@ impl Problem {
                 acc += *v;
                 *v = acc;
             }
+        }
+        if let Some(f) = free {
+            f.copy_from_slice(&self.z[2 * m * n..]);
+            self.z.truncate(2 * m * n);
         }
         self.w.clear();
         self.w.resize(4 * m * m, 0.0);
