@@ -53,6 +53,8 @@ from trunkrs import _core
 OUT = ROOT / "benchmarks" / "results_simulate.md"
 TIP_TOL_M = 1e-4
 """The accuracy target of every headline speed: 0.1 mm largest tip error."""
+EQUAL_WITHIN = 1.05
+"""Two tip errors count as equal when the baseline's is at most 5 % above trunkrs'."""
 
 ANGLE = -0.2618
 TORQUE = 0.085
@@ -343,7 +345,7 @@ def mujoco_part(
     target = ours["err"]
     out = [
         f"MuJoCo (model of trunkrs.analysis.mujoco_validate; first-order integrators), "
-        f"timestep chosen so that its tip error ≤ trunkrs' {mm(target)} (trunkrs rtol "
+        f"timestep chosen so that its tip error ≤ 1.05 × trunkrs' {mm(target)} (trunkrs rtol "
         f"{ours['rtol']:.0e}, {ms(ours['wall'])}):",
         "",
         "| integrator | timestep | max tip error | wall | CPU |",
@@ -366,14 +368,16 @@ def mujoco_part(
             out.append(f"| {integ} | {dt:.1e} s | {mm(err)} | {ms(run.wall_s)} | {ms(run.cpu_s)} |")
             headline["plot_free"].setdefault(f"MuJoCo {integ}", []).append((err, run.wall_s))
             prev = (dt, err)
-            if err <= target:
+            # "Equal" within 5 %: the timestep grid is coarse, and a run 0.3 % above the target
+            # would otherwise send MuJoCo to a 2.5x smaller step and overstate the ratio.
+            if err <= target * EQUAL_WITHIN:
                 if best is None or run.cpu_s < best[4]:
                     best = (integ, dt, err, run.wall_s, run.cpu_s)
                 break
             if quick and k >= 40:
                 break
         else:
-            if prev is not None and prev[1] > target:
+            if prev is not None and prev[1] > target * EQUAL_WITHIN:
                 need = prev[0] * target / prev[1]
                 out.append(
                     f"| {integ} | (needs ≈ {need:.1e} s: extrapolated, first order) | | "
