@@ -33,8 +33,6 @@ pub struct Model {
     pub torque: Torque,
     /// `g_k = L_k (Σ_{i>k} m_i + m_k c_k)`.
     g_coef: Vec<f64>,
-    /// `Σ_{i>k} m_i`.
-    tail_mass: Vec<f64>,
 }
 
 /// Scratch buffers reused across right-hand-side evaluations (no allocation in the hot loop).
@@ -126,7 +124,6 @@ impl Model {
             gravity,
             torque,
             g_coef,
-            tail_mass,
         })
     }
 
@@ -485,10 +482,5 @@ impl Model {
             }
         }
         b
-    }
-
-    /// The tail mass Σ_{i>k} m_i (for tests of the A-matrix structure).
-    pub fn tail_mass(&self, k: usize) -> f64 {
-        self.tail_mass[k]
     }
 }

@@ -27,7 +27,7 @@ pub fn sweep_bound(model: &Model, y: &[f64], active: &[Active], ws: &mut Workspa
     let mut bound = f64::INFINITY;
     // Velocity of the link's proximal joint, m/s; a point of a straight link moves no faster
     // than the faster of its two joints.
-    let mut v0 = [0.0, 0.0];
+    let mut v0 = [0.0f64, 0.0];
     for link in 0..n {
         let f = omega[link] * model.lengths[link];
         let v1 = [v0[0] - f * ws.sin[link], v0[1] + f * ws.cos[link]];
