@@ -78,6 +78,19 @@ pub(super) fn quiet() -> impl FnMut(&GenerationReport) -> ControlFlow<()> {
     |_| ControlFlow::Continue(())
 }
 
+/// The plan of `sc` with `opts` on 1 and on 2 threads, asserted identical (also as JSON).
+pub(super) fn plan_on_one_and_two_threads(sc: &Scenario, opts: &PlanOptions) -> PlanResult {
+    let one = in_pool(Some(1), || plan(sc, opts, &mut quiet()))
+        .unwrap()
+        .unwrap();
+    let two = in_pool(Some(2), || plan(sc, opts, &mut quiet()))
+        .unwrap()
+        .unwrap();
+    assert_eq!(one, two);
+    assert_eq!(one.to_json_pretty(), two.to_json_pretty());
+    one
+}
+
 #[test]
 fn closest_approach_is_on_the_continuous_path() {
     // Tip path (0,0) -> (1,0) -> (1,1) at t = 0, 1, 2; target (0.4, 0.3).
@@ -238,14 +251,7 @@ fn start_pose_inside_an_obstacle_is_infeasible() {
 fn same_seed_same_result_for_1_and_2_threads() {
     let sc = small();
     let opts = PlanOptions::default();
-    let one = in_pool(Some(1), || plan(&sc, &opts, &mut quiet()))
-        .unwrap()
-        .unwrap();
-    let two = in_pool(Some(2), || plan(&sc, &opts, &mut quiet()))
-        .unwrap()
-        .unwrap();
-    assert_eq!(one, two);
-    assert_eq!(one.to_json_pretty(), two.to_json_pretty());
+    let one = plan_on_one_and_two_threads(&sc, &opts);
     assert_eq!(one.generations, 4);
     assert_eq!(one.history.len(), 5);
     assert_eq!(one.variables.len(), 2);

@@ -2,7 +2,7 @@
 //! point is verified at the scenario's `[sim]` tolerances.
 
 use super::problems::{score_gated, score_variant, ObstacleProblem, TorqueAngleProblem};
-use super::tests::{quiet, small};
+use super::tests::{plan_on_one_and_two_threads, quiet, small};
 use super::*;
 use crate::batch::{simulate_variant, Variant};
 use crate::error::TrunkError;
@@ -94,14 +94,7 @@ fn screened_plans_are_identical_for_one_and_two_threads() {
         atol: Some(1e-6),
         ..PlanOptions::default()
     };
-    let one = in_pool(Some(1), || plan(&sc, &opts, &mut quiet()))
-        .unwrap()
-        .unwrap();
-    let two = in_pool(Some(2), || plan(&sc, &opts, &mut quiet()))
-        .unwrap()
-        .unwrap();
-    assert_eq!(one, two);
-    assert_eq!(one.to_json_pretty(), two.to_json_pretty());
+    let one = plan_on_one_and_two_threads(&sc, &opts);
     assert_eq!((one.screen_rtol, one.screen_atol), (1e-4, 1e-6));
 }
 
@@ -330,14 +323,7 @@ fn penalty_screening_of_a_rigid_scenario_is_verified_rigid() {
 fn rigid_screened_plans_are_identical_for_one_and_two_threads() {
     let sc = small();
     let opts = rigid_screening(Some(1e-4));
-    let one = in_pool(Some(1), || plan(&sc, &opts, &mut quiet()))
-        .unwrap()
-        .unwrap();
-    let two = in_pool(Some(2), || plan(&sc, &opts, &mut quiet()))
-        .unwrap()
-        .unwrap();
-    assert_eq!(one, two);
-    assert_eq!(one.to_json_pretty(), two.to_json_pretty());
+    let one = plan_on_one_and_two_threads(&sc, &opts);
     assert_eq!(one.screen_contact_model, ContactModel::Rigid);
 }
 
