@@ -248,6 +248,11 @@ fn run<S: Stepper>(
             max_step,
             h_next,
         );
+        // The conservative-advancement bound of the next step, from the state it starts at; it
+        // is updated after every step from the step end's event tests, which leave that state's
+        // kinematics in the workspace.
+        model.kinematics(&radau.y()[..n], &mut sys.ws);
+        let mut sweep = sweep_bound(model, radau.y(), &active, &sys.ws);
         if restart_pending {
             // The first step the stepper takes, whether given or estimated.
             sys.stats.restart(radau.next_step());
@@ -265,7 +270,6 @@ fn run<S: Stepper>(
                 });
             }
             // Conservative advancement: the onset tests must not be able to miss a contact.
-            let sweep = sweep_bound(model, radau.y(), &active, &mut sys.ws);
             let step_bound = if radau.t() + sweep < bound {
                 if radau.next_step() > sweep {
                     sys.stats.sweep_limited += 1;
@@ -310,6 +314,10 @@ fn run<S: Stepper>(
                     break;
                 }
                 a = b;
+            }
+            if flip_at.is_none() {
+                // The test at the step end left the kinematics of `radau.y()` in the workspace.
+                sweep = sweep_bound(model, radau.y(), &active, &sys.ws);
             }
             let seg_end = match flip_at {
                 None => t_new,

@@ -17,12 +17,12 @@ use crate::model::{Model, Workspace};
 /// speeds, no link not in contact with an obstacle moves further than its gap to that obstacle
 /// plus half the obstacle's radius, s (infinite at rest or without obstacles). The samples at the
 /// thirds of a step keep that true while a link's speed at most triples within the step.
-pub fn sweep_bound(model: &Model, y: &[f64], active: &[Active], ws: &mut Workspace) -> f64 {
+/// Needs the kinematics of `y`'s angles in `ws` (the simulation loop's event tests leave them).
+pub fn sweep_bound(model: &Model, y: &[f64], active: &[Active], ws: &Workspace) -> f64 {
     let n = model.n;
     if model.obstacles.is_empty() {
         return f64::INFINITY;
     }
-    model.kinematics(&y[..n], ws);
     let omega = &y[n..2 * n];
     let mut bound = f64::INFINITY;
     // Velocity of the link's proximal joint, m/s; a point of a straight link moves no faster
