@@ -67,15 +67,21 @@ fn two_obstacle_scene() -> (Chain, [Obstacle; 2]) {
     (chain, obs)
 }
 
-/// The chain of [`two_obstacle_scene`] from rest, straight at `angle`, under the constant torque
-/// `tau` for 0.65 s (the planner's runs on examples/fig4.toml), with atol `atol`.
-fn two_obstacle_run(law: ContactLaw, tau: f64, angle: f64, rtol: f64, atol: f64) -> Trajectory {
+/// The model of [`two_obstacle_scene`] under the constant torque `tau`, and the straight start
+/// at rest at `angle`: the planner's runs on examples/fig4.toml.
+fn two_obstacle_motion(law: ContactLaw, tau: f64, angle: f64) -> (Model, Start) {
     let (chain, obs) = two_obstacle_scene();
     let model = Model::new(&chain, &obs, law, [0.0, 0.0], Torque::Constant(tau)).unwrap();
     let start = Start {
         angles: vec![angle; 10],
         rates: vec![0.0; 10],
     };
+    (model, start)
+}
+
+/// [`two_obstacle_motion`] simulated for 0.65 s at `rtol` and `atol`.
+fn two_obstacle_run(law: ContactLaw, tau: f64, angle: f64, rtol: f64, atol: f64) -> Trajectory {
+    let (model, start) = two_obstacle_motion(law, tau, angle);
     let mut s = sim(0.65, 1e-3, rtol);
     s.solver.atol = atol;
     simulate(&model, &start, &s).unwrap()
@@ -404,7 +410,6 @@ fn random_motions_among_two_obstacles_all_finish_with_every_method() {
     // duration (no mode deadlock, no restart loop), for each integrator and loose or tight
     // tolerance.
     use trunkrs_core::params::Method;
-    let (chain, obs) = two_obstacle_scene();
     let mut rng = 0x2545_f491_4f6c_dd1du64;
     let mut next = || {
         rng ^= rng << 13;
@@ -416,18 +421,7 @@ fn random_motions_among_two_obstacles_all_finish_with_every_method() {
     for _ in 0..24 {
         let tau = -0.1 + 0.2 * next();
         let angle = -3.0 + 6.0 * next();
-        let model = Model::new(
-            &chain,
-            &obs,
-            rigid_law(1.0),
-            [0.0, 0.0],
-            Torque::Constant(tau),
-        )
-        .unwrap();
-        let start = Start {
-            angles: vec![angle; 10],
-            rates: vec![0.0; 10],
-        };
+        let (model, start) = two_obstacle_motion(rigid_law(1.0), tau, angle);
         for method in [Method::Esdirk4, Method::Sdirk4, Method::Radau5] {
             for rtol in [1e-2, 1e-4, 1e-6] {
                 let mut s = sim(0.65, 1e-3, rtol);
