@@ -96,6 +96,36 @@ def fig1_reference() -> np.ndarray:
     return reference(trunkrs.load_scenario(EXAMPLES / "fig1.toml")).tip
 
 
+def _tolerance_sweep(
+    label: str,
+    sc: trunkrs.Scenario,
+    ref: np.ndarray,
+    rtols: Sequence[float],
+    cols: Sequence[str],
+    quick: bool,
+) -> tuple[list[str], list[tuple[float, float]], tuple[float, float, float, float] | None, Any]:
+    """:func:`trunkrs_sweep` of ``sc`` as table rows (rtol, error, wall, CPU, steps, then the
+    counters ``cols``), with the (error, wall) points, the cheapest run within 0.1 mm as
+    (rtol, error, wall, CPU), and the last run's counters."""
+    progress(f"{label}: rtol {rtols[0]:.0e} … {rtols[-1]:.0e}")
+    runs = trunkrs_sweep(sc, ref, rtols, quick)
+    rows: list[str] = []
+    for r in runs:
+        if "failed" in r:
+            rows.append(f"| {r['rtol']:.0e} | failed: {r['failed']} |" + " |" * (3 + len(cols)))
+            continue
+        st = r["stats"]
+        rows.append(
+            f"| {r['rtol']:.0e} | {mm(r['err'])} | {ms(r['wall'])} | {ms(r['cpu'])} | "
+            f"{stat(st, 'steps')} | " + " | ".join(stat(st, c) for c in cols) + " |"
+        )
+    done = [r for r in runs if "failed" not in r]
+    b = cheapest(runs, TIP_TOL_M)
+    best = (b["rtol"], b["err"], b["wall"], b["cpu"]) if b else None
+    last_stats = done[-1]["stats"] if done else {}
+    return rows, [(r["err"], r["wall"]) for r in done], best, last_stats
+
+
 def fig1(quick: bool) -> tuple[list[str], dict[str, Any]]:
     """Convergence study of the Fig. 1 scene."""
     sc = trunkrs.load_scenario(EXAMPLES / "fig1.toml")
@@ -116,28 +146,10 @@ def fig1(quick: bool) -> tuple[list[str], dict[str, Any]]:
         + " |",
         "|---" * (5 + len(cols)) + "|",
     ]
-    best: tuple[float, float, float, float] | None = None
-    last_stats: dict[str, Any] = {}
-    points: list[tuple[float, float]] = []
-    for rtol in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
-        progress(f"Fig. 1: rtol {rtol:.0e}")
-        s = sc.replace(rtol=rtol, atol=rtol * 1e-2)
-        traj, err_text = try_simulate(s)
-        if traj is None:
-            out.append(f"| {rtol:.0e} | failed: {err_text} |" + " |" * (3 + len(cols)))
-            continue
-        err = max_tip_error(traj.tip, ref)
-        t = timed(lambda s=s: trunkrs.simulate(s), 3, 3 if quick else 9, 0.5 if quick else 2.0)
-        st = traj.stats
-        last_stats = st
-        out.append(
-            f"| {rtol:.0e} | {mm(err)} | {ms(t.wall_s)} | {ms(t.cpu_s)} | {stat(st, 'steps')} | "
-            + " | ".join(stat(st, c) for c in cols)
-            + " |"
-        )
-        points.append((err, t.wall_s))
-        if err <= TIP_TOL_M and (best is None or t.cpu_s < best[3]):
-            best = (rtol, err, t.wall_s, t.cpu_s)
+    rows, points, best, last_stats = _tolerance_sweep(
+        "Fig. 1", sc, ref, (1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7), cols, quick
+    )
+    out += rows
     out += missing_stats_note(last_stats)
     out.append("")
     headline: dict[str, Any] = {"plot_fig1": points}
@@ -168,26 +180,16 @@ def fig1_rigid(quick: bool) -> tuple[list[str], dict[str, Any]]:
         "steps | steps_contact | rhs_evaluations |",
         "|---|---|---|---|---|---|---|",
     ]
-    best: tuple[float, float, float, float] | None = None
-    points: list[tuple[float, float]] = []
     rtols = (1e-2, 1e-3, 1e-4) if quick else (1e-2, 1e-3, 1e-4, 1e-5, 1e-6)
-    for rtol in rtols:
-        progress(f"Fig. 1 rigid: rtol {rtol:.0e}")
-        s = sc.replace(rtol=rtol, atol=rtol * 1e-2, contact_model="rigid")
-        traj, err_text = try_simulate(s)
-        if traj is None:
-            out.append(f"| {rtol:.0e} | failed: {err_text} | | | | | |")
-            continue
-        err = max_tip_error(traj.tip, ref)
-        t = timed(lambda s=s: trunkrs.simulate(s), 3, 3 if quick else 9, 0.5 if quick else 2.0)
-        st = traj.stats
-        out.append(
-            f"| {rtol:.0e} | {mm(err)} | {ms(t.wall_s)} | {ms(t.cpu_s)} | "
-            f"{stat(st, 'steps')} | {stat(st, 'steps_contact')} | {stat(st, 'rhs_evaluations')} |"
-        )
-        points.append((err, t.wall_s))
-        if err <= TIP_TOL_M and (best is None or t.cpu_s < best[3]):
-            best = (rtol, err, t.wall_s, t.cpu_s)
+    rows, points, best, _ = _tolerance_sweep(
+        "Fig. 1 rigid",
+        sc.replace(contact_model="rigid"),
+        ref,
+        rtols,
+        ("steps_contact", "rhs_evaluations"),
+        quick,
+    )
+    out += rows
     out.append("")
     headline: dict[str, Any] = {"plot_fig1_rigid": points}
     if best:
