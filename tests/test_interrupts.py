@@ -54,10 +54,11 @@ import sys, trunkrs
 from trunkrs.errors import InterruptedRun
 sc = trunkrs.load_scenario(sys.argv[1])
 try:
-    trunkrs.simulate_batch(sc, torques=[0.02 + 1e-4 * k for k in range(400)])
+    # Many more simulations than fit in the 2 s before the signal, on any machine speed.
+    trunkrs.simulate_batch(sc, torques=[0.02 + 1e-5 * k for k in range(4000)])
 except InterruptedRun as exc:
     done = sum(r is not None for r in exc.result)
-    assert len(exc.result) == 400 and 0 <= done < 400
+    assert len(exc.result) == 4000 and 0 <= done < 4000
     assert all(isinstance(r, trunkrs.Trajectory) for r in exc.result if r is not None)
     print("interrupted with", done, "finished", file=sys.stderr)
     sys.exit(130)

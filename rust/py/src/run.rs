@@ -43,7 +43,15 @@ pub(crate) fn run_interruptible<T: Send>(
             let (msg, back) = py.detach(move || (rx.recv_timeout(POLL), rx));
             rx = back;
             match msg {
-                Ok(Ok(value)) => return Ok(Finished { value, stopped_by }),
+                Ok(Ok(value)) => {
+                    // A Ctrl-C that arrived while the work was finishing still stops the run,
+                    // with everything finished, instead of surfacing later as a bare
+                    // KeyboardInterrupt in the caller's code.
+                    if stopped_by.is_none() {
+                        stopped_by = py.check_signals().err();
+                    }
+                    return Ok(Finished { value, stopped_by });
+                }
                 Ok(Err(_)) | Err(mpsc::RecvTimeoutError::Disconnected) => {
                     return Err(PyRuntimeError::new_err(
                         "the trunkrs worker thread panicked",
