@@ -137,9 +137,14 @@ pub fn esdirk4() -> Tableau {
 }
 
 const MAX_NEWTON: usize = 10;
-/// Newton stops when its estimated remaining error is below this fraction of the tolerance: the
-/// error estimate sums stage increments divided by h γ, so looser Newton errors would swamp it.
-const NEWTON_TOL: f64 = 1e-3;
+/// Newton stops when its estimated remaining error is below this fraction of the tolerance.
+/// A stage error δ enters the step's error estimate as about Σ|b − b̂| δ / γ ≈ 4 δ, so 1 % keeps
+/// it well under the tolerance. Measured against 1e-3 on 184 random Fig. 4 motions: 10-15 %
+/// fewer right-hand sides (rigid model, rtol 1e-4; penalty law, rtol 1e-6) with the same steps,
+/// and the same cost and tip-path errors in benchmarks/tolerance_study.py. Carrying the
+/// contraction rate over from the last stage (RADAU5's `faccon`), which would let one iteration
+/// suffice, saved 9 % more but moved the tip by up to 0.9 mm on Fig. 1 at rtol 1e-2.
+const NEWTON_TOL: f64 = 1e-2;
 const SAFETY: f64 = 0.9;
 const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 5.0;
@@ -420,6 +425,11 @@ impl Sdirk {
         let t = self.t;
         let min_step = 10.0 * (t.abs() * f64::EPSILON).max(1e-300);
         let mut h = self.h.min(self.max_step);
+        // After an error rejection the accepted step may not grow (Hairer & Wanner's rule): the
+        // rejection showed the error model is optimistic here. Measured on 184 random Fig. 4
+        // motions, rigid model at rtol 1e-4: error rejections 5,640 → 4,479, 3 % fewer
+        // instructions.
+        let mut rejected_here = false;
         loop {
             if h < min_step {
                 return Err(StepFailure::TooSmall { h });
@@ -493,6 +503,7 @@ impl Sdirk {
                     MIN_FACTOR
                 };
                 h *= fac;
+                rejected_here = true;
                 continue;
             }
             // Accept. PI-flavoured controller (Gustafsson) damps step-size oscillation.
@@ -500,7 +511,7 @@ impl Sdirk {
             if let Some(eo) = self.err_old {
                 fac *= (eo.max(1e-10) / e.max(1e-10)).powf(0.08).min(2.0);
             }
-            let fac = fac.clamp(MIN_FACTOR, MAX_FACTOR);
+            let fac = fac.clamp(MIN_FACTOR, if rejected_here { 1.0 } else { MAX_FACTOR });
             sys.stats.accepted(h, contacts);
             let dense = self.dense.get_or_insert_with(Hermite::default);
             dense.t_old = t;
