@@ -88,6 +88,41 @@ fn advance(b: &DMatrix<f64>, h: f64, x: &DVector<f64>) -> DVector<f64> {
     (b * h).exp() * x
 }
 
+/// Bisection depth of a regime switch: the bracket shrinks to h / 2^30 ≈ 1e-9 h.
+const BISECTIONS: usize = 30;
+
+/// `exp(b h / 2^j) − I` for j = 1 … BISECTIONS. The smallest comes from its Taylor series
+/// (norm below 1e-2, six terms: truncation below 1e-18 relative) and each larger one from the
+/// next smaller by `X ← 2X + X²`, i.e. squaring `I + X` without ever forming I + X: the
+/// deviations from I keep their relative precision, which squaring I + X would lose.
+fn halves(b: &DMatrix<f64>, h: f64) -> Vec<DMatrix<f64>> {
+    let norm = b.abs().row_sum().max() * h;
+    let extra = if norm > 0.0 {
+        (norm / 1e-2).log2().ceil().max(0.0) as usize
+    } else {
+        0
+    };
+    let depth = BISECTIONS + extra;
+    let a = b * (h / 2f64.powi(depth as i32));
+    let mut x = a.clone();
+    let mut term = a.clone();
+    for k in 2..=6 {
+        term = &term * &a / k as f64;
+        x += &term;
+    }
+    let mut out = Vec::with_capacity(BISECTIONS);
+    for j in (1..=depth).rev() {
+        if j <= BISECTIONS {
+            out.push(x.clone());
+        }
+        if j > 1 {
+            x = &x * 2.0 + &x * &x;
+        }
+    }
+    out.reverse();
+    out
+}
+
 fn regimes_of(x: &DVector<f64>, m: usize, mu: f64) -> Vec<u8> {
     (0..m)
         .map(|c| regime([x[2 * c], x[2 * c + 1]], mu))
@@ -121,28 +156,45 @@ pub fn impulse(w: &[f64], v0: &[[f64; 2]], mu: f64) -> (Vec<[f64; 2]>, Vec<[f64;
         let h0 = 0.01 / wnorm;
         let mut h = h0;
         let mut r = regimes_of(&x, m, mu);
+        // exp(B h) of the current regime and step, squared for the doubled step: while the
+        // regime holds, the steps are the squaring phase of scaling and squaring (from a norm
+        // of 0.01), and one exponential per regime serves them all.
+        let mut step_exp: Option<DMatrix<f64>> = None;
         while approaching(&x) && steps < MAX_STEPS {
             let b = generator(w, &r, mu);
-            let trial = advance(&b, h, &x);
+            let e = step_exp.take().unwrap_or_else(|| (&b * h).exp());
+            let trial = &e * &x;
             steps += 1;
             if regimes_of(&trial, m, mu) == r {
                 x = trial;
                 h *= 2.0;
+                step_exp = Some(&e * &e);
                 continue;
             }
-            // The regime changes inside (0, h]: bisect for the switch, then go on past it.
-            let (mut lo, mut hi) = (0.0, h);
-            while hi - lo > 1e-9 * h && steps < MAX_STEPS {
-                let mid = 0.5 * (lo + hi);
-                let xm = advance(&b, mid, &x);
+            // The regime changes inside (0, h]: bisect for the switch (to h / 2^BISECTIONS),
+            // then go on past it. Level j of the bisection advances by h / 2^j from the
+            // bracket's left end; `halves` yields those propagators.
+            let mut lo = 0.0;
+            let mut x_lo = x.clone();
+            let mut last = None;
+            for (j, e_j) in halves(&b, h).into_iter().enumerate() {
+                if steps >= MAX_STEPS {
+                    break;
+                }
+                let xm = &x_lo + &e_j * &x_lo;
                 steps += 1;
                 if regimes_of(&xm, m, mu) == r {
-                    lo = mid;
-                } else {
-                    hi = mid;
+                    lo += h / 2f64.powi(j as i32 + 1);
+                    x_lo = xm;
                 }
+                last = Some(e_j);
             }
-            x = advance(&b, hi, &x);
+            // The right end of the final bracket, already on the new side.
+            let hi = lo + h / 2f64.powi(BISECTIONS as i32);
+            x = match last {
+                Some(e) => &x_lo + &e * &x_lo,
+                None => advance(&b, hi, &x),
+            };
             r = regimes_of(&x, m, mu);
             h = h0.max(hi);
         }
@@ -157,6 +209,25 @@ pub fn impulse(w: &[f64], v0: &[[f64; 2]], mu: f64) -> (Vec<[f64; 2]>, Vec<[f64;
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bisection_propagators_match_the_matrix_exponential() {
+        // A two-contact slip/stick generator at a large step (norm ≈ 300, as late in an impact).
+        let w = [
+            3.0, 0.4, 0.2, 0.1, 0.4, 1.0, 0.3, 0.0, 0.2, 0.3, 2.0, 0.5, 0.1, 0.0, 0.5, 0.7,
+        ];
+        let b = generator(&w, &[2, 1], 0.8);
+        let h = 60.0;
+        // Compared as propagators I + X against nalgebra's exponential (which cannot resolve
+        // X itself below 1e-16 at the deep levels).
+        let eye = DMatrix::<f64>::identity(8, 8);
+        for (j, x) in halves(&b, h).iter().enumerate() {
+            let want = (&b * (h / 2f64.powi(j as i32 + 1))).exp();
+            let err = (&eye + x - &want).abs().max() / want.abs().max();
+            assert!(err < 1e-12, "level {}: error {err:e}", j + 1);
+        }
+        assert_eq!(halves(&b, h).len(), BISECTIONS);
+    }
 
     #[test]
     fn frictionless_single_contact_stops_the_normal_velocity_only() {
