@@ -449,12 +449,14 @@ impl Sdirk {
                     continue;
                 }
                 // base = y + h Σ_{j<i} a_ij K_j ; stage Y = base + h γ K_i.
-                for c in 0..d {
-                    let mut acc = self.y[c];
-                    for j in 0..i {
-                        acc += h * tab.a[i][j] * self.k_st[j][c];
+                // One pass per earlier stage (contiguous, vectorisable); per component the sums
+                // run in the same order as a component-wise loop, so the bits are the same.
+                self.base.copy_from_slice(&self.y);
+                for j in 0..i {
+                    let w = h * tab.a[i][j];
+                    for (b, k) in self.base.iter_mut().zip(&self.k_st[j]) {
+                        *b += w * k;
                     }
-                    self.base[c] = acc;
                 }
                 let (it, converged) = self.solve_stage(sys, i, t, h);
                 sys.stats.newton(it, contacts);
@@ -477,12 +479,16 @@ impl Sdirk {
                 continue;
             }
             // Error estimate h Σ (b − b̂) K, filtered through (I − hγ J)^{-1} (stiff components).
-            for c in 0..d {
-                self.err[c] = lambda
-                    * h
-                    * (0..tab.stages)
-                        .map(|i| tab.b_err[i] * self.k_st[i][c])
-                        .sum::<f64>();
+            self.err.fill(0.0);
+            for i in 0..tab.stages {
+                let b = tab.b_err[i];
+                for (e, k) in self.err.iter_mut().zip(&self.k_st[i]) {
+                    *e += b * k;
+                }
+            }
+            let lh = lambda * h;
+            for e in self.err.iter_mut() {
+                *e *= lh;
             }
             self.jac.solve_with(
                 sys.model,
