@@ -270,11 +270,11 @@ fn run<S: Stepper>(
                 });
             }
             // Conservative advancement: the onset tests must not be able to miss a contact.
-            let step_bound = if radau.t() + sweep < bound {
-                if radau.next_step() > sweep {
+            let step_bound = if radau.t() + sweep.step < bound {
+                if radau.next_step() > sweep.step {
                     sys.stats.sweep_limited += 1;
                 }
-                radau.t() + sweep
+                radau.t() + sweep.step
             } else {
                 bound
             };
@@ -291,7 +291,16 @@ fn run<S: Stepper>(
             let mut flip_at: Option<(f64, f64)> = None; // sub-interval [a, b] holding the first flip
             let mut a = t_old;
             ybuf.resize(radau.y().len(), 0.0);
+            // Far from every obstacle no contact can begin inside the step, and with no
+            // penalty contact active none can end geometrically either: only the step end is
+            // tested. Measured on 184 random Fig. 4 motions (rigid, rtol 1e-4): 2 % fewer
+            // instructions, the same events.
+            let thirds =
+                3.0 * (t_new - t_old) >= sweep.reach || (!active.is_empty() && !model.law.rigid());
             for c in [1.0 / 3.0, 2.0 / 3.0, 1.0] {
+                if c < 1.0 && !thirds {
+                    continue;
+                }
                 let b = t_old + c * (t_new - t_old);
                 let check = if c < 1.0 {
                     dense.eval(b, &mut ybuf);

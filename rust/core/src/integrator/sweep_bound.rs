@@ -13,18 +13,32 @@
 use crate::contact::Active;
 use crate::model::{Model, Workspace};
 
-/// Largest step from state `y` (angles then rates, rad and rad/s) such that, at the current
-/// speeds, no link not in contact with an obstacle moves further than its gap to that obstacle
-/// plus half the obstacle's radius, s (infinite at rest or without obstacles). The samples at the
-/// thirds of a step keep that true while a link's speed at most triples within the step.
+/// What the links' speeds and gaps at a state allow the next step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sweep {
+    /// Largest step such that, at the current speeds, no link not in contact with an obstacle
+    /// moves further than its gap to that obstacle plus half the obstacle's radius, s (infinite
+    /// at rest or without obstacles). The samples at the thirds of a step keep that true while a
+    /// link's speed at most triples within the step.
+    pub step: f64,
+    /// Shortest time in which, at the current speeds, a link not in contact with an obstacle
+    /// could close its gap to it, s. A step shorter than a third of it cannot make a contact
+    /// (under the same at-most-tripling speed), so its tests at the thirds can be skipped.
+    pub reach: f64,
+}
+
+/// The conservative-advancement bounds at state `y` (angles then rates, rad and rad/s).
 /// Needs the kinematics of `y`'s angles in `ws` (the simulation loop's event tests leave them).
-pub fn sweep_bound(model: &Model, y: &[f64], active: &[Active], ws: &Workspace) -> f64 {
+pub fn sweep_bound(model: &Model, y: &[f64], active: &[Active], ws: &Workspace) -> Sweep {
     let n = model.n;
+    let mut bound = Sweep {
+        step: f64::INFINITY,
+        reach: f64::INFINITY,
+    };
     if model.obstacles.is_empty() {
-        return f64::INFINITY;
+        return bound;
     }
     let omega = &y[n..2 * n];
-    let mut bound = f64::INFINITY;
     // Velocity of the link's proximal joint, m/s; a point of a straight link moves no faster
     // than the faster of its two joints.
     let mut v0 = [0.0f64, 0.0];
@@ -42,7 +56,8 @@ pub fn sweep_bound(model: &Model, y: &[f64], active: &[Active], ws: &Workspace) 
                 continue;
             }
             let gap = (-model.pair_geometry(pair, ws).depth).max(0.0);
-            bound = bound.min((gap + 0.5 * o[2]) / speed);
+            bound.step = bound.step.min((gap + 0.5 * o[2]) / speed);
+            bound.reach = bound.reach.min(gap / speed);
         }
     }
     bound
