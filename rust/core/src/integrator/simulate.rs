@@ -293,7 +293,7 @@ fn run<S: Stepper>(
             ybuf.resize(radau.y().len(), 0.0);
             // Far from every obstacle no contact can begin inside the step, and with no
             // penalty contact active none can end geometrically either: only the step end is
-            // tested. Measured on 184 random Fig. 4 motions (rigid, rtol 1e-4): 2 % fewer
+            // tested. Measured on 184 random Fig. 4 motions (rigid, rtol 1e-4): 4 % fewer
             // instructions, the same events.
             let thirds =
                 3.0 * (t_new - t_old) >= sweep.reach || (!active.is_empty() && !model.law.rigid());
