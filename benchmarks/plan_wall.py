@@ -16,6 +16,7 @@ Run (long; not part of CI)::
     python benchmarks/plan_wall.py --contact-model rigid   # the rigid limit of the contact law
     python benchmarks/plan_wall.py --plan-rtol 1e-4        # GA screens at rtol 1e-4
     python benchmarks/plan_wall.py --plan-rtol 1e-4 --plan-contact-model rigid  # ... rigid
+    python benchmarks/plan_wall.py --ga-seeds 2,3,4,5  # also other GA seeds (2 threads)
 
 With ``--plan-rtol R`` / ``--plan-atol A`` the GA's simulations run at those (screening)
 tolerances and the best point is re-simulated at the scenario's ``[sim]`` tolerances; the table
@@ -160,7 +161,20 @@ def main(argv=None) -> int:
         help="measure the screening error on N random motions instead of timing plans",
     )
     p.add_argument("--seed", type=int, default=1, help="seed of --accuracy's motions")
+    p.add_argument(
+        "--ga-seeds",
+        default=None,
+        metavar="S1,S2,...",
+        help="also run the GA with these plan seeds on the largest thread count: how much of "
+        "the wall time is the run's luck (generations to stall) rather than simulation speed",
+    )
     args = p.parse_args(argv)
+    try:
+        ga_seeds = [int(x) for x in args.ga_seeds.split(",")] if args.ga_seeds else []
+    except ValueError:
+        p.error(f"--ga-seeds: expected comma-separated integers, got {args.ga_seeds!r}")
+    if any(x < 0 for x in ga_seeds):
+        p.error(f"--ga-seeds: seeds must be >= 0, got {args.ga_seeds!r}")
     if args.out is not None:  # fail before the long work if the report cannot be written
         args.out.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=args.out.parent, prefix=".w-"):
@@ -224,6 +238,28 @@ def main(argv=None) -> int:
                 f"verified distance {_mm(r.distance):.3f} mm  stop {r.stop_reason}",
                 flush=True,
             )
+        by_seed = {}
+        for seed in ga_seeds:
+            k = max(int(x) for x in args.threads.split(","))
+            c0, t0 = time.process_time(), time.perf_counter()
+            r = plan(
+                sc,
+                threads=k,
+                progress=False,
+                seed=seed,
+                generations=args.generations,
+                plan_rtol=args.plan_rtol,
+                plan_atol=args.plan_atol,
+                plan_contact_model=args.plan_contact_model,
+            )
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            by_seed[seed] = (k, wall, cpu, r)
+            print(
+                f"seed {seed} ({k} threads): {wall:8.2f} s wall  {cpu:8.2f} s CPU  "
+                f"{r.generations} generations  {r.evaluations} simulations  "
+                f"verified distance {_mm(r.distance):.3f} mm",
+                flush=True,
+            )
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
@@ -261,6 +297,31 @@ def main(argv=None) -> int:
             print(msg)
             lines.append(f"Speed-up {ks[0]} → {k} threads: **{base / results[k][0]:.2f}×** wall.")
     lines.append(f"Bit-identical results across thread counts: **{same}**.")
+    if by_seed:
+        lines += [
+            "",
+            f"The scenario's seed and `--ga-seeds {args.ga_seeds}`: the wall time depends on how "
+            "many generations a run needs before it stalls.",
+            "",
+            "| seed | threads | wall | CPU | generations | simulations | CPU per simulation "
+            "| verified distance |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        kmax = ks[-1]
+        own = results[kmax][2]
+        rows = {own.core["seed"]: (kmax, results[kmax][0], results[kmax][1], own)}
+        rows.update(by_seed)
+        for seed, (k, wall, cpu, r) in rows.items():
+            lines.append(
+                f"| {seed} | {k} | {wall:.2f} s | {cpu:.2f} s | {r.generations} | "
+                f"{r.evaluations} | {cpu / r.evaluations * 1e3:.2f} ms | {_mm(r.distance):.3f} mm |"
+            )
+        walls = sorted(v[1] for v in rows.values())
+        lines.append("")
+        lines.append(
+            f"Wall over these seeds: median {float(np.median(walls)):.2f} s, "
+            f"largest {walls[-1]:.2f} s."
+        )
     _write(args.out, lines)
     return 0 if same else 1
 

@@ -126,8 +126,9 @@ fn trunkrs_row(m: &Model, reference: &[[f64; 2]], method: Method, rtol: f64, bud
     let sim = trunkrs_sim(method, rtol, rtol * 1e-2);
     let (wall, cpu, traj) = time_it(budget, 200, || simulate(m, &start, &sim));
     let name = match method {
+        Method::Esdirk4 => "trunkrs esdirk4 (default)",
         Method::Sdirk4 => "trunkrs sdirk4",
-        _ => "trunkrs radau5",
+        Method::Radau5 => "trunkrs radau5",
     };
     match traj {
         Ok(t) => Row {
@@ -401,7 +402,7 @@ fn main() {
             .tip;
         let mut rows = Vec::new();
         for &rtol in rtols {
-            for method in [Method::Sdirk4, Method::Radau5] {
+            for method in [Method::Esdirk4, Method::Sdirk4, Method::Radau5] {
                 let r = trunkrs_row(&m, &reference, method, rtol, budget);
                 print_row(&r);
                 rows.push(r);
@@ -424,10 +425,14 @@ fn main() {
     println!("|---|---|---|---|---|");
     for (n, rows) in &summary {
         for tol in [1e-4, 1e-5, 1e-6] {
-            let ours = ["trunkrs sdirk4", "trunkrs radau5"]
-                .iter()
-                .filter_map(|k| fastest_within(rows, k, tol))
-                .min_by(|a, b| a.cpu_s.partial_cmp(&b.cpu_s).unwrap());
+            let ours = [
+                "trunkrs esdirk4 (default)",
+                "trunkrs sdirk4",
+                "trunkrs radau5",
+            ]
+            .iter()
+            .filter_map(|k| fastest_within(rows, k, tol))
+            .min_by(|a, b| a.cpu_s.partial_cmp(&b.cpu_s).unwrap());
             let theirs = ["diffsol bdf", "diffsol esdirk34", "diffsol tr_bdf2"]
                 .iter()
                 .filter_map(|k| fastest_within(rows, k, tol))
