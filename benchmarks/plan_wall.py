@@ -175,6 +175,12 @@ def main(argv=None) -> int:
         p.error(f"--ga-seeds: expected comma-separated integers, got {args.ga_seeds!r}")
     if any(x < 0 for x in ga_seeds):
         p.error(f"--ga-seeds: seeds must be >= 0, got {args.ga_seeds!r}")
+    try:
+        threads = [int(x) for x in args.threads.split(",")]
+    except ValueError:
+        p.error(f"--threads: expected comma-separated integers, got {args.threads!r}")
+    if not threads or any(k < 1 for k in threads):
+        p.error(f"--threads: thread counts must be >= 1, got {args.threads!r}")
     if args.out is not None:  # fail before the long work if the report cannot be written
         args.out.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=args.out.parent, prefix=".w-"):
@@ -214,20 +220,10 @@ def main(argv=None) -> int:
 
     results = {}
     try:
-        for k in [int(x) for x in args.threads.split(",")]:
+        for k in threads:
             best = None
             for _ in range(args.repeat):
-                c0, t0 = time.process_time(), time.perf_counter()
-                r = plan(
-                    sc,
-                    threads=k,
-                    progress=False,
-                    generations=args.generations,
-                    plan_rtol=args.plan_rtol,
-                    plan_atol=args.plan_atol,
-                    plan_contact_model=args.plan_contact_model,
-                )
-                wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+                wall, cpu, r = _timed_plan(sc, args, k)
                 if best is None or wall < best[0]:
                     best = (wall, cpu)
             results[k] = (best[0], best[1], r)
@@ -240,19 +236,8 @@ def main(argv=None) -> int:
             )
         by_seed = {}
         for seed in ga_seeds:
-            k = max(int(x) for x in args.threads.split(","))
-            c0, t0 = time.process_time(), time.perf_counter()
-            r = plan(
-                sc,
-                threads=k,
-                progress=False,
-                seed=seed,
-                generations=args.generations,
-                plan_rtol=args.plan_rtol,
-                plan_atol=args.plan_atol,
-                plan_contact_model=args.plan_contact_model,
-            )
-            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            k = max(threads)
+            wall, cpu, r = _timed_plan(sc, args, k, seed=seed)
             by_seed[seed] = (k, wall, cpu, r)
             print(
                 f"seed {seed} ({k} threads): {wall:8.2f} s wall  {cpu:8.2f} s CPU  "
@@ -324,6 +309,22 @@ def main(argv=None) -> int:
         )
     _write(args.out, lines)
     return 0 if same else 1
+
+
+def _timed_plan(sc, args, threads: int, seed: int | None = None):
+    """One full plan with the run's options: (wall s, process CPU s, PlanResult)."""
+    c0, t0 = time.process_time(), time.perf_counter()
+    r = plan(
+        sc,
+        threads=threads,
+        progress=False,
+        seed=seed,
+        generations=args.generations,
+        plan_rtol=args.plan_rtol,
+        plan_atol=args.plan_atol,
+        plan_contact_model=args.plan_contact_model,
+    )
+    return time.perf_counter() - t0, time.process_time() - c0, r
 
 
 def _write(out: Path | None, lines: list[str]) -> None:
