@@ -29,7 +29,7 @@ use nalgebra::{DMatrix, DVector};
 /// The impact is over when no contact approaches faster than this fraction of the largest
 /// pre-impact contact speed (or than this many m/s when all are slower than 1 mm/s × 1e-3).
 pub const END_SPEED: f64 = 1e-12;
-/// Upper bound on exponential steps (including bisection) of one impact.
+/// Upper bound on the steps of one impact: doubling steps and bisection levels.
 pub const MAX_STEPS: usize = 20_000;
 
 /// Regime code of one contact at velocity `v`: 0 separated, 1 stick, 2 slip +t, 3 slip −t.
@@ -83,22 +83,19 @@ fn generator(w: &[f64], r: &[u8], mu: f64) -> DMatrix<f64> {
     b
 }
 
-/// `exp(b h) x`: nalgebra's matrix exponential (scaling and squaring with Padé approximants).
-fn advance(b: &DMatrix<f64>, h: f64, x: &DVector<f64>) -> DVector<f64> {
-    (b * h).exp() * x
-}
-
 /// Bisection depth of a regime switch: the bracket shrinks to h / 2^30 ≈ 1e-9 h.
 const BISECTIONS: usize = 30;
 
 /// `exp(b h / 2^j) − I` for j = 1 … BISECTIONS. The smallest comes from its Taylor series
-/// (norm below 1e-2, six terms: truncation below 1e-18 relative) and each larger one from the
-/// next smaller by `X ← 2X + X²`, i.e. squaring `I + X` without ever forming I + X: the
-/// deviations from I keep their relative precision, which squaring I + X would lose.
+/// (argument norm at most 1e-2, six terms: truncation below 1e-18 relative; the series starts
+/// deeper than level BISECTIONS only when `b h` is larger than 1e-2 · 2^BISECTIONS) and each
+/// larger one from the next smaller by `X ← 2X + X²`, i.e. squaring `I + X` without ever
+/// forming I + X: the deviations from I keep their relative precision, which squaring I + X
+/// would lose.
 fn halves(b: &DMatrix<f64>, h: f64) -> Vec<DMatrix<f64>> {
-    let norm = b.abs().row_sum().max() * h;
-    let extra = if norm > 0.0 {
-        (norm / 1e-2).log2().ceil().max(0.0) as usize
+    let norm = b.abs().row_sum().max() * h / 2f64.powi(BISECTIONS as i32);
+    let extra = if norm > 1e-2 {
+        (norm / 1e-2).log2().ceil() as usize
     } else {
         0
     };
@@ -132,7 +129,7 @@ fn regimes_of(x: &DVector<f64>, m: usize, mu: f64) -> Vec<u8> {
 /// Impulses (P_n, P_t) per contact, N·s, of the impact of contact points with pre-impact
 /// velocities `v0` (normal, tangential; m/s) and Delassus matrix `w` (2m × 2m, row-major, per
 /// contact (n, t)); friction `mu`. Also returns the post-impact velocities and the number of
-/// exponential steps.
+/// steps (doubling steps and bisection levels).
 pub fn impulse(w: &[f64], v0: &[[f64; 2]], mu: f64) -> (Vec<[f64; 2]>, Vec<[f64; 2]>, usize) {
     let m = v0.len();
     let dim = 2 * m;
@@ -174,27 +171,26 @@ pub fn impulse(w: &[f64], v0: &[[f64; 2]], mu: f64) -> (Vec<[f64; 2]>, Vec<[f64;
             // The regime changes inside (0, h]: bisect for the switch (to h / 2^BISECTIONS),
             // then go on past it. Level j of the bisection advances by h / 2^j from the
             // bracket's left end; `halves` yields those propagators.
-            let mut lo = 0.0;
-            let mut x_lo = x.clone();
-            let mut last = None;
-            for (j, e_j) in halves(&b, h).into_iter().enumerate() {
+            // The bracket [lo, hi] and its states; the right end is always on the new side,
+            // also when MAX_STEPS stops the bisection early.
+            let (mut lo, mut hi) = (0.0, h);
+            let (mut x_lo, mut x_hi) = (x.clone(), trial);
+            for (j, e_j) in halves(&b, h).iter().enumerate() {
                 if steps >= MAX_STEPS {
                     break;
                 }
-                let xm = &x_lo + &e_j * &x_lo;
+                let mid = lo + h / 2f64.powi(j as i32 + 1);
+                let xm = &x_lo + e_j * &x_lo;
                 steps += 1;
                 if regimes_of(&xm, m, mu) == r {
-                    lo += h / 2f64.powi(j as i32 + 1);
+                    lo = mid;
                     x_lo = xm;
+                } else {
+                    hi = mid;
+                    x_hi = xm;
                 }
-                last = Some(e_j);
             }
-            // The right end of the final bracket, already on the new side.
-            let hi = lo + h / 2f64.powi(BISECTIONS as i32);
-            x = match last {
-                Some(e) => &x_lo + &e * &x_lo,
-                None => advance(&b, hi, &x),
-            };
+            x = x_hi;
             r = regimes_of(&x, m, mu);
             h = h0.max(hi);
         }
