@@ -1,7 +1,8 @@
 //! Conservative advancement: the largest step after which the onset tests cannot have missed a
 //! contact by a link passing through an obstacle.
 //!
-//! Onsets are tested on the dense output at the thirds of each step and at its end. If a link
+//! Onsets are tested on the dense output at the thirds of each step and at its end (the thirds
+//! are skipped when no link can reach an obstacle within the step, see [`Sweep::reach`]). If a link
 //! moves further than its gap to an obstacle plus half the obstacle's radius between two tests,
 //! it can pass the obstacle's centre unseen. The closest-point normal then points the other way,
 //! the link looks as if it were leaving, and no contact is ever made: the chain goes through the
@@ -48,6 +49,9 @@ pub fn sweep_bound(model: &Model, y: &[f64], active: &[Active], ws: &Workspace) 
         let speed = v0[0].hypot(v0[1]).max(v1[0].hypot(v1[1]));
         v0 = v1;
         if speed == 0.0 {
+            // A link at rest may start moving within the step: the tripling argument says
+            // nothing from zero speed, so the thirds stay tested.
+            bound.reach = 0.0;
             continue;
         }
         for (obstacle, o) in model.obstacles.iter().enumerate() {
