@@ -493,3 +493,43 @@ fn loose_tolerances_do_not_step_through_obstacles() {
         }
     }
 }
+
+#[test]
+fn a_release_seen_at_a_step_end_is_located_where_it_happened() {
+    // A rigid release is a force test at step ends only. When the thirds of the step had been
+    // tested for onsets (near an obstacle), a release first seen at the step end was located
+    // within the step's last third only, up to two thirds of a step late. On this motion (found
+    // among 150 random Fig. 4 motions) the last release then came 0.63 ms off the converged one
+    // at rtol 1e-4. It is now bisected over the whole step: 0.02 ms.
+    let run = |rtol: f64| {
+        two_obstacle_run(
+            rigid_law(1.0),
+            0.083_915_159_277_050_72,
+            -1.661_799_109_444_668_5,
+            rtol,
+            rtol * 1e-2,
+        )
+    };
+    let releases = |t: &Trajectory| -> Vec<(usize, usize, f64)> {
+        t.events
+            .iter()
+            .filter(|e| e.kind == EventKind::Release)
+            .map(|e| (e.link, e.obstacle, e.t))
+            .collect()
+    };
+    let reference = releases(&run(1e-9));
+    assert!(!reference.is_empty());
+    let got = releases(&run(1e-4));
+    assert_eq!(got.len(), reference.len(), "{got:?} against {reference:?}");
+    for (g, r) in got.iter().zip(&reference) {
+        assert_eq!((g.0, g.1), (r.0, r.1));
+        assert!(
+            (g.2 - r.2).abs() < 2e-4,
+            "release of link {} from obstacle {} at {:.6} s, reference {:.6} s",
+            g.0,
+            g.1,
+            g.2,
+            r.2
+        );
+    }
+}

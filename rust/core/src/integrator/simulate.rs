@@ -294,7 +294,7 @@ fn run<S: Stepper>(
             // Far from every obstacle no contact can begin inside the step, and with no
             // penalty contact active none can end geometrically either: only the step end is
             // tested. Measured on 184 random Fig. 4 motions (rigid, rtol 1e-4): 4 % fewer
-            // instructions, the same events.
+            // instructions.
             let thirds =
                 3.0 * (t_new - t_old) >= sweep.reach || (!active.is_empty() && !model.law.rigid());
             for c in [1.0 / 3.0, 2.0 / 3.0, 1.0] {
@@ -319,7 +319,17 @@ fn run<S: Stepper>(
                     &mut fbuf,
                     check,
                 ) {
-                    flip_at = Some((a, b));
+                    // A rigid mode change (release, stick ↔ slip) is tested at the step end
+                    // only, so it may lie anywhere in the step: it is located from the step's
+                    // start, not from the last third (where the thirds found no onset). The
+                    // penalty law's regimes keep the last third: mid-step their tests are
+                    // noise (above).
+                    let from = if c == 1.0 && model.law.rigid() {
+                        t_old
+                    } else {
+                        a
+                    };
+                    flip_at = Some((from, b));
                     break;
                 }
                 a = b;
