@@ -175,6 +175,9 @@ def main(argv=None) -> int:
         p.error(f"--ga-seeds: expected comma-separated integers, got {args.ga_seeds!r}")
     if any(x < 0 for x in ga_seeds):
         p.error(f"--ga-seeds: seeds must be >= 0, got {args.ga_seeds!r}")
+    if ga_seeds and args.accuracy is not None:
+        p.error("--ga-seeds times full plans; it does not apply to --accuracy")
+    ga_seeds = list(dict.fromkeys(ga_seeds))  # each seed once, in the order given
     try:
         threads = [int(x) for x in args.threads.split(",")]
     except ValueError:
@@ -235,7 +238,10 @@ def main(argv=None) -> int:
                 flush=True,
             )
         by_seed = {}
+        own_seed = sc.plan["seed"]
         for seed in ga_seeds:
+            if seed == own_seed:
+                continue  # the thread-count runs above already used it
             k = max(threads)
             wall, cpu, r = _timed_plan(sc, args, k, seed=seed)
             by_seed[seed] = (k, wall, cpu, r)
@@ -289,7 +295,7 @@ def main(argv=None) -> int:
             "many generations a run needs before it stalls.",
             "",
             "| seed | threads | wall | CPU | generations | simulations | CPU per simulation "
-            "| verified distance |",
+            "(the plan's CPU / simulations) | verified distance |",
             "|---|---|---|---|---|---|---|---|",
         ]
         kmax = ks[-1]

@@ -1,6 +1,7 @@
 //! The free N-link chain (N = 10 and 50, 0.5 s, the Fig. 1 chain and torque without the obstacle)
 //! integrated by the `diffsol` crate (BDF, ESDIRK34, TR-BDF2; dense nalgebra LU) and by
-//! trunkrs-core's own `simulate` (SDIRK4 and Radau5), each over a sweep of tolerances. Both use
+//! trunkrs-core's own `simulate` (the default ESDIRK4, SDIRK4 and Radau5), each over a sweep of
+//! tolerances. Both use
 //! the same right-hand side, `trunkrs_core::model::Model::rhs`, so the comparison is of the
 //! integrators alone. Every row gives the largest tip error over the 1 ms output grid against a
 //! converged trunkrs reference (Radau5, rtol 1e-9, atol 1e-11), so rows can be compared at equal

@@ -138,12 +138,12 @@ pub fn esdirk4() -> Tableau {
 
 const MAX_NEWTON: usize = 10;
 /// Newton stops when its estimated remaining error is below this fraction of the tolerance.
-/// A stage error δ enters the step's error estimate as about Σ|b − b̂| δ / γ ≈ 4 δ, so 1 % keeps
-/// it well under the tolerance. Measured against 1e-3 on 184 random Fig. 4 motions: 10-15 %
-/// fewer right-hand sides (rigid model, rtol 1e-4; penalty law, rtol 1e-6) with the same steps,
-/// and the same cost and tip-path errors in benchmarks/tolerance_study.py. Carrying the
-/// contraction rate over from the last stage (RADAU5's `faccon`), which would let one iteration
-/// suffice, saved 9 % more but moved the tip by up to 0.9 mm on Fig. 1 at rtol 1e-2.
+/// A stage error δ enters the step's error estimate as about Σ|b − b̂| δ / γ (≈ 1.1 δ for
+/// ESDIRK4, ≈ 8 δ for SDIRK4), so 1 % keeps it well under the tolerance. Measured against 1e-3
+/// (docs/integrator.md, "Error control"): 10-15 % fewer right-hand sides on 184 random Fig. 4
+/// motions with the same steps; error spreads unchanged at rtol ≤ 1e-5 and mixed at looser
+/// ones; Fig. 1 at rtol 1e-3 0.021 mm from the reference instead of 0.037 mm. Accepting a stage
+/// after one iteration by a carried contraction rate was measured and dropped (same document).
 const NEWTON_TOL: f64 = 1e-2;
 const SAFETY: f64 = 0.9;
 const MIN_FACTOR: f64 = 0.2;
