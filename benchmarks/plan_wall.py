@@ -49,6 +49,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import trunkrs
 from trunkrs import _core
 from trunkrs.planning import cost_map, plan
 
@@ -222,6 +223,8 @@ def main(argv=None) -> int:
         return 0
 
     results = {}
+    speed0 = _speed_check(sc)
+    print(f"speed check: {speed0:.2f} ms CPU per yardstick simulation", flush=True)
     try:
         for k in threads:
             best = None
@@ -254,6 +257,8 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    speed1 = _speed_check(sc)
+    print(f"speed check at the end: {speed1:.2f} ms", flush=True)
     ks = sorted(results)
     ref = results[ks[0]][2].core
     same = all(results[k][2].core == ref for k in ks)
@@ -267,7 +272,9 @@ def main(argv=None) -> int:
         f"{ref['screen_contact_model']} model, the best point re-simulated at [sim]'s "
         f"tolerances with the {model} model); "
         f"load average {load0:.1f} at the start, "
-        f"{os.getloadavg()[0]:.1f} at the end.",
+        f"{os.getloadavg()[0]:.1f} at the end. Machine speed check (the same 60 rigid "
+        f"simulations at rtol 1e-4, one thread, CPU per simulation): {speed0:.2f} ms at the "
+        f"start, {speed1:.2f} ms at the end; compare it between runs before comparing times.",
         "",
         "| threads | wall | CPU | CPU/wall | generations | simulations | simulations/s "
         "| screening cost | verified distance |",
@@ -315,6 +322,18 @@ def main(argv=None) -> int:
         )
     _write(args.out, lines)
     return 0 if same else 1
+
+
+def _speed_check(sc) -> float:
+    """CPU time per simulation, ms, of a fixed yardstick: the same 60 motions of the scene
+    (rigid model, rtol 1e-4, one thread) in every run. The machine is shared and its speed
+    drifts; this number, taken at the start and the end, tells a slow machine from slow code."""
+    s = sc.replace(contact_model="rigid", rtol=1e-4)
+    torques = np.tile([0.03, 0.05, 0.07, 0.09, -0.04, -0.08], 10)
+    angles = np.repeat(np.linspace(-3.0, 3.0, 10), 6)
+    c0 = time.process_time()
+    trunkrs.simulate_batch(s, torques=torques, angles=angles, threads=1, raise_on_error=False)
+    return (time.process_time() - c0) / len(torques) * 1e3
 
 
 def _timed_plan(sc, args, threads: int, seed: int | None = None):
