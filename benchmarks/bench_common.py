@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import re
 import statistics
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -140,3 +142,22 @@ def missing_stats_note(stats: dict[str, Any]) -> list[str]:
         f"(This build of the core does not report {', '.join(missing)}; "
         f"it reports: {', '.join(sorted(stats))}.)",
     ]
+
+
+def check_writable(path: Path) -> None:
+    """Fail before any work, with a message naming the path, if the report cannot be written."""
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with tempfile.NamedTemporaryFile(dir=path.parent, prefix=".w-", delete=True):
+            pass
+    except OSError as e:
+        raise SystemExit(f"cannot write the report {path}: {e.strerror or e}") from None
+
+
+def write_atomic(path: Path, text: str) -> None:
+    """Write via a temporary file in the same folder and rename into place."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}-")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.chmod(tmp, 0o644)  # mkstemp makes files private; a report is for everyone
+    os.replace(tmp, path)

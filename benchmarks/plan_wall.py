@@ -44,12 +44,12 @@ import argparse
 import math
 import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 import trunkrs
+from bench_common import check_writable, write_atomic
 from trunkrs import _core
 from trunkrs.planning import cost_map, plan
 
@@ -170,25 +170,13 @@ def main(argv=None) -> int:
         "the wall time is the run's luck (generations to stall) rather than simulation speed",
     )
     args = p.parse_args(argv)
-    try:
-        ga_seeds = [int(x) for x in args.ga_seeds.split(",")] if args.ga_seeds else []
-    except ValueError:
-        p.error(f"--ga-seeds: expected comma-separated integers, got {args.ga_seeds!r}")
-    if any(x < 0 for x in ga_seeds):
-        p.error(f"--ga-seeds: seeds must be >= 0, got {args.ga_seeds!r}")
+    ga_seeds = _int_list(p, "--ga-seeds", args.ga_seeds, 0) if args.ga_seeds else []
     if ga_seeds and args.accuracy is not None:
         p.error("--ga-seeds times full plans; it does not apply to --accuracy")
     ga_seeds = list(dict.fromkeys(ga_seeds))  # each seed once, in the order given
-    try:
-        threads = [int(x) for x in args.threads.split(",")]
-    except ValueError:
-        p.error(f"--threads: expected comma-separated integers, got {args.threads!r}")
-    if not threads or any(k < 1 for k in threads):
-        p.error(f"--threads: thread counts must be >= 1, got {args.threads!r}")
-    if args.out is not None:  # fail before the long work if the report cannot be written
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=args.out.parent, prefix=".w-"):
-            pass
+    threads = _int_list(p, "--threads", args.threads, 1)
+    if args.out is not None:
+        check_writable(args.out)
     sc = _core.Scenario.from_path(Path(args.scenario))
     if args.contact_model is not None:
         sc = sc.replace(contact_model=args.contact_model)
@@ -324,6 +312,18 @@ def main(argv=None) -> int:
     return 0 if same else 1
 
 
+def _int_list(p: argparse.ArgumentParser, flag: str, text: str, least: int) -> list[int]:
+    """Comma-separated integers, each at least ``least``; a usage error naming ``flag``
+    otherwise."""
+    try:
+        values = [int(x) for x in text.split(",")]
+    except ValueError:
+        p.error(f"{flag}: expected comma-separated integers, got {text!r}")
+    if any(v < least for v in values):
+        p.error(f"{flag}: each value must be >= {least}, got {text!r}")
+    return values
+
+
 def _speed_check(sc) -> float:
     """CPU time per simulation, ms, of a fixed yardstick: the same 60 motions of the scene
     (rigid model, rtol 1e-4, one thread) in every run. The machine is shared and its speed
@@ -354,13 +354,8 @@ def _timed_plan(sc, args, threads: int, seed: int | None = None):
 
 def _write(out: Path | None, lines: list[str]) -> None:
     """Write the report atomically (nothing when ``out`` is None)."""
-    if out is None:
-        return
-    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}-")
-    with os.fdopen(fd, "w") as f:
-        f.write("\n".join(lines) + "\n")
-    os.chmod(tmp, 0o644)  # mkstemp makes files private; a report is for everyone
-    os.replace(tmp, out)
+    if out is not None:
+        write_atomic(out, "\n".join(lines) + "\n")
 
 
 if __name__ == "__main__":

@@ -42,11 +42,13 @@ import trunkrs
 from bench_common import (
     EXAMPLES,
     ROOT,
+    check_writable,
     max_tip_error,
     missing_stats_note,
     reference,
     stat,
     timed,
+    write_atomic,
 )
 from trunkrs import _core
 
@@ -681,22 +683,6 @@ def plot(h: dict[str, Any], path: Path) -> None:
     fig.savefig(tmp, dpi=110)
     plt.close(fig)
     os.chmod(tmp, 0o644)
-    os.replace(tmp, path)
-
-
-def check_writable(path: Path) -> None:
-    """Fail before any work if the report cannot be written."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with tempfile.NamedTemporaryFile(dir=path.parent, prefix=".w-", delete=True):
-        pass
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write via a temporary file in the same folder and rename into place."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}-")
-    with os.fdopen(fd, "w") as f:
-        f.write(text)
-    os.chmod(tmp, 0o644)  # mkstemp makes files private; a report is for everyone
     os.replace(tmp, path)
 
 

@@ -26,12 +26,12 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 import trunkrs
+from bench_common import check_writable, write_atomic
 from trunkrs import _core
 
 HERE = Path(__file__).resolve().parent
@@ -65,10 +65,8 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if args.motions < 1:
         p.error(f"--motions must be >= 1 (got {args.motions})")
-    if args.out is not None:  # fail before the long work if the report cannot be written
-        args.out.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=args.out.parent, prefix=".w-"):
-            pass
+    if args.out is not None:
+        check_writable(args.out)
     sc = _core.Scenario.from_path(Path(args.scenario))
     if sc.target is None:
         p.error("the scenario needs a [target] (the planner's cost is measured to it)")
@@ -103,9 +101,7 @@ def main(argv=None) -> int:
     report = _report(args, len(ok), rows, load0, load1)
     print(report)
     if args.out is not None:
-        tmp = args.out.with_name(f".{args.out.name}.tmp")
-        tmp.write_text(report + "\n")
-        tmp.replace(args.out)
+        write_atomic(args.out, report + "\n")
     return 0
 
 
