@@ -10,7 +10,6 @@ motions touch the obstacle, so the rigid and the penalty model give different co
 from __future__ import annotations
 
 import json
-import subprocess
 
 import numpy as np
 import pytest
@@ -18,7 +17,7 @@ from test_screening import scene, write
 from trunkrs import _core
 from trunkrs.errors import PlanError, ScenarioError
 from trunkrs.planning import cost_map, plan, plan_obstacles
-from trust_helpers import build_binary, env, trunkrs_cmd
+from trust_helpers import build_binary, run, trunkrs_cmd
 
 #: Contact model names that ``contact.model`` refuses, so ``plan.contact_model`` must too.
 BAD = ["soft", "Rigid", ""]
@@ -63,7 +62,7 @@ def test_bad_model_through_both_clis(tmp_path):
         [str(binary), "plan", str(path), "-q", "--plan-contact-model", "soft"],
         [str(binary), "plan-obstacles", str(path), "-q", "--plan-contact-model", "soft"],
     ):
-        r = subprocess.run(cmd, capture_output=True, text=True, env=env(), timeout=60)
+        r = run(cmd)
         assert r.returncode == 2, (cmd, r.stderr)
         assert '`plan.contact_model`: "soft" (' in r.stderr, r.stderr
         assert "--plan-contact-model" in r.stderr, r.stderr
@@ -163,23 +162,12 @@ def test_cli_json_reports_the_model(tmp_path, capsys):
     assert d["screen_contact_model"] == "rigid" and d["screen_cost"] != d["cost"]
     printed = capsys.readouterr().out
     assert "rigid contact" in printed and "penalty contact" in printed
-    r = subprocess.run(
-        [str(build_binary()), "plan", str(path), "-q", "--json", "--plan-contact-model", "rigid"],
-        capture_output=True,
-        text=True,
-        env=env(),
-        timeout=60,
-    )
+    binary = build_binary()
+    r = run([binary, "plan", path, "-q", "--json", "--plan-contact-model", "rigid"])
     assert r.returncode == 0, r.stderr
     rust = json.loads(r.stdout)
     # The same core and seed: the binary's plan is the Python CLI's.
     assert rust["screen_contact_model"] == "rigid"
     assert (rust["cost"], rust["screen_cost"]) == (d["cost"], d["screen_cost"])
-    r = subprocess.run(
-        [str(build_binary()), "plan", str(path), "-q", "--plan-contact-model", "rigid"],
-        capture_output=True,
-        text=True,
-        env=env(),
-        timeout=60,
-    )
+    r = run([binary, "plan", path, "-q", "--plan-contact-model", "rigid"])
     assert "rigid contact" in r.stdout and "penalty contact" in r.stdout, r.stdout

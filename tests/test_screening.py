@@ -8,7 +8,6 @@ The scene is the small one of test_planning.py (3 links, 0.2 s, a dozen individu
 from __future__ import annotations
 
 import json
-import subprocess
 
 import numpy as np
 import pytest
@@ -16,7 +15,7 @@ from plan_scenes import small_plan_toml
 from trunkrs import _core
 from trunkrs.errors import PlanError, ScenarioError
 from trunkrs.planning import cost_map, plan, plan_obstacles
-from trust_helpers import build_binary, env, trunkrs_cmd
+from trust_helpers import build_binary, run, trunkrs_cmd
 
 #: Far from sim.rtol = 1e-6, so the screening cost visibly differs from the verified one.
 LOOSE = 1e-3
@@ -81,7 +80,7 @@ def test_bad_tolerances_through_both_clis(tmp_path):
             [str(binary), "plan", str(path), "-q", flag, value],
             [str(binary), "plan-obstacles", str(path), "-q", flag, value],
         ):
-            r = subprocess.run(cmd, capture_output=True, text=True, env=env(), timeout=60)
+            r = run(cmd)
             assert r.returncode == 2, (cmd, r.stderr)
             assert f"`{key}`: {value} (" in r.stderr, r.stderr
 
@@ -170,13 +169,7 @@ def test_cli_json_has_both_costs(tmp_path, capsys):
     assert d["screen_rtol"] == LOOSE and d["screen_cost"] != d["cost"]
     assert d["closest"]["cost"] == d["cost"]
     assert "screening cost" in capsys.readouterr().out
-    r = subprocess.run(
-        [str(build_binary()), "plan", str(path), "-q", "--json", "--plan-rtol", str(LOOSE)],
-        capture_output=True,
-        text=True,
-        env=env(),
-        timeout=60,
-    )
+    r = run([str(build_binary()), "plan", str(path), "-q", "--json", "--plan-rtol", str(LOOSE)])
     assert r.returncode == 0, r.stderr
     rust = json.loads(r.stdout)
     # The same core and seed: the binary's plan is the Python CLI's.

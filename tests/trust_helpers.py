@@ -59,6 +59,13 @@ def env() -> dict[str, str]:
     return e
 
 
+def run(cmd: list[str], timeout: float = 60) -> subprocess.CompletedProcess[str]:
+    """Run ``cmd`` (a CLI of this checkout) to completion, capturing its text output."""
+    return subprocess.run(
+        [str(c) for c in cmd], capture_output=True, text=True, env=env(), timeout=timeout
+    )
+
+
 def trunkrs_cmd(*args: str) -> list[str]:
     """``python -m trunkrs.cli ARGS``."""
     return [sys.executable, "-m", "trunkrs.cli", *map(str, args)]
