@@ -73,7 +73,7 @@ const NEWTON_MAXITER: usize = 6;
 const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 10.0;
 
-use super::system::rms;
+use super::system::{initial_step, rms};
 pub use super::system::{SolverStats, StepFailure, System};
 
 /// Dense output of the last step: y(t) for t in [t_old, t].
@@ -146,7 +146,7 @@ impl Radau {
         let h_abs = if h0 > 0.0 {
             h0
         } else {
-            crate::integrator::system::initial_step(sys, t0, &y0, &f, rtol, &atol, max_step)
+            initial_step(sys, t0, &y0, &f, rtol, &atol, max_step)
         };
         Radau {
             t: t0,

@@ -8,7 +8,7 @@
 //! iterate), which the articulated-body factorisation makes affordable (about one right-hand side).
 //! Dense output is the cubic Hermite interpolant through (y, f) at both ends of the step.
 
-use super::system::{record_dominant, rms, ErrorWeights, StepFailure, System};
+use super::system::{initial_step, record_dominant, rms, ErrorWeights, StepFailure, System};
 use crate::aba::AbaFactor;
 use crate::newton::{Jacobian, Scratch};
 
@@ -242,7 +242,7 @@ impl Sdirk {
         let h = if h0 > 0.0 {
             h0
         } else {
-            crate::integrator::system::initial_step(sys, t0, &y0, &f, rtol, &atol, max_step)
+            initial_step(sys, t0, &y0, &f, rtol, &atol, max_step)
         };
         let z = || vec![0.0; d];
         Sdirk {
