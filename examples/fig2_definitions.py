@@ -8,8 +8,8 @@ Table 1 noise (±10/25/33/50 %, RUNS runs each, seed SEED) it computes, for two 
 
 - S along each run's normalised arc length (``along="arc"``, the package's default) and along the
   normalised time t/T (``along="time"``: the SD across runs at the same instant);
-- the SD of the tip position (Fig. 2c, Table 1) and the SD of the tip radius r (Fig. 2b's
-  envelope), at the median first contact and its minimum after it;
+- the SD of the tip position and the SD of the tip radius r (Fig. 2b's envelope and Fig. 2c's
+  quantity, the package's default), at the median first contact and its minimum after it;
 - how many runs touched with the tip link itself (the contact is otherwise any link's);
 - a control: the same inputs with the obstacle removed, SD at equal time at the same S.
 
@@ -82,6 +82,7 @@ def study(runs: int, seed: int, threads: int | None, quiet: bool) -> tuple[list[
                 runs=runs,
                 seed=seed,
                 along=along,
+                quantity="position",  # the r columns are taken from the same ensembles below
                 threads=threads,
                 progress=not quiet,
             )

@@ -1,53 +1,119 @@
-"""Parameter study: which chain mass, joint damping and friction make the paper's qualitative
-statements hold together? (Results: docs/paper.md.)
+"""Parameter study: which total mass, joint damping, friction and mass model make the paper's
+observables come out, each by the paper's own definition? (Results: docs/paper.md, "Parameter
+study".) The paper gives no mass and no damping, and no friction coefficient.
 
-For every (total mass m, damping b, friction μ) on a small grid it runs
+For every (mass model, total mass m, damping b, friction μ) of the grid it runs
 
-- Fig. 1 (0.085 N·m, −15°, obstacle (0, 0.2) r 0.05, 0.5 s): does the tip pass the obstacle's far
-  side (tip polar angle beyond the obstacle's angle + its angular half-width asin(r/d))? Does the
-  contact stick (median tangential speed of the contact's material point < 5 mm/s)?
-- Fig. 2 / Table 1 (0.028 N·m, −15°, obstacle (0.141, 0.141)): noise ±10 % and ±50 %, RUNS runs
-  each: the median S of the first contact, whether the SD falls after it (SD after ≤ 0.7 × SD
-  before at ±50 %), and the SD max at both amplitudes;
-- Fig. 3: ±1 % obstacle noise, RUNS runs: does the spread grow after the contact?
+- Fig. 1 (examples/fig1.toml: 0.085 N·m, −15°, obstacle (0, 0.2) r 0.05, 0.5 s): the first contact
+  time; the tip's largest polar angle; whether the tip gets behind the obstacle (inside the
+  obstacle's shadow seen from the base, at a radius beyond the obstacle's centre); the share of
+  the contact samples in which the contact sticks (material point slower than 1 cm/s);
+- Fig. 2 / Table 1 (examples/fig2.toml: 0.028 N·m, −15°, obstacle (0.141, 0.141)): noise ±10, 25,
+  33, 50 % on torque and start angle, with the paper's definitions (SD across the runs of the tip's
+  radius r, along each run's normalised arc length S): the median contact S, SD max, the SD at
+  contact and the lowest after it (Table 1's difference), and the lowest SD within 0.1 s after the
+  contact as a share of the SD at contact (§6: 28 %);
+- Fig. 3: ±1 % obstacle-position noise, exact inputs: does the spread grow after the contact?
 
-    python examples/parameter_study.py [--runs 12] [--out docs/paper/study.csv]
+Each ensemble is run once with the largest count of ``--runs``; the smaller counts (the paper's 10)
+are the first runs of the same draws.
+
+    python examples/parameter_study.py [--runs 10,100] [--out docs/paper/study.csv]
+        [--plot docs/paper/study.png] [--masses 0.01,0.02] [--dampings 1e-3,5e-3]
+        [--frictions 1,10] [--mass-models center] [--seed 0] [--threads N]
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import io
 import itertools
 import math
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import trunkrs
-from trunkrs.analysis import noise_study, obstacle_noise_study
+from trunkrs.analysis import behind_obstacle, noise_study, obstacle_noise_study, sd_metrics
+from trunkrs.analysis.noise import PAPER_TABLE1
+from trunkrs.analysis.outputs import ensure_writable_file, write_text
+from trunkrs.errors import TrunkrsError
 
 ROOT = Path(__file__).resolve().parents[1]
-MASSES = (0.015, 0.03, 0.06)  # kg, total
-DAMPINGS = (1e-3, 2.5e-3, 5e-3)  # N·m·s/rad
+NOISE = (10.0, 25.0, 33.0, 50.0)  # Table 1's amplitudes, %
+MASSES = (0.01, 0.02, 0.03, 0.05)  # total, kg
+DAMPINGS = (1e-3, 2e-3, 3e-3, 5e-3, 7.5e-3)  # N·m·s/rad
 FRICTIONS = (1.0, 10.0)
+MASS_MODELS = ("center",)  # the paper's assumption (5): each link's mass at its centre
+
+# The checks and their tolerances. The paper's values come from 10 runs, so a factor is allowed.
+CONTACT_S_BAND = (0.2, 0.4)  # §4.1: "the impact moment ... around S = 0.3", at ±50 % (Fig. 2)
+SD_MAX_FACTOR = 1.5  # Table 1's SD max within this factor of the paper's, at all four amplitudes
+SD_DIFF_FACTOR = 2.0  # Table 1's SD difference within this factor, at all four amplitudes
+FALL_RATIO = 0.7  # lowest SD after contact ≤ 0.7 × SD at contact, at all four amplitudes
+SHARE_LIMIT = 0.35  # §6: SD within 0.1 s after contact ≤ 28 % (+ a quarter) of the SD at it, ±50 %
+STICK_SHARE = 0.9  # the contact sticks in ≥ 90 % of the Fig. 1 contact samples
+STICK_SPEED = 0.01  # m/s: a material point slower than this along the surface sticks
+CHECKS = (
+    "fig1_far_side",
+    "fig1_sticks",
+    "fig2_contact_near_0_3",
+    "table1_sd_max",
+    "table1_sd_difference",
+    "table1_sd_falls",
+    "s6_share_28",
+    "fig3_spread_grows",
+)
 
 
-def scene(path: Path, mass: float, damping: float, mu: float) -> trunkrs.Scenario:
-    """The example scene with the chain's mass, damping and the contact friction replaced."""
-    text = trunkrs.load_scenario(path).to_toml()
-    text = text.replace("mass = 0.03\n", f"mass = {mass!r}\n")
-    text = text.replace("damping = 0.005\n", f"damping = {damping!r}\n", 1)
-    text = text.replace("friction = 1.0\n", f"friction = {mu!r}\n")
+def set_keys(text: str, table: str, values: dict[str, str]) -> str:
+    """Set ``key = value`` lines (values as TOML text) in ``[table]`` of scenario TOML ``text``,
+    adding the table if it is missing. (Python 3.10 has no TOML reader; the scenario files are
+    plain tables of ``key = value`` lines.)"""
+    lines = text.splitlines()
+    head = f"[{table}]"
+    if head not in (ln.strip() for ln in lines):
+        lines += ["", head]
+    start = next(i for i, ln in enumerate(lines) if ln.strip() == head) + 1
+    end = next(
+        (i for i in range(start, len(lines)) if lines[i].lstrip().startswith("[")), len(lines)
+    )
+    for key, val in values.items():
+        for i in range(start, end):
+            if lines[i].split("=")[0].strip() == key:
+                lines[i] = f"{key} = {val}"
+                break
+        else:
+            lines.insert(end, f"{key} = {val}")
+            end += 1
+    return "\n".join(lines) + "\n"
+
+
+def variant(
+    path: Path, mass: float, damping: float, friction: float, mass_model: str, **sim: float
+) -> trunkrs.Scenario:
+    """The example scene ``path`` with the chain's total mass (kg), joint damping (N·m·s/rad),
+    mass model and the contact friction μ replaced (and ``sim`` keys such as output_dt)."""
+    text = set_keys(
+        path.read_text(),
+        "chain",
+        {"mass": repr(mass), "damping": repr(damping), "mass_model": f'"{mass_model}"'},
+    )
+    text = set_keys(
+        text, "contact", {"friction": '"inf"' if math.isinf(friction) else repr(friction)}
+    )
+    text = set_keys(text, "sim", {k: repr(v) for k, v in sim.items()})
     return trunkrs.Scenario.from_toml(text, path.name)
 
 
-def contact_slip(traj: trunkrs.Trajectory, obstacle: tuple[float, float, float]) -> float:
-    """Median (over samples in contact) of the largest tangential speed, m/s, of the material
-    points of the links at their closest points to the obstacle."""
+def stick_share(traj: trunkrs.Trajectory, obstacle: tuple[float, float, float]) -> float:
+    """Share of the samples in contact in which every touching link's material point at the
+    contact moves slower than STICK_SPEED along the surface (NaN: no contact)."""
     o = np.array(obstacle[:2])
-    R = obstacle[2]
+    radius = obstacle[2]
     J = traj.joints
     L = traj.link_lengths
     perp = np.stack([-np.sin(traj.theta), np.cos(traj.theta)], axis=-1)  # u_i⊥
@@ -59,89 +125,237 @@ def contact_slip(traj: trunkrs.Trajectory, obstacle: tuple[float, float, float])
         p0, p1 = J[:, i], J[:, i + 1]
         d = p1 - p0
         s = np.clip(np.einsum("tk,tk->t", o - p0, d) / (L[i] ** 2), 0.0, 1.0)
-        q = p0 + s[:, None] * d
-        rel = q - o
+        rel = p0 + s[:, None] * d - o
         dist = np.hypot(*rel.T)
-        hit = dist < R
+        hit = dist < radius
         n = rel / np.maximum(dist, 1e-12)[:, None]
-        t = np.stack([-n[:, 1], n[:, 0]], axis=1)
+        tangent = np.stack([-n[:, 1], n[:, 0]], axis=1)
         vq = vj[:, i] + s[:, None] * step_v[:, i]
-        vt = np.abs(np.einsum("tk,tk->t", vq, t))
+        vt = np.abs(np.einsum("tk,tk->t", vq, tangent))
         worst = np.where(hit, np.maximum(worst, vt), worst)
         touching |= hit
-    return float(np.median(worst[touching])) if touching.any() else float("nan")
+    if not touching.any():
+        return float("nan")
+    return float(np.mean(worst[touching] < STICK_SPEED))
 
 
-def far_side(traj: trunkrs.Trajectory, obstacle: tuple[float, float, float]) -> bool:
-    """Whether the tip's polar angle passes the obstacle's angle plus its angular half-width."""
-    x, y, r = obstacle
-    phi = np.unwrap(np.arctan2(traj.tip[:, 1], traj.tip[:, 0]))
-    return bool(phi.max() > math.atan2(y, x) + math.asin(r / math.hypot(x, y)))
+def fig1_numbers(sc: trunkrs.Scenario) -> dict[str, Any]:
+    """Fig. 1's observables of one chain."""
+    traj = trunkrs.simulate(sc)
+    obstacle = tuple(float(v) for v in np.asarray(sc.obstacles).reshape(-1, 3)[0])
+    onsets = [e.t for e in traj.events if e.kind == "onset"]
+    phi = np.degrees(np.unwrap(np.arctan2(traj.tip[:, 1], traj.tip[:, 0])))
+    behind = behind_obstacle(traj.tip, obstacle)
+    share = stick_share(traj, obstacle)
+    return {
+        "fig1_contact_t_s": round(min(onsets), 4) if onsets else float("nan"),
+        "fig1_max_polar_deg": round(float(phi.max()), 1),
+        "fig1_behind_t_s": round(float(traj.t[behind][0]), 4) if behind.any() else float("nan"),
+        "fig1_final_tip": f"({traj.tip[-1, 0]:.3f}, {traj.tip[-1, 1]:.3f})",
+        "fig1_stick_share": round(share, 3),
+        "fig1_far_side": bool(behind.any()),
+        "fig1_sticks": bool(math.isfinite(share) and share >= STICK_SHARE),
+    }
 
 
-def main() -> int:
-    """Run the grid and write the CSV."""
-    ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--runs", type=int, default=12)
-    ap.add_argument("--out", default=str(ROOT / "docs" / "paper" / "study.csv"))
-    ap.add_argument("--masses", default=",".join(map(str, MASSES)), help="total masses, kg")
-    args = ap.parse_args()
-    rows = []
-    t0 = time.perf_counter()
-    masses = [float(x) for x in args.masses.split(",")]
-    for m, b, mu in itertools.product(masses, DAMPINGS, FRICTIONS):
-        f1 = scene(ROOT / "examples" / "fig1.toml", m, b, mu)
-        tr = trunkrs.simulate(f1)
-        f2 = scene(ROOT / "examples" / "fig2.toml", m, b, mu)
-        study = noise_study(f2, [10, 50], runs=args.runs, seed=0, progress=False)
-        t10, t50 = study.table
-        e50 = study.ensembles[1]
-        obs = obstacle_noise_study(f2, 1.0, runs=args.runs, seed=0, progress=False)
-        slip = contact_slip(tr, (0.0, 0.2, 0.05))
-        row = {
-            "mass_kg": m,
-            "damping_Nms": b,
-            "friction": mu,
-            "fig1_far_side": far_side(tr, (0.0, 0.2, 0.05)),
-            "fig1_slip_mps": round(slip, 5),
-            "fig1_sticks": bool(slip < 5e-3),
-            "fig2_contact_S": round(e50.contact_s, 3),
-            "fig2_touched": int(e50.touched.sum()),
-            "fig2_sd_before_cm": round(t50.sd_before_m * 100, 3),
-            "fig2_sd_after_cm": round(t50.sd_after_m * 100, 3),
-            "fig2_sd_falls": bool(t50.sd_after_m <= 0.7 * t50.sd_before_m),
-            "table1_sd_max_10_cm": round(t10.sd_max_m * 100, 3),
-            "table1_sd_max_50_cm": round(t50.sd_max_m * 100, 3),
-            "fig3_growth": round(obs.growth, 3),
-        }
-        row["fig2_contact_near_0_3"] = bool(0.2 <= e50.contact_s <= 0.4)
-        row["table1_sd_max_1_2_cm"] = bool(0.5 <= t10.sd_max_m * 100 and t50.sd_max_m * 100 <= 2.5)
-        # A NaN growth (no run touched) is not a growth.
-        row["fig3_spread_grows"] = bool(math.isfinite(obs.growth) and obs.growth > 1.0)
-        checks = (
-            "fig1_far_side",
-            "fig1_sticks",
-            "fig2_contact_near_0_3",
-            "fig2_sd_falls",
-            "table1_sd_max_1_2_cm",
-            "fig3_spread_grows",
+def table1_numbers(study: Any, runs: int) -> dict[str, Any]:
+    """Table 1 and §6 of the first ``runs`` runs of each ensemble of ``study``, with the checks."""
+    row: dict[str, Any] = {"runs": runs}
+    ok = {"sd_max": True, "sd_difference": True, "falls": True}
+    for ens in study.ensembles:
+        a = int(ens.noise_pct)
+        t = sd_metrics(ens.take(np.arange(min(runs, ens.env.runs))))
+        paper_max, paper_diff = PAPER_TABLE1[float(ens.noise_pct)]
+        ratio = t.sd_after_m / t.sd_before_m if t.sd_before_m > 0 else float("nan")
+        row[f"contact_S_{a}"] = round(t.contact_s, 3)
+        row[f"sd_max_{a}_cm"] = round(t.sd_max_m * 100, 3)
+        row[f"sd_diff_{a}_cm"] = round(t.sd_difference_m * 100, 3)
+        row[f"after_before_{a}"] = round(ratio, 3)
+        row[f"share_0_1s_{a}"] = round(t.sd_share_0_1s, 3)
+        ok["sd_max"] &= 1 / SD_MAX_FACTOR <= t.sd_max_m / paper_max <= SD_MAX_FACTOR
+        ok["sd_difference"] &= (
+            1 / SD_DIFF_FACTOR <= t.sd_difference_m / paper_diff <= SD_DIFF_FACTOR
         )
-        row["holds"] = sum(bool(row[c]) for c in checks)
+        ok["falls"] &= ratio <= FALL_RATIO
+    s50 = row["contact_S_50"]
+    row["fig2_contact_near_0_3"] = bool(CONTACT_S_BAND[0] <= s50 <= CONTACT_S_BAND[1])
+    row["table1_sd_max"] = bool(ok["sd_max"])
+    row["table1_sd_difference"] = bool(ok["sd_difference"])
+    row["table1_sd_falls"] = bool(ok["falls"])
+    row["s6_share_28"] = bool(row["share_0_1s_50"] <= SHARE_LIMIT)
+    return row
+
+
+def evaluate(
+    model: str, m: float, b: float, mu: float, runs: list[int], seed: int, threads: int | None
+) -> list[dict[str, Any]]:
+    """Every observable of one grid point, one row per run count."""
+    key = {"mass_model": model, "mass_kg": m, "damping_Nms": b, "friction": mu}
+    ex = ROOT / "examples"
+    head = {**key, **fig1_numbers(variant(ex / "fig1.toml", m, b, mu, model, output_dt=2e-4))}
+    f2 = variant(ex / "fig2.toml", m, b, mu, model)
+    n = max(runs)
+    study = noise_study(f2, NOISE, runs=n, seed=seed, threads=threads, progress=False)
+    fig3 = obstacle_noise_study(f2, 1.0, runs=n, seed=seed, threads=threads, progress=False)
+    rows = []
+    for k in runs:
+        row = {**head, **table1_numbers(study, k)}
+        sub = fig3.ensemble.take(np.arange(min(k, fig3.ensemble.env.runs)))
+        sd = sub.sd
+        s_c = sub.contact_s
+        growth = float("nan")
+        if math.isfinite(s_c):
+            before = float(np.interp(s_c, sub.env.S, sd))
+            after = float(sd[sub.env.S >= s_c].max())
+            growth = after / before if before > 0 else float("inf")
+        row["fig3_growth"] = round(growth, 3)
+        row["fig3_spread_grows"] = bool(
+            math.isfinite(growth) and growth > 1.0 or growth == math.inf
+        )
+        row["holds"] = sum(bool(row[c]) for c in CHECKS)
         rows.append(row)
+    return rows
+
+
+def plot_study(rows: list[dict[str, Any]], path: Path, runs: int, mu: float, model: str) -> None:
+    """Four maps over (total mass, damping) at one friction, mass model and run count: the Fig. 2
+    contact S, Table 1's SD max at ±50 %, the §6 share at ±50 % and the Fig. 1 polar angle."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from trunkrs.analysis.outputs import save_figure
+
+    sel = [
+        r for r in rows if r["runs"] == runs and r["friction"] == mu and r["mass_model"] == model
+    ]
+    masses = sorted({r["mass_kg"] for r in sel})
+    damps = sorted({r["damping_Nms"] for r in sel})
+    panels = (
+        ("contact_S_50", "Fig. 2 contact S at ±50 % (paper ≈ 0.3)", "fig2_contact_near_0_3"),
+        ("sd_max_50_cm", "Table 1 SD max at ±50 % [cm] (paper 2)", "table1_sd_max"),
+        ("share_0_1s_50", "§6: SD within 0.1 s / SD at contact, ±50 % (paper 0.28)", "s6_share_28"),
+        ("fig1_max_polar_deg", "Fig. 1 largest tip polar angle [deg]", "fig1_far_side"),
+    )
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7.6), dpi=100)
+    for ax, (col, title, check) in zip(axes.flat, panels, strict=True):
+        grid = np.full((len(damps), len(masses)), np.nan)
+        passed = np.zeros_like(grid, dtype=bool)
+        for r in sel:
+            i, j = damps.index(r["damping_Nms"]), masses.index(r["mass_kg"])
+            grid[i, j] = r[col]
+            passed[i, j] = r[check]
+        im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
+        fig.colorbar(im, ax=ax, shrink=0.85)
+        for i, j in itertools.product(range(len(damps)), range(len(masses))):
+            if math.isfinite(grid[i, j]):
+                mark = " ✓" if passed[i, j] else ""
+                ax.text(
+                    j,
+                    i,
+                    f"{grid[i, j]:.3g}{mark}",
+                    ha="center",
+                    va="center",
+                    fontsize=7,
+                    color="white" if passed[i, j] else "0.85",
+                )
+        ax.set_xticks(range(len(masses)), [f"{m * 1e3:g}" for m in masses])
+        ax.set_yticks(range(len(damps)), [f"{b:g}" for b in damps])
+        ax.set_xlabel("total mass [g]")
+        ax.set_ylabel("joint damping b [N·m·s/rad]")
+        ax.set_title(title, fontsize=9)
+    fig.suptitle(
+        f"Parameter study, μ = {mu:g}, mass model {model}, {runs} runs per amplitude "
+        "(✓: the check passes)",
+        fontsize=10,
+    )
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)
+
+
+def markdown(rows: list[dict[str, Any]]) -> str:
+    """The study as a Markdown table (one line per grid point and run count)."""
+    lines = [
+        "| model | m [g] | b | μ | runs | Fig. 1 contact [s] | polar max [°] | behind | sticks "
+        "| contact S ±10/25/33/50 | SD max [cm] | SD difference [cm] | after/before "
+        "| share in 0.1 s (±50 %) | Fig. 3 growth | checks |",
+        "|---|---:|---:|---:|---:|---:|---:|:-:|---:|---|---|---|---|---:|---:|---:|",
+    ]
+
+    def four(r: dict[str, Any], fmt: str) -> str:
+        return " / ".join(f"{r[fmt.format(a)]:.2f}" for a in (10, 25, 33, 50))
+
+    for r in rows:
+        lines.append(
+            f"| {r['mass_model']} | {r['mass_kg'] * 1e3:g} | {r['damping_Nms']:g} | "
+            f"{r['friction']:g} | {r['runs']} | {r['fig1_contact_t_s']} | "
+            f"{r['fig1_max_polar_deg']} | {'✓' if r['fig1_far_side'] else '–'} | "
+            f"{r['fig1_stick_share']} | {four(r, 'contact_S_{}')} | {four(r, 'sd_max_{}_cm')} | "
+            f"{four(r, 'sd_diff_{}_cm')} | {four(r, 'after_before_{}')} | "
+            f"{r['share_0_1s_50']:.2f} | {r['fig3_growth']} | {r['holds']}/{len(CHECKS)} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+def floats(text: str) -> list[float]:
+    """``"1e-3,5e-3"`` → [0.001, 0.005]."""
+    return [float(x) for x in text.split(",") if x.strip()]
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the grid and write the CSV (and the picture)."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--runs", default="10,100", help="run counts per amplitude (default 10,100)")
+    ap.add_argument("--out", default=str(ROOT / "docs" / "paper" / "study.csv"))
+    ap.add_argument("--plot", help="PNG of the (mass, damping) maps at μ = the largest friction")
+    ap.add_argument("--masses", default=",".join(map(str, MASSES)), help="total masses, kg")
+    ap.add_argument("--dampings", default=",".join(map(str, DAMPINGS)), help="N·m·s/rad")
+    ap.add_argument("--frictions", default=",".join(map(str, FRICTIONS)))
+    ap.add_argument("--mass-models", default=",".join(MASS_MODELS))
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--threads", type=int)
+    args = ap.parse_args(argv)
+    try:
+        runs = sorted({int(k) for k in args.runs.split(",")})
+        if runs[0] < 2:
+            raise TrunkrsError(f"invalid value for `--runs`: {args.runs} (each must be >= 2)")
+        out = ensure_writable_file(args.out)
+        plot = ensure_writable_file(args.plot) if args.plot else None
+        grid = list(
+            itertools.product(
+                [m.strip() for m in args.mass_models.split(",")],
+                floats(args.masses),
+                floats(args.dampings),
+                floats(args.frictions),
+            )
+        )
+    except (TrunkrsError, ValueError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    rows: list[dict[str, Any]] = []
+    t0 = time.perf_counter()
+    for model, m, b, mu in grid:
+        new = evaluate(model, m, b, mu, runs, args.seed, args.threads)
+        rows += new
+        last = new[-1]
         print(
-            f"m={m} b={b} mu={mu}: {row['holds']}/6 "
-            + " ".join(f"{c}={row[c]}" for c in checks)
+            f"{model} m={m} b={b} mu={mu}: {last['holds']}/{len(CHECKS)} at {last['runs']} runs: "
+            + " ".join(c for c in CHECKS if last[c])
             + f" ({time.perf_counter() - t0:.0f} s)",
             file=sys.stderr,
             flush=True,
         )
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with out.open("w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-    print(f"wrote {out}")
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=list(rows[0]), lineterminator="\n")
+    w.writeheader()
+    w.writerows(rows)
+    write_text(out, buf.getvalue())
+    if plot is not None:
+        mus = sorted({r["friction"] for r in rows})
+        plot_study(rows, plot, max(runs), mus[-1], grid[0][0])
+    print(markdown(rows), end="")
+    print(f"wrote {out} ({len(grid)} points, {time.perf_counter() - t0:.0f} s)")
     return 0
 
 

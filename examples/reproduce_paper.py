@@ -37,13 +37,19 @@ from typing import Any
 import matplotlib
 import numpy as np
 import trunkrs
-from trunkrs.analysis import noise_study, obstacle_noise_study, polar_angle, workspace
+from trunkrs.analysis import (
+    behind_obstacle,
+    noise_study,
+    obstacle_noise_study,
+    polar_angle,
+    workspace,
+)
 from trunkrs.analysis.outputs import ensure_writable_dir, write_text
 from trunkrs.errors import EXIT_INTERRUPTED, InterruptedRun, TrunkrsError
 from trunkrs.plan_plots import plot_cost_map, plot_plan
 from trunkrs.planning import cost_map, plan, plan_obstacles
 from trunkrs.plots import plot_trajectory
-from trunkrs.plots_robustness import plot_cartesian, plot_radius_envelope, plot_sd
+from trunkrs.plots_robustness import plot_cartesian, plot_radius_envelope, plot_sd, sd_title
 from trunkrs.plots_workspace import plot_workspace
 
 matplotlib.use("Agg")
@@ -104,16 +110,24 @@ def _cm(v: float) -> float | None:
     return None if not math.isfinite(v) else round(v * 100, 3)
 
 
+def _ratio(a: float, b: float) -> float | None:
+    return None if not (math.isfinite(a) and math.isfinite(b) and b > 0) else round(a / b, 3)
+
+
 def fig1(out: Path, cfg: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]:
     """Fig. 1: one simulation of examples/fig1.toml; does the tip reach the far side?"""
     sc = trunkrs.load_scenario(EXAMPLES / "fig1.toml")
     traj = trunkrs.simulate(sc)
     plot_trajectory(traj, sc.obstacles, out / "fig1.png", snapshots=8)
-    ox, oy, r = (float(v) for v in np.asarray(sc.obstacles, dtype=float).reshape(-1, 3)[0])
+    obstacle = tuple(float(v) for v in np.asarray(sc.obstacles, dtype=float).reshape(-1, 3)[0])
+    ox, oy, r = obstacle
     d = math.hypot(ox, oy)
-    # The far side: the tip's polar angle beyond the obstacle's plus its angular half-width.
-    far = math.degrees(math.atan2(oy, ox) + math.asin(r / d))
-    tip_angle = np.degrees(np.unwrap(polar_angle(traj.tip)))
+    # The far side: behind the obstacle, inside its shadow seen from the base and beyond its
+    # centre (trunkrs.analysis.behind_obstacle).
+    half = math.degrees(math.asin(r / d))
+    centre = math.degrees(math.atan2(oy, ox))
+    behind = behind_obstacle(traj.tip, obstacle)
+    tip_angle = np.degrees(polar_angle(traj.tip))
     onsets = [e for e in traj.events if e.kind == "onset"]
     return {
         "files": ["fig1.png"],
@@ -122,8 +136,10 @@ def fig1(out: Path, cfg: dict[str, Any], args: argparse.Namespace) -> dict[str, 
         "contact_onsets": len(onsets),
         "final_tip_m": [round(float(v), 4) for v in traj.tip[-1]],
         "max_tip_polar_angle_deg": round(float(tip_angle.max()), 1),
-        "far_side_angle_deg": round(far, 1),
-        "reaches_far_side": bool(tip_angle.max() > far),
+        "shadow_deg": [round(centre - half, 1), round(centre + half, 1)],
+        "shadow_beyond_radius_m": round(d, 4),
+        "reaches_far_side": bool(behind.any()),
+        "first_behind_s": float(traj.t[behind][0]) if behind.any() else None,
     }
 
 
@@ -145,7 +161,7 @@ def fig2_table1(out: Path, cfg: dict[str, Any], args: argparse.Namespace) -> dic
     ens = study.ensemble(max(NOISE))
     plot_cartesian(ens, obstacles, out / "fig2a.png", nominal=nominal, max_paths=20)
     plot_radius_envelope(ens, out / "fig2b.png")
-    plot_sd(study.ensembles, out / "fig2c.png", title="SD of the tip position along S")
+    plot_sd(study.ensembles, out / "fig2c.png", title=sd_title(ens))
     rows = [
         {
             "noise_pct": row.noise_pct,
@@ -154,6 +170,9 @@ def fig2_table1(out: Path, cfg: dict[str, Any], args: argparse.Namespace) -> dic
             "sd_before_cm": _cm(row.sd_before_m),
             "sd_after_cm": _cm(row.sd_after_m),
             "sd_difference_cm": _cm(row.sd_difference_m),
+            "after_over_before": _ratio(row.sd_after_m, row.sd_before_m),
+            "sd_share_within_0_1s": _ratio(row.sd_share_0_1s, 1.0),
+            "window_s": round(row.window_s, 3) if math.isfinite(row.window_s) else None,
             "contact_s": round(float(e.contact_s), 3) if math.isfinite(e.contact_s) else None,
             "touched": int(e.touched.sum()),
         }
@@ -162,6 +181,8 @@ def fig2_table1(out: Path, cfg: dict[str, Any], args: argparse.Namespace) -> dic
     return {
         "files": ["fig2a.png", "fig2b.png", "fig2c.png", "table1.csv", "table1.md"],
         "scenario": "examples/fig2.toml",
+        "definition": "SD across the runs of the tip's radius r, along each run's normalised arc "
+        "length S (the paper's Fig. 2b/2c)",
         "runs_per_amplitude": cfg["noise_runs"],
         "table1": rows,
     }
@@ -181,9 +202,23 @@ def fig3(out: Path, cfg: dict[str, Any], args: argparse.Namespace) -> dict[str, 
     ens = res.ensemble
     obstacles = np.asarray(sc.obstacles, dtype=float).reshape(-1, 3)
     plot_cartesian(ens, obstacles, out / "fig3a.png", nominal=trunkrs.simulate(sc))
-    plot_sd([ens], out / "fig3b.png", title="SD of the tip position along S (obstacle noise)")
+    plot_sd([ens], out / "fig3b.png", title=sd_title(ens, " (obstacle noise)"))
+    position = obstacle_noise_study(
+        sc,
+        1.0,
+        runs=cfg["obstacle_noise_runs"],
+        seed=args.seed,
+        quantity="position",
+        threads=args.threads,
+        progress=not args.quiet,
+    )
     return {
         "files": ["fig3a.png", "fig3b.png"],
+        "definition": "SD of the tip's radius r along S (growth_position: of the tip position, "
+        "Fig. 3b caption's words)",
+        "growth_position": round(float(position.growth), 3)
+        if math.isfinite(position.growth)
+        else None,
         "scenario": "examples/fig2.toml",
         "obstacle_noise_pct": 1.0,
         "runs": cfg["obstacle_noise_runs"],

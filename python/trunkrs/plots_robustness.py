@@ -109,15 +109,25 @@ def _s_label(ens: Ensemble) -> str:
     return "S (normalised arc length of the tip path)"
 
 
+SD_LABELS = {"r": "SD of the tip's radius r [cm]", "position": "SD of the tip position [cm]"}
+
+
+def sd_title(ens: Ensemble, suffix: str = "") -> str:
+    """A plot title naming the ensemble's quantity, e.g. "SD of the tip's radius r along S"."""
+    what = "the tip's radius r" if ens.quantity == "r" else "the tip position"
+    return f"SD of {what} along S{suffix}"
+
+
 def plot_sd(ensembles: Sequence[Ensemble], path: str | Path, *, title: str | None = None) -> Path:
-    """Fig. 2c / 3b: the SD of the tip position along S, one line per ensemble."""
+    """Fig. 2c / 3b: the SD along S of each ensemble's quantity (the tip's radius by default),
+    one line per ensemble."""
     fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=120)
     for ens in ensembles:
-        (line,) = ax.plot(ens.env.S, ens.env.sd * 100, lw=1.4, label=ens.label)
+        (line,) = ax.plot(ens.env.S, ens.sd * 100, lw=1.4, label=ens.label)
         if math.isfinite(ens.contact_s):
             ax.axvline(ens.contact_s, color=line.get_color(), ls=":", lw=1.0)
     ax.set_xlabel(_s_label(ensembles[0]) if ensembles else "S")
-    ax.set_ylabel("SD of the tip position [cm]")
+    ax.set_ylabel(SD_LABELS[ensembles[0].quantity] if ensembles else "SD [cm]")
     ax.set_xlim(0, 1)
     ax.set_ylim(bottom=0)
     ax.grid(True, alpha=0.3)

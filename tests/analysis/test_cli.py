@@ -56,10 +56,15 @@ def test_robustness_writes_table1_and_figures(tmp_path: Path, fig2_short) -> Non
     )
     assert code == 0
     assert (out / "fig3a.png").exists() and (out / "fig3b.png").exists()
-    assert (out / "obstacle_noise.csv").read_text().startswith("obstacle_noise_pct,runs")
+    assert (out / "obstacle_noise.csv").read_text().startswith("obstacle_noise_pct,quantity,along")
+    assert (out / "obstacle_noise.csv").read_text().splitlines()[1].split(",")[1:3] == ["r", "arc"]
     args = ["robustness", _scene(tmp_path, fig2_short), "--noise", "10", "--runs", "2"]
     assert main([*args, "--free-runs", "0", "--along", "time", "--out", str(out), "-q"]) == 0
     assert "S along the normalised time t/T" in (out / "table1.md").read_text()
+    md = (out / "table1.md").read_text()
+    assert "SD of the tip's distance r from the base" in md
+    assert main([*args, "--free-runs", "0", "--quantity", "position", "--out", str(out), "-q"]) == 0
+    assert "SD of the tip position across the runs" in (out / "table1.md").read_text()
 
 
 def test_workspace_writes_json_and_png(tmp_path: Path, fig2_short) -> None:  # noqa: ANN001
@@ -108,9 +113,20 @@ def test_bad_input_exits_2(tmp_path: Path, fig2_short, capsys) -> None:  # noqa:
     with pytest.raises(SystemExit) as e:
         main(["robustness", scene, "--noise", "ten", "--out", str(tmp_path / "y")])
     assert e.value.code == 2
-    with pytest.raises(SystemExit) as e:
-        main(["robustness", scene, "--along", "distance", "--out", str(tmp_path / "y")])
-    assert e.value.code == 2
+    # --along and --quantity run the API's own validators: the same message as from Python.
+    from trunkrs.analysis import AnalysisError
+    from trunkrs.analysis.parametrise import check_along, check_quantity
+
+    for flag, bad, check in (
+        ("--along", "distance", check_along),
+        ("--quantity", "x", check_quantity),
+    ):
+        with pytest.raises(AnalysisError) as api:
+            check(bad)
+        with pytest.raises(SystemExit) as e:
+            main(["robustness", scene, flag, bad, "--out", str(tmp_path / "y")])
+        assert e.value.code == 2
+        assert str(api.value) in capsys.readouterr().err
 
 
 def test_validate_writes_json_and_plot(tmp_path: Path, free_short) -> None:  # noqa: ANN001

@@ -10,7 +10,7 @@ import trunkrs
 from trunkrs.analysis import (
     AnalysisError,
     Ensemble,
-    envelope,
+    Envelope,
     noise_inputs,
     noise_study,
     obstacle_layouts,
@@ -47,7 +47,8 @@ def test_same_seed_gives_the_same_table_and_runs_follow_their_inputs(
     b = noise_study(sc, [10, 50], runs=3, seed=5, progress=False, threads=1)
     assert a.to_csv() == b.to_csv()
     assert a.to_csv().splitlines()[0] == (
-        "noise_pct,runs,sd_max_m,sd_before_m,sd_after_m,sd_difference_m,fall_time_s"
+        "noise_pct,runs,touched,contact_s,sd_max_m,sd_before_m,sd_after_m,sd_difference_m,"
+        "sd_share_0_1s,window_s,fall_time_s"
     )
     # Each ensemble holds the inputs of its level, inside its bounds.
     for ens, pct in zip(a.ensembles, (10, 50), strict=True):
@@ -60,13 +61,14 @@ def test_same_seed_gives_the_same_table_and_runs_follow_their_inputs(
     assert c.to_csv() != a.to_csv()
 
 
-def _synthetic(sd_profile: np.ndarray, contact_s: float) -> Ensemble:
-    # Two runs mirrored about the x axis at ±sd: the positional SD along S is exactly `sd`.
+def _synthetic(sd_profile: np.ndarray, contact_s: float, quantity: str = "r") -> Ensemble:
+    # Two runs on one ray from the base, at radii 1 + S ± sd: the SD of r and the SD of the
+    # position along S are both exactly `sd`. Time = S (s).
     S = np.linspace(0, 1, sd_profile.size)
-    base = np.stack([S, np.zeros_like(S)], axis=1)
-    env = envelope([base, base], [S, S], points=S.size)
-    tips = np.stack([base + np.c_[0 * S, sd_profile], base - np.c_[0 * S, sd_profile]])
-    env = type(env)(S=S, tips=tips, r=np.hypot(*tips.T).T, phi=env.phi, t=np.stack([S, S]))
+    ray = np.array([np.cos(0.7), np.sin(0.7)])
+    r = np.stack([1.0 + S + sd_profile, 1.0 + S - sd_profile])
+    tips = r[..., None] * ray
+    env = Envelope(S=S, tips=tips, r=r, phi=np.full_like(r, 0.7), t=np.stack([S, S]))
     return Ensemble(
         label="synthetic",
         noise_pct=10.0,
@@ -78,20 +80,37 @@ def _synthetic(sd_profile: np.ndarray, contact_s: float) -> Ensemble:
         env=env,
         onset_t=np.array([contact_s, np.nan]),
         onset_s=np.array([contact_s, np.nan]),
+        quantity=quantity,
     )
 
 
-def test_table1_metrics_on_a_known_sd_profile() -> None:
-    # SD 0.02 up to S = 0.3, then falls linearly to 0.002 at S = 0.5 and stays; time = S (s).
+@pytest.mark.parametrize("quantity", ["r", "position"])
+def test_table1_metrics_on_a_known_sd_profile(quantity: str) -> None:
+    # SD 0.02 up to S = 0.3, then falls linearly (0.09 per s) to 0.002 at S = 0.5 and stays.
     S = np.linspace(0, 1, 1001)
     sd = np.where(S < 0.3, 0.02, np.maximum(0.002, 0.02 - (S - 0.3) * 0.09))
-    row = sd_metrics(_synthetic(sd, 0.3))
+    ens = _synthetic(sd, 0.3, quantity)
+    np.testing.assert_allclose(ens.sd, sd, atol=1e-15)
+    row = sd_metrics(ens)
+    assert row.contact_s == pytest.approx(0.3) and row.touched == 1
     assert row.sd_max_m == pytest.approx(0.02)
     assert row.sd_before_m == pytest.approx(0.02)
     assert row.sd_after_m == pytest.approx(0.002)
     assert row.sd_difference_m == pytest.approx(0.018)
+    # §6: within 0.1 s after the contact (t ≤ 0.4 s) the SD reaches 0.02 − 0.009 = 0.011: 55 %.
+    assert row.sd_share_0_1s == pytest.approx(0.55, abs=1e-3)
+    assert row.window_s == pytest.approx(0.1)
     # 28 % of 0.02 = 0.0056 is reached at S = 0.3 + (0.02 − 0.0056) / 0.09 = 0.46.
     assert row.fall_time_s == pytest.approx(0.16, abs=2e-3)
+
+
+def test_late_contact_shortens_the_window_and_a_growing_sd_has_no_difference() -> None:
+    S = np.linspace(0, 1, 1001)
+    row = sd_metrics(_synthetic(0.01 + 0.01 * S, 0.95))  # grows all the way
+    assert row.window_s == pytest.approx(0.05)
+    assert row.sd_after_m == pytest.approx(row.sd_before_m)  # the contact instant counts
+    assert row.sd_difference_m == 0.0 and row.sd_share_0_1s == 1.0
+    assert math.isnan(row.fall_time_s)
 
 
 def test_no_contact_gives_nan_before_after() -> None:
@@ -101,6 +120,7 @@ def test_no_contact_gives_nan_before_after() -> None:
     row = sd_metrics(ens)
     assert row.sd_max_m == pytest.approx(0.01)
     assert math.isnan(row.sd_before_m) and math.isnan(row.fall_time_s)
+    assert math.isnan(row.contact_s) and math.isnan(row.sd_share_0_1s) and row.touched == 0
 
 
 def test_bad_inputs_are_named(fig2_short: trunkrs.Scenario) -> None:
@@ -111,6 +131,8 @@ def test_bad_inputs_are_named(fig2_short: trunkrs.Scenario) -> None:
         noise_study(sc, [150], runs=3, progress=False)
     with pytest.raises(AnalysisError, match="noise"):
         noise_study(sc, [-5], runs=3, progress=False)
+    with pytest.raises(AnalysisError, match="`quantity`: 'radius'"):
+        noise_study(sc, [10], runs=3, quantity="radius", progress=False)
 
 
 def test_noise_study_along_time_is_the_spread_at_equal_time(
@@ -122,7 +144,9 @@ def test_noise_study_along_time_is_the_spread_at_equal_time(
     tq, an = noise_inputs(0.085, -0.2618, 10, 6, seed=2)
     trajs = trunkrs.simulate_batch(sc, torques=tq, angles=an)
     t_end, n = float(trajs[0].t[-1]), len(trajs[0].t)  # the time grid is the output samples
-    study = noise_study(sc, [10], runs=6, seed=2, points=n, along="time", progress=False)
+    study = noise_study(
+        sc, [10], runs=6, seed=2, points=n, along="time", quantity="position", progress=False
+    )
     ens = study.ensembles[0]
     assert ens.along == "time"
     tips = np.stack([t.tip for t in trajs])
@@ -135,7 +159,34 @@ def test_noise_study_along_time_is_the_spread_at_equal_time(
     row = study.table[0]
     assert row.sd_before_m == pytest.approx(float(np.interp(ens.contact_s, ens.env.S, sd)))
     # Along the arc the same runs give a different SD profile (the definitions differ).
-    arc = noise_study(sc, [10], runs=6, seed=2, points=n, progress=False).ensembles[0]
+    arc = noise_study(
+        sc, [10], runs=6, seed=2, points=n, quantity="position", progress=False
+    ).ensembles[0]
     assert arc.along == "arc" and not np.allclose(arc.env.sd, sd)
+    # The default quantity is the SD of the tip's radius, also checked sample by sample.
+    radial_study = noise_study(sc, [10], runs=6, seed=2, points=n, along="time", progress=False)
+    r_ens = radial_study.ensembles[0]
+    assert r_ens.quantity == "r"
+    sd_r = np.hypot(tips[..., 0], tips[..., 1]).std(axis=0)
+    np.testing.assert_allclose(r_ens.sd, sd_r, rtol=1e-9, atol=1e-12)
+    assert radial_study.table[0].sd_max_m == pytest.approx(float(sd_r.max()))
     with pytest.raises(AnalysisError, match="`along`"):
         noise_study(sc, [10], runs=2, along="distance", progress=False)
+
+
+def test_radius_sd_is_zero_at_the_straight_start_where_the_position_sd_is_not(
+    fig2_short: trunkrs.Scenario,
+) -> None:
+    # Every run starts straight, so its tip starts at the chain's length L from the base whatever
+    # its start angle: the SD of r at S = 0 is 0, while the SD of the position there is the spread
+    # of L·(cos θ_k, sin θ_k) over the start angles θ_k.
+    study = noise_study(fig2_short, [50], runs=8, seed=4, progress=False)
+    ens = study.ensembles[0]
+    assert ens.sd[0] < 1e-12
+    L = float(fig2_short.link_lengths.sum())
+    start = L * np.stack([np.cos(ens.angles), np.sin(ens.angles)], axis=1)
+    expected = math.sqrt(float(start.var(axis=0).sum()))
+    assert expected > 0.01
+    assert ens.env.sd_of("position")[0] == pytest.approx(expected, rel=1e-9)
+    pos = noise_study(fig2_short, [50], runs=8, seed=4, quantity="position", progress=False)
+    assert pos.table[0].sd_max_m >= expected

@@ -6,7 +6,14 @@ import math
 
 import numpy as np
 import pytest
-from trunkrs.analysis import AnalysisError, blocked_angle, in_shadow, rigid_area, shadow_interval
+from trunkrs.analysis import (
+    AnalysisError,
+    behind_obstacle,
+    blocked_angle,
+    in_shadow,
+    rigid_area,
+    shadow_interval,
+)
 from trunkrs.analysis.rigid_arm import rigid_mask
 
 
@@ -66,3 +73,32 @@ def test_in_shadow_and_base_inside_an_obstacle() -> None:
     ]
     with pytest.raises(AnalysisError, match="covers the base"):
         shadow_interval(0.01, 0.0, 0.05, 0.4)
+
+
+def test_behind_the_fig1_obstacle_is_its_shadow_beyond_its_centre() -> None:
+    # Obstacle r = 0.05 at (0, 0.2): shadow 90° ± asin(0.25) = 75.52°–104.48°, beyond r = 0.2 m.
+    def at(deg: float, r: float) -> list[float]:
+        return [r * math.cos(math.radians(deg)), r * math.sin(math.radians(deg))]
+
+    pts = np.array(
+        [
+            at(90.0, 0.3),  # straight behind
+            at(75.6, 0.21),  # just inside the shadow's right edge, just beyond the centre
+            at(75.4, 0.3),  # just outside the shadow
+            at(104.4, 0.39),  # inside, left edge
+            at(90.0, 0.19),  # in the shadow but in front of the centre (inside the obstacle)
+            at(73.8, 0.22),  # today's Fig. 1 tip at its largest polar angle: not behind
+            at(90.0 - 360.0, 0.3),  # the same direction one turn round
+        ]
+    )
+    assert behind_obstacle(pts, (0.0, 0.2, 0.05)).tolist() == [
+        True,
+        True,
+        False,
+        True,
+        False,
+        False,
+        True,
+    ]
+    with pytest.raises(AnalysisError, match="covers the base"):
+        behind_obstacle(pts, (0.0, 0.01, 0.05))

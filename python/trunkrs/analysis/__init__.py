@@ -24,6 +24,7 @@ from trunkrs.analysis.obstacle_noise import (
 )
 from trunkrs.analysis.parametrise import (
     ALONG,
+    QUANTITIES,
     Envelope,
     arc_length,
     envelope,
@@ -33,7 +34,13 @@ from trunkrs.analysis.parametrise import (
     resample_path,
     time_envelope,
 )
-from trunkrs.analysis.rigid_arm import blocked_angle, in_shadow, rigid_area, shadow_interval
+from trunkrs.analysis.rigid_arm import (
+    behind_obstacle,
+    blocked_angle,
+    in_shadow,
+    rigid_area,
+    shadow_interval,
+)
 from trunkrs.analysis.scaleout import connect, run_sweep
 from trunkrs.analysis.workspace import WorkspaceResult, workspace
 
@@ -46,9 +53,11 @@ __all__ = [
     "InteractionSplit",
     "NoiseStudy",
     "ObstacleNoiseResult",
+    "QUANTITIES",
     "Table1Row",
     "WorkspaceResult",
     "arc_length",
+    "behind_obstacle",
     "blocked_angle",
     "connect",
     "envelope",

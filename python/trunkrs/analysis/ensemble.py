@@ -12,6 +12,7 @@ from trunkrs.analysis._common import AnalysisError
 from trunkrs.analysis.parametrise import (
     Envelope,
     check_along,
+    check_quantity,
     envelope,
     normalised_arc_length,
     time_envelope,
@@ -54,6 +55,38 @@ class Ensemble:
     errors: list[str] = field(default_factory=list)
     along: str = "arc"
     """How S is defined: ``"arc"`` (normalised arc length) or ``"time"`` (t/T)."""
+    quantity: str = "r"
+    """What :attr:`sd` is the SD of: ``"r"`` (the tip's radius, Fig. 2c) or ``"position"``."""
+
+    @property
+    def sd(self) -> np.ndarray:
+        """SD across the runs along S of :attr:`quantity`, ``(G,)`` m."""
+        return self.env.sd_of(self.quantity)
+
+    def take(self, rows: np.ndarray, *, label: str | None = None, failed: int = 0) -> Ensemble:
+        """The ensemble of the runs ``rows`` (positions among the successful runs), on the same
+        S grid: e.g. the first 10 of 100 runs, the paper's count, without simulating again."""
+        idx = np.asarray(rows, dtype=int)
+        if idx.size < 2:
+            raise AnalysisError(f"invalid ensemble {self.label!r}: fewer than 2 runs to take")
+        e = self.env
+        env = Envelope(S=e.S, tips=e.tips[idx], r=e.r[idx], phi=e.phi[idx], t=e.t[idx])
+        return Ensemble(
+            label=self.label if label is None else label,
+            noise_pct=self.noise_pct,
+            torques=self.torques[idx],
+            angles=self.angles[idx],
+            obstacles=None if self.obstacles is None else [self.obstacles[k] for k in idx],
+            trajectories=[self.trajectories[k] for k in idx],
+            failed=failed,
+            env=env,
+            onset_t=self.onset_t[idx],
+            onset_s=self.onset_s[idx],
+            index=self.index[idx],
+            errors=[],
+            along=self.along,
+            quantity=self.quantity,
+        )
 
     @property
     def touched(self) -> np.ndarray:
@@ -77,13 +110,16 @@ def run_ensemble(
     noise_pct: float,
     points: int = 501,
     along: str = "arc",
+    quantity: str = "r",
     threads: int | None = None,
     client: Any = None,
     progress: bool = True,
 ) -> Ensemble:
     """Simulate every (torque, angle, layout) in one sweep and collect the ensemble; S is
-    parametrised ``along`` the arc length or time (:mod:`trunkrs.analysis.parametrise`)."""
+    parametrised ``along`` the arc length or time, and :attr:`Ensemble.sd` is the SD of
+    ``quantity`` (:mod:`trunkrs.analysis.parametrise`)."""
     check_along(along)
+    check_quantity(quantity)
     results = flatten(
         run_sweep(
             scenario,
@@ -129,4 +165,5 @@ def run_ensemble(
         index=np.asarray(ok, dtype=int),
         errors=errors,
         along=along,
+        quantity=quantity,
     )

@@ -22,6 +22,9 @@ class GroupStats:
     """SD of the final tip positions (root of the summed x and y variances), m (NaN if < 2 runs)."""
     final_radius_mean_m: float
     """Mean final distance of the tip from the base, m."""
+    final_radius_sd_m: float
+    """SD of the final distances of the tip from the base (the quantity of Table 1), m (NaN if
+    < 2 runs)."""
 
 
 @dataclass(frozen=True)
@@ -37,10 +40,13 @@ class InteractionSplit:
 def _stats(trajs: list[Trajectory]) -> GroupStats:
     if not trajs:
         nan = float("nan")
-        return GroupStats(0, nan, nan)
+        return GroupStats(0, nan, nan, nan)
     ends = np.array([t.tip[-1] for t in trajs])
-    sd = float(np.sqrt(ends.var(axis=0).sum())) if len(trajs) > 1 else float("nan")
-    return GroupStats(len(trajs), sd, float(np.hypot(ends[:, 0], ends[:, 1]).mean()))
+    radii = np.hypot(ends[:, 0], ends[:, 1])
+    many = len(trajs) > 1
+    sd = float(np.sqrt(ends.var(axis=0).sum())) if many else float("nan")
+    sd_r = float(radii.std()) if many else float("nan")
+    return GroupStats(len(trajs), sd, float(radii.mean()), sd_r)
 
 
 def interaction_split(ens: Ensemble, free_runs: list[Trajectory] | None = None) -> InteractionSplit:

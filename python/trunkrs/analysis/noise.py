@@ -2,17 +2,24 @@
 the start angle, many runs per amplitude, and how the spread of the tip paths along S changes
 around the first contact with the obstacle.
 
-Definitions (all on the common S grid, see :mod:`trunkrs.analysis.parametrise`; ``along="arc"``
-makes S the normalised arc length of each run, ``along="time"`` the normalised time t/T):
+Definitions (all on the common S grid, see :mod:`trunkrs.analysis.parametrise`). By default they
+are the paper's: S is each run's normalised arc length (``along="arc"``; ``"time"``: S = t/T) and
+SD(S) is the SD across the runs of the tip's distance r from the base (``quantity="r"``, the
+paper's Fig. 2b axis and Fig. 2c; ``"position"``: the SD of the tip position, the root of the
+summed variances of x and y):
 
-- ``SD(S)``: the SD of the tip position at S, the root of the summed variances of x and y (m);
-- ``S_c``: the median over the runs that touched of the S at which each first touched;
-- ``sd_max_m``: the largest SD(S) over the whole path;
-- ``sd_before_m``: SD(S_c), the spread as the runs reach the obstacle;
-- ``sd_after_m``: the smallest SD(S) for S ≥ S_c;
-- ``sd_difference_m``: ``sd_before_m − sd_after_m`` (positive: contact reduced the spread);
-- ``fall_time_s``: the mean time after the contact at which SD(S) first falls to 28 % of
-  ``sd_before_m`` (the paper's figure: "decreases to 28 % of the initial value"); NaN if never.
+- ``contact_s``: S_c, the median over the runs that touched of the S at which each first touched;
+- ``sd_max_m``: the largest SD(S) over the whole path (Table 1's "SD max");
+- ``sd_before_m``: SD(S_c), the spread as the runs reach the obstacle (Table 1's "before");
+- ``sd_after_m``: the lowest SD(S) for S ≥ S_c, SD(S_c) included (Table 1's "after");
+- ``sd_difference_m``: ``sd_before_m − sd_after_m`` (Table 1's "SD difference"; ≥ 0);
+- ``sd_share_0_1s``: the lowest SD(S) within 0.1 s after the contact (times along S are the runs'
+  mean time there), as a share of ``sd_before_m``: the paper's §6 figure, "the uncertainty in the
+  end-effector's position converges in 0.1 s, and the standard deviation decreases to 28 % of the
+  initial value, measured before the interaction";
+- ``window_s``: how much of that 0.1 s the runs cover (less when the contact comes late);
+- ``fall_time_s``: the time after the contact at which SD(S) first falls to 28 % of
+  ``sd_before_m``; NaN if it never does.
 """
 
 from __future__ import annotations
@@ -34,7 +41,21 @@ DEFAULT_NOISE = (10.0, 25.0, 33.0, 50.0)
 """The paper's Table 1 amplitudes, %."""
 
 FALL_FRACTION = 0.28
-"""The paper's "SD decreases to 28 % of the value before the interaction"."""
+"""The paper's §6: "the standard deviation decreases to 28 % of the initial value"."""
+
+CONVERGENCE_WINDOW_S = 0.1
+"""The paper's §6: "the uncertainty in the end-effector's position converges in 0.1 s"."""
+
+PAPER_TABLE1 = {
+    10.0: (0.01, 0.005),
+    25.0: (0.015, 0.003),
+    33.0: (0.018, 0.004),
+    50.0: (0.02, 0.005),
+}
+"""The paper's Table 1: amplitude % → (SD max, SD difference), m."""
+
+QUANTITY_NAMES = {"r": "the tip's distance r from the base", "position": "the tip position"}
+"""How each quantity is named in tables and plots."""
 
 S_NAMES = {"arc": "the normalised arc length", "time": "the normalised time t/T"}
 """How each parametrisation of S is named in tables and plots."""
@@ -42,10 +63,14 @@ S_NAMES = {"arc": "the normalised arc length", "time": "the normalised time t/T"
 TABLE1_COLUMNS = (
     "noise_pct",
     "runs",
+    "touched",
+    "contact_s",
     "sd_max_m",
     "sd_before_m",
     "sd_after_m",
     "sd_difference_m",
+    "sd_share_0_1s",
+    "window_s",
     "fall_time_s",
 )
 
@@ -71,35 +96,58 @@ def noise_inputs(
 
 @dataclass(frozen=True)
 class Table1Row:
-    """One row of Table 1 (units in the names)."""
+    """One row of Table 1 (units in the names; definitions in the module docstring)."""
 
     noise_pct: float
     runs: int
+    touched: int
+    contact_s: float
     sd_max_m: float
     sd_before_m: float
     sd_after_m: float
     sd_difference_m: float
+    sd_share_0_1s: float
+    window_s: float
     fall_time_s: float
 
 
 def sd_metrics(ens: Ensemble) -> Table1Row:
-    """The Table 1 numbers of an ensemble (definitions in the module docstring)."""
+    """The Table 1 numbers of an ensemble, of the SD of ``ens.quantity`` along ``ens.along``."""
     env = ens.env
-    sd = env.sd
+    sd = ens.sd
     sd_max = float(sd.max())
     s_c = ens.contact_s
+    touched = int(ens.touched.sum())
     nan = float("nan")
     if not math.isfinite(s_c):
-        return Table1Row(ens.noise_pct, env.runs, sd_max, nan, nan, nan, nan)
+        return Table1Row(ens.noise_pct, env.runs, touched, nan, sd_max, *([nan] * 6))
     before = float(np.interp(s_c, env.S, sd))
-    t_c = float(np.interp(s_c, env.S, env.mean_t))
+    mean_t = env.mean_t
+    t_c = float(np.interp(s_c, env.S, mean_t))
     after_mask = env.S >= s_c
-    after = float(sd[after_mask].min()) if after_mask.any() else nan
+    # The contact instant itself belongs to "after": a spread that only grows has difference 0.
+    after = min([before, *sd[after_mask]])
+    window = after_mask & (mean_t <= t_c + CONVERGENCE_WINDOW_S)
+    within = min([before, *sd[window]])
+    window_s = min(CONVERGENCE_WINDOW_S, float(mean_t[-1]) - t_c)
+    share = within / before if before > 0.0 else nan
     fall = nan
     below = np.nonzero(after_mask & (sd <= FALL_FRACTION * before))[0]
     if below.size:
-        fall = float(env.mean_t[below[0]] - t_c)
-    return Table1Row(ens.noise_pct, env.runs, sd_max, before, after, before - after, fall)
+        fall = float(mean_t[below[0]] - t_c)
+    return Table1Row(
+        ens.noise_pct,
+        env.runs,
+        touched,
+        s_c,
+        sd_max,
+        before,
+        float(after),
+        before - float(after),
+        share,
+        window_s,
+        fall,
+    )
 
 
 @dataclass
@@ -131,40 +179,44 @@ class NoiseStudy:
         return buf.getvalue()
 
     def to_markdown(self) -> str:
-        """Table 1 as a Markdown table (SDs in cm, fall time in ms), with the paper's values."""
-        paper = {
-            10.0: (0.01, 0.005),
-            25.0: (0.015, 0.003),
-            33.0: (0.018, 0.004),
-            50.0: (0.02, 0.005),
-        }
+        """Table 1 as a Markdown table (SDs in cm), with the paper's values."""
         along = self.ensembles[0].along if self.ensembles else "arc"
+        quantity = self.ensembles[0].quantity if self.ensembles else "r"
         lines = [
             f"Noise study: nominal torque {self.nominal_torque:g} N·m, start angle "
-            f"{self.nominal_angle:g} rad, seed {self.seed}, S along {S_NAMES[along]}.",
+            f"{self.nominal_angle:g} rad, seed {self.seed}; SD of {QUANTITY_NAMES[quantity]} "
+            f"across the runs, S along {S_NAMES[along]}.",
             "",
-            "| noise | runs | SD max [cm] | SD before [cm] | SD after [cm] | SD difference [cm] "
-            "| fall to 28 % [ms] | paper SD max [cm] | paper SD difference [cm] |",
-            "|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+            "| noise | runs (touched) | contact S | SD max [cm] | SD at contact [cm] "
+            "| lowest SD after [cm] | SD difference [cm] | lowest SD within 0.1 s / SD at contact "
+            "| paper SD max [cm] | paper SD difference [cm] |",
+            "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
         ]
 
         def cm(v: float) -> str:
             return "–" if not math.isfinite(v) else f"{v * 100:.2f}"
 
         for e, r in zip(self.ensembles, self.table, strict=True):
-            p = paper.get(float(r.noise_pct))
-            fall = "never" if not math.isfinite(r.fall_time_s) else f"{r.fall_time_s * 1e3:.0f}"
-            if not math.isfinite(r.sd_before_m):
-                fall = "no contact"
-            runs = f"{r.runs}" + (f" ({e.failed} failed)" if e.failed else "")
+            p = PAPER_TABLE1.get(float(r.noise_pct))
+            runs = f"{r.runs} ({r.touched})" + (f", {e.failed} failed" if e.failed else "")
+            contact = "no contact" if not math.isfinite(r.contact_s) else f"{r.contact_s:.2f}"
+            share = "–"
+            if math.isfinite(r.sd_share_0_1s):
+                share = f"{r.sd_share_0_1s * 100:.0f} %"
+                if r.window_s < CONVERGENCE_WINDOW_S - 1e-9:
+                    share += f" (run ends {r.window_s:.2f} s after)"
             paper_max, paper_diff = (
                 ("–", "–") if p is None else (f"{p[0] * 100:g}", f"{p[1] * 100:g}")
             )
             lines.append(
-                f"| ±{r.noise_pct:g} % | {runs} | {cm(r.sd_max_m)} | {cm(r.sd_before_m)} | "
-                f"{cm(r.sd_after_m)} | {cm(r.sd_difference_m)} | {fall} | "
+                f"| ±{r.noise_pct:g} % | {runs} | {contact} | {cm(r.sd_max_m)} | "
+                f"{cm(r.sd_before_m)} | {cm(r.sd_after_m)} | {cm(r.sd_difference_m)} | {share} | "
                 f"{paper_max} | {paper_diff} |"
             )
+        lines.append("")
+        lines.append(
+            "Paper (§6): within 0.1 s after the contact the SD falls to 28 % of its value before."
+        )
         return "\n".join(lines) + "\n"
 
 
@@ -194,6 +246,7 @@ def noise_study(
     seed: int = 0,
     points: int = 501,
     along: str = "arc",
+    quantity: str = "r",
     threads: int | None = None,
     client: Any = None,
     progress: bool = True,
@@ -201,7 +254,9 @@ def noise_study(
     """Run Table 1: for each amplitude a in ``noise`` (%), ``runs`` simulations with the torque and
     the start angle each scaled by (1 + a/100·U(−1, 1)). All levels run as one parallel sweep
     (on the Dask cluster of ``client`` when given). Same seed, same table, for any thread count.
-    ``along``: S is the normalised arc length (``"arc"``) or the normalised time (``"time"``).
+    ``along``: S is the normalised arc length (``"arc"``, the paper's) or the normalised time
+    (``"time"``). ``quantity``: the SD is of the tip's radius (``"r"``, the paper's Fig. 2c) or
+    of its position (``"position"``).
     """
     sc, torque, angle = nominal_inputs(scenario)
     levels = _check_levels(noise)
@@ -217,6 +272,7 @@ def noise_study(
         noise_pct=float("nan"),
         points=points,
         along=along,
+        quantity=quantity,
         threads=threads,
         client=client,
         progress=progress,
@@ -228,25 +284,9 @@ def noise_study(
 
 
 def _subset(whole: Ensemble, mask: np.ndarray, noise_pct: float, runs: int) -> Ensemble:
-    from trunkrs.analysis.parametrise import Envelope
-
     idx = np.nonzero(mask)[0]
     if idx.size < 2:
         raise AnalysisError(f"invalid ensemble ±{noise_pct:g} %: fewer than 2 runs succeeded")
-    e = whole.env
-    env = Envelope(S=e.S, tips=e.tips[idx], r=e.r[idx], phi=e.phi[idx], t=e.t[idx])
-    return Ensemble(
-        label=f"torque+angle ±{noise_pct:g} %",
-        noise_pct=noise_pct,
-        torques=whole.torques[idx],
-        angles=whole.angles[idx],
-        obstacles=None,
-        trajectories=[whole.trajectories[k] for k in idx],
-        failed=runs - idx.size,
-        env=env,
-        onset_t=whole.onset_t[idx],
-        onset_s=whole.onset_s[idx],
-        index=whole.index[idx],
-        errors=[],
-        along=whole.along,
-    )
+    part = whole.take(idx, label=f"torque+angle ±{noise_pct:g} %", failed=runs - idx.size)
+    part.noise_pct = noise_pct
+    return part

@@ -1,6 +1,8 @@
 """Obstacle-position uncertainty (paper §4.1, Fig. 3): the torque and start angle are exact, and
 each obstacle's centre coordinates are scaled by (1 + P/100·U(−1, 1)) independently (radii kept).
-The paper's finding is that the spread of the tip paths grows after the contact."""
+The paper's finding is that the spread of the tip paths grows after the contact. The SD is of the
+tip's radius by default, as in Table 1 (``quantity="position"``: of the tip position, the words of
+Fig. 3b's caption)."""
 
 from __future__ import annotations
 
@@ -35,7 +37,8 @@ def obstacle_layouts(
 
 @dataclass(frozen=True)
 class ObstacleNoiseResult:
-    """The Fig. 3 ensemble and its spread before and after the contact (m)."""
+    """The Fig. 3 ensemble and its spread before and after the contact (m), of the SD of
+    ``ensemble.quantity``."""
 
     ensemble: Ensemble
     sd_before_m: float
@@ -57,10 +60,12 @@ class ObstacleNoiseResult:
         """One-row CSV of the result."""
         e = self.ensemble
         head = (
-            "obstacle_noise_pct,runs,touched,contact_s,sd_before_m,sd_after_max_m,sd_end_m,growth"
+            "obstacle_noise_pct,quantity,along,runs,touched,contact_s,sd_before_m,sd_after_max_m,"
+            "sd_end_m,growth"
         )
         row = (
-            f"{e.noise_pct!r},{e.env.runs},{int(e.touched.sum())},{e.contact_s!r},"
+            f"{e.noise_pct!r},{e.quantity},{e.along},{e.env.runs},{int(e.touched.sum())},"
+            f"{e.contact_s!r},"
             f"{self.sd_before_m!r},{self.sd_after_max_m!r},{self.sd_end_m!r},{self.growth!r}"
         )
         return head + "\n" + row + "\n"
@@ -74,12 +79,14 @@ def obstacle_noise_study(
     seed: int = 0,
     points: int = 501,
     along: str = "arc",
+    quantity: str = "r",
     threads: int | None = None,
     client: Any = None,
     progress: bool = True,
 ) -> ObstacleNoiseResult:
     """Run Fig. 3: ``runs`` simulations with the obstacle centres perturbed by ±``noise_pct`` %;
-    S along the arc length or time (``along``, as in :func:`trunkrs.analysis.noise_study`)."""
+    S along the arc length or time (``along``) and the SD of ``quantity``, as in
+    :func:`trunkrs.analysis.noise_study`."""
     sc, torque, angle = nominal_inputs(scenario)
     p = check_positive("obstacle_noise", noise_pct)
     runs = check_runs(runs)
@@ -96,11 +103,12 @@ def obstacle_noise_study(
         noise_pct=p,
         points=points,
         along=along,
+        quantity=quantity,
         threads=threads,
         client=client,
         progress=progress,
     )
-    sd = ens.env.sd
+    sd = ens.sd
     s_c = ens.contact_s
     if not math.isfinite(s_c):
         nan = float("nan")

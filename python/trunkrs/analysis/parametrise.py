@@ -4,9 +4,14 @@ common grid of the normalised arc length S, with the mean and the SD envelope al
 Two parametrisations of S ∈ [0, 1] are offered (``along``):
 
 - ``"arc"`` (default): S is each run's own normalised arc length, so runs are compared where they
-  have covered the same fraction of their own path;
-- ``"time"``: S = t/T, the normalised time, so runs are compared at the same instant. This is the
-  SD "over time" the paper's text speaks of; docs/paper.md compares the two on Fig. 2.
+  have covered the same fraction of their own path (the paper's "trajectory's normalized length");
+- ``"time"``: S = t/T, the normalised time, so runs are compared at the same instant.
+
+Two quantities have their SD taken across the runs at each S (``quantity``):
+
+- ``"r"`` (default): the tip's distance from the base, the paper's Fig. 2b axis ("the radial
+  distance between the manipulator's origin and the end-effector") whose SD is Fig. 2c;
+- ``"position"``: the tip's position, the root of the summed variances of x and y.
 """
 
 from __future__ import annotations
@@ -108,6 +113,10 @@ class Envelope:
         var = self.tips.var(axis=0).sum(axis=-1)
         return np.sqrt(var)
 
+    def sd_of(self, quantity: str) -> np.ndarray:
+        """The SD along S of ``quantity`` (:data:`QUANTITIES`), ``(G,)`` m."""
+        return self.sd_r if check_quantity(quantity) == "r" else self.sd
+
     @property
     def mean_t(self) -> np.ndarray:
         """Mean time at which the runs pass each S, ``(G,)`` s."""
@@ -118,11 +127,25 @@ ALONG = ("arc", "time")
 """The parametrisations of S: per-run normalised arc length, or normalised time t/T."""
 
 
+QUANTITIES = ("r", "position")
+"""What the SD is taken of: the tip's radius from the base (the paper's Fig. 2b/2c), or its
+position."""
+
+
 def check_along(along: str) -> str:
     """``along`` if it names a parametrisation of :data:`ALONG`."""
     if along not in ALONG:
         raise AnalysisError(f"invalid value for `along`: {along!r} (expected one of {list(ALONG)})")
     return along
+
+
+def check_quantity(quantity: str) -> str:
+    """``quantity`` if it names one of :data:`QUANTITIES`."""
+    if quantity not in QUANTITIES:
+        raise AnalysisError(
+            f"invalid value for `quantity`: {quantity!r} (expected one of {list(QUANTITIES)})"
+        )
+    return quantity
 
 
 def time_envelope(

@@ -90,3 +90,20 @@ def in_shadow(angles: np.ndarray, obstacles: np.ndarray, length: float) -> np.nd
         half = 0.5 * (iv[1] - iv[0])
         hit |= np.abs((a - centre + math.pi) % (2 * math.pi) - math.pi) <= half
     return hit
+
+
+def behind_obstacle(points: np.ndarray, obstacle: tuple[float, float, float]) -> np.ndarray:
+    """Which ``points (T, 2)`` (m) lie behind the obstacle (x, y, radius) seen from the base:
+    inside its shadow (polar angle within asin(radius/d) of the centre's, d the centre's distance)
+    and farther from the base than its centre. This is "the far side" of the paper's Fig. 1 ("reach
+    the opposite side of the obstacle"), the region a rigid arm cannot reach."""
+    x, y, radius = (float(v) for v in obstacle)
+    d = math.hypot(x, y)
+    if d <= radius:
+        raise AnalysisError(
+            f"invalid obstacle at ({x}, {y}) radius {radius}: it covers the base at the origin"
+        )
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    off = np.arctan2(p[:, 1], p[:, 0]) - math.atan2(y, x)
+    off = (off + math.pi) % (2 * math.pi) - math.pi
+    return (np.abs(off) <= math.asin(radius / d)) & (np.hypot(p[:, 0], p[:, 1]) > d)

@@ -21,6 +21,49 @@ def parse_list(text: str) -> list[float]:
     return values
 
 
+def _checked(name: str) -> Any:
+    """An argparse ``type`` that runs the analysis API's own validator ``name`` (of
+    :mod:`trunkrs.analysis.parametrise`, imported when a value is parsed: the CLI starts without
+    NumPy), so a bad value gets the same message from the command line as from Python."""
+
+    def parse(text: str) -> str:
+        from trunkrs.analysis import parametrise
+        from trunkrs.analysis._common import AnalysisError
+
+        try:
+            return getattr(parametrise, name)(text)
+        except AnalysisError as exc:
+            raise argparse.ArgumentTypeError(str(exc)) from None
+
+    parse.__name__ = name
+    return parse
+
+
+def add_sd_definition(p: argparse.ArgumentParser) -> None:
+    """Add ``--quantity r|position`` and ``--along arc|time`` (the paper's Table 1 definition by
+    default: the SD of the tip's radius along its normalised arc length)."""
+    p.add_argument(
+        "--quantity",
+        type=_checked("check_quantity"),
+        default="r",
+        metavar="r|position",
+        help=(
+            "what the SD across runs is of: the tip's distance r from the base (default; the "
+            "paper's Fig. 2b/2c) or the tip position"
+        ),
+    )
+    p.add_argument(
+        "--along",
+        type=_checked("check_along"),
+        default="arc",
+        metavar="arc|time",
+        help=(
+            "S along each run's normalised arc length (default; the paper's) or the normalised "
+            "time t/T (the SD across runs at equal time)"
+        ),
+    )
+
+
 def add_common(p: argparse.ArgumentParser) -> None:
     """Add ``--seed``, ``--threads``, ``--dask`` and ``-q``."""
     p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")

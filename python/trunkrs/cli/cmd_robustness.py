@@ -10,7 +10,7 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from trunkrs.cli._analysis_args import add_common, dask_client, parse_list
+from trunkrs.cli._analysis_args import add_common, add_sd_definition, dask_client, parse_list
 
 if TYPE_CHECKING:
     import numpy as np
@@ -67,15 +67,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="K",
         help="Fig. 11: K extra runs without obstacles in the no-contact group (default 5)",
     )
-    p.add_argument(
-        "--along",
-        choices=("arc", "time"),
-        default="arc",
-        help=(
-            "S along each run's normalised arc length (default) or the normalised time t/T "
-            "(the SD across runs at equal time; see docs/paper.md, Fig. 2)"
-        ),
-    )
+    add_sd_definition(p)
     p.add_argument("--paths", type=int, default=20, help="tip paths drawn in Figs. 2a/3a")
     add_common(p)
     p.set_defaults(func=run)
@@ -111,6 +103,7 @@ def _inputs(
         plot_interaction,
         plot_radius_envelope,
         plot_sd,
+        sd_title,
     )
     from trunkrs.simulation import simulate
 
@@ -121,6 +114,7 @@ def _inputs(
         runs=args.runs,
         seed=args.seed,
         along=args.along,
+        quantity=args.quantity,
         threads=args.threads,
         client=client,
         progress=not args.quiet,
@@ -135,7 +129,7 @@ def _inputs(
     ens = study.ensemble(fig_level)
     plot_cartesian(ens, obstacles, out / "fig2a.png", nominal=nominal, max_paths=args.paths)
     plot_radius_envelope(ens, out / "fig2b.png")
-    plot_sd(study.ensembles, out / "fig2c.png", title="SD of the tip position along S")
+    plot_sd(study.ensembles, out / "fig2c.png", title=sd_title(study.ensembles[0]))
     split_ens = study.ensemble(args.split_noise)
     free = []
     if args.free_runs > 0:
@@ -157,6 +151,7 @@ def _inputs(
     plot_interaction(split, obstacles, out / "fig11a.png", out / "fig11b.png")
     summary = {
         "seed": args.seed,
+        "quantity": args.quantity,
         "split_noise_pct": split_ens.noise_pct,
         "touched": split.touched_stats.__dict__,
         "untouched": split.untouched_stats.__dict__,
@@ -164,9 +159,12 @@ def _inputs(
     }
     write_text(out / "fig11.json", json.dumps(summary, indent=2) + "\n")
     ts, us = split.touched_stats, split.untouched_stats
+    what, key = (
+        ("radius", "final_radius_sd_m") if args.quantity == "r" else ("position", "final_sd_m")
+    )
     print(
-        f"Fig. 11 (±{split_ens.noise_pct:g} %): {ts.runs} runs touched, final SD "
-        f"{_cm(ts.final_sd_m)} cm; {us.runs} did not, final SD {_cm(us.final_sd_m)} cm"
+        f"Fig. 11 (±{split_ens.noise_pct:g} %): {ts.runs} runs touched, SD of the final tip "
+        f"{what} {_cm(getattr(ts, key))} cm; {us.runs} did not, {_cm(getattr(us, key))} cm"
     )
     print(f"wrote table1.csv, table1.md, fig2a-c.png, fig11a-b.png, fig11.json in {out}")
     return 0
@@ -181,7 +179,7 @@ def _obstacle(
 ) -> int:
     from trunkrs.analysis.obstacle_noise import obstacle_noise_study
     from trunkrs.analysis.outputs import write_text
-    from trunkrs.plots_robustness import plot_cartesian, plot_sd
+    from trunkrs.plots_robustness import plot_cartesian, plot_sd, sd_title
     from trunkrs.simulation import simulate
 
     res = obstacle_noise_study(
@@ -190,6 +188,7 @@ def _obstacle(
         runs=args.runs,
         seed=args.seed,
         along=args.along,
+        quantity=args.quantity,
         threads=args.threads,
         client=client,
         progress=not args.quiet,
@@ -197,7 +196,7 @@ def _obstacle(
     write_text(out / "obstacle_noise.csv", res.to_csv())
     ens = res.ensemble
     plot_cartesian(ens, obstacles, out / "fig3a.png", nominal=simulate(sc), max_paths=args.paths)
-    plot_sd([ens], out / "fig3b.png", title="SD of the tip position along S (obstacle noise)")
+    plot_sd([ens], out / "fig3b.png", title=sd_title(ens, " (obstacle noise)"))
     print(
         f"obstacle noise ±{ens.noise_pct:g} %: {ens.env.runs} runs ({ens.failed} failed), "
         f"{int(ens.touched.sum())} touched; SD at contact {_cm(res.sd_before_m)} cm, largest after "
