@@ -65,7 +65,7 @@ SETTINGS = {
         "map_points": 61,  # per axis of the Fig. 4a map
         "plan_generations": None,  # the scenario's [plan] (Fig. 4: 500, stall 50)
         "obstacle_generations": None,  # the scenarios' [plan] (100, stall 25)
-        "workspace_samples": 100_000,  # the paper's count
+        "workspace_samples": 100_000,  # motions (the paper: "over 100,000 data points")
     },
     "quick": {
         "noise_runs": 100,

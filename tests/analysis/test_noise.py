@@ -46,6 +46,7 @@ def test_same_seed_gives_the_same_table_and_runs_follow_their_inputs(
     a = noise_study(sc, [10, 50], runs=3, seed=5, progress=False)
     b = noise_study(sc, [10, 50], runs=3, seed=5, progress=False, threads=1)
     assert a.to_csv() == b.to_csv()
+    assert "np." not in a.to_csv()  # plain numbers, not NumPy reprs
     assert a.to_csv().splitlines()[0] == (
         "noise_pct,runs,touched,contact_s,sd_max_m,sd_before_m,sd_after_m,sd_difference_m,"
         "sd_share_0_1s,window_s,fall_time_s"

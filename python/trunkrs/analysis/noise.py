@@ -126,9 +126,9 @@ def sd_metrics(ens: Ensemble) -> Table1Row:
     t_c = float(np.interp(s_c, env.S, mean_t))
     after_mask = env.S >= s_c
     # The contact instant itself belongs to "after": a spread that only grows has difference 0.
-    after = min([before, *sd[after_mask]])
+    after = float(min([before, *sd[after_mask]]))
     window = after_mask & (mean_t <= t_c + CONVERGENCE_WINDOW_S)
-    within = min([before, *sd[window]])
+    within = float(min([before, *sd[window]]))
     window_s = min(CONVERGENCE_WINDOW_S, float(mean_t[-1]) - t_c)
     share = within / before if before > 0.0 else nan
     fall = nan
@@ -142,8 +142,8 @@ def sd_metrics(ens: Ensemble) -> Table1Row:
         s_c,
         sd_max,
         before,
-        float(after),
-        before - float(after),
+        after,
+        before - after,
         share,
         window_s,
         fall,
@@ -204,7 +204,7 @@ class NoiseStudy:
             if math.isfinite(r.sd_share_0_1s):
                 share = f"{r.sd_share_0_1s * 100:.0f} %"
                 if r.window_s < CONVERGENCE_WINDOW_S - 1e-9:
-                    share += f" (run ends {r.window_s:.2f} s after)"
+                    share += f" (run ends {r.window_s * 1e3:.0f} ms after)"
             paper_max, paper_diff = (
                 ("–", "–") if p is None else (f"{p[0] * 100:g}", f"{p[1] * 100:g}")
             )
