@@ -17,6 +17,10 @@ SLOW_OK_DRIVE = DriveConfig(command_timeout_s=1.0, retries=3)
 SLOW_OK_SESSION = SessionConfig(watchdog_s=3.0, motor_on_timeout_s=3.0, stop_timeout_s=0.5)
 
 
+TRUNKRS = [sys.executable, "-c", "import sys; from trunkrs.cli import main; sys.exit(main())"]
+"""The ``trunkrs`` command of this checkout, for a child process (append its arguments)."""
+
+
 def python_env() -> dict[str, str]:
     """Environment for a child Python that imports trunkrs from the source tree."""
     env = dict(os.environ)
@@ -33,3 +37,19 @@ def spawn_python(code: str, *args: str) -> subprocess.Popen[str]:
         stderr=subprocess.PIPE,
         text=True,
     )
+
+
+def drive_cli(device: str, *extra: str) -> subprocess.Popen[str]:
+    """``trunkrs drive --port DEVICE --torque 0.03 --timeout 1 EXTRA...`` in a child process,
+    through the real command-line entry point; stdout/stderr piped."""
+    cmd = [*TRUNKRS, "drive", "--port", device, "--torque", "0.03"]
+    cmd += ["--timeout", "1"]  # generous: a loaded machine must not fail a healthy run
+    return subprocess.Popen(
+        [*cmd, *extra], env=python_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+
+
+def process_state(pid: int) -> str:
+    """The one-letter state of a process from /proc (``T`` = stopped, ``S``/``R`` running)."""
+    text = Path(f"/proc/{pid}/stat").read_text()
+    return text[text.rindex(")") + 2]

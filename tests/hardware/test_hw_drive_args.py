@@ -28,6 +28,14 @@ BASE = ["--torque", "0.03", "--timeout", "1"]
         (["--duration", "0.2", "--log", "{tmp}/no/such/run.csv"], "does not exist"),
         (["--duration", "0.2", "--log", "{tmp}"], "is a directory"),
         (["--duration", "0.2", "--motor", "{tmp}/missing.toml"], "missing.toml"),
+        # settings under which the watchdog can only trip are refused before MO=1
+        (["--duration", "0.2", "--rate", "1"], "`--rate 1` with `--watchdog 0.25`"),
+        (["--duration", "0.2", "--rate", "4"], "would trip on every cycle"),
+        (["--duration", "0.2", "--watchdog", "1e-9"], "`--watchdog`: 1e-09 s (must be >= 0.01"),
+        (["--duration", "0.2", "--watchdog", "0.005"], "`--watchdog`: 0.005 s"),
+        (["--duration", "0.2", "--rate", "50", "--baud", "300"], "would trip on every cycle"),
+        (["--duration", "0.2", "--baud", str(2**40)], "`--baud`: 1099511627776 (must be"),
+        (["--duration", "0.2", "--baud", "0"], "`--baud`: 0"),
     ],
 )
 def test_bad_arguments_never_reach_the_drive(

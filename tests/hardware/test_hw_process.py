@@ -64,8 +64,8 @@ def test_sigkill_keeps_every_logged_row(emulator: DriveEmulator, tmp_path: Path)
         child.communicate(timeout=60)
     # row k is written and flushed before torque command k+1 is sent
     assert len(read_drive_log(log)["t_s"]) >= sent - 1
-    # SIGKILL runs no handler: the drive keeps its last command (documented limitation)
-    assert emulator.motor_on
+    # SIGKILL runs no handler, but the drive guardian (a separate process) stops the motor
+    assert emulator.wait_for(lambda e: not e.motor_on, timeout_s=20)
 
 
 @pytest.mark.parametrize(

@@ -4,11 +4,13 @@
         --log run.csv
     trunkrs drive --port PORT --profile torque.toml|run.csv [--duration S] --log run2.csv
 
-Every argument (duration, rate, watchdog, time-out, profile, motor file, log path) is checked
-before the serial port is opened, so a bad argument never switches the motor on. Exits 0 after a
-clean run; on any fault, time-out, or signal the motor is switched off first, the motor-off line
-is printed, then the error; exit status 2 for a bad argument, 4 for a drive fault or time-out,
-130 for Ctrl-C or SIGTERM."""
+Every argument (duration, rate, watchdog, time-out, baud rate, profile, motor file, log path) is
+checked before the serial port is opened, so a bad argument never switches the motor on; so is a
+rate that the watchdog could not survive. Exits 0 after a clean run; on any fault, time-out, lost
+line or signal the motor is switched off first, the motor-off line is printed, then the error;
+exit status 2 for a bad argument, 4 for a drive fault, time-out or lost connection, 130 for
+Ctrl-C or any other signal. Ctrl-Z switches the motor off, then suspends; after ``fg`` the run
+ends (it is never resumed)."""
 
 from __future__ import annotations
 
@@ -105,10 +107,11 @@ def _validate(args: argparse.Namespace) -> tuple[object, object, float, float, f
         load_motor,
         load_profile,
     )
+    from trunkrs.hardware.drive import check_baudrate
+    from trunkrs.hardware.execute import check_loop_timing
     from trunkrs.outputs import check_writable
 
-    if args.baud <= 0:
-        raise ProfileError(f"invalid value for `--baud`: {args.baud} (must be > 0)")
+    check_baudrate(args.baud)
     _positive("--rate", args.rate)
     _positive("--timeout", args.timeout)
     if args.no_watchdog:
@@ -120,6 +123,8 @@ def _validate(args: argparse.Namespace) -> tuple[object, object, float, float, f
                 "watchdog, which is dangerous, say --no-watchdog)"
             )
         watchdog = _positive("--watchdog", args.watchdog)
+    # The real line is at least as fast as --baud claims (auto-baud may find a faster one).
+    check_loop_timing(args.rate, watchdog, args.baud)
     motor = load_motor(args.motor)
     if args.torque is not None:
         if not math.isfinite(args.torque):
@@ -152,6 +157,7 @@ def run(args: argparse.Namespace) -> int:
     """Handler of ``trunkrs drive``; returns the exit status."""
     from trunkrs.hardware import DriveConfig, DriveSession, ElmoDrive, SessionConfig, run_profile
     from trunkrs.hardware.execute import estimated_max_rate_hz
+    from trunkrs.hardware.signals import suspend_if_asked
 
     motor, profile, duration, peak_nm, watchdog = _validate(args)
     limits = (
@@ -195,9 +201,15 @@ def run(args: argparse.Namespace) -> int:
                     file=sys.stderr,
                 )
             summary = run_profile(session, profile, duration, args.rate, args.log)
-    except BaseException:
+    except BaseException as exc:
         # Every failure after the session started reports whether the motor is off.
         _print_stop(session)
+        if suspend_if_asked(exc):  # Ctrl-Z: the motor is off, suspend as asked, never resume
+            print(
+                "trunkrs drive: continued after the suspend; the run is over (the motor stayed "
+                "off and the profile is not resumed)",
+                file=sys.stderr,
+            )
         raise
     _print_stop(session)
     print(
@@ -216,15 +228,8 @@ def run(args: argparse.Namespace) -> int:
 
 def _print_stop(session: object) -> None:
     report = getattr(session, "stop_report", None)
-    if report is None:
-        return
-    if report.motor_off_confirmed:
-        print("motor off (confirmed by the drive)", file=sys.stderr)
-    else:
-        print(
-            "WARNING: motor off NOT confirmed by the drive: " + "; ".join(report.errors),
-            file=sys.stderr,
-        )
+    if report is not None:
+        print(report.describe(), file=sys.stderr)
 
 
 if __name__ == "__main__":  # pragma: no cover

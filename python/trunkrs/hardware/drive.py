@@ -19,6 +19,14 @@ from typing import TypeVar
 
 import serial
 
+try:  # POSIX: pyserial's flush and attribute calls raise termios.error, which is no OSError
+    from termios import error as _TermiosError  # noqa: N812
+except ImportError:  # pragma: no cover - not on POSIX
+
+    class _TermiosError(Exception):  # type: ignore[no-redef]
+        """Placeholder where termios does not exist."""
+
+
 from trunkrs.hardware import protocol
 from trunkrs.hardware.errors import (
     DriveConnectionError,
@@ -30,10 +38,14 @@ from trunkrs.hardware.errors import (
 T = TypeVar("T")
 
 DEFAULT_BAUDRATE = 19200
+MIN_BAUDRATE, MAX_BAUDRATE = 300, 4_000_000
+"""The baud rates :func:`check_baudrate` accepts (RS-232 adapters go up to a few Mbaud)."""
 AUTODETECT_BAUDRATES: tuple[int, ...] = (19200, 57600, 115200, 38400, 9600)
 SLOW_COMMANDS = {"SV": 1.5, "LD": 1.5}
 """Commands that block the drive's communication for a while, with their time-outs (s)."""
 EMERGENCY_STOP_BYTES = b"TC=0\rMO=0\r"
+PORT_ERRORS: tuple[type[BaseException], ...] = (serial.SerialException, OSError, _TermiosError)
+"""What a serial port raises when the line is lost (an unplugged adapter, a closed pty)."""
 
 
 @dataclass(frozen=True)
@@ -91,6 +103,8 @@ class ElmoDrive:
         self.version: str = ""
         self.transactions = 0
         self.resyncs = 0
+        self.heartbeat: Callable[[], None] | None = None
+        """Called after every successful transaction (the drive guardian's sign of life)."""
 
     # ----------------------------------------------------------------------------------- opening
     @classmethod
@@ -122,7 +136,7 @@ class ElmoDrive:
                 timeout=0.01,
                 exclusive=True,  # a second program must not command the same drive
             )
-        except (serial.SerialException, OSError, ValueError) as exc:
+        except (*PORT_ERRORS, ValueError, OverflowError) as exc:
             raise DriveConnectionError(f"cannot open serial port {device!r}: {exc}") from None
         drive = cls(port, config)
         try:
@@ -150,8 +164,17 @@ class ElmoDrive:
         """Close the serial port (does not touch the motor)."""
         try:
             self._port.close()
-        except (serial.SerialException, OSError):
+        except PORT_ERRORS:
             pass
+
+    def fileno(self) -> int:
+        """The port's file descriptor (for the drive guardian)."""
+        return int(self._port.fileno())
+
+    def _alive(self) -> None:
+        self.last_success_s = time.monotonic()
+        if self.heartbeat is not None:
+            self.heartbeat()
 
     def __enter__(self) -> ElmoDrive:
         return self
@@ -183,7 +206,7 @@ class ElmoDrive:
                     echo, value = False, body
                 if value in (b"0", b"1"):
                     self.echo = echo
-                    self.last_success_s = time.monotonic()
+                    self._alive()
                     return
                 last = DriveProtocolError(f"unexpected reply {bytes(body)!r} to EO", "EO", body)
             assert last is not None
@@ -248,7 +271,7 @@ class ElmoDrive:
                     )
                     last = timeout_error
                     continue
-                self.last_success_s = time.monotonic()
+                self._alive()
                 self.transactions += 1
                 return value
             self._raise_if_aborted()
@@ -302,13 +325,15 @@ class ElmoDrive:
         self.echo = on
 
     # ---------------------------------------------------------------------------- emergency
-    def emergency_stop(self) -> None:
+    def emergency_stop(self) -> bool:
         """Write ``TC=0`` and ``MO=0`` at once, bypassing the transaction lock (callable from any
-        thread, while a transaction is blocked). Best effort: errors are swallowed."""
+        thread, while a transaction is blocked). Best effort: errors are swallowed; returns
+        whether the bytes were handed to the port."""
         try:
             self._write(EMERGENCY_STOP_BYTES)
         except Exception:  # noqa: BLE001 - best effort by design
-            pass
+            return False
+        return True
 
     def abort(self, exc: BaseException) -> None:
         """Make the current and every further transaction raise ``exc`` (until
@@ -336,7 +361,7 @@ class ElmoDrive:
                 self._port.write(data)
             except serial.SerialTimeoutException:
                 raise DriveTimeout(f"write to {self.port_name} timed out") from None
-            except (serial.SerialException, OSError) as exc:
+            except PORT_ERRORS as exc:
                 raise DriveConnectionError(f"cannot write to {self.port_name}: {exc}") from None
 
     def _fill(self, deadline: float) -> None:
@@ -351,7 +376,7 @@ class ElmoDrive:
                 waiting = self._port.in_waiting
                 if waiting:
                     chunk += self._port.read(waiting)
-        except (serial.SerialException, OSError) as exc:
+        except PORT_ERRORS as exc:
             raise DriveConnectionError(f"cannot read from {self.port_name}: {exc}") from None
         self._rx += chunk
 
@@ -359,7 +384,7 @@ class ElmoDrive:
         self._rx.clear()
         try:
             self._port.reset_input_buffer()
-        except (serial.SerialException, OSError) as exc:
+        except PORT_ERRORS as exc:
             raise DriveConnectionError(f"cannot flush {self.port_name}: {exc}") from None
 
     def _resync(self) -> None:
@@ -372,7 +397,7 @@ class ElmoDrive:
             self._raise_if_aborted()
             try:
                 chunk = self._port.read(max(1, self._port.in_waiting))
-            except (serial.SerialException, OSError) as exc:
+            except PORT_ERRORS as exc:
                 raise DriveConnectionError(f"cannot read from {self.port_name}: {exc}") from None
             if not chunk:
                 break
@@ -436,6 +461,21 @@ class ElmoDrive:
             return None
 
 
+def check_baudrate(baud: object, name: str = "--baud") -> int:
+    """``baud`` as an int in ``[MIN_BAUDRATE, MAX_BAUDRATE]``; raises
+    :class:`~trunkrs.hardware.errors.ProfileError` (an input error) naming ``name`` otherwise."""
+    from trunkrs.hardware.errors import ProfileError
+
+    if isinstance(baud, bool) or not isinstance(baud, int):
+        raise ProfileError(f"invalid value for `{name}`: {baud!r} (must be an integer)")
+    if not MIN_BAUDRATE <= baud <= MAX_BAUDRATE:
+        raise ProfileError(
+            f"invalid value for `{name}`: {baud} (must be between {MIN_BAUDRATE} and "
+            f"{MAX_BAUDRATE})"
+        )
+    return baud
+
+
 def expect_empty(body: str) -> None:
     """Parser of assignment replies: the body must be empty."""
     if body:
@@ -447,5 +487,6 @@ __all__ = [
     "DEFAULT_BAUDRATE",
     "DriveConfig",
     "ElmoDrive",
+    "check_baudrate",
     "expect_empty",
 ]

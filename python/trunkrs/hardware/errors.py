@@ -63,11 +63,25 @@ class DriveFault(HardwareError):  # noqa: N818
 
 
 class SessionTerminated(HardwareError):  # noqa: N818
-    """SIGTERM (or SIGHUP) arrived during a drive session; the motor was switched off."""
+    """A signal (SIGTERM, SIGHUP, SIGQUIT, SIGUSR1, SIGTSTP, ...; see
+    :mod:`trunkrs.hardware.signals`) arrived during a drive session; the stop sequence ran.
+    ``signal_name`` names it."""
 
     def __init__(self, signal_name: str) -> None:
         self.signal_name = signal_name
-        super().__init__(f"received {signal_name}; motor switched off")
+        if signal_name in ("SIGTSTP", "SIGTTIN", "SIGTTOU"):
+            text = (
+                f"received {signal_name} (a request to suspend): the motor was switched off "
+                "before the process stopped, and the run is not resumed"
+            )
+        elif signal_name == "SIGCONT":
+            text = (
+                "received SIGCONT while the motor was on: the process had been frozen (SIGSTOP) "
+                "and continued; the motor was switched off and the run is not resumed"
+            )
+        else:
+            text = f"received {signal_name}; motor switched off"
+        super().__init__(text)
 
 
 __all__ = [

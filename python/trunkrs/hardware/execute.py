@@ -17,6 +17,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from trunkrs.hardware.errors import ProfileError
 from trunkrs.hardware.log import DriveLogWriter
 from trunkrs.hardware.profile import TorqueProfile
 from trunkrs.hardware.session import DriveSession, Sample
@@ -46,6 +47,39 @@ def estimated_max_rate_hz(baudrate: int, echo: bool) -> float:
     return baudrate / (10.0 * per_cycle)
 
 
+MIN_WATCHDOG_S = 0.01
+"""Shortest host watchdog interval accepted, s: below it the watchdog's own polling and the
+operating system's scheduling alone make it trip."""
+_TRANSACTION_BYTES = 20  # the longest control-loop exchange with echo ("IQ\r" twice + reply)
+
+
+def check_loop_timing(
+    rate_hz: float | None, watchdog_s: float | None, baudrate: int | None = None
+) -> None:
+    """Refuse control-loop settings under which the watchdog can only trip: an interval below
+    :data:`MIN_WATCHDOG_S`, or one not longer than a control cycle (``1/rate_hz``) plus one
+    transaction on the wire at ``baudrate`` (8N1). Raises
+    :class:`~trunkrs.hardware.errors.ProfileError` naming the settings."""
+    if watchdog_s is None:
+        return
+    if not (watchdog_s >= MIN_WATCHDOG_S and math.isfinite(watchdog_s)):
+        raise ProfileError(
+            f"invalid value for `--watchdog`: {watchdog_s:g} s (must be >= {MIN_WATCHDOG_S:g} s: "
+            "a shorter host watchdog trips on scheduling jitter alone, before any cycle runs)"
+        )
+    wire_s = max(_TRANSACTION_BYTES * 10.0 / baudrate if baudrate else 0.0, MIN_WATCHDOG_S)
+    period_s = 1.0 / rate_hz if rate_hz else 0.0
+    if watchdog_s <= period_s + wire_s:
+        slack = watchdog_s - wire_s
+        hint = f"--rate above {1.0 / slack:.3g} Hz or " if slack > 0 else ""
+        raise ProfileError(
+            f"invalid combination `--rate {rate_hz:g}` with `--watchdog {watchdog_s:g}`: one "
+            f"control cycle ({period_s:.3g} s) plus one transaction on the line ({wire_s:.3g} s) "
+            f"is not shorter than the watchdog, which would trip on every cycle with the motor "
+            f"on; use {hint}a longer --watchdog"
+        )
+
+
 def run_profile(
     session: DriveSession,
     profile: TorqueProfile,
@@ -64,6 +98,7 @@ def run_profile(
         raise ValueError(f"rate_hz must be positive, got {rate_hz!r}")
     if status_every < 1:
         raise ValueError(f"status_every must be >= 1, got {status_every!r}")
+    check_loop_timing(rate_hz, session.config.watchdog_s, session.drive.baudrate)
     period = 0.0 if rate_hz is None else 1.0 / rate_hz
     writer = DriveLogWriter(log_path) if log_path is not None else None
     samples = overruns = 0
@@ -109,4 +144,10 @@ def run_profile(
     )
 
 
-__all__ = ["RunSummary", "estimated_max_rate_hz", "run_profile"]
+__all__ = [
+    "MIN_WATCHDOG_S",
+    "RunSummary",
+    "check_loop_timing",
+    "estimated_max_rate_hz",
+    "run_profile",
+]

@@ -6,14 +6,19 @@
 Start sequence: motor off (confirmed), check SR/MF, torque mode (UM=1, read back), set and read back
 PL[2], PL[1] and CL[1] (checked against MC), TC=0, motor on (polled until confirmed).
 Stop sequence: TC=0, MO=0, poll until MO reads 0. The stop sequence runs on every exit path: normal
-end, exception, time-out, drive fault, Ctrl-C, SIGTERM/SIGHUP (turned into
-:class:`SessionTerminated`), and interpreter exit (``atexit``) for a session left open. While it
-runs, Ctrl-C and SIGTERM are held back so they cannot cut it short. A host watchdog switches the
-motor off when no transaction succeeds for ``SessionConfig.watchdog_s``. While the motor is on,
-Python's cyclic garbage collector is paused (``SessionConfig.pause_gc``): a full collection in a
-large process holds the interpreter for a time comparable to the watchdog interval.
+end, any exception (a lost line included: whatever the port raises, the raw ``TC=0\rMO=0\r`` is
+written), time-out, drive fault, Ctrl-C, every catchable ending or stopping signal (turned into
+:class:`SessionTerminated`, see :mod:`trunkrs.hardware.signals`), and interpreter exit
+(``atexit``) for a session left open. While it runs, those signals are held back so they cannot
+cut it short. A host watchdog thread switches the motor off when no transaction succeeds for
+``SessionConfig.watchdog_s``, and the drive guardian (:mod:`trunkrs.hardware.guardian`), a
+separate process, does the same when the whole host process is frozen (SIGSTOP) or killed
+(SIGKILL). While the motor is on, Python's cyclic garbage collector is paused
+(``SessionConfig.pause_gc``): a full collection in a large process holds the interpreter for a
+time comparable to the watchdog interval.
 
-Not covered, by nature: SIGKILL or a power loss of the host leave the drive at its last command."""
+Not covered, by nature: a power loss of the host, or killing the guardian too, leave the drive at
+its last command (within its own PL/CL current limits)."""
 
 from __future__ import annotations
 
@@ -27,18 +32,21 @@ from types import TracebackType
 from trunkrs.hardware import protocol
 from trunkrs.hardware.drive import ElmoDrive, expect_empty
 from trunkrs.hardware.errors import (
+    DriveConnectionError,
     DriveError,
     DriveFault,
     DriveProtocolError,
     DriveTimeout,
-    HardwareError,
     MotorConfigError,
 )
+from trunkrs.hardware.guardian import DriveGuardian
 from trunkrs.hardware.motor import MotorModel
 from trunkrs.hardware.signals import TerminationHandlers, deferred_signals, exception_for_signal
 from trunkrs.hardware.watchdog import HostWatchdog
 
-_STOP_ERRORS = (HardwareError, OSError)
+_STOP_ERRORS = (Exception,)
+"""The stop sequence goes on whatever a step raises (a lost line raises termios.error, which is
+neither a HardwareError nor an OSError)."""
 
 
 @dataclass(frozen=True)
@@ -52,7 +60,8 @@ class SessionConfig:
     keeps it); ``handle_signals``: turn SIGTERM/SIGHUP into :class:`SessionTerminated`;
     ``pause_gc``: collect garbage before the motor goes on and pause the cyclic collector until
     it is off again (reference counting still frees memory), so that no collection pause stalls
-    the control loop."""
+    the control loop; ``guardian``: with a watchdog, also start the drive guardian process,
+    which stops the motor when the whole host process is frozen or killed."""
 
     watchdog_s: float | None = 0.25
     motor_on_timeout_s: float = 0.5
@@ -61,6 +70,7 @@ class SessionConfig:
     echo: bool | None = None
     handle_signals: bool = True
     pause_gc: bool = True
+    guardian: bool = True
 
 
 @dataclass(frozen=True)
@@ -86,7 +96,32 @@ class StopReport:
     torque_zeroed: bool = False
     motor_off_sent: bool = False
     motor_off_confirmed: bool = False
+    raw_stop_written: bool | None = None
+    """``None``: not needed; True/False: the raw ``TC=0\rMO=0\r`` fallback was (not) written."""
     errors: list[str] = field(default_factory=list)
+
+    def describe(self) -> str:
+        """One line for the user: confirmed, or what was tried and failed."""
+        if self.motor_off_confirmed:
+            return "motor off (confirmed by the drive)"
+        if self.raw_stop_written is False:
+            raw = "the raw TC=0/MO=0 could not even be written: the line is lost"
+        else:
+            raw = "the raw TC=0/MO=0 was written but not answered"
+        return (
+            f"WARNING: motor off NOT confirmed by the drive ({raw}; switch the drive's power "
+            "off): " + "; ".join(self.errors)
+        )
+
+    def to_dict(self) -> dict[str, object]:
+        """JSON-ready."""
+        return {
+            "motor_off_confirmed": self.motor_off_confirmed,
+            "torque_zeroed": self.torque_zeroed,
+            "motor_off_sent": self.motor_off_sent,
+            "raw_stop_written": self.raw_stop_written,
+            "errors": list(self.errors),
+        }
 
 
 class DriveSession:
@@ -102,6 +137,7 @@ class DriveSession:
         self.max_current_a: float | None = None
         self.stop_report: StopReport | None = None
         self.watchdog: HostWatchdog | None = None
+        self.guardian: DriveGuardian | None = None
         self._signals = TerminationHandlers()
         self._pending_signals: list[int] = []
         self._gc_paused = False
@@ -126,8 +162,22 @@ class DriveSession:
             self.stop()
             raise
 
+    def _start_guardian(self) -> None:
+        if self.config.watchdog_s is None or not self.config.guardian:
+            return
+        try:
+            fd = self.drive.fileno()
+        except Exception as exc:  # noqa: BLE001 - a port without a descriptor cannot be guarded
+            raise DriveConnectionError(
+                f"the drive guardian needs the port's file descriptor: {exc}"
+            ) from None
+        self.guardian = DriveGuardian(fd, self.config.watchdog_s)
+        self.guardian.start()
+        self.drive.heartbeat = self.guardian.beat
+
     def _start_sequence(self) -> None:
         drive, motor = self.drive, self.motor
+        self._start_guardian()
         drive.transact("MO=0", expect_empty)
         self._wait_motor_state(0)
         drive.assign("HX", 0)
@@ -160,6 +210,8 @@ class DriveSession:
         self._set_and_check("PL", 1, motor.peak_current_a)
         self._set_and_check("CL", 1, motor.continuous_current_a)
         drive.set_current_a(0.0, motor.current_limit_a)
+        if self.guardian is not None:
+            self.guardian.arm()
         drive.assign("MO", 1)
         self._wait_motor_state(1)
         status = drive.status()
@@ -206,13 +258,14 @@ class DriveSession:
                 report.torque_zeroed = True
             except _STOP_ERRORS as exc:
                 report.errors.append(f"TC=0: {exc}")
-                self.drive.emergency_stop()
+                report.raw_stop_written = self.drive.emergency_stop()
             try:
                 self.drive.transact("MO=0", expect_empty, timeout_s=timeout, retries=retries)
                 report.motor_off_sent = True
             except _STOP_ERRORS as exc:
                 report.errors.append(f"MO=0: {exc}")
-                self.drive.emergency_stop()
+                written = self.drive.emergency_stop()
+                report.raw_stop_written = bool(report.raw_stop_written or written)
             deadline = time.monotonic() + self.config.motor_on_timeout_s
             while True:
                 try:
@@ -221,11 +274,16 @@ class DriveSession:
                         report.motor_off_confirmed = True
                         break
                 except _STOP_ERRORS as exc:
-                    if len(report.errors) < 8:
+                    polls_failed = sum(e.startswith("MO?") for e in report.errors)
+                    if polls_failed < 2:
                         report.errors.append(f"MO?: {exc}")
                 if time.monotonic() > deadline:
                     break
                 time.sleep(0.01)
+            if self.guardian is not None:
+                self.drive.heartbeat = None
+                self.guardian.close()
+                self.guardian = None
             self.active = False
             self.stop_report = report
             if self._gc_paused:
