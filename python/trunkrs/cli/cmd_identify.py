@@ -3,7 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import re
+from collections.abc import Callable
 from pathlib import Path
+
+_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -19,7 +23,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "track.csv) and writes RUN_DIR/identify.json. A picture is written next to the JSON."
         ),
     )
-    p.add_argument("inputs", nargs="+", type=Path, metavar="SCENARIO TRACK.csv | RUN_DIR")
+    # Two positionals, not one nargs="+": argparse garbles a "SCENARIO TRACK.csv | RUN_DIR" metavar.
+    p.add_argument(
+        "source",
+        type=Path,
+        metavar="RUN_DIR|SCENARIO",
+        help="a pick-up run folder, or a scenario TOML (then give TRACK.csv too)",
+    )
+    p.add_argument(
+        "track", type=Path, nargs="?", metavar="TRACK.csv", help="tip track from `trunkrs track`"
+    )
     p.add_argument(
         "--params",
         default="damping",
@@ -48,6 +61,7 @@ def run(args: argparse.Namespace) -> int:
     from trunkrs.vision.cli_args import parse_pair
     from trunkrs.vision.tracking import TipTrajectory
 
+    args.inputs = [args.source] + ([args.track] if args.track is not None else [])
     names = parse_params(args.params)
     window = None
     if args.window:
@@ -71,9 +85,42 @@ def run(args: argparse.Namespace) -> int:
         raise IdentificationError("give SCENARIO TRACK.csv, or RUN_DIR")
     check_writable_dir(out.resolve().parent)
     track = TipTrajectory.from_csv(track_path)
-    say = None if args.quiet else (lambda m: print(m, file=sys.stderr))
+    say = None if args.quiet else _ChangedLines(lambda m: print(m, file=sys.stderr))
     result, curves = identify(doc, track, names, window_s=window, threads=args.threads, say=say)
+    if say is not None:
+        say.flush()
     png = write_result(result, out, curves)
     print(result.summary())
     print(f"-> {out}, {png}")
     return 0 if result.success else 3
+
+
+class _ChangedLines:
+    """Progress sink that drops a line whose numbers all agree with the last printed line's to
+    0.1 % (the fit's last iterations and its Jacobian evaluations repeat the same point), and
+    counts what it dropped."""
+
+    def __init__(self, emit: Callable[[str], None], rel: float = 1e-3) -> None:
+        self._emit, self._rel = emit, rel
+        self._last: tuple[str, list[float]] | None = None
+        self.dropped = 0
+
+    def __call__(self, line: str) -> None:
+        words = _NUMBER.sub("#", line)
+        numbers = [float(m) for m in _NUMBER.findall(line)]
+        if self._last is not None and self._last[0] == words:
+            if all(
+                abs(a - b) <= self._rel * max(abs(a), abs(b))
+                for a, b in zip(numbers, self._last[1], strict=True)
+            ):
+                self.dropped += 1
+                return
+        self.flush()
+        self._last = (words, numbers)
+        self._emit(line)
+
+    def flush(self) -> None:
+        """Say how many lines were dropped since the last one printed."""
+        if self.dropped:
+            self._emit(f"  ({self.dropped} more at the same point)")
+            self.dropped = 0

@@ -32,7 +32,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("scenario", metavar="SCENARIO", help="scenario TOML with a [target] table")
     p.add_argument("--plot", required=True, metavar="PNG", help="heat map file to write")
-    p.add_argument("--grid", type=parse_grid, default=(41, 41), metavar="AxT")
+    p.add_argument(
+        "--grid",
+        type=parse_grid,
+        default=(41, 41),
+        metavar="AxT",
+        help="start angles × torques (default 41x41, the paper's Fig. 4a)",
+    )
     p.add_argument("--threads", type=int, metavar="N", help="worker threads (default: all)")
     p.add_argument("--plan", metavar="JSON", help="mark this plan result (from `trunkrs plan`)")
     p.add_argument("--solve", action="store_true", help="also run the GA and mark its solution")

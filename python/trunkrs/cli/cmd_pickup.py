@@ -57,7 +57,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="inject a drive fault in the twin (peak-current, under-voltage, mute, hang, ...)",
     )
     p.add_argument(
-        "--twin-fault-after", type=int, default=20, metavar="N", help="... after N torque commands"
+        "--twin-fault-after",
+        type=int,
+        default=20,
+        metavar="N",
+        help="... after N torque commands (default 20)",
     )
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=run)

@@ -12,11 +12,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``plan-obstacles`` sub-command."""
     p = subparsers.add_parser(
         "plan-obstacles",
-        help="plan obstacle positions and radii for a fixed torque and start",
+        help="plan the positions and radii of the movable obstacles for a fixed torque and start",
         description=(
-            "Genetic algorithm over the positions and radii of the scenario's [[obstacle]] "
-            "entries (their count is kept, their values ignored), within plan.position_bounds "
-            "and plan.radius_bounds; the torque and start come from the scenario."
+            "Genetic algorithm over the positions and radii of the [[obstacle]] entries marked "
+            "movable = true (their values in the file are ignored), within plan.position_bounds "
+            "and plan.radius_bounds. Obstacles marked avoid = true are gates the chain must not "
+            "touch; the others stay where they are. When none is marked movable, every obstacle "
+            "that is not a gate is placed. The torque and start come from the scenario."
         ),
     )
     add_common(p)

@@ -17,7 +17,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "complete."
         ),
     )
-    p.add_argument("run_dir", type=Path, metavar="RUN_DIR")
+    p.add_argument("run_dir", type=Path, metavar="RUN_DIR", help="run folder of `trunkrs pickup`")
     p.set_defaults(func=run)
 
 

@@ -27,7 +27,7 @@ def register(sub: argparse._SubParsersAction) -> None:
             "Writes DIR/table1.csv, DIR/table1.md, DIR/fig2a.png (tip paths), DIR/fig2b.png "
             "(radius along S with the SD envelope), DIR/fig2c.png (SD along S), DIR/fig11a.png and "
             "DIR/fig11b.png (runs with and without contact). With --obstacle-noise P the obstacle "
-            "centres are perturbed by ±P %% instead: DIR/obstacle_noise.csv, DIR/fig3a.png, "
+            "centres are perturbed by ±P % instead: DIR/obstacle_noise.csv, DIR/fig3a.png, "
             "DIR/fig3b.png."
         ),
     )
@@ -68,7 +68,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="Fig. 11: K extra runs without obstacles in the no-contact group (default 5)",
     )
     add_sd_definition(p)
-    p.add_argument("--paths", type=int, default=20, help="tip paths drawn in Figs. 2a/3a")
+    p.add_argument(
+        "--paths", type=int, default=20, help="tip paths drawn in Figs. 2a/3a (default 20)"
+    )
     add_common(p)
     p.set_defaults(func=run)
 

@@ -19,7 +19,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "plan settings come from --template (a scenario TOML) or the defaults."
         ),
     )
-    p.add_argument("image", metavar="IMAGE")
+    p.add_argument("image", metavar="IMAGE", help="snapshot of the workspace")
     p.add_argument("--calib", required=True, metavar="JSON", help="file from `trunkrs calibrate`")
     p.add_argument("--out", required=True, metavar="TOML", help="scenario file to write")
     p.add_argument("--template", metavar="TOML", help="scenario whose other settings to keep")

@@ -16,7 +16,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "u_px, v_px, area_px, status (ok / missing / gated); x_m, y_m are nan when missing."
         ),
     )
-    p.add_argument("video", metavar="VIDEO")
+    p.add_argument("video", metavar="VIDEO", help="video file or camera device index")
     p.add_argument("--calib", required=True, metavar="JSON", help="file from `trunkrs calibrate`")
     p.add_argument("--out", required=True, metavar="CSV", help="trajectory file to write")
     p.add_argument(

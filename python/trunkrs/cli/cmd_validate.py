@@ -22,7 +22,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", metavar="SCENARIO", help="scenario TOML")
     p.add_argument("--json", required=True, metavar="OUT", help="result JSON to write")
     p.add_argument("--plot", metavar="PNG", help="figure to write (default: OUT with .png)")
-    p.add_argument("--timestep", type=float, default=1e-4, help="first MuJoCo step, s")
+    p.add_argument(
+        "--timestep",
+        type=float,
+        default=1e-4,
+        help="first MuJoCo step, s, halved until converged (default 1e-4)",
+    )
     p.add_argument(
         "--tol", type=float, default=2e-5, help="MuJoCo convergence tolerance, m (default 2e-5)"
     )

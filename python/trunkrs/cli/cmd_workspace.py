@@ -24,7 +24,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", metavar="SCENARIO", help="scenario TOML")
     p.add_argument("--samples", type=int, default=1000, help="random motions (default 1000)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
-    p.add_argument("--cells", type=int, default=160, help="grid cells per side over [-L, L]")
+    p.add_argument(
+        "--cells",
+        type=int,
+        default=160,
+        help="grid cells per side over [-L, L], L the chain length (default 160)",
+    )
     add_common(p)
     p.set_defaults(func=run)
 
