@@ -65,7 +65,8 @@ def plot_ensemble_validation(v: EnsembleValidation, path: str | Path) -> Path:
             label = f"trunkrs, {'with' if group == 'obstacle' else 'without'} obstacle"
             ax.plot(*tip.T, color=colour, lw=1.8, label=label if i == 0 else None)
         for i, tip in enumerate(v.tips[f"mujoco {group}"]):
-            ax.plot(*tip.T, color="k", lw=0.7, ls="--", label="MuJoCo" if i == 0 and group == "obstacle" else None)
+            first = i == 0 and group == "obstacle"
+            ax.plot(*tip.T, color="k", lw=0.7, ls="--", label="MuJoCo" if first else None)
     ax.plot([0], [0], "ks", ms=4)
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")

@@ -154,7 +154,7 @@ def validate_ensemble(
     t = np.zeros(0)
     for name, base in groups.items():
         ours, theirs = [], []
-        for tau, theta in zip(torques, angles):
+        for tau, theta in zip(torques, angles, strict=True):
             run_sc = base.replace(torque=float(tau), angle=float(theta))
             traj = simulate(run_sc.replace(rtol=reference_rtol, atol=reference_atol))
             t_mj, tip_mj, _ = run_mujoco(run_sc, timestep, contact)
