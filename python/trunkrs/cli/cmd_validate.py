@@ -39,7 +39,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         help=f"MuJoCo step, s: the first one (default {FIRST_STEP_S:g}), or with --ensemble the "
         f"one used (default {ENSEMBLE_STEP_S:g})",
     )
-    p.add_argument("--tol", type=float, default=2e-5, help="MuJoCo convergence tolerance, m (default 2e-5)")
+    p.add_argument(
+        "--tol", type=float, default=2e-5, help="MuJoCo convergence tolerance, m (default 2e-5)"
+    )
     p.add_argument("--max-halvings", type=int, default=6, help="most step halvings (default 6)")
     p.add_argument(
         "--friction",
@@ -57,7 +59,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--ensemble", type=int, metavar="N", help="run the §4.2 ensemble, N runs per group"
     )
-    p.add_argument("--noise", type=float, default=50.0, help="ensemble noise, ± percent of nominal (default 50)")
+    p.add_argument(
+        "--noise",
+        type=float,
+        default=50.0,
+        help="ensemble noise, ± percent of nominal (default 50)",
+    )
     p.add_argument("--seed", type=int, default=0, help="ensemble seed (default 0)")
     p.set_defaults(func=run)
 
