@@ -8,6 +8,7 @@ The first line on stdout is the device path (for scripts); everything else goes 
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import sys
 import threading
@@ -68,8 +69,37 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _check(args: argparse.Namespace) -> None:
+    """Every number is checked before the pseudo-terminal is opened (exit 2, naming it)."""
+    from trunkrs.hardware.errors import ProfileError
+
+    rules = [
+        ("--latency", args.latency, 0.0, 10.0, True),
+        ("--max-current", args.max_current, 0.0, 1e4, False),
+        ("--inertia", args.inertia, 0.0, 1e6, False),
+        ("--damping", args.damping, 0.0, 1e6, True),
+    ]
+    if args.duration is not None:
+        rules.append(("--duration", args.duration, 0.0, 1e9, False))
+    for flag, value, lo, hi, zero_ok in rules:
+        ok = math.isfinite(value) and (value >= lo if zero_ok else value > lo) and value <= hi
+        if not ok:
+            low = f">= {lo:g}" if zero_ok else f"> {lo:g}"
+            raise ProfileError(
+                f"invalid value for `{flag}`: {value!r} (must be a finite number {low} and "
+                f"<= {hi:g})"
+            )
+    if args.line_baud is not None:
+        from trunkrs.hardware.drive import check_baudrate
+
+        check_baudrate(args.line_baud, "--line-baud")
+    if not 0 <= args.fault_after <= 10**9:
+        raise ProfileError(f"invalid value for `--fault-after`: {args.fault_after} (0 to 1e9)")
+
+
 def run(args: argparse.Namespace) -> int:
     """Handler of ``trunkrs emulate-drive``; returns the exit status."""
+    _check(args)
     from trunkrs.hardware.emulator import DriveEmulator, EmulatorConfig
     from trunkrs.hardware.emulator_model import DriveModelConfig
     from trunkrs.hardware.motor import load_motor

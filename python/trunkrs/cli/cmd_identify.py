@@ -19,8 +19,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "`trunkrs identify SCENARIO TRACK.csv --params damping --json OUT` fits the chosen "
             "parameters (and the time offset) to a track from `trunkrs track`, simulating the "
             "scenario's own torque and start; `trunkrs identify RUN_DIR` uses a pick-up run "
-            "folder (its scenario, planned start angle, the torque measured in drive.csv and "
-            "track.csv) and writes RUN_DIR/identify.json. A picture is written next to the JSON."
+            "folder (its scene, the planned start angle, the torque the drive really applied "
+            "as recorded in drive.csv, and track.csv) and writes RUN_DIR/identify.json. σ comes "
+            "from a block bootstrap of the residuals (they are correlated); unknowns the track "
+            "cannot tell apart are refused. A picture is written next to the JSON."
         ),
     )
     # Two positionals, not one nargs="+": argparse garbles a "SCENARIO TRACK.csv | RUN_DIR" metavar.
@@ -54,10 +56,10 @@ def run(args: argparse.Namespace) -> int:
     """Fit and write the result; returns the exit code."""
     import sys
 
+    from trunkrs.outputs import check_writable
     from trunkrs.pipeline import scenario_doc as sd
     from trunkrs.pipeline.errors import IdentificationError
     from trunkrs.pipeline.identify import identify, parse_params, run_scenario_doc, write_result
-    from trunkrs.pipeline.rundir import check_writable_dir
     from trunkrs.vision.cli_args import parse_pair
     from trunkrs.vision.tracking import TipTrajectory
 
@@ -69,9 +71,10 @@ def run(args: argparse.Namespace) -> int:
             window = parse_pair(args.window)
         except argparse.ArgumentTypeError as exc:
             raise IdentificationError(f"--window: {exc}") from None
+    record_warnings: list[str] = []
     if len(args.inputs) == 1:
         root = args.inputs[0]
-        doc, run_window = run_scenario_doc(root)
+        doc, run_window, record_warnings = run_scenario_doc(root)
         window = window or run_window
         track_path = root / "track.csv"
         out = args.json or root / "identify.json"
@@ -81,12 +84,22 @@ def run(args: argparse.Namespace) -> int:
         if args.json is None:
             raise IdentificationError("--json OUT is required with SCENARIO TRACK.csv")
         out = args.json
+        record_warnings = _run_folder_trap(args.inputs[0])
     else:
         raise IdentificationError("give SCENARIO TRACK.csv, or RUN_DIR")
-    check_writable_dir(out.resolve().parent)
+    check_writable(out, "--json")
+    check_writable(out.with_suffix(".png"), "--json (its picture)")
     track = TipTrajectory.from_csv(track_path)
     say = None if args.quiet else _ChangedLines(lambda m: print(m, file=sys.stderr))
-    result, curves = identify(doc, track, names, window_s=window, threads=args.threads, say=say)
+    result, curves = identify(
+        doc,
+        track,
+        names,
+        window_s=window,
+        threads=args.threads,
+        say=say,
+        record_warnings=record_warnings,
+    )
     if say is not None:
         say.flush()
     png = write_result(result, out, curves)
@@ -124,3 +137,18 @@ class _ChangedLines:
         if self.dropped:
             self._emit(f"  ({self.dropped} more at the same point)")
             self.dropped = 0
+
+
+def _run_folder_trap(scenario: Path) -> list[str]:
+    """A warning when SCENARIO is a run folder's scene file, whose torque is the template's, not
+    the one the motor ran."""
+    from trunkrs.pipeline.executed import EXECUTED
+    from trunkrs.pipeline.rundir import MANIFEST
+
+    if scenario.name in ("scenario.toml", "replan.toml") and (scenario.parent / MANIFEST).is_file():
+        return [
+            f"{str(scenario)!r} is a run folder's scene: its torque and start are the template's, "
+            f"not what the motor ran; fit to {str(scenario.parent / EXECUTED)!r} or "
+            f"`trunkrs identify {str(scenario.parent)}` instead"
+        ]
+    return []

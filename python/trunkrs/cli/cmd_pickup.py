@@ -35,12 +35,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--markers", type=Path, metavar="JSON", help="marker configuration")
     p.add_argument("--fps", type=float, help="camera frame rate, Hz (default: the camera's)")
-    p.add_argument("--rate", type=float, default=200.0, help="control rate, Hz (default 200)")
+    p.add_argument("--rate", type=float, default=None, help="control rate, Hz (default 200; > 0)")
     p.add_argument("--population", type=int, help="GA population (overrides the template)")
     p.add_argument("--generations", type=int, help="GA generations (overrides the template)")
     p.add_argument("--seed", type=int, help="GA seed (overrides the template)")
     p.add_argument("--threads", type=int, help="planner threads (the result does not depend on it)")
-    p.add_argument("--resume", action="store_true", help="continue an existing run folder")
+    p.add_argument(
+        "--resume",
+        action="store_true",
+        help="continue an existing run folder (an explicit --population, --generations, --seed "
+        "or --rate replaces the stored one and redoes the steps from the one that uses it)",
+    )
     p.add_argument(
         "--replan",
         action="store_true",
@@ -54,7 +59,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--twin-fault",
         metavar="NAME",
-        help="inject a drive fault in the twin (peak-current, under-voltage, mute, hang, ...)",
+        help="inject a drive fault in the twin (peak-current, under-voltage, mute, hang, "
+        "corrupt, slow, stall)",
+    )
+    p.add_argument(
+        "--twin-clock",
+        choices=("virtual", "wall"),
+        default=None,
+        help="the twin's clock: virtual (default: deterministic, two runs give the same record) "
+        "or wall (real time, with the late cycles of a loaded host)",
+    )
+    p.add_argument(
+        "--twin-stall",
+        type=float,
+        metavar="S",
+        help="with --twin-fault stall: how late the stalled reply comes, s (default 0.2)",
     )
     p.add_argument(
         "--twin-fault-after",
@@ -72,19 +91,22 @@ def run(args: argparse.Namespace) -> int:
     import dataclasses
     import sys
 
+    from trunkrs.hardware.signals import suspend_if_asked
     from trunkrs.pipeline.pickup import PickupOptions, run_pickup
     from trunkrs.pipeline.report import REPORT
     from trunkrs.pipeline.twin import TwinConfig
 
-    twin = TwinConfig()
     changes = {
         "damping_nm_s_per_rad": args.twin_damping,
         "friction": args.twin_friction,
         "fault": args.twin_fault,
+        "clock": args.twin_clock,
+        "stall_s": args.twin_stall,
     }
-    twin = dataclasses.replace(twin, **{k: v for k, v in changes.items() if v is not None})
     if args.twin_fault:
-        twin = dataclasses.replace(twin, fault_after=args.twin_fault_after)
+        changes["fault_after"] = args.twin_fault_after
+    # Built (and so validated) before any work: a bad --twin-fault is refused at once.
+    twin = dataclasses.replace(TwinConfig(), **{k: v for k, v in changes.items() if v is not None})
     opts = PickupOptions(
         out=args.out,
         twin=args.twin,
@@ -106,7 +128,12 @@ def run(args: argparse.Namespace) -> int:
         quiet=args.quiet,
         twin_config=twin,
     )
-    run_pickup(opts)
+    try:
+        run_pickup(opts)
+    except BaseException as exc:
+        if suspend_if_asked(exc):  # Ctrl-Z: the motor is off, suspended as asked, never resumed
+            print("trunkrs pickup: continued after the suspend; the run is over", file=sys.stderr)
+        raise
     report = args.out / REPORT
     line = next((ln for ln in report.read_text().splitlines() if ln.startswith("closest")), "")
     print(f"{line} -> {report}", file=sys.stdout)

@@ -14,7 +14,13 @@ Fault injection, at once or after the n-th torque command received with the moto
 - ``mute``: keeps executing commands but sends nothing (a broken TX line);
 - ``hang``: ignores everything (a dead drive);
 - ``corrupt``: flips bit 5 of one byte in each of the next ``corrupt_count`` replies;
-- ``slow``: replies after ``slow_latency_s``.
+- ``slow``: replies after ``slow_latency_s``;
+- ``stall``: the next reply only comes ``stall_s`` late (one stalled cycle).
+
+Time: by default the emulator follows real time (``time.monotonic``, real reply delays). With
+``EmulatorConfig.clock`` set to a :class:`~trunkrs.hardware.clock.VirtualClock`, its physics
+follow that clock and every reply delay advances it instead of sleeping, so a run's timing is
+deterministic (see :mod:`trunkrs.hardware.clock`).
 
 Every executed command is recorded (:attr:`DriveEmulator.received`), so tests can prove what the
 drive was told, e.g. that the last commands were ``TC=0`` and ``MO=0``."""
@@ -31,11 +37,12 @@ import tty
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from trunkrs.hardware.clock import VirtualClock
 from trunkrs.hardware.emulator_model import FAULTS as DRIVE_FAULTS
 from trunkrs.hardware.emulator_model import DriveModel, DriveModelConfig
 from trunkrs.hardware.plant import Plant
 
-COMM_FAULTS = ("mute", "hang", "corrupt", "slow")
+COMM_FAULTS = ("mute", "hang", "corrupt", "slow", "stall")
 ALL_FAULTS = DRIVE_FAULTS + COMM_FAULTS
 _MAX_LINE = 64
 _SV_BLOCK_S = 0.3
@@ -66,6 +73,8 @@ class EmulatorConfig:
     """Delay between a command's terminator and its reply."""
     slow_latency_s: float = 0.3
     """Reply delay after a ``slow`` fault."""
+    stall_s: float = 0.2
+    """Extra delay of the one reply after a ``stall`` fault."""
     corrupt_count: int = 3
     """Replies corrupted after a ``corrupt`` fault."""
     seed: int = 0
@@ -73,6 +82,9 @@ class EmulatorConfig:
     """If set, delay every byte sent by 10 bit times at this baud rate (8N1), so the emulator is
     as slow as a real RS-232 line; ``None`` (default) sends at pseudo-terminal speed."""
     model: DriveModelConfig = field(default_factory=DriveModelConfig)
+    clock: VirtualClock | None = None
+    """``None``: real time; a :class:`VirtualClock`: deterministic time (see the module
+    docstring)."""
 
 
 class DriveEmulator:
@@ -98,6 +110,7 @@ class DriveEmulator:
         self.hang = False
         self.latency_s = self.config.latency_s
         self._corrupt_left = 0
+        self._stall_next = False
         self._rng = random.Random(self.config.seed)
         self._scheduled: list[tuple[int, str]] = []
         self._tc_with_motor_on = 0
@@ -167,6 +180,7 @@ class DriveEmulator:
             self.mute = self.hang = False
             self.latency_s = self.config.latency_s
             self._corrupt_left = 0
+            self._stall_next = False
             self.model.clear_faults()
 
     def _inject_locked(self, fault: str) -> None:
@@ -180,6 +194,8 @@ class DriveEmulator:
             self._corrupt_left = self.config.corrupt_count
         elif fault == "slow":
             self.latency_s = self.config.slow_latency_s
+        elif fault == "stall":
+            self._stall_next = True
         else:
             raise ValueError(f"unknown fault {fault!r}; choose from {ALL_FAULTS}")
 
@@ -229,6 +245,19 @@ class DriveEmulator:
         except StopIteration:
             return False
         return "MO=0" in tail[tc0 + 1 :] and not self.motor_on
+
+    # ----------------------------------------------------------------------------------- time
+    def now(self) -> float:
+        """The emulator's time, s: ``time.monotonic()`` or the virtual clock's."""
+        clock = self.config.clock
+        return time.monotonic() if clock is None else clock.now()
+
+    def _wait(self, dt_s: float) -> None:
+        clock = self.config.clock
+        if clock is None:
+            time.sleep(dt_s)
+        else:
+            clock.advance(dt_s)
 
     # ------------------------------------------------------------------------------ byte loop
     def _serve(self) -> None:
@@ -287,7 +316,7 @@ class DriveEmulator:
         """Execute one received line; returns the framed reply (empty for no reply)."""
         text = raw.decode("ascii", errors="replace").strip()
         with self._cond:
-            now = time.monotonic()
+            now = self.now()
             if not text and not uart_error:
                 self.bare_terminators += 1
                 self._cond.notify_all()
@@ -311,14 +340,17 @@ class DriveEmulator:
                 for fault in due:
                     self._inject_locked(fault)
             latency, mute = self.latency_s, self.mute
+            if self._stall_next:
+                latency += self.config.stall_s
+                self._stall_next = False
             slow_command = text.upper()[:2] in ("SV", "LD") and code is None
             self._cond.notify_all()
         if mute:
             return b""
         if slow_command:
-            time.sleep(_SV_BLOCK_S)
+            self._wait(_SV_BLOCK_S)
         elif latency > 0:
-            time.sleep(latency)
+            self._wait(latency)
         if code is None:
             reply = (body or "").encode("ascii", errors="replace") + b";"
         elif self.config.error_framing == "manual":
@@ -343,7 +375,7 @@ class DriveEmulator:
         if not data:
             return
         if self.config.line_baud:
-            time.sleep(len(data) * 10.0 / self.config.line_baud)
+            self._wait(len(data) * 10.0 / self.config.line_baud)
         try:
             os.write(self._master, bytes(data))
         except (BlockingIOError, OSError):

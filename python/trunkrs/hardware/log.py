@@ -4,7 +4,12 @@ piecewise-linear torque profile for the simulator.
 Columns (SI units, named in the header)::
 
     t_s, torque_request_nm, current_command_a, current_measured_a, torque_command_nm,
-    torque_measured_nm, position_counts, velocity_counts_per_s, angle_rad, omega_rad_per_s
+    torque_measured_nm, position_counts, velocity_counts_per_s, angle_rad, omega_rad_per_s,
+    tc_acked_s
+
+``t_s`` is when the cycle began, just before its ``TC`` was sent, and ``tc_acked_s`` when the
+drive acknowledged that ``TC``: the drive applied the new current in between. Logs written before
+``tc_acked_s`` existed (ten columns) are still read; their ``tc_acked_s`` is NaN.
 
 Every row is flushed to the operating system as soon as it is written (a crash or an exception
 never loses the rows written so far) and the file is fsync'ed every ``fsync_every_s`` and on close
@@ -35,7 +40,9 @@ COLUMNS = (
     "velocity_counts_per_s",
     "angle_rad",
     "omega_rad_per_s",
+    "tc_acked_s",
 )
+LEGACY_COLUMNS = COLUMNS[:-1]
 SOURCES = {"measured": "torque_measured_nm", "commanded": "torque_command_nm"}
 
 
@@ -57,7 +64,8 @@ class DriveLogWriter:
         self._file.write(
             f"{s.t_s:.6f},{s.torque_request_nm!r},{s.current_command_a!r},"
             f"{s.current_measured_a!r},{s.torque_command_nm!r},{s.torque_measured_nm!r},"
-            f"{s.position_counts},{s.velocity_counts_per_s},{s.angle_rad!r},{s.omega_rad_per_s!r}\n"
+            f"{s.position_counts},{s.velocity_counts_per_s},{s.angle_rad!r},{s.omega_rad_per_s!r},"
+            f"{s.tc_acked_s:.6f}\n"
         )
         self._file.flush()
         self.rows += 1
@@ -92,18 +100,21 @@ def read_drive_log(path: str | Path) -> dict[str, np.ndarray]:
         raise ProfileError(f"cannot read drive log {str(path)!r}: {exc}") from None
     reader = csv.reader(io.StringIO(text))
     header = next(reader, None)
-    if header is None or tuple(header) != COLUMNS:
+    if header is None or tuple(header) not in (COLUMNS, LEGACY_COLUMNS):
         raise ProfileError(f"{path} is not a trunkrs drive log (header {header!r})")
+    width = len(header)
     rows = []
     for row in reader:
-        if len(row) != len(COLUMNS):
+        if len(row) != width:
             continue
         try:
             rows.append([float(x) for x in row])
         except ValueError:
             continue
-    data = np.array(rows, dtype=float).reshape(-1, len(COLUMNS))
-    return {name: data[:, i] for i, name in enumerate(COLUMNS)}
+    data = np.array(rows, dtype=float).reshape(-1, width)
+    out = {name: data[:, i] for i, name in enumerate(header)}
+    out.setdefault("tc_acked_s", np.full(len(data), np.nan))
+    return out
 
 
 def profile_from_log(path: str | Path, source: str = "measured") -> tuple[np.ndarray, np.ndarray]:

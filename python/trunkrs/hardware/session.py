@@ -26,6 +26,7 @@ import atexit
 import gc
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from types import TracebackType
 
@@ -75,7 +76,9 @@ class SessionConfig:
 
 @dataclass(frozen=True)
 class Sample:
-    """One control-loop sample. ``t_s`` is the time since the start of the run."""
+    """One control-loop sample. ``t_s`` is the time since the start of the run at which the cycle
+    began (just before ``TC`` was sent); ``tc_acked_s`` the time at which the drive acknowledged
+    that ``TC`` (NaN if not measured). The drive applied the new current in between."""
 
     t_s: float
     torque_request_nm: float
@@ -87,6 +90,7 @@ class Sample:
     torque_measured_nm: float
     angle_rad: float
     omega_rad_per_s: float
+    tc_acked_s: float = math.nan
 
 
 @dataclass
@@ -328,14 +332,16 @@ class DriveSession:
             assert self.watchdog.trip_error is not None
             raise self.watchdog.trip_error
 
-    def step(self, torque_nm: float, t_s: float) -> Sample:
+    def step(self, torque_nm: float, t_s: float, now: Callable[[], float] | None = None) -> Sample:
         """Command the output torque ``torque_nm`` (N·m; mapped to current and clamped on the host)
-        and read IQ, PX and VX. ``t_s`` is stored in the sample."""
+        and read IQ, PX and VX. ``t_s`` is stored in the sample; ``now`` (the run's clock, same
+        origin as ``t_s``) times the drive's acknowledgement of ``TC``."""
         if not self.active:
             raise RuntimeError("the session is not started")
         self.check()
         motor, drive = self.motor, self.drive
         sent_a = drive.set_current_a(motor.command_current_a(torque_nm), motor.current_limit_a)
+        tc_acked_s = now() if now is not None else math.nan
         iq_a = drive.query_float("IQ")
         px = drive.query_int("PX")
         vx = drive.query_int("VX")
@@ -350,6 +356,7 @@ class DriveSession:
             torque_measured_nm=motor.torque_for_current_nm(iq_a),
             angle_rad=motor.counts_to_angle_rad(px),
             omega_rad_per_s=motor.counts_per_s_to_rad_per_s(vx),
+            tc_acked_s=tc_acked_s,
         )
 
     def check_status(self) -> protocol.DriveStatus:

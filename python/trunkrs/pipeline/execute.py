@@ -8,6 +8,7 @@ watchdog run on every exit path (see ``docs/hardware.md``)."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import time
@@ -19,12 +20,23 @@ import numpy as np
 
 from trunkrs.hardware import (
     ConstantTorque,
+    DriveConfig,
+    DriveConnectionError,
+    DriveFault,
+    DriveProtocolError,
     DriveSession,
+    DriveTimeout,
     ElmoDrive,
     MotorModel,
     SessionConfig,
+    SessionTerminated,
+    StopReport,
+    read_drive_log,
     run_profile,
 )
+from trunkrs.hardware.clock import WALL_CLOCK, Clock
+from trunkrs.hardware.emulator import DriveEmulator
+from trunkrs.hardware.execute import RunSummary
 from trunkrs.pipeline.camera import Recorder, open_camera
 from trunkrs.pipeline.errors import PipelineError
 from trunkrs.pipeline.rundir import atomic_path
@@ -78,26 +90,78 @@ def check_inputs(calib: Path, scenario: Path, plan: Path, motor: MotorModel) -> 
 
 @dataclass(frozen=True)
 class ExecuteResult:
-    """Facts about the motor step for the manifest and the report."""
+    """Facts about the motor step for the manifest and the report: what the drive really did
+    (:class:`~trunkrs.hardware.execute.RunSummary`: cycles, late cycles, real rate and on-time,
+    the longest gap between torque commands, timing warnings), the frames recorded, the stop
+    report, and on the twin the drive's own view (``twin_drive``: the on-time between the first
+    non-zero and the final zero ``TC`` as the emulated drive executed them)."""
 
-    samples: int
-    achieved_rate_hz: float
-    overruns: int
+    summary: RunSummary
     frames: int
-    motor_off_confirmed: bool
+    stop: StopReport | None
+    twin_drive: dict[str, Any] | None = None
+
+    @property
+    def motor_off_confirmed(self) -> bool:
+        """The drive confirmed MO=0 after the run."""
+        return bool(self.stop and self.stop.motor_off_confirmed)
+
+    @property
+    def warnings(self) -> list[str]:
+        """Timing warnings (see :meth:`RunSummary.timing_warnings`)."""
+        return self.summary.timing_warnings()
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready."""
-        return dict(self.__dict__)
+        """JSON-ready (the manifest's ``execute`` record)."""
+        d = self.summary.to_dict()
+        d.pop("log_path", None)
+        d.update(
+            frames=self.frames,
+            motor_off_confirmed=self.motor_off_confirmed,
+            stop=None if self.stop is None else self.stop.to_dict(),
+        )
+        if self.twin_drive is not None:
+            d["twin_drive"] = self.twin_drive
+        return d
 
 
 HARDWARE_WATCHDOG_S = 0.25
 """Host watchdog interval with a real drive, s."""
 TWIN_WATCHDOG_S = 1.0
-"""Host watchdog interval with the twin, s. The emulated drive answers from a thread of the same
-Python process as the host, so anything that holds that interpreter (the twin's own simulation
-bookkeeping, a loaded shared machine) delays host and drive together; a real drive has no such
-coupling."""
+"""Host watchdog interval with the real-time twin, s. The emulated drive answers from a thread of
+the same Python process as the host, so anything that holds that interpreter (the twin's own
+simulation bookkeeping, a loaded shared machine) delays host and drive together; a real drive has
+no such coupling."""
+VIRTUAL_TWIN_WATCHDOG_S = 3.0
+VIRTUAL_TWIN_COMMAND_TIMEOUT_S = 1.0
+"""With the twin's virtual clock the emulator integrates the chain before it answers, in real
+time that the virtual clock does not see; these real-time limits only have to catch a dead
+emulator."""
+DEAD_DRIVE_ERRORS = (DriveTimeout, DriveProtocolError, DriveConnectionError)
+
+
+def describe_drive_failure(exc: BaseException, log_path: Path) -> dict[str, Any]:
+    """What the run folder records about a motor step that failed: the kind of failure (``dead``:
+    the drive stopped answering; ``fault``: it reported one; ``signal``, ``interrupted``,
+    ``error``), the message, the cycles logged and the time of the last one (s)."""
+    if isinstance(exc, DEAD_DRIVE_ERRORS):
+        kind = "dead"
+    elif isinstance(exc, DriveFault):
+        kind = "fault"
+    elif isinstance(exc, SessionTerminated):
+        kind = "signal"
+    elif isinstance(exc, KeyboardInterrupt):
+        kind = "interrupted"
+    else:
+        kind = "error"
+    cycles, last = 0, None
+    try:
+        log = read_drive_log(log_path)
+        cycles = len(log["t_s"])
+        last = float(log["t_s"][-1]) if cycles else None
+    except Exception:  # noqa: BLE001 - the record must not hide the real failure
+        pass
+    return {"failure": kind, "message": str(exc), "cycles_logged": cycles, "last_cycle_s": last}
 
 
 def _run_session(
@@ -108,13 +172,28 @@ def _run_session(
     log_path: Path,
     baud: int,
     watchdog_s: float = HARDWARE_WATCHDOG_S,
-):
-    drive = ElmoDrive.open(port, baud)
+    clock: Clock = WALL_CLOCK,
+    drive_config: DriveConfig | None = None,
+) -> tuple[RunSummary, StopReport | None]:
+    drive = ElmoDrive.open(port, baud, config=drive_config)
     session = DriveSession(drive, motor, SessionConfig(watchdog_s=watchdog_s))
-    with drive, session:
-        summary = run_profile(
-            session, ConstantTorque(run.torque_nm), run.duration_s, rate_hz, log_path
-        )
+    try:
+        with drive, session:
+            summary = run_profile(
+                session,
+                ConstantTorque(run.torque_nm),
+                run.duration_s,
+                rate_hz,
+                log_path,
+                clock=clock,
+            )
+    except BaseException as exc:
+        record = describe_drive_failure(exc, log_path)
+        stop = session.stop_report
+        record["stop"] = None if stop is None else stop.to_dict()
+        with contextlib.suppress(AttributeError, TypeError):
+            exc.drive_record = record  # type: ignore[attr-defined]
+        raise
     return summary, session.stop_report
 
 
@@ -146,13 +225,25 @@ def execute_hardware(
                 frames = rec.stop()
     finally:
         cam.close()
-    return ExecuteResult(
-        summary.samples,
-        summary.achieved_rate_hz,
-        summary.overruns,
-        frames,
-        bool(stop and stop.motor_off_confirmed),
-    )
+    return ExecuteResult(summary, frames, stop)
+
+
+def _drive_side_on_time(emulator: DriveEmulator) -> dict[str, Any]:
+    """The on-time as the emulated drive executed the torque commands (its own clock)."""
+    times = [
+        (r.time_s, float(r.text[3:]))
+        for r in list(emulator.received)
+        if r.text.startswith("TC=") and r.error is None and r.motor_on_before
+    ]
+    on = [t for t, a in times if a != 0.0]
+    if not on:
+        return {"on_time_s": None, "torque_commands": len(times)}
+    first = on[0]
+    off = next((t for t, a in times if t > on[-1] and a == 0.0), None)
+    return {
+        "on_time_s": None if off is None else off - first,
+        "torque_commands": len(times),
+    }
 
 
 def execute_twin(
@@ -166,10 +257,18 @@ def execute_twin(
     truth_path: Path,
 ) -> ExecuteResult:
     """Run the plan on the twin: emulated drive → simulated chain; then render the video."""
-    with rig.drive(motor) as (port, _emulator, plant):
-        summary, stop = _run_session(
-            port, motor, run, rate_hz, log_path, 19200, watchdog_s=TWIN_WATCHDOG_S
-        )
+    clock = rig.make_clock()
+    if clock is None:
+        settings: dict[str, Any] = {"watchdog_s": TWIN_WATCHDOG_S}
+    else:
+        settings = {
+            "watchdog_s": VIRTUAL_TWIN_WATCHDOG_S,
+            "clock": clock,
+            "drive_config": DriveConfig(command_timeout_s=VIRTUAL_TWIN_COMMAND_TIMEOUT_S),
+        }
+    with rig.drive(motor, clock) as (port, emulator, plant):
+        summary, stop = _run_session(port, motor, run, rate_hz, log_path, 19200, **settings)
+        drive_view = _drive_side_on_time(emulator)
     if plant.first_torque_s is None or plant.last_torque_s is None:
         raise PipelineError("the twin's chain never received a torque")
     with atomic_path(video_path) as tmp:
@@ -182,17 +281,14 @@ def execute_twin(
                 torque_off_s=plant.last_torque_s,
                 **truth,
             )
-    return ExecuteResult(
-        summary.samples,
-        summary.achieved_rate_hz,
-        summary.overruns,
-        len(truth["time_s"]),
-        bool(stop and stop.motor_off_confirmed),
-    )
+    drive_view["plant_on_time_s"] = plant.last_torque_s - plant.first_torque_s
+    return ExecuteResult(summary, len(truth["time_s"]), stop, drive_view)
 
 
 __all__ = [
+    "DEAD_DRIVE_ERRORS",
     "ExecuteResult",
+    "describe_drive_failure",
     "PlannedRun",
     "check_inputs",
     "execute_hardware",

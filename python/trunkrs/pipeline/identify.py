@@ -12,9 +12,24 @@ computed here by central differences, all perturbed simulations of one Jacobian 
 threads (the compiled ``simulate`` releases the GIL; ``simulate_batch`` cannot vary chain
 parameters). The derivative with respect to the time offset is the simulated tip velocity.
 
-Uncertainty: with J the Jacobian at the optimum, m residuals and n unknowns, the covariance is
-``s² (JᵀJ)⁻¹`` with ``s² = Σr² / (m − n)``. It assumes independent residuals; tracking errors of
-neighbouring frames are correlated, so read it as a lower bound of the true uncertainty."""
+Uncertainty. The textbook covariance ``s² (JᵀJ)⁻¹`` (J the Jacobian at the optimum,
+``s² = Σr² / (m − n)``) assumes independent residuals. Residuals of neighbouring frames are
+correlated (tracking errors, and above all what the model does not capture), which can make it
+many times too small. The reported σ is therefore the larger of it and a **moving-block
+bootstrap** of the residuals, linearised at the optimum: frames are resampled in circular blocks
+of :func:`block_length` frames (twice the residuals' correlation length), each replicate's
+parameter shift is ``(JᵀJ)⁻¹ Jᵀ r*``, and σ is the spread over :data:`BOOTSTRAP_REPLICATES`
+replicates (seeded, so the result is reproducible). Both σ are in the result.
+
+Identifiability. The Fisher matrix ``JᵀJ`` (columns scaled by the parameter values) is checked at
+the start and at the optimum: a correlation above :data:`REFUSE_CORRELATION` between two
+unknowns, or a condition number above :data:`REFUSE_CONDITION`, means that the track cannot tell
+them apart, and the fit is refused; above :data:`WARN_CORRELATION` it is reported.
+
+Warnings (``FitResult.warnings``): a residual well above the tracking noise (estimated from the
+frame-to-frame differences of the residual), strongly correlated residuals, parameters that are
+hard to separate, a fit that hit its bounds, and whatever the caller passes about the record
+(late or stalled drive cycles, for a run folder)."""
 
 from __future__ import annotations
 
@@ -40,6 +55,13 @@ PARAMS = ("damping", "mass", "friction")
 UNITS = {"damping": "N·m·s/rad", "mass": "kg", "friction": "1"}
 _REL_STEP = 0.01  # central-difference step, relative to the parameter value
 _MARGIN_S = 0.05  # extra simulated time so that a shifted track stays inside the simulation
+BOOTSTRAP_REPLICATES = 2000
+BOOTSTRAP_SEED = 20240521
+WARN_CORRELATION = 0.95
+REFUSE_CORRELATION = 0.999
+REFUSE_CONDITION = 1e10
+RESIDUAL_NOISE_RATIO = 3.0
+"""Warn when the RMS residual exceeds this many times the tracking noise (and 1 mm)."""
 
 
 def parse_params(text: str | Sequence[str]) -> list[str]:
@@ -123,6 +145,16 @@ class FitResult:
     success: bool
     message: str
     correlation: list[list[float]]
+    sigmas_independent: list[float] = ()  # type: ignore[assignment]
+    """σ from ``s² (JᵀJ)⁻¹`` alone (independent residuals)."""
+    block_frames: int = 1
+    residual_lag1: float = 0.0
+    """Lag-1 autocorrelation of the residual (1: smooth, model error; 0: white noise)."""
+    noise_m: float = 0.0
+    """Tracking noise estimated from the residual's frame-to-frame differences, m."""
+    condition: float = 1.0
+    """Condition number of the scaled Fisher matrix at the optimum (unknowns incl. offset)."""
+    warnings: list[str] = ()  # type: ignore[assignment]
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready."""
@@ -141,7 +173,22 @@ class FitResult:
             "success": self.success,
             "message": self.message,
             "correlation": self.correlation,
-            "note": "sigma from s^2 (J^T J)^-1 at the optimum, assuming independent residuals",
+            "sigma_independent": dict(zip(self.names, self.sigmas_independent, strict=False)),
+            "bootstrap": {
+                "replicates": BOOTSTRAP_REPLICATES,
+                "block_frames": self.block_frames,
+                "seed": BOOTSTRAP_SEED,
+            },
+            "residual": {
+                "lag1_autocorrelation": self.residual_lag1,
+                "tracking_noise_m": self.noise_m,
+            },
+            "fisher_condition": self.condition,
+            "warnings": list(self.warnings),
+            "note": (
+                "sigma is the larger of s^2 (J^T J)^-1 (independent residuals) and a moving-block "
+                "bootstrap of the residuals linearised at the optimum (correlated residuals)"
+            ),
         }
 
     def summary(self) -> str:
@@ -151,11 +198,20 @@ class FitResult:
             for n, v, s, i in zip(self.names, self.values, self.sigmas, self.initial, strict=True)
         ]
         lines.append(
+            f"σ: block bootstrap ({self.block_frames}-frame blocks; residual lag-1 correlation "
+            f"{self.residual_lag1:.2f}), at least the independent-residual "
+            + ", ".join(f"{s:.2g}" for s in self.sigmas_independent)
+        )
+        for i, a in enumerate(self.names):
+            for j in range(i + 1, len(self.names)):
+                lines.append(f"correlation {a}–{self.names[j]}: {self.correlation[i][j]:+.3f}")
+        lines.append(
             f"time offset {self.time_offset_s * 1e3:.2f} ± "
             f"{self.time_offset_sigma_s * 1e3:.2f} ms; "
             f"RMS tip residual {self.rms_initial_m * 1e3:.3f} mm -> {self.rms_m * 1e3:.3f} mm over "
             f"{self.samples} frames; {self.evaluations} simulations"
         )
+        lines += [f"warning: {w}" for w in self.warnings]
         return "\n".join(lines)
 
 
@@ -190,6 +246,71 @@ def _interp(path: tuple[np.ndarray, np.ndarray], t: np.ndarray) -> np.ndarray:
     return np.column_stack([np.interp(t, ts, tip[:, 0]), np.interp(t, ts, tip[:, 1])])
 
 
+def block_length(residual: np.ndarray) -> tuple[int, float]:
+    """Block length (frames) for the bootstrap of an ``(n, 2)`` residual, and its lag-1
+    autocorrelation: twice the lag at which the autocorrelation (mean of x and y) first drops
+    below 1/e, between 1 and n/4."""
+    r = residual - residual.mean(axis=0)
+    n = len(r)
+    denom = float(np.sum(r * r)) or 1.0
+    acf = [1.0]
+    limit = max(1, n // 4)
+    for lag in range(1, limit + 1):
+        acf.append(float(np.sum(r[lag:] * r[:-lag])) / denom)
+        if acf[-1] < math.exp(-1):
+            break
+    lag1 = acf[1] if len(acf) > 1 else 0.0
+    return int(min(limit, max(1, 2 * (len(acf) - 1)))), lag1
+
+
+def block_bootstrap_cov(J: np.ndarray, residual: np.ndarray, block: int) -> np.ndarray:
+    """Covariance of the linearised parameter shifts ``(JᵀJ)⁻¹ Jᵀ r*`` over moving-block
+    resamples ``r*`` (circular blocks of ``block`` frames) of the ``(n, 2)`` residual; ``J`` is
+    ``(2n, q)`` with rows in the residual's (frame, x/y) order."""
+    n = len(residual)
+    centred = residual - residual.mean(axis=0)
+    A = np.linalg.pinv(J.T @ J) @ J.T
+    rng = np.random.default_rng(BOOTSTRAP_SEED)
+    blocks = -(-n // block)
+    starts = rng.integers(0, n, size=(BOOTSTRAP_REPLICATES, blocks))
+    idx = (starts[:, :, None] + np.arange(block)[None, None, :]).reshape(BOOTSTRAP_REPLICATES, -1)[
+        :, :n
+    ] % n
+    shifts = centred[idx].reshape(BOOTSTRAP_REPLICATES, 2 * n) @ A.T
+    return np.atleast_2d(np.cov(shifts, rowvar=False))
+
+
+def _scaled_fisher(J: np.ndarray, scale: np.ndarray) -> tuple[np.ndarray, float]:
+    """Correlation matrix and condition number of the Fisher matrix of ``J`` with its columns
+    scaled by ``scale``."""
+    Js = J * np.asarray(scale, float)[None, :]
+    F = Js.T @ Js
+    w = np.linalg.eigvalsh(F)
+    cond = float(w[-1] / w[0]) if w[0] > 0 else math.inf
+    cov = np.linalg.pinv(F)
+    d = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
+    return cov / np.outer(d, d), cond
+
+
+def check_identifiable(names: list[str], J: np.ndarray, scale: np.ndarray, where: str) -> float:
+    """Refuse (``IdentificationError``) unknowns that the track cannot tell apart; returns the
+    condition number. ``names`` includes the time offset last."""
+    corr, cond = _scaled_fisher(J, scale)
+    worst, pair = 0.0, ("", "")
+    for i in range(len(names)):
+        for j in range(i + 1, len(names)):
+            if abs(corr[i, j]) > worst:
+                worst, pair = abs(corr[i, j]), (names[i], names[j])
+    if worst > REFUSE_CORRELATION or not cond < REFUSE_CONDITION:
+        raise IdentificationError(
+            f"{pair[0]} and {pair[1]} are not separately identifiable from this track {where}: "
+            f"their correlation is {corr[names.index(pair[0]), names.index(pair[1])]:+.5f} and "
+            f"the Fisher matrix is near singular (condition number {cond:.3g}); fit fewer "
+            "parameters, or use a motion that separates them (no fit was written)"
+        )
+    return cond
+
+
 def identify(
     doc: Mapping[str, Any],
     track: TipTrajectory,
@@ -198,11 +319,14 @@ def identify(
     window_s: tuple[float, float] | None = None,
     threads: int | None = None,
     say: Callable[[str], None] | None = None,
+    record_warnings: Sequence[str] = (),
 ) -> tuple[FitResult, dict[str, Any]]:
     """Fit ``params`` of the scenario document ``doc`` (with its start and torque) to ``track``.
 
-    ``window_s``: the span of simulation time fitted (default ``0`` to the scenario's duration).
-    Returns the result and, for plotting, the tracked, initial and fitted paths."""
+    ``window_s``: the span of simulation time fitted (default ``0`` to the scenario's duration);
+    ``record_warnings``: what is known to be wrong with the record (carried into the result's
+    warnings). Returns the result and, for plotting, the tracked, initial and fitted paths.
+    Raises :class:`IdentificationError` when the unknowns are not separately identifiable."""
     try:
         from scipy.optimize import least_squares
     except ImportError:  # pragma: no cover - declared in the `identify` extra
@@ -265,6 +389,9 @@ def identify(
     scale = np.array([*p0, 0.01])
     lower = np.array([*(0.02 * v for v in p0), -np.inf])
     upper = np.array([*(50.0 * v for v in p0), np.inf])
+    unknowns = [*names, "time offset"]
+    if len(names) > 1:
+        check_identifiable(unknowns, jacobian(x0), scale, "(at the starting values)")
     r0 = residual(x0)
     sol = least_squares(
         residual,
@@ -279,12 +406,56 @@ def identify(
         max_nfev=60,
     )
     J = jacobian(sol.x)
+    cond = check_identifiable(unknowns, J, np.abs(sol.x[:-1]).tolist() + [0.01], "at the optimum")
     m, n = J.shape
     s2 = float(np.sum(sol.fun**2)) / max(m - n, 1)
-    cov = s2 * np.linalg.pinv(J.T @ J)
-    sig = np.sqrt(np.clip(np.diag(cov), 0, None))
-    corr = cov / np.outer(np.where(sig > 0, sig, 1), np.where(sig > 0, sig, 1))
+    cov_iid = s2 * np.linalg.pinv(J.T @ J)
+    sig_iid = np.sqrt(np.clip(np.diag(cov_iid), 0, None))
+    res2 = sol.fun.reshape(-1, 2)
+    block, lag1 = block_length(res2)
+    cov_boot = block_bootstrap_cov(J, res2, block)
+    sig = np.maximum(np.sqrt(np.clip(np.diag(cov_boot), 0, None)), sig_iid)
+    cov = cov_boot if np.all(np.diag(cov_boot) > 0) else cov_iid
+    d = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
+    corr = cov / np.outer(d, d)
     rms = lambda r: float(np.sqrt(np.mean(np.sum(r.reshape(-1, 2) ** 2, axis=1))))  # noqa: E731
+    noise = float(np.sqrt(np.mean(np.diff(res2, axis=0) ** 2) / 2.0)) if len(res2) > 2 else 0.0
+    warnings = list(record_warnings)
+    rms_fit = rms(sol.fun)
+    if rms_fit > max(RESIDUAL_NOISE_RATIO * noise, 1e-3):
+        warnings.append(
+            f"the RMS residual ({rms_fit * 1e3:.2f} mm) is {rms_fit / max(noise, 1e-12):.0f}x the "
+            f"tracking noise ({noise * 1e3:.2f} mm): the model misses part of the motion (a "
+            "wrong torque record, unmodelled physics or a bad track); the values and σ are not "
+            "to be trusted"
+        )
+    if lag1 > 0.9:
+        ratio = float(np.max(sig[:-1] / np.maximum(sig_iid[:-1], 1e-300)))
+        warnings.append(
+            f"the residuals are strongly correlated from frame to frame (lag-1 {lag1:.2f}): σ "
+            f"from independent residuals would be {ratio:.1f}x too small; the block "
+            "bootstrap's σ is reported"
+        )
+    for i in range(len(names)):
+        for j in range(i + 1, len(names)):
+            if abs(corr[i, j]) > WARN_CORRELATION:
+                warnings.append(
+                    f"{names[i]} and {names[j]} are hard to separate (correlation "
+                    f"{corr[i, j]:+.3f}): their ratio is better determined than either"
+                )
+    if "damping" in names and "mass" in names:
+        # M q'' + B q' = tau: scaling mass and damping together by s is the motion of the torque
+        # scaled by 1/s, the signature of a scenario whose torque is not the one that ran.
+        ratios = [sol.x[names.index(n)] / p0[names.index(n)] for n in ("damping", "mass")]
+        if abs(ratios[0] / ratios[1] - 1) < 0.1 and abs(ratios[0] - 1) > 0.1:
+            warnings.append(
+                f"damping and mass both moved by a factor of about {ratios[0]:.2f}: that is the "
+                f"motion of a torque {1 / ratios[0]:.2f}x the scenario's; check that the "
+                "scenario's torque is the one the motor ran (a run folder's executed.toml)"
+            )
+    for k, name in enumerate(names):
+        if sol.x[k] <= lower[k] * 1.001 or sol.x[k] >= upper[k] * 0.999:
+            warnings.append(f"{name} stopped at its bound {sol.x[k]:.4g}: the fit is not trusted")
     result = FitResult(
         names=names,
         values=[float(v) for v in sol.x[:-1]],
@@ -293,13 +464,19 @@ def identify(
         time_offset_s=float(sol.x[-1]),
         time_offset_sigma_s=float(sig[-1]),
         rms_initial_m=rms(r0),
-        rms_m=rms(sol.fun),
+        rms_m=rms_fit,
         samples=int(t_fit.size),
         window_s=(float(lo), float(hi)),
         evaluations=model.evaluations,
         success=bool(sol.success),
         message=str(sol.message),
         correlation=[[round(float(c), 4) for c in row] for row in corr[:-1, :-1]],
+        sigmas_independent=[float(v) for v in sig_iid[:-1]],
+        block_frames=block,
+        residual_lag1=float(lag1),
+        noise_m=noise,
+        condition=cond,
+        warnings=warnings,
     )
     fitted = model.paths([tuple(sol.x[:-1])])[0]
     curves = {
@@ -350,11 +527,13 @@ def write_result(result: FitResult, json_path: Path, curves: Mapping[str, np.nda
     return plot_fit(curves, result, json_path.with_suffix(".png"))
 
 
-def run_scenario_doc(run_root: Path) -> tuple[dict[str, Any], tuple[float, float]]:
-    """The scenario document of a run folder's motor step: the planned scene and start angle
-    with the torque measured in the drive log, and the fit window (s)."""
-    from trunkrs.hardware.log import profile_from_log
+def run_scenario_doc(run_root: Path) -> tuple[dict[str, Any], tuple[float, float], list[str]]:
+    """The executed scenario of a run folder's motor step (:mod:`trunkrs.pipeline.executed`:
+    the planned scene and start angle with the torque the drive really applied, from
+    ``drive.csv``), the fit window (s), and warnings about the record: the record's own and the
+    timing warnings the motor step stored in ``run.json`` (late or stalled cycles)."""
     from trunkrs.pipeline.execute import read_plan
+    from trunkrs.pipeline.executed import executed_doc
     from trunkrs.pipeline.rundir import RunFolder
 
     run = RunFolder.open(run_root)
@@ -364,18 +543,12 @@ def run_scenario_doc(run_root: Path) -> tuple[dict[str, Any], tuple[float, float
                 f"run folder {str(run_root)!r}: step {step!r} is not complete"
             )
     name = run.step_info("plan").get("scenario", "scenario.toml")
-    doc = sd.read_doc(run.path(name))
+    scene = sd.read_doc(run.path(name))
     plan = read_plan(run.path("plan.json"))
-    times, torques = profile_from_log(run.path("drive.csv"))
-    # After the last logged cycle the session switches the motor off (IQ = 0 within ~1 ms).
-    times = np.append(times, times[-1] + 0.002)
-    torques = np.append(torques, 0.0)
-    tol = 1e-4 * float(np.max(np.abs(torques)) or 1.0)
-    doc = sd.with_torque_profile(doc, *sd.simplify_profile(times, torques, tol))
-    doc["start"] = {"angle": float(plan["angle"])}
-    window = (0.0, float(times[-1]) + 0.15)
-    doc["sim"] = dict(doc["sim"], duration=window[1])
-    return doc, window
+    doc, window, warnings = executed_doc(scene, plan, run.path("drive.csv"))
+    stored = run.step_info("execute").get("warnings") or []
+    warnings = [f"drive timing: {w} (the fit uses the recorded timing)" for w in stored] + warnings
+    return doc, window, warnings
 
 
 __all__ = [

@@ -10,13 +10,18 @@ snapshot       ``snapshot.png``
 scene          ``scenario.toml`` (obstacles, target, start angle from the snapshot; the rest
                from the template; the GA's angle range pinned to the angle seen)
 plan           ``plan.json`` (the GA's torque for the start angle seen)
-execute        ``drive.csv`` (the drive log), ``video.avi`` (+ ``twin_truth.npz`` on the twin)
+execute        ``drive.csv`` (the drive log: every ``TC`` with the time the drive acknowledged
+               it), ``executed.toml`` (the scene with the start angle of the plan and the
+               torque the drive really applied: what identification fits to), ``video.avi``
+               (+ ``twin_truth.npz`` on the twin); run.json records the real rate, late
+               cycles, the real on-time, timing warnings and, if the drive failed, how
 track          ``track.csv`` (the tip in world metres, one row per frame)
 report         ``report.md``, ``fig13.png``
 =============  ===========================================================================
 
 The motor is switched on only in ``execute``, after the calibration, the scenario and the plan
-have been validated again and the camera has delivered a frame."""
+have been validated again and the camera has delivered a frame. Every setting is checked before
+the run folder is created, so a bad one is never stored."""
 
 from __future__ import annotations
 
@@ -30,11 +35,20 @@ from typing import Any
 
 import cv2
 
+from trunkrs.hardware.execute import check_loop_timing
 from trunkrs.hardware.motor import load_motor
 from trunkrs.pipeline import scenario_doc as sd
 from trunkrs.pipeline.camera import open_camera
 from trunkrs.pipeline.errors import PipelineError
-from trunkrs.pipeline.execute import check_inputs, execute_hardware, execute_twin
+from trunkrs.pipeline.execute import (
+    HARDWARE_WATCHDOG_S,
+    TWIN_WATCHDOG_S,
+    check_inputs,
+    execute_hardware,
+    execute_twin,
+    read_plan,
+)
+from trunkrs.pipeline.executed import EXECUTED, executed_doc
 from trunkrs.pipeline.report import write_report
 from trunkrs.pipeline.rundir import RunFolder, atomic_path, atomic_write_text
 from trunkrs.pipeline.twin import BOARD, SQUARE_M, TwinConfig, TwinRig, twin_template
@@ -49,6 +63,15 @@ ANGLE_PIN_RAD = 1e-4
 """Half-width of the GA's start-angle range around the angle seen in the snapshot: the chain
 starts where it lies, so only the torque is planned."""
 MAX_TIP_SPEED_M_S = 5.0
+DEFAULT_RATE_HZ = 200.0
+MAX_GA_SIZE = 1_000_000
+RESUME_OVERRIDES = {
+    "population": "plan",
+    "generations": "plan",
+    "seed": "plan",
+    "rate_hz": "execute",
+}
+"""Settings that ``--resume`` may change, and the step from which the run is redone."""
 
 
 @dataclass
@@ -65,7 +88,8 @@ class PickupOptions:
     template: Path | None = None
     markers: Path | None = None
     fps: float | None = None
-    rate_hz: float = 200.0
+    rate_hz: float | None = None
+    """Control rate, Hz (``None``: :data:`DEFAULT_RATE_HZ`, or the stored one on resume)."""
     population: int | None = None
     generations: int | None = None
     seed: int | None = None
@@ -74,6 +98,40 @@ class PickupOptions:
     replan: bool = False
     quiet: bool = False
     twin_config: TwinConfig = field(default_factory=TwinConfig)
+
+    def validate(self) -> None:
+        """Check every setting (types and ranges); raises :class:`PipelineError` naming it."""
+        from trunkrs._args import int_arg
+        from trunkrs.hardware.drive import check_baudrate
+        from trunkrs.hardware.errors import ProfileError
+        from trunkrs.hardware.execute import check_loop_timing
+
+        try:
+            check_baudrate(self.baud)
+            if self.rate_hz is not None:
+                if not (isinstance(self.rate_hz, (int, float)) and self.rate_hz > 0) or not (
+                    math.isfinite(self.rate_hz)
+                ):
+                    raise ProfileError(
+                        f"invalid value for `--rate`: {self.rate_hz!r} (must be a finite number "
+                        "> 0, Hz)"
+                    )
+                watchdog = TWIN_WATCHDOG_S if self.twin else HARDWARE_WATCHDOG_S
+                check_loop_timing(self.rate_hz, watchdog, None if self.twin else self.baud)
+        except ProfileError as exc:
+            raise PipelineError(str(exc)) from None
+        checks = {
+            "--population": (self.population, 2, MAX_GA_SIZE),
+            "--generations": (self.generations, 1, MAX_GA_SIZE),
+            "--seed": (self.seed, 0, 2**64 - 1),
+            "--threads": (self.threads, 1, 4096),
+        }
+        for flag, (value, lo, hi) in checks.items():
+            int_arg(flag, value, lo, PipelineError)
+            if value is not None and value > hi:
+                raise PipelineError(f"invalid value for `{flag}`: {value} (must be <= {hi})")
+        if self.fps is not None and not (self.fps > 0 and math.isfinite(self.fps)):
+            raise PipelineError(f"invalid value for `--fps`: {self.fps!r} (must be > 0)")
 
     def settings(self) -> dict[str, Any]:
         """JSON-ready settings for the manifest (what a resumed run reuses)."""
@@ -87,7 +145,7 @@ class PickupOptions:
             "template": None if self.template is None else str(self.template),
             "markers": None if self.markers is None else str(self.markers),
             "fps": self.fps,
-            "rate_hz": self.rate_hz,
+            "rate_hz": DEFAULT_RATE_HZ if self.rate_hz is None else self.rate_hz,
             "population": self.population,
             "generations": self.generations,
             "seed": self.seed,
@@ -113,7 +171,12 @@ class Pickup:
                 )
         if opts.replan and not opts.resume:
             raise PipelineError("--replan needs --resume (it re-plans an existing run)")
+        opts.validate()  # before the folder exists: a bad setting is never stored
+        if not opts.resume and opts.template is not None:
+            sd.to_scenario(_read_toml(Path(opts.template)), str(opts.template))
         self.run_folder = RunFolder.create(opts.out, opts.settings(), resume=opts.resume)
+        if opts.resume:
+            self._apply_resume_overrides()
         s = self.run_folder.settings
         self.twin = s["mode"] == "twin"
         if self.twin:
@@ -122,6 +185,24 @@ class Pickup:
         self.markers = MarkerConfig.load(s["markers"]) if s.get("markers") else None
 
     # ---------------------------------------------------------------------------- helpers
+    def _apply_resume_overrides(self) -> None:
+        """``--resume`` with an explicit ``--population``, ``--generations``, ``--seed`` or
+        ``--rate``: store the new value and redo the step that uses it and every later one."""
+        rf = self.run_folder
+        first: str | None = None
+        for key, step in RESUME_OVERRIDES.items():
+            value = getattr(self.opts, key)
+            if value is None or rf.settings.get(key) == value:
+                continue
+            self.say(f"  --resume: {key} {rf.settings.get(key)!r} -> {value!r}; redo from {step}")
+            rf.settings[key] = value
+            if first is None or STEPS.index(step) < STEPS.index(first):
+                first = step
+        if first is not None:
+            for step in STEPS[STEPS.index(first) :]:
+                rf.data["steps"].pop(step, None)
+            rf.save()
+
     def _template(self) -> dict[str, Any]:
         t = self.run_folder.settings.get("template")
         if t:
@@ -214,9 +295,16 @@ class Pickup:
         return ["plan.json", name], {"scenario": name, "torque_nm": result.torque}
 
     def step_execute(self) -> tuple[list[str], dict[str, Any]]:
-        """Validate, then run the plan on the drive while recording."""
+        """Validate, then run the plan on the drive while recording; write the executed
+        scenario."""
         scen = self.run_folder.step_info("plan").get("scenario", "scenario.toml")
         planned = check_inputs(self.p("calib.json"), self.p(scen), self.p("plan.json"), self.motor)
+        s0 = self.run_folder.settings
+        check_loop_timing(
+            s0["rate_hz"],
+            TWIN_WATCHDOG_S if self.twin else HARDWARE_WATCHDOG_S,
+            None if self.twin else s0["baud"],
+        )
         s = self.run_folder.settings
         log = self.p("drive.csv")
         if self.twin:
@@ -243,11 +331,31 @@ class Pickup:
                 fps=s.get("fps") or 0.0,
             )
             arts = ["drive.csv", "video.avi"]
+        sm = res.summary
         self.say(
-            f"  {res.samples} drive cycles at {res.achieved_rate_hz:.0f} Hz, {res.frames} frames, "
-            f"motor off {'confirmed' if res.motor_off_confirmed else 'NOT confirmed'}"
+            f"  {sm.samples} drive cycles at {sm.achieved_rate_hz:.0f} Hz of {s['rate_hz']:g} Hz "
+            f"({sm.overruns} late), torque on for {sm.on_time_s:.3f} s of {planned.duration_s:g} "
+            f"s, {res.frames} frames, motor off "
+            f"{'confirmed' if res.motor_off_confirmed else 'NOT confirmed'}"
         )
-        return arts, res.to_dict()
+        for w in res.warnings:
+            print(
+                f"  warning: drive timing: {w} (recorded in drive.csv and run.json)",
+                file=sys.stderr,
+            )
+        doc, _window, record_warnings = executed_doc(
+            sd.read_doc(self.p(scen)), read_plan(self.p("plan.json")), log
+        )
+        header = (
+            "The scenario as executed: the scene and model of "
+            f"{scen}, the start angle of plan.json\nand the torque the drive really applied "
+            "(from drive.csv). Fit models to this file\n(or run `trunkrs identify RUN_DIR`); "
+            f"{scen} keeps the template's torque."
+        )
+        atomic_write_text(self.p(EXECUTED), sd.dumps(doc, header))
+        for w in record_warnings:
+            print(f"  warning: {w}", file=sys.stderr)
+        return [*arts, EXECUTED], res.to_dict()
 
     def step_track(self) -> tuple[list[str], dict[str, Any]]:
         """The tip through the video → ``track.csv``."""
@@ -291,7 +399,12 @@ class Pickup:
             try:
                 arts, info = getattr(self, f"step_{step}")()
             except BaseException as exc:
-                rf.mark_failed(step, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0)
+                record = getattr(exc, "drive_record", None) or {}
+                rf.mark_failed(
+                    step, f"{type(exc).__name__}: {exc}", time.perf_counter() - t0, **record
+                )
+                if record:
+                    _say_drive_failure(record)
                 raise
             dt = time.perf_counter() - t0
             rf.mark_done(step, arts, dt, **info)
@@ -311,6 +424,35 @@ class Pickup:
             if step != "plan":
                 self.run_folder.invalidate(step)
         self.run_folder.save()
+
+
+def _say_drive_failure(record: dict[str, Any]) -> None:
+    """Tell the user what happened to the drive (always, also with --quiet: it is about the
+    motor)."""
+    stop = record.get("stop") or {}
+    last = record.get("last_cycle_s")
+    when = f" at t = {last:.3f} s" if isinstance(last, (int, float)) else ""
+    what = {
+        "dead": "the drive went dead (it stopped answering)",
+        "fault": "the drive reported a fault",
+        "signal": "a signal ended the run",
+        "interrupted": "the run was interrupted",
+    }.get(record.get("failure", ""), "the motor step failed")
+    if stop.get("motor_off_confirmed"):
+        motor = "motor off (confirmed by the drive)"
+    elif stop:
+        motor = (
+            "motor off NOT confirmed: TC=0 and MO=0 were sent"
+            + (" (raw)" if stop.get("raw_stop_written") else "")
+            + " but not answered; switch the drive's power off"
+        )
+    else:
+        motor = "the motor was never switched on"
+    print(
+        f"trunkrs pickup: {what}{when}, after {record.get('cycles_logged', 0)} logged cycles; "
+        f"{motor}. Recorded in run.json (steps.execute).",
+        file=sys.stderr,
+    )
 
 
 def _read_toml(path: Path) -> dict[str, Any]:

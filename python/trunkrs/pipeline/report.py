@@ -45,6 +45,7 @@ def write_report(run: RunFolder, steps: tuple[str, ...]) -> Report:
     scenario_name = run.step_info("plan").get("scenario", "scenario.toml")
     sc = load_scenario(run.path(scenario_name))
     plan = read_plan(run.path("plan.json"))
+    _check_plan(plan, run.path("plan.json"))
     sim = simulate(sc, torque=plan["torque"], angle=plan["angle"])
     tip = TipTrajectory.from_csv(run.path("track.csv"))
     target = tuple(plan["target"][k] for k in ("x", "y"))
@@ -104,6 +105,26 @@ def write_report(run: RunFolder, steps: tuple[str, ...]) -> Report:
     text = "\n".join(lines)
     atomic_write_text(run.path(REPORT), text)
     return Report(cmp, planned, ok, text)
+
+
+def _check_plan(plan: object, path: object) -> None:
+    """The fields of ``plan.json`` the report reads, with their types."""
+    from trunkrs.pipeline.errors import PipelineError
+
+    def number(v: object) -> bool:
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+    ok = (
+        isinstance(plan, dict)
+        and number(plan.get("torque"))
+        and number(plan.get("angle"))
+        and isinstance(plan.get("target"), dict)
+        and all(number(plan["target"].get(k)) for k in ("x", "y"))
+    )
+    if not ok:
+        raise PipelineError(
+            f"{str(path)!r} is not a plan of a pick-up (needs finite torque, angle and target x, y)"
+        )
 
 
 def _obstacles(sc: object) -> np.ndarray:

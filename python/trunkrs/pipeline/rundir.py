@@ -102,12 +102,31 @@ class RunFolder:
         """Read the manifest."""
         try:
             data = json.loads(self.manifest_path.read_text())
-        except (OSError, json.JSONDecodeError) as exc:
+        except (OSError, ValueError) as exc:  # ValueError: bad JSON or not UTF-8
             raise PipelineError(f"cannot read {str(self.manifest_path)!r}: {exc}") from None
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise PipelineError(f"{str(self.manifest_path)!r} is not a trunkrs run manifest")
         data.setdefault("settings", {})
         data.setdefault("steps", {})
+        bad = None
+        if not isinstance(data["settings"], dict):
+            bad = f"'settings' is {type(data['settings']).__name__}, not an object"
+        elif not isinstance(data["steps"], dict):
+            bad = f"'steps' is {type(data['steps']).__name__}, not an object"
+        else:
+            for name, rec in data["steps"].items():
+                if rec is not None and not isinstance(rec, dict):
+                    bad = f"step {name!r} is {type(rec).__name__}, not an object"
+                elif rec and not isinstance(rec.get("seconds", 0.0), (int, float)):
+                    bad = f"step {name!r}: 'seconds' is not a number"
+                elif rec and not isinstance(rec.get("artefacts", []), list):
+                    bad = f"step {name!r}: 'artefacts' is not a list"
+                elif rec and any(not isinstance(a, str) for a in rec.get("artefacts", [])):
+                    bad = f"step {name!r}: an artefact name is not a string"
+                if bad:
+                    break
+        if bad:
+            raise PipelineError(f"{str(self.manifest_path)!r} is malformed: {bad}")
         self.data = data
 
     def save(self) -> None:
@@ -137,9 +156,15 @@ class RunFolder:
         }
         self.save()
 
-    def mark_failed(self, step: str, error: str, seconds: float) -> None:
-        """Record that ``step`` failed (the artefacts of earlier steps stay)."""
-        self.data["steps"][step] = {"done": False, "error": error, "seconds": round(seconds, 3)}
+    def mark_failed(self, step: str, error: str, seconds: float, **info: Any) -> None:
+        """Record that ``step`` failed, with extra facts (e.g. what the drive did); the artefacts
+        of earlier steps stay."""
+        self.data["steps"][step] = {
+            "done": False,
+            "error": error,
+            "seconds": round(seconds, 3),
+            **info,
+        }
         self.save()
 
     def invalidate(self, step: str) -> None:

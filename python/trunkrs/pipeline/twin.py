@@ -16,6 +16,7 @@ planner assumes, so the comparison of planned and tracked motion measures a real
 from __future__ import annotations
 
 import copy
+import math
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
@@ -26,6 +27,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from trunkrs.hardware.clock import VirtualClock
 from trunkrs.hardware.emulator import DriveEmulator, EmulatorConfig
 from trunkrs.hardware.emulator_model import DriveModelConfig
 from trunkrs.hardware.motor import MotorModel
@@ -68,8 +70,18 @@ class TwinConfig:
     blur: float = 0.7
     """Optical blur, Gaussian sigma in pixels."""
     seed: int = 1
+    """Seed of the rendering noise (and of the emulator's fault randomness)."""
     fault: str | None = None
     fault_after: int = 0
+    stall_s: float = 0.2
+    """How late the one reply after a ``stall`` fault comes, s."""
+    clock: str = "virtual"
+    """``"virtual"``: the drive emulator and the control loop share a deterministic clock (each
+    command takes ``command_s``), so the run does not depend on the machine's load and two runs
+    give the same record; ``"wall"``: real time, with the real late cycles of a loaded host."""
+    command_s: float = 5e-4
+    """With the virtual clock: the time one command takes on the line and in the drive, s (about
+    what a pseudo-terminal transaction takes)."""
     chain: dict[str, Any] = field(default_factory=dict)
     """Overrides of the template's ``[chain]`` for the twin (e.g. ``{"mass": 0.033}``)."""
 
@@ -78,6 +90,35 @@ class TwinConfig:
         d = asdict(self)
         d["obstacles"] = [list(o) for o in self.obstacles]
         return d
+
+    def __post_init__(self) -> None:
+        from trunkrs.hardware.emulator import ALL_FAULTS
+
+        if self.fault is not None and self.fault not in ALL_FAULTS:
+            raise PipelineError(
+                f"invalid twin fault {self.fault!r}: choose from {', '.join(ALL_FAULTS)}"
+            )
+        if self.clock not in ("virtual", "wall"):
+            raise PipelineError(f"invalid twin clock {self.clock!r}: choose virtual or wall")
+        checks = {
+            "damping_nm_s_per_rad": self.damping_nm_s_per_rad >= 0,
+            "friction": self.friction >= 0,
+            "fps": self.fps > 0,
+            "stall_s": self.stall_s >= 0,
+            "command_s": self.command_s > 0,
+            "noise": self.noise >= 0,
+            "blur": self.blur >= 0,
+        }
+        for name, ok in checks.items():
+            value = getattr(self, name)
+            if not (ok and math.isfinite(value)):
+                raise PipelineError(f"invalid twin setting {name} = {value!r}")
+        if isinstance(self.fault_after, bool) or not (
+            isinstance(self.fault_after, int) and 0 <= self.fault_after <= 10**9
+        ):
+            raise PipelineError(
+                f"invalid twin setting fault_after = {self.fault_after!r} (0 to 1e9)"
+            )
 
     @classmethod
     def from_dict(cls, d: dict[str, Any]) -> TwinConfig:
@@ -128,12 +169,29 @@ class TwinRig:
             "sim": {"duration": 1.0, "output_dt": 0.001},
         }
 
+    def make_clock(self) -> VirtualClock | None:
+        """A fresh virtual clock for one run (``None`` with ``clock = "wall"``)."""
+        return VirtualClock() if self.config.clock == "virtual" else None
+
     @contextmanager
-    def drive(self, motor: MotorModel) -> Iterator[tuple[str, DriveEmulator, SimulatorPlant]]:
+    def drive(
+        self, motor: MotorModel, clock: VirtualClock | None = None
+    ) -> Iterator[tuple[str, DriveEmulator, SimulatorPlant]]:
         """Start the emulated drive with the simulated chain behind it; yields ``(port,
-        emulator, plant)``. On exit the emulator stops and the plant integrates to the end."""
-        plant = SimulatorPlant(self.physical_doc(), background=True)
-        emulator = DriveEmulator(EmulatorConfig(model=DriveModelConfig(motor=motor)), plant=plant)
+        emulator, plant)``. On exit the emulator stops and the plant integrates to the end.
+        With a virtual ``clock`` the plant integrates in the emulator's thread, in the order of
+        the commands (deterministic); in real time it integrates in a worker thread so that a
+        slow contact phase never delays a reply."""
+        c = self.config
+        plant = SimulatorPlant(self.physical_doc(), background=clock is None)
+        config = EmulatorConfig(
+            model=DriveModelConfig(motor=motor),
+            seed=c.seed,
+            stall_s=c.stall_s,
+            clock=clock,
+            latency_s=c.command_s if clock is not None else EmulatorConfig.latency_s,
+        )
+        emulator = DriveEmulator(config, plant=plant)
         if self.config.fault:
             emulator.schedule_fault(self.config.fault, self.config.fault_after)
         port = emulator.start()
