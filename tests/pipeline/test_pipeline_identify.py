@@ -24,13 +24,19 @@ BASE = {
 }
 
 
-def _synthetic_track(path: Path, damping: float, offset_s: float, noise_m: float) -> None:
-    """The tip of a chain with ``damping`` sampled at 120 Hz, with noise and a clock offset."""
+def _synthetic_track(
+    path: Path, damping: float, offset_s: float, noise_m: float, rho: float = 0.0, seed: int = 7
+) -> None:
+    """The tip of a chain with ``damping`` sampled at 120 Hz, with noise (AR(1) with lag-1
+    correlation ``rho``, stationary standard deviation ``noise_m``) and a clock offset."""
     tr = simulate(sd.to_scenario(apply_params(BASE, {"damping": damping})))
-    rng = np.random.default_rng(7)
+    rng = np.random.default_rng(seed)
     t = np.arange(0.0, 0.45, 1 / 120)
     xy = np.column_stack([np.interp(t, tr.t, tr.tip[:, k]) for k in range(2)])
-    xy += rng.normal(0.0, noise_m, xy.shape)
+    e = rng.normal(0.0, noise_m, xy.shape)
+    for k in range(1, len(e)):
+        e[k] = rho * e[k - 1] + np.sqrt(1 - rho * rho) * e[k]
+    xy += e
     n = len(t)
     TipTrajectory(
         frame=np.arange(n),
@@ -73,6 +79,48 @@ def test_same_answer_for_any_thread_count(tmp_path: Path) -> None:
     assert a.values == b.values and a.sigmas == b.sigmas
 
 
+def test_correlated_residuals_widen_sigma_and_cover_the_truth(tmp_path: Path) -> None:
+    """Strongly correlated tracking errors (AR(1), lag-1 0.95, over a 54-frame track): σ from
+    independent residuals is too small (the error reaches 7 of them); the block bootstrap's σ is
+    1.5-3 times larger and keeps every error within 3.5 σ, over four noise draws."""
+    true_b = 6e-3
+    ratios, z_boot, z_iid = [], [], []
+    for seed in range(4):
+        track = tmp_path / f"track{seed}.csv"
+        _synthetic_track(track, true_b, offset_s=0.0, noise_m=1e-3, rho=0.95, seed=seed)
+        fit, _ = identify(BASE, TipTrajectory.from_csv(track), ["damping"], threads=2)
+        ratios.append(fit.sigmas[0] / fit.sigmas_independent[0])
+        z_boot.append(abs(fit.values[0] - true_b) / fit.sigmas[0])
+        z_iid.append(abs(fit.values[0] - true_b) / fit.sigmas_independent[0])
+        assert fit.block_frames > 2 and fit.residual_lag1 > 0.6
+    assert min(ratios) > 1.5
+    assert max(z_boot) < 3.5 < max(z_iid)
+
+
+def test_parameters_the_track_cannot_separate_are_refused(tmp_path: Path) -> None:
+    """BASE has no obstacle: contact friction has no effect, its Fisher column is zero."""
+    track = tmp_path / "track.csv"
+    _synthetic_track(track, 6e-3, offset_s=0.0, noise_m=2e-4)
+    scenario = tmp_path / "scenario.toml"
+    scenario.write_text(sd.dumps(BASE))
+    out = tmp_path / "fit.json"
+    argv = ["identify", str(scenario), str(track), "--params", "damping,friction"]
+    assert main([*argv, "--json", str(out), "-q"]) == 2
+    assert not out.exists()
+    with pytest.raises(IdentificationError, match="not separately identifiable"):
+        identify(BASE, TipTrajectory.from_csv(track), ["damping", "friction"], threads=2)
+
+
+def test_a_json_path_in_a_missing_folder_is_refused(tmp_path: Path) -> None:
+    track = tmp_path / "track.csv"
+    _synthetic_track(track, 6e-3, offset_s=0.0, noise_m=2e-4)
+    scenario = tmp_path / "scenario.toml"
+    scenario.write_text(sd.dumps(BASE))
+    out = tmp_path / "nodir" / "x.json"
+    assert main(["identify", str(scenario), str(track), "--json", str(out), "-q"]) == 2
+    assert not out.parent.exists()
+
+
 def test_bad_parameter_names_are_named() -> None:
     with pytest.raises(IdentificationError, match="stiffness"):
         parse_params("damping,stiffness")
@@ -88,5 +136,6 @@ def test_recovers_the_twins_damping_from_its_rendered_track(twin_run: Path) -> N
     b = res["parameters"]["damping"]
     assert b["initial"] == pytest.approx(5e-3)  # the planner's model, 5 % off
     assert abs(b["value"] - true_b) / true_b < 0.05
-    # Not the noise floor: the logged torque (200 Hz samples) is not exactly what the chain got.
-    assert res["rms_residual_m"]["fitted"] < 5e-3 < res["rms_residual_m"]["initial"]
+    # With the drive's record of every torque command, the residual is near the tracking noise.
+    assert res["rms_residual_m"]["fitted"] < 1e-3 < res["rms_residual_m"]["initial"]
+    assert abs(b["value"] - true_b) / true_b < 0.02

@@ -17,7 +17,7 @@ Uncertainty. The textbook covariance ``s² (JᵀJ)⁻¹`` (J the Jacobian at the
 correlated (tracking errors, and above all what the model does not capture), which can make it
 many times too small. The reported σ is therefore the larger of it and a **moving-block
 bootstrap** of the residuals, linearised at the optimum: frames are resampled in circular blocks
-of :func:`block_length` frames (twice the residuals' correlation length), each replicate's
+of :func:`block_length` frames (the residuals' integrated correlation time), each replicate's
 parameter shift is ``(JᵀJ)⁻¹ Jᵀ r*``, and σ is the spread over :data:`BOOTSTRAP_REPLICATES`
 replicates (seeded, so the result is reproducible). Both σ are in the result.
 
@@ -248,19 +248,22 @@ def _interp(path: tuple[np.ndarray, np.ndarray], t: np.ndarray) -> np.ndarray:
 
 def block_length(residual: np.ndarray) -> tuple[int, float]:
     """Block length (frames) for the bootstrap of an ``(n, 2)`` residual, and its lag-1
-    autocorrelation: twice the lag at which the autocorrelation (mean of x and y) first drops
-    below 1/e, between 1 and n/4."""
+    autocorrelation. The block spans the residual's integrated autocorrelation time
+    ``1 + 2 Σ ρ(k)`` (ρ the mean autocorrelation of x and y, summed while positive), between 1 and
+    n/3 frames: blocks that short of the correlation would shrink σ again."""
     r = residual - residual.mean(axis=0)
     n = len(r)
     denom = float(np.sum(r * r)) or 1.0
-    acf = [1.0]
-    limit = max(1, n // 4)
+    limit = max(1, n // 3)
+    acf = []
     for lag in range(1, limit + 1):
-        acf.append(float(np.sum(r[lag:] * r[:-lag])) / denom)
-        if acf[-1] < math.exp(-1):
+        rho = float(np.sum(r[lag:] * r[:-lag])) / denom
+        if rho <= 0:
             break
-    lag1 = acf[1] if len(acf) > 1 else 0.0
-    return int(min(limit, max(1, 2 * (len(acf) - 1)))), lag1
+        acf.append(rho)
+    lag1 = acf[0] if acf else 0.0
+    tau = 1.0 + 2.0 * sum(acf)
+    return int(min(limit, max(1, math.ceil(tau)))), lag1
 
 
 def block_bootstrap_cov(J: np.ndarray, residual: np.ndarray, block: int) -> np.ndarray:
