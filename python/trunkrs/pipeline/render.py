@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import cv2
 import numpy as np
@@ -215,27 +216,50 @@ def paint_capsule(img, cam, m, p, q, half_width, bgr) -> None:
 
 
 _GAIN: np.ndarray | None = None
-_NOISE: dict[float, list[np.ndarray]] = {}
+_NOISE: dict[tuple[Any, ...], list[np.ndarray]] = {}
+_NOISE_CACHE_ENTRIES = 2  # each is 4 full frames of float32 (about 38 MB)
+
+
+def _noise_fields(rng: np.random.Generator, noise: float) -> list[np.ndarray]:
+    """Four noise fields for ``rng``'s seed, drawn from a child of its seed sequence, never from
+    ``rng`` itself: what a frame looks like then depends only on the seed and the frame's place
+    in the sequence, not on what other renderings in the same process cached before (two twin
+    runs with the same seed in one process gave different images)."""
+    ss = getattr(rng.bit_generator, "seed_seq", None)
+    if not isinstance(ss, np.random.SeedSequence):
+        key: tuple[Any, ...] = (noise, "rng", id(rng))
+        source = rng
+    else:
+        key = (noise, repr(ss.entropy), tuple(ss.spawn_key))
+        source = np.random.default_rng(
+            np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key, 0x7E55))
+        )
+    if key not in _NOISE:
+        while len(_NOISE) >= _NOISE_CACHE_ENTRIES:
+            _NOISE.pop(next(iter(_NOISE)))
+        _NOISE[key] = [
+            source.standard_normal((H, W, 3), dtype=np.float32) * np.float32(noise)
+            + np.float32(0.5)
+            for _ in range(4)
+        ]
+    return _NOISE[key]
 
 
 def finish(img: np.ndarray, rng: np.random.Generator, noise: float = 2.5, blur: float = 0.7):
     """Lighting gradient, optical blur and sensor noise; returns uint8 BGR.
 
-    The noise of each frame is one of four fields drawn once from ``rng`` (cheap per frame).
+    The noise of each frame is one of four fields drawn once per seed (cheap per frame); ``rng``
+    picks which.
     """
     global _GAIN
     if _GAIN is None:
         vv, uu = np.mgrid[0:H, 0:W].astype(np.float32)
         g = 0.78 + 0.34 * uu / W + 0.08 * vv / H
         _GAIN = np.repeat(g[..., None], 3, axis=2).astype(np.float32)
-    if noise not in _NOISE:
-        _NOISE[noise] = [
-            rng.standard_normal((H, W, 3), dtype=np.float32) * np.float32(noise) + np.float32(0.5)
-            for _ in range(4)
-        ]
+    fields = _noise_fields(rng, noise)
     out = cv2.multiply(img.astype(np.float32, copy=False), _GAIN)
     out = cv2.GaussianBlur(out, (0, 0), blur)
-    out = cv2.add(out, _NOISE[noise][int(rng.integers(4))])
+    out = cv2.add(out, fields[int(rng.integers(4))])
     np.clip(out, 0, 255, out=out)
     return out.astype(np.uint8)  # truncation after the +0.5 above = rounding
 
