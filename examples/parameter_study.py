@@ -218,8 +218,8 @@ def evaluate(
 
 
 def plot_study(rows: list[dict[str, Any]], path: Path, runs: int, mu: float, model: str) -> None:
-    """Four maps over (total mass, damping) at one friction, mass model and run count: the Fig. 2
-    contact S, Table 1's SD max at ±50 %, the §6 share at ±50 % and the Fig. 1 polar angle."""
+    """Six maps over (total mass, damping) at one friction, mass model and run count, one per
+    observable, each cell marked ✓ where its check passes."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -231,47 +231,109 @@ def plot_study(rows: list[dict[str, Any]], path: Path, runs: int, mu: float, mod
     ]
     masses = sorted({r["mass_kg"] for r in sel})
     damps = sorted({r["damping_Nms"] for r in sel})
-    panels = (
-        ("contact_S_50", "Fig. 2 contact S at ±50 % (paper ≈ 0.3)", "fig2_contact_near_0_3"),
-        ("sd_max_50_cm", "Table 1 SD max at ±50 % [cm] (paper 2)", "table1_sd_max"),
-        ("share_0_1s_50", "§6: SD within 0.1 s / SD at contact, ±50 % (paper 0.28)", "s6_share_28"),
-        ("fig1_max_polar_deg", "Fig. 1 largest tip polar angle [deg]", "fig1_far_side"),
+
+    def worst_fall(r: dict[str, Any]) -> float:
+        return max(r[f"after_before_{a}"] for a in (10, 25, 33, 50))
+
+    def sd_max_50_ok(r: dict[str, Any]) -> bool:
+        return 1 / SD_MAX_FACTOR <= r["sd_max_50_cm"] / 2.0 <= SD_MAX_FACTOR
+
+    panels = (  # (value, title, check, colour range)
+        (
+            lambda r: r["fig1_max_polar_deg"],
+            "Fig. 1: tip's largest polar angle [°]\n"
+            "(✓ behind the obstacle: shadow 75.5–104.5°, r > 0.2 m)",
+            lambda r: r["fig1_far_side"],
+            (65, 110),
+        ),
+        (
+            lambda r: r["contact_S_50"],
+            "Fig. 2: contact S at ±50 % (paper ≈ 0.3)",
+            lambda r: r["fig2_contact_near_0_3"],
+            (0.2, 1.0),
+        ),
+        (
+            lambda r: r["sd_max_50_cm"],
+            "Table 1: SD max at ±50 % [cm] (paper 2;\n✓ within ×1.5)",
+            sd_max_50_ok,
+            (0.0, 4.0),
+        ),
+        (
+            lambda r: r["sd_max_50_cm"] / r["sd_max_10_cm"],
+            "Table 1: SD max at ±50 % / at ±10 %\n(paper 2; ✓ all four within ×1.5)",
+            lambda r: r["table1_sd_max"],
+            (1.0, 8.0),
+        ),
+        (
+            worst_fall,
+            "Table 1: worst lowest SD after / SD at contact\nover the four amplitudes (✓ ≤ 0.7)",
+            lambda r: r["table1_sd_falls"],
+            (0.3, 1.0),
+        ),
+        (
+            lambda r: r["share_0_1s_50"],
+            "§6: lowest SD within 0.1 s / SD at contact,\n±50 % (paper 0.28; ✓ ≤ 0.35)",
+            lambda r: r["s6_share_28"],
+            (0.2, 1.0),
+        ),
     )
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7.6), dpi=100)
-    for ax, (col, title, check) in zip(axes.flat, panels, strict=True):
+    fig, axes = plt.subplots(2, 3, figsize=(14, 8), dpi=90)
+    for ax, (value, title, check, (lo, hi)) in zip(axes.flat, panels, strict=True):
         grid = np.full((len(damps), len(masses)), np.nan)
         passed = np.zeros_like(grid, dtype=bool)
         for r in sel:
             i, j = damps.index(r["damping_Nms"]), masses.index(r["mass_kg"])
-            grid[i, j] = r[col]
-            passed[i, j] = r[check]
-        im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
+            v = value(r)
+            grid[i, j] = v if isinstance(v, float) and math.isfinite(v) else np.nan
+            passed[i, j] = bool(check(r))
+        im = ax.imshow(grid, origin="lower", aspect="auto", cmap="cividis", vmin=lo, vmax=hi)
         fig.colorbar(im, ax=ax, shrink=0.85)
         for i, j in itertools.product(range(len(damps)), range(len(masses))):
-            if math.isfinite(grid[i, j]):
-                mark = " ✓" if passed[i, j] else ""
-                ax.text(
-                    j,
-                    i,
-                    f"{grid[i, j]:.3g}{mark}",
-                    ha="center",
-                    va="center",
-                    fontsize=7,
-                    color="white" if passed[i, j] else "0.85",
-                )
+            v = grid[i, j]
+            text = "no contact" if not math.isfinite(v) else f"{v:.3g}"
+            bright = math.isfinite(v) and (v - lo) / (hi - lo) > 0.6
+            ax.text(
+                j,
+                i,
+                text + (" ✓" if passed[i, j] else ""),
+                ha="center",
+                va="center",
+                fontsize=8,
+                fontweight="bold" if passed[i, j] else "normal",
+                color="black" if bright else "white",
+            )
         ax.set_xticks(range(len(masses)), [f"{m * 1e3:g}" for m in masses])
         ax.set_yticks(range(len(damps)), [f"{b:g}" for b in damps])
         ax.set_xlabel("total mass [g]")
         ax.set_ylabel("joint damping b [N·m·s/rad]")
         ax.set_title(title, fontsize=9)
     fig.suptitle(
-        f"Parameter study, μ = {mu:g}, mass model {model}, {runs} runs per amplitude "
-        "(✓: the check passes)",
-        fontsize=10,
+        f"Parameter study: μ = {mu:g}, mass model {model}, {runs} runs per amplitude; SD of the "
+        "tip's radius along the arc-length S (the paper's definition)",
+        fontsize=11,
     )
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
+
+
+def read_rows(path: Path) -> list[dict[str, Any]]:
+    """The rows of a CSV this script wrote, with numbers and booleans restored."""
+
+    def value(v: str) -> Any:
+        if v in ("True", "False"):
+            return v == "True"
+        try:
+            return int(v)
+        except ValueError:
+            pass
+        try:
+            return float(v)
+        except ValueError:
+            return v
+
+    with path.open() as fh:
+        return [{k: value(v) for k, v in row.items()} for row in csv.DictReader(fh)]
 
 
 def markdown(rows: list[dict[str, Any]]) -> str:
@@ -315,7 +377,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--mass-models", default=",".join(MASS_MODELS))
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int)
+    ap.add_argument(
+        "--from-csv",
+        metavar="CSV",
+        help="simulate nothing: redraw --plot and reprint the table from a CSV this script wrote",
+    )
     args = ap.parse_args(argv)
+    if args.from_csv:
+        rows = read_rows(Path(args.from_csv))
+        if args.plot:
+            mus = sorted({r["friction"] for r in rows})
+            runs_max = max(r["runs"] for r in rows)
+            plot_study(
+                rows, ensure_writable_file(args.plot), runs_max, mus[-1], rows[0]["mass_model"]
+            )
+        print(markdown(rows), end="")
+        return 0
     try:
         runs = sorted({int(k) for k in args.runs.split(",")})
         if runs[0] < 2:
