@@ -20,7 +20,8 @@ are the first runs of the same draws.
 
     python examples/parameter_study.py [--runs 10,100] [--out docs/paper/study.csv]
         [--plot docs/paper/study.png] [--masses 0.01,0.02] [--dampings 1e-3,5e-3]
-        [--frictions 1,10] [--mass-models center] [--seed 0] [--threads N]
+        [--frictions 1,10] [--mass-models center] [--fig2-duration 0.5] [--seed 0] [--threads N]
+        [--from-csv CSV]
 """
 
 from __future__ import annotations
@@ -187,13 +188,21 @@ def table1_numbers(study: Any, runs: int) -> dict[str, Any]:
 
 
 def evaluate(
-    model: str, m: float, b: float, mu: float, runs: list[int], seed: int, threads: int | None
+    model: str,
+    m: float,
+    b: float,
+    mu: float,
+    runs: list[int],
+    seed: int,
+    threads: int | None,
+    fig2_duration: float = 0.5,
 ) -> list[dict[str, Any]]:
     """Every observable of one grid point, one row per run count."""
     key = {"mass_model": model, "mass_kg": m, "damping_Nms": b, "friction": mu}
     ex = ROOT / "examples"
     head = {**key, **fig1_numbers(variant(ex / "fig1.toml", m, b, mu, model, output_dt=2e-4))}
-    f2 = variant(ex / "fig2.toml", m, b, mu, model)
+    head["fig2_duration_s"] = fig2_duration
+    f2 = variant(ex / "fig2.toml", m, b, mu, model, duration=fig2_duration)
     n = max(runs)
     study = noise_study(f2, NOISE, runs=n, seed=seed, threads=threads, progress=False)
     fig3 = obstacle_noise_study(f2, 1.0, runs=n, seed=seed, threads=threads, progress=False)
@@ -375,6 +384,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dampings", default=",".join(map(str, DAMPINGS)), help="N·m·s/rad")
     ap.add_argument("--frictions", default=",".join(map(str, FRICTIONS)))
     ap.add_argument("--mass-models", default=",".join(MASS_MODELS))
+    ap.add_argument(
+        "--fig2-duration",
+        type=float,
+        default=0.5,
+        help="duration of the Fig. 2 and 3 runs, s (default 0.5, as Fig. 1; the paper gives none)",
+    )
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int)
     ap.add_argument(
@@ -407,13 +422,16 @@ def main(argv: list[str] | None = None) -> int:
                 floats(args.frictions),
             )
         )
+        for model, m, b, mu in grid:  # every scene validated before any simulation
+            for name in ("fig1.toml", "fig2.toml"):
+                variant(ROOT / "examples" / name, m, b, mu, model, duration=args.fig2_duration)
     except (TrunkrsError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     rows: list[dict[str, Any]] = []
     t0 = time.perf_counter()
     for model, m, b, mu in grid:
-        new = evaluate(model, m, b, mu, runs, args.seed, args.threads)
+        new = evaluate(model, m, b, mu, runs, args.seed, args.threads, args.fig2_duration)
         rows += new
         last = new[-1]
         print(
