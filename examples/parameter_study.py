@@ -20,7 +20,7 @@ are the first runs of the same draws.
 
     python examples/parameter_study.py [--runs 10,100] [--out docs/paper/study.csv]
         [--plot docs/paper/study.png] [--masses 0.01,0.02] [--dampings 1e-3,5e-3]
-        [--frictions 1,10] [--mass-models center] [--fig2-duration 0.5] [--seed 0] [--threads N]
+        [--frictions 1,10] [--mass-models center] [--fig2-durations 0.5] [--seed 0] [--threads N]
         [--from-csv CSV]
 """
 
@@ -58,6 +58,7 @@ FALL_RATIO = 0.7  # lowest SD after contact ≤ 0.7 × SD at contact, at all fou
 SHARE_LIMIT = 0.35  # §6: SD within 0.1 s after contact ≤ 28 % (+ a quarter) of the SD at it, ±50 %
 STICK_SHARE = 0.9  # the contact sticks in ≥ 90 % of the Fig. 1 contact samples
 STICK_SPEED = 0.01  # m/s: a material point slower than this along the surface sticks
+GRID_KEYS = ("mass_model", "mass_kg", "damping_Nms", "friction", "fig2_duration_s")
 CHECKS = (
     "fig1_far_side",
     "fig1_sticks",
@@ -346,25 +347,40 @@ def read_rows(path: Path) -> list[dict[str, Any]]:
 
 
 def markdown(rows: list[dict[str, Any]]) -> str:
-    """The study as a Markdown table (one line per grid point and run count)."""
-    lines = [
-        "| model | m [g] | b | μ | runs | Fig. 1 contact [s] | polar max [°] | behind | sticks "
-        "| contact S ±10/25/33/50 | SD max [cm] | SD difference [cm] | after/before "
-        "| share in 0.1 s (±50 %) | Fig. 3 growth | checks |",
-        "|---|---:|---:|---:|---:|---:|---:|:-:|---:|---|---|---|---|---:|---:|---:|",
-    ]
-
-    def four(r: dict[str, Any], fmt: str) -> str:
-        return " / ".join(f"{r[fmt.format(a)]:.2f}" for a in (10, 25, 33, 50))
-
+    """The study as a Markdown table: one line per grid point, its observables at the largest run
+    count and the number of checks held at each run count."""
+    counts = sorted({r["runs"] for r in rows})
+    big = counts[-1]
+    held: dict[tuple[Any, ...], dict[int, int]] = {}
     for r in rows:
+        key = tuple(r[k] for k in GRID_KEYS)
+        held.setdefault(key, {})[r["runs"]] = r["holds"]
+    lines = [
+        f"Observables at {big} runs per amplitude; SD of r along the arc-length S, in cm.",
+        "",
+        "| mass model | m [g] | b [N·m·s/rad] | μ | Fig. 2 T [s] | Fig. 1 contact [s] "
+        "| Fig. 1 polar max [°] "
+        "| behind | sticks | contact S ±50 % | SD max ±10 / ±50 % | SD difference ±10 / ±50 % "
+        "| worst after / at contact | §6 share ±50 % | Fig. 3 growth | checks held "
+        + " / ".join(f"({k} runs)" for k in counts)
+        + " |",
+        "|---|---:|---:|---:|---:|---:|---:|:-:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        if r["runs"] != big:
+            continue
+        key = tuple(r[k] for k in GRID_KEYS)
+        worst = max(r[f"after_before_{a}"] for a in (10, 25, 33, 50))
         lines.append(
             f"| {r['mass_model']} | {r['mass_kg'] * 1e3:g} | {r['damping_Nms']:g} | "
-            f"{r['friction']:g} | {r['runs']} | {r['fig1_contact_t_s']} | "
-            f"{r['fig1_max_polar_deg']} | {'✓' if r['fig1_far_side'] else '–'} | "
-            f"{r['fig1_stick_share']} | {four(r, 'contact_S_{}')} | {four(r, 'sd_max_{}_cm')} | "
-            f"{four(r, 'sd_diff_{}_cm')} | {four(r, 'after_before_{}')} | "
-            f"{r['share_0_1s_50']:.2f} | {r['fig3_growth']} | {r['holds']}/{len(CHECKS)} |"
+            f"{r['friction']:g} | {r['fig2_duration_s']:g} | {r['fig1_contact_t_s']:.3f} | "
+            f"{r['fig1_max_polar_deg']:.1f} | "
+            f"{'✓' if r['fig1_far_side'] else '–'} | {r['fig1_stick_share']:.2f} | "
+            f"{r['contact_S_50']:.2f} | {r['sd_max_10_cm']:.2f} / {r['sd_max_50_cm']:.2f} | "
+            f"{r['sd_diff_10_cm']:.2f} / {r['sd_diff_50_cm']:.2f} | {worst:.2f} | "
+            f"{r['share_0_1s_50']:.2f} | {r['fig3_growth']:.2f} | "
+            + " / ".join(str(held[key].get(k, "–")) for k in counts)
+            + f" of {len(CHECKS)} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -385,10 +401,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--frictions", default=",".join(map(str, FRICTIONS)))
     ap.add_argument("--mass-models", default=",".join(MASS_MODELS))
     ap.add_argument(
-        "--fig2-duration",
-        type=float,
-        default=0.5,
-        help="duration of the Fig. 2 and 3 runs, s (default 0.5, as Fig. 1; the paper gives none)",
+        "--fig2-durations",
+        default="0.5",
+        help="durations of the Fig. 2 and 3 runs, s (default 0.5, as Fig. 1; the paper gives none)",
     )
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--threads", type=int)
@@ -420,22 +435,24 @@ def main(argv: list[str] | None = None) -> int:
                 floats(args.masses),
                 floats(args.dampings),
                 floats(args.frictions),
+                floats(args.fig2_durations),
             )
         )
-        for model, m, b, mu in grid:  # every scene validated before any simulation
+        for model, m, b, mu, dur in grid:  # every scene validated before any simulation
             for name in ("fig1.toml", "fig2.toml"):
-                variant(ROOT / "examples" / name, m, b, mu, model, duration=args.fig2_duration)
+                variant(ROOT / "examples" / name, m, b, mu, model, duration=dur)
     except (TrunkrsError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     rows: list[dict[str, Any]] = []
     t0 = time.perf_counter()
-    for model, m, b, mu in grid:
-        new = evaluate(model, m, b, mu, runs, args.seed, args.threads, args.fig2_duration)
+    for model, m, b, mu, dur in grid:
+        new = evaluate(model, m, b, mu, runs, args.seed, args.threads, dur)
         rows += new
         last = new[-1]
         print(
-            f"{model} m={m} b={b} mu={mu}: {last['holds']}/{len(CHECKS)} at {last['runs']} runs: "
+            f"{model} m={m} b={b} mu={mu} T={dur}: {last['holds']}/{len(CHECKS)} at "
+            f"{last['runs']} runs: "
             + " ".join(c for c in CHECKS if last[c])
             + f" ({time.perf_counter() - t0:.0f} s)",
             file=sys.stderr,
