@@ -72,7 +72,7 @@ def test_every_ending_signal_is_caught_in_a_session(emulator: DriveEmulator) -> 
     SessionTerminated with the motor switched off."""
     drive = ElmoDrive.open(emulator.device)
     named = [s for s in ENDING_SIGNALS if not signal_name(s).startswith("SIGRTMIN+")]
-    sigs = [s for s in named if signal.getsignal(s) in (signal.SIG_DFL, None)]
+    sigs = [s for s in named if signal.getsignal(s) is signal.SIG_DFL]
     sigs += [signal.SIGPIPE, signal.SIGRTMIN, signal.SIGRTMAX]  # SIGPIPE: Python ignores it
     assert signal.SIGQUIT in sigs and signal.SIGRTMIN in sigs and signal.SIGRTMAX in sigs
     try:
@@ -83,7 +83,7 @@ def test_every_ending_signal_is_caught_in_a_session(emulator: DriveEmulator) -> 
                     signal.raise_signal(sig)
                     session.step(0.03, 0.0)  # pragma: no cover - the signal raised already
             assert emulator.safe_stop_received(), signal_name(sig)
-            assert signal.getsignal(sig) in (signal.SIG_DFL, signal.SIG_IGN, None)
+            assert signal.getsignal(sig) in (signal.SIG_DFL, signal.SIG_IGN)
     finally:
         drive.close()
 

@@ -17,7 +17,8 @@ unwind and the stop sequence (``TC=0``, ``MO=0``) runs before the process ends:
 Not catchable by any program: SIGKILL and SIGSTOP. Synchronous crash signals (SIGSEGV, SIGBUS,
 SIGILL, SIGFPE) are left to Python's own handling. A signal ignored on purpose (SIG_IGN, as
 ``nohup`` does for SIGHUP) stays ignored, except SIGPIPE and SIGXFSZ, which Python itself
-ignores; a program's own handlers are replaced while the motor is on and restored after.
+ignores; a program's own handlers are replaced while the motor is on and restored after (a
+handler installed outside Python, such as ``faulthandler``'s, is left alone).
 During the stop sequence all these signals are held back (:func:`deferred_signals`) so that they
 cannot cut it short."""
 
@@ -91,7 +92,11 @@ def _raise_terminated(signum: int, frame: FrameType | None) -> None:
 
 def _should_catch(sig: int, handler: Any) -> bool:
     """Default handlers and a program's own handlers (which may end the process without a stop
-    sequence, e.g. with ``os._exit``) are replaced; a deliberate SIG_IGN (``nohup``) is kept."""
+    sequence, e.g. with ``os._exit``) are replaced; a deliberate SIG_IGN (``nohup``) is kept, and
+    so is a handler installed outside Python (``None``: e.g. ``faulthandler``'s SIGABRT), which
+    could not be put back afterwards."""
+    if handler is None:
+        return False
     return sig in ALWAYS_CAUGHT or handler is not signal.SIG_IGN
 
 
