@@ -7,7 +7,7 @@ import pytest
 import trunkrs
 
 distributed = pytest.importorskip(
-    "distributed", reason="Dask is not installed (pip install 'trunkrs[dask]')"
+    "distributed", reason="Dask is not installed (.venv/bin/pip install -e '.[dask]')"
 )
 
 from trunkrs.analysis import noise_study, workspace  # noqa: E402

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 import trunkrs
 
-pytest.importorskip("mujoco", reason="MuJoCo is not installed (pip install 'trunkrs[validate]')")
+pytest.importorskip(
+    "mujoco", reason="MuJoCo is not installed (.venv/bin/pip install -e '.[validate]')"
+)
 
 from trunkrs.analysis.mujoco_validate import build_mjcf, run_mujoco, validate  # noqa: E402
 

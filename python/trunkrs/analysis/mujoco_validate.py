@@ -1,5 +1,5 @@
 """Validation against an independent simulator (paper §4.2; the paper used MSC Adams, we use
-MuJoCo, an optional extra: ``pip install trunkrs[validate]``).
+MuJoCo, an optional extra: ``.venv/bin/pip install -e '.[validate]'`` in the checkout).
 
 The equivalent MuJoCo model of a scenario:
 
@@ -75,7 +75,8 @@ def _mujoco() -> Any:
         import mujoco
     except ImportError:
         raise AnalysisError(
-            "invalid request: MuJoCo is not installed (pip install 'trunkrs[validate]')"
+            "invalid request: MuJoCo is not installed (install it from the trunkrs checkout "
+            "with `.venv/bin/pip install -e '.[validate]'`)"
         ) from None
     return mujoco
 

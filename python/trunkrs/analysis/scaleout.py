@@ -73,7 +73,8 @@ def connect(address: str | None) -> Any:
         from distributed import Client, LocalCluster
     except ImportError:
         raise AnalysisError(
-            "invalid option `--dask`: Dask is not installed (pip install 'trunkrs[dask]')"
+            "invalid option `--dask`: Dask is not installed (install it from the "
+            "trunkrs checkout with `.venv/bin/pip install -e '.[dask]'`)"
         ) from None
     if address == "local":
         return Client(LocalCluster(processes=False, n_workers=1, threads_per_worker=1))

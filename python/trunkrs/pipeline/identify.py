@@ -334,7 +334,8 @@ def identify(
         from scipy.optimize import least_squares
     except ImportError:  # pragma: no cover - declared in the `identify` extra
         raise IdentificationError(
-            "identification needs SciPy: pip install 'trunkrs[identify]'"
+            "identification needs SciPy: install it from the trunkrs checkout with "
+            "`.venv/bin/pip install -e '.[identify]'`"
         ) from None
     names = parse_params(list(params))
     p0 = [get_param(doc, n) for n in names]
