@@ -11,7 +11,9 @@ import numpy as np
 import pytest
 import trunkrs
 
-pytest.importorskip("mujoco", reason="MuJoCo is not installed (pip install 'trunkrs[validate]')")
+pytest.importorskip(
+    "mujoco", reason="MuJoCo is not installed (.venv/bin/pip install -e '.[validate]')"
+)
 
 import mujoco  # noqa: E402
 from trunkrs.analysis._common import AnalysisError  # noqa: E402
