@@ -65,6 +65,23 @@ def _draw_scene(
     ax.plot(0.0, 0.0, marker="o", color="tab:green", ms=6, label="base")
 
 
+def _gate_box(
+    obstacles: np.ndarray, roles: list[dict[str, bool]]
+) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    """x and y limits (m) of a square around the gate obstacles (``avoid = true``) and the gap
+    between them, with a margin of one gate radius; None without gates."""
+    gates = [o for o, r in zip(obstacles, roles, strict=False) if r.get("avoid")]
+    if not gates:
+        return None
+    g = np.asarray(gates, dtype=float)
+    lo = (g[:, :2] - g[:, 2:3]).min(axis=0)
+    hi = (g[:, :2] + g[:, 2:3]).max(axis=0)
+    margin = float(g[:, 2].max())
+    centre = (lo + hi) / 2
+    half = float((hi - lo).max()) / 2 + margin
+    return (centre[0] - half, centre[0] + half), (centre[1] - half, centre[1] + half)
+
+
 def _unit(v: Any) -> np.ndarray:
     v = np.asarray(v, dtype=float)
     n = float(np.hypot(*v))
@@ -129,27 +146,49 @@ def plot_plan(
         obstacles = np.asarray(sc.obstacles, dtype=float).reshape(-1, 3)
         roles = list(sc.obstacle_roles)
 
-    fig, (ax, axc) = plt.subplots(1, 2, figsize=(12, 5.5), gridspec_kw={"width_ratios": [1.1, 1]})
-    _draw_scene(ax, obstacles, result.target, plt, roles)
+    gates = _gate_box(obstacles, roles)
+    fig = plt.figure(figsize=(12, 6.5 if gates is not None else 5.8))
+    grid = fig.add_gridspec(2, 2, width_ratios=(1.1, 1.0))
+    ax = fig.add_subplot(grid[:, 0])
+    if gates is not None:
+        axz = fig.add_subplot(grid[0, 1])
+        axc = fig.add_subplot(grid[1, 1])
+    else:
+        axz, axc = None, fig.add_subplot(grid[:, 1])
     # Snapshots: evenly spaced up to the closest approach, plus the closest approach itself.
     t_end = result.t_closest if result.t_closest is not None else t[-1]
     k_end = int(np.searchsorted(t, t_end))
     k_end = min(max(k_end, 1), len(t) - 1)
     picks = np.unique(np.linspace(0, k_end, max(2, snapshots)).round().astype(int))
     cmap = plt.get_cmap("Blues")
-    for i, k in enumerate(picks):
-        shade = cmap(0.35 + 0.65 * i / max(1, len(picks) - 1))
-        ax.plot(joints[k, :, 0], joints[k, :, 1], "-o", color=shade, ms=2.5, lw=1.5)
-        ax.annotate(f"{t[k]:.2f}s", joints[k, -1], fontsize=7, color=shade)
-    ax.plot(tip[:, 0], tip[:, 1], ".", color="tab:purple", ms=1.5, label="tip path")
-    if result.tip_closest is not None:
-        ax.plot(*result.tip_closest, "o", mfc="none", mec="tab:orange", ms=9, label="closest")
-        _draw_directions(ax, traj, lengths, result)
-    ax.set_aspect("equal")
+    for axis in (ax, axz):
+        if axis is None:
+            continue
+        _draw_scene(axis, obstacles, result.target, plt, roles)
+        for i, k in enumerate(picks):
+            shade = cmap(0.35 + 0.65 * i / max(1, len(picks) - 1))
+            axis.plot(joints[k, :, 0], joints[k, :, 1], "-o", color=shade, ms=2.5, lw=1.5)
+            if axis is ax:
+                axis.annotate(f"{t[k]:.2f}s", joints[k, -1], fontsize=7, color=shade)
+        axis.plot(tip[:, 0], tip[:, 1], ".", color="tab:purple", ms=1.5, label="tip path")
+        if result.tip_closest is not None:
+            axis.plot(*result.tip_closest, "o", mfc="none", mec="tab:orange", ms=9, label="closest")
+            _draw_directions(axis, traj, lengths, result)
+        axis.set_aspect("equal")
+        axis.grid(True, alpha=0.3)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    if axz is not None:
+        (x0, x1), (y0, y1) = gates
+        axz.set_xlim(x0, x1)
+        axz.set_ylim(y0, y1)
+        axz.set_title("the gates, enlarged", fontsize=9)
+        axz.tick_params(labelsize=7)
+        ax.add_patch(
+            plt.Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ls="--", lw=0.8, color="0.4")
+        )
+    # Below the scene, not on it: inside the axes the legend hid parts of the chain.
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.1), ncol=3, fontsize=8, frameon=False)
     var = ", ".join(f"{k} = {v:.4g}" for k, v in result.variables.items())
     dist = "n/a" if result.distance is None else f"{result.distance * 1e3:.2f} mm"
     for name, a in (("velocity", result.velocity_angle), ("orientation", result.orientation_angle)):
@@ -203,6 +242,13 @@ def plot_cost_map(
         cmap.angles, cmap.torques, d, shading="nearest", cmap="coolwarm", norm=norm
     )
     fig.colorbar(mesh, ax=ax, label="minimum distance to target [m]")
+    # Grid points without a value (NaN) are not drawn: the grey background shows through.
+    ax.set_facecolor("0.75")
+    if cmap.blocked or cmap.failed or np.isnan(cmap.distance).any():
+        what = f"blocked: start pose inside an obstacle ({cmap.blocked} points)"
+        if cmap.failed:
+            what += f"; failed ({cmap.failed})"
+        ax.fill_between([], [], [], facecolor="0.75", edgecolor="0.5", label=what)
     if min_abs_torque:
         ax.axhspan(
             -min_abs_torque,
@@ -228,7 +274,7 @@ def plot_cost_map(
     ax.set_title(
         title or f"minimum distance ({cmap.blocked} blocked, {cmap.failed} failed)", fontsize=9
     )
-    if min_abs_torque or result is not None:
+    if ax.get_legend_handles_labels()[0]:
         # Below the axes: inside, it hid the GA's star and the low basin it sits in.
         fig.legend(loc="lower center", ncol=2, fontsize=8, frameon=False)
         fig.tight_layout(rect=(0.0, 0.06, 1.0, 1.0))

@@ -32,6 +32,69 @@ def check_snapshots(snapshots: object) -> int:
     return int(snapshots)
 
 
+def _contact_points(traj: Trajectory) -> list[tuple[float, np.ndarray, int]]:
+    """(time s, contact point (x, y) m, link number from 1) of every located contact onset; the
+    joint positions are interpolated linearly between output samples to the event's time."""
+    out = []
+    for e in traj.events:
+        if e.kind != "onset":
+            continue
+        i = int(np.clip(np.searchsorted(traj.t, e.t), 1, len(traj) - 1))
+        t0, t1 = traj.t[i - 1], traj.t[i]
+        w = 0.0 if t1 <= t0 else float(np.clip((e.t - t0) / (t1 - t0), 0.0, 1.0))
+        joints = (1 - w) * traj.joints[i - 1] + w * traj.joints[i]
+        a, b = joints[e.link], joints[e.link + 1]
+        out.append((float(e.t), a + e.s * (b - a), e.link + 1))
+    return out
+
+
+def _onset_label(onsets: list[tuple[float, np.ndarray, int]]) -> str:
+    """Legend text of the contact onsets: their times, the first six."""
+    if not onsets:
+        return "contact onset (none)"
+    times = ", ".join(f"{t:.3f}" for t, _xy, _link in onsets[:6])
+    more = f" and {len(onsets) - 6} more" if len(onsets) > 6 else ""
+    return f"contact onset at\n{times} s{more}"
+
+
+def _draw_scene(
+    ax: plt.Axes,
+    traj: Trajectory,
+    obstacles: np.ndarray,
+    idx: np.ndarray,
+    colours: np.ndarray,
+    onsets: list[tuple[float, np.ndarray, int]],
+    *,
+    numbers: bool,
+    target: tuple[float, float] | None,
+) -> None:
+    for x, y, r in obstacles:
+        ax.add_patch(plt.Circle((x, y), r, color="tab:red", alpha=0.25, lw=0))
+        ax.add_patch(plt.Circle((x, y), r, fill=False, color="tab:red", lw=1.2))
+    ax.plot(traj.tip[:, 0], traj.tip[:, 1], "-", color="tab:purple", lw=1.0, alpha=0.7)
+    for k, (i, c) in enumerate(zip(idx, colours, strict=True), start=1):
+        p = traj.joints[i]
+        ax.plot(p[:, 0], p[:, 1], "-", color=c, lw=1.5, alpha=0.9)
+        ax.plot(p[1:, 0], p[1:, 1], "o", color=c, ms=2.4)
+        if numbers:
+            ax.annotate(
+                str(k),
+                p[-1],
+                textcoords="offset points",
+                xytext=(4, 3),
+                fontsize=8,
+                color=c,
+                fontweight="bold",
+            )
+    for _t, xy, _link in onsets:
+        ax.plot([xy[0]], [xy[1]], "*", color="black", mfc="gold", ms=11, mew=0.8, zorder=5)
+    ax.plot([0], [0], "ks", ms=5, zorder=6)
+    if target is not None:
+        ax.plot([target[0]], [target[1]], "x", color="black", ms=9, mew=2)
+    ax.set_aspect("equal")
+    ax.grid(True, alpha=0.3)
+
+
 def plot_trajectory(
     traj: Trajectory,
     obstacles: np.ndarray | Sequence[Sequence[float]],
@@ -41,33 +104,77 @@ def plot_trajectory(
     target: tuple[float, float] | None = None,
     title: str | None = None,
 ) -> Path:
-    """Draw ``snapshots`` chain poses evenly spaced in time (numbered at their tips), the
-    obstacles (x, y, radius in m) and the tip path; save a PNG at ``path`` and return it."""
+    """Draw ``snapshots`` chain poses evenly spaced in time, coloured by time and numbered at their
+    tips (the legend gives each number's time), every contact onset as a star at its contact
+    point with its time, the obstacles (x, y, radius in m) and the tip path; a second panel
+    enlarges the base area, where the links near the motor overlap. Saves a PNG at ``path``."""
     snapshots = check_snapshots(snapshots)
     path = Path(path)
-    joints = traj.joints
-    fig, ax = plt.subplots(figsize=(6.4, 6.0), dpi=120)
-    for x, y, r in np.asarray(obstacles, dtype=float).reshape(-1, 3):
-        ax.add_patch(plt.Circle((x, y), r, color="tab:red", alpha=0.35, lw=0))
-        ax.add_patch(plt.Circle((x, y), r, fill=False, color="tab:red", lw=1.2))
+    obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 3)
     idx = np.linspace(0, len(traj) - 1, max(2, snapshots)).round().astype(int)
-    for k, i in enumerate(idx, start=1):
-        p = joints[i]
-        ax.plot(p[:, 0], p[:, 1], "-", color="tab:blue", lw=1.4, alpha=0.85)
-        ax.plot(p[:, 0], p[:, 1], "o", color="tab:blue", ms=2.2)
-        ax.annotate(str(k), p[-1], textcoords="offset points", xytext=(4, 4), fontsize=8)
-    ax.plot(traj.tip[:, 0], traj.tip[:, 1], ".", color="tab:purple", ms=2.0, label="tip path")
-    ax.plot([0], [0], "ks", ms=5, label="base (motor)")
-    if target is not None:
-        ax.plot([target[0]], [target[1]], "x", color="black", ms=9, mew=2, label="target")
-    ax.set_aspect("equal")
+    cmap = plt.get_cmap("viridis")
+    duration = float(traj.t[-1]) or 1.0
+    colours = cmap(0.9 * traj.t[idx] / duration)
+    onsets = _contact_points(traj)
+    fig = plt.figure(figsize=(10.0, 6.0), dpi=110)
+    grid = fig.add_gridspec(2, 2, width_ratios=(2.1, 1.0), height_ratios=(1.0, 1.0))
+    ax = fig.add_subplot(grid[:, 0])
+    _draw_scene(ax, traj, obstacles, idx, colours, onsets, numbers=True, target=target)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="lower left", fontsize=8)
-    duration = float(traj.t[-1])
-    ax.set_title(
-        title or f"{traj.n_links}-link chain, {duration:.2f} s, snapshots numbered in time"
+    ax.set_title(title or f"{traj.n_links}-link chain, {float(traj.t[-1]):.2f} s")
+    # The base area: links near the motor turn little and overlap; enlarge it.
+    lengths = np.linalg.norm(np.diff(traj.joints[0], axis=0), axis=1)
+    half = 0.2 * float(lengths.sum())
+    zoom = fig.add_subplot(grid[0, 1])
+    _draw_scene(zoom, traj, obstacles, idx, colours, onsets, numbers=False, target=target)
+    zoom.set_xlim(-half, half)
+    zoom.set_ylim(-half, half)
+    zoom.set_title("base area, enlarged", fontsize=9)
+    zoom.tick_params(labelsize=7)
+    ax.add_patch(
+        plt.Rectangle((-half, -half), 2 * half, 2 * half, fill=False, ls="--", lw=0.8, color="0.4")
+    )
+    # Legend panel: what each number means, then the symbols.
+    key = fig.add_subplot(grid[1, 1])
+    key.axis("off")
+    handles = []
+    from matplotlib.lines import Line2D
+
+    if len(idx) <= 12:
+        handles += [
+            Line2D([], [], color=c, lw=2, label=f"{k}: t = {traj.t[i]:.3f} s")
+            for k, (i, c) in enumerate(zip(idx, colours, strict=True), start=1)
+        ]
+    else:
+        sm = plt.cm.ScalarMappable(cmap=cmap, norm=plt.Normalize(0, duration / 0.9))
+        fig.colorbar(sm, ax=key, orientation="horizontal", fraction=0.3, label="snapshot time [s]")
+    handles += [
+        Line2D([], [], color="tab:purple", lw=1, label="tip path"),
+        Line2D(
+            [],
+            [],
+            marker="*",
+            color="black",
+            mfc="gold",
+            ms=10,
+            ls="",
+            label=_onset_label(onsets),
+        ),
+        Line2D([], [], marker="s", color="black", ms=5, ls="", label="base (motor)"),
+    ]
+    if target is not None:
+        handles.append(
+            Line2D([], [], marker="x", color="black", ms=8, mew=2, ls="", label="target")
+        )
+    key.legend(
+        handles=handles,
+        loc="upper left",
+        fontsize=8,
+        frameon=False,
+        title="snapshots, numbered in time",
+        title_fontsize=8,
+        ncol=2 if len(handles) > 9 else 1,
     )
     fig.tight_layout()
     with atomic_path(path) as tmp:

@@ -33,6 +33,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def simulated_joints(theta: object, tip: object) -> object:
+    """Joint positions (T, N+1, 2), m, from the absolute link angles (T, N) of a trajectory CSV.
+    The CSV has no link lengths: the tip path is linear in them (tip = sum L_i u_i), so a least-
+    squares fit over all samples recovers them exactly for any chain."""
+    import numpy as np
+
+    theta, tip = np.asarray(theta, dtype=float), np.asarray(tip, dtype=float)
+    u = np.stack([np.cos(theta), np.sin(theta)], axis=-1)  # (T, N, 2)
+    design = u.transpose(0, 2, 1).reshape(-1, theta.shape[1])  # rows: x then y of each sample
+    lengths = np.linalg.lstsq(design, tip.reshape(-1), rcond=None)[0]
+    steps = u * lengths[None, :, None]
+    return np.concatenate([np.zeros((len(theta), 1, 2)), np.cumsum(steps, axis=1)], axis=1)
+
+
+def read_simulated_theta(path: str) -> object:
+    """The absolute link angles (T, N), rad, of a trajectory CSV written by ``simulate``."""
+    import numpy as np
+
+    with open(path) as fh:
+        header = fh.readline().strip().split(",")
+    cols = [i for i, c in enumerate(header) if c.startswith("theta_")]
+    return np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, usecols=cols)
+
+
 def read_simulated_tip(path: str) -> tuple[object, object]:
     """(t s, tip xy m) from a trajectory CSV written by ``simulate`` (docs/model.md)."""
     import numpy as np
@@ -88,6 +112,16 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from trunkrs.vision.plots import plot_comparison
 
-        plot_comparison(xy_exp, xy_sim, args.plot, target_xy_m=target, obstacles=obstacles)
+        joints = simulated_joints(read_simulated_theta(args.traj), xy_sim)
+        plot_comparison(
+            xy_exp,
+            xy_sim,
+            args.plot,
+            target_xy_m=target,
+            obstacles=obstacles,
+            t_exp_s=exp.time_s + c.time_offset_s,
+            t_sim_s=t_sim,
+            joints_sim_m=joints,
+        )
         print(f"wrote {args.plot}")
     return 0

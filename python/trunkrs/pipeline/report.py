@@ -54,7 +54,16 @@ def write_report(run: RunFolder, steps: tuple[str, ...]) -> Report:
     te = tip.time_s + cmp.time_offset_s
     window = (te >= sim.t[0]) & (te <= sim.t[-1])
     with atomic_path(run.path(FIGURE)) as tmp:
-        plot_comparison(tip.xy_m[window], sim.tip, tmp, target_xy_m=target, obstacles=obstacles)
+        plot_comparison(
+            tip.xy_m[window],
+            sim.tip,
+            tmp,
+            target_xy_m=target,
+            obstacles=obstacles,
+            t_exp_s=te[window],
+            t_sim_s=sim.t,
+            joints_sim_m=sim.joints,
+        )
     planned = float((plan.get("closest") or {}).get("distance", math.nan))
     ok = float(np.mean(tip.valid)) if len(tip) else 0.0
     assert cmp.closest_exp is not None and cmp.closest_sim is not None

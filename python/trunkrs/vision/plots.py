@@ -69,6 +69,17 @@ def plot_track(
     return out
 
 
+def _at_times(t: np.ndarray, xy: np.ndarray, when: np.ndarray) -> np.ndarray:
+    """Linear interpolation of a path (N×2, NaN where missing) at the times ``when``."""
+    ok = np.isfinite(t) & np.all(np.isfinite(xy), axis=1)
+    if ok.sum() < 2:
+        return np.full((len(when), 2), np.nan)
+    t, xy = t[ok], xy[ok]
+    out = np.column_stack([np.interp(when, t, xy[:, 0]), np.interp(when, t, xy[:, 1])])
+    out[(when < t[0]) | (when > t[-1])] = np.nan
+    return out
+
+
 def plot_comparison(
     xy_exp_m: np.ndarray,
     xy_sim_m: np.ndarray,
@@ -76,25 +87,73 @@ def plot_comparison(
     *,
     target_xy_m: tuple[float, float] | None = None,
     obstacles: list[tuple[float, float, float]] | None = None,
+    t_exp_s: np.ndarray | None = None,
+    t_sim_s: np.ndarray | None = None,
+    joints_sim_m: np.ndarray | None = None,
+    mark_every_s: float = 0.1,
 ) -> Path:
     """World-frame plot of an experimental (orange) and simulated (black) tip path, as in the
-    paper's Fig. 13, with the target and obstacles ``(x, y, radius)`` in metres."""
-    fig = _figure(figsize=(6, 6), dpi=120)
+    paper's Fig. 13, with the target and obstacles ``(x, y, radius)`` in metres.
+
+    With the times of both (``t_exp_s`` already aligned to the simulation's clock, as
+    :func:`~trunkrs.vision.compare.compare_trajectories`'s offset gives), both paths get a mark
+    every ``mark_every_s`` seconds, labelled with the time and joined by a thin line: how far
+    apart they are at equal time. With ``joints_sim_m`` (T×(N+1)×2, at ``t_sim_s``), the
+    simulated chain is drawn at those times."""
+    fig = _figure(figsize=(7, 7), dpi=120)
     ax = fig.add_subplot(1, 1, 1)
     from matplotlib.patches import Circle
 
     for x, y, r in obstacles or []:
         ax.add_patch(Circle((x, y), r, color="tab:red", alpha=0.5))
-    e, s = np.asarray(xy_exp_m), np.asarray(xy_sim_m)
-    ax.plot(s[:, 0], s[:, 1], "-", color="black", lw=1.5, label="simulation")
-    ax.plot(e[:, 0], e[:, 1], "-", color="tab:orange", lw=1.5, label="experiment")
+    e, s = np.asarray(xy_exp_m, dtype=float), np.asarray(xy_sim_m, dtype=float)
+    marks = None
+    if t_sim_s is not None:
+        ts = np.asarray(t_sim_s, dtype=float)
+        marks = np.arange(0.0, ts[-1] + 1e-9, mark_every_s)
+        marks = marks[marks >= ts[0]]
+    if marks is not None and joints_sim_m is not None:
+        joints = np.asarray(joints_sim_m, dtype=float)
+        for k, tm in enumerate(marks):
+            i = int(np.clip(np.searchsorted(ts, tm), 0, len(ts) - 1))
+            ax.plot(
+                joints[i, :, 0],
+                joints[i, :, 1],
+                "-o",
+                color="0.55",
+                lw=1.0,
+                ms=2,
+                alpha=0.8,
+                label="simulated chain" if k == 0 else None,
+                zorder=1,
+            )
+    ax.plot(s[:, 0], s[:, 1], "-", color="black", lw=1.5, label="simulation", zorder=2)
+    ax.plot(e[:, 0], e[:, 1], "-", color="tab:orange", lw=1.5, label="experiment", zorder=3)
+    if marks is not None:
+        ps = _at_times(ts, s, marks)
+        ax.plot(ps[:, 0], ps[:, 1], "o", color="black", ms=4, zorder=4)
+        label = f"every {mark_every_s:g} s (labelled)"
+        if t_exp_s is not None:
+            pe = _at_times(np.asarray(t_exp_s, dtype=float), e, marks)
+            ax.plot(pe[:, 0], pe[:, 1], "o", color="tab:orange", mec="k", ms=4, zorder=4)
+            for a, b in zip(ps, pe, strict=True):
+                ax.plot([a[0], b[0]], [a[1], b[1]], "-", color="0.3", lw=0.7, zorder=3)
+            label = f"equal times, every {mark_every_s:g} s"
+        ax.plot([], [], "o", color="black", ms=4, label=label)
+        for tm, p in zip(marks, ps, strict=True):
+            if np.all(np.isfinite(p)):
+                ax.annotate(
+                    f"{tm:.1f} s", p, textcoords="offset points", xytext=(5, 4), fontsize=7.5
+                )
     if target_xy_m is not None:
-        ax.plot(*target_xy_m, "*", color="gold", mec="k", ms=14, label="target")
+        ax.plot(*target_xy_m, "*", color="gold", mec="k", ms=14, label="target", zorder=5)
     ax.plot(0, 0, "o", color="tab:green", label="origin")
     ax.set_aspect("equal")
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
-    ax.legend()
+    ax.grid(True, alpha=0.3)
+    # Below the axes: inside, the legend covered the chain.
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=3, fontsize=8, frameon=False)
     out = Path(out_path)
     with atomic_path(out) as tmp:
         fig.savefig(tmp, bbox_inches="tight")
