@@ -8,7 +8,7 @@ import pytest
 import trunkrs
 from trunkrs.cli.cmd_compare import read_simulated_theta, read_simulated_tip, simulated_joints
 from trunkrs.plan_plots import _gate_box
-from trunkrs.plots import _contact_points, _onset_label, plot_trajectory
+from trunkrs.plots import _contact_points, _onset_label, animate_trajectory, plot_trajectory
 from trunkrs.vision.plots import _at_times, plot_comparison
 
 FIG1 = "examples/fig1.toml"
@@ -77,3 +77,30 @@ def test_gate_box_covers_the_gates_only() -> None:
     assert x0 < 0.0301 and x1 > 0.1499 and y0 < 0.24 and y1 > 0.26  # gates plus a radius
     assert not (x0 <= 0.0 <= x1 and y0 <= 0.0 <= y1)  # the placed obstacle is not what is zoomed
     assert _gate_box(obstacles, [{}, {}, {}]) is None
+
+
+def test_animation_gif_has_the_frames_asked(fig1, tmp_path) -> None:
+    from PIL import Image
+
+    sc, traj = fig1
+    out = animate_trajectory(
+        traj.t, traj.joints, sc.obstacles, tmp_path / "a.gif", fps=10.0, speed=1.0, dpi=30
+    )
+    with Image.open(out) as im:
+        assert im.n_frames == 6  # 0.5 s of motion in real time at 10 frames/s, + 1
+
+
+def test_animate_refuses_before_any_work(fig1, tmp_path, monkeypatch, capsys) -> None:
+    from matplotlib import animation
+    from trunkrs.cli import main
+
+    sc, traj = fig1
+    csv = tmp_path / "traj.csv"
+    traj.to_csv(csv)
+    assert main(["animate", str(csv), "--out", str(tmp_path / "a.avi")]) == 2
+    assert "must end in .gif or .mp4" in capsys.readouterr().err
+    monkeypatch.setattr(animation.writers, "is_available", lambda name: False)
+    assert main(["animate", str(tmp_path / "missing.csv"), "--out", str(tmp_path / "a.mp4")]) == 2
+    err = capsys.readouterr().err
+    assert "ffmpeg" in err and "missing.csv" not in err  # refused before the input is even read
+    assert not list(tmp_path.glob("a.*"))

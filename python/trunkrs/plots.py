@@ -3,7 +3,7 @@ obstacles and the tip path, like the paper's Fig. 1."""
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import matplotlib
@@ -181,3 +181,102 @@ def plot_trajectory(
         fig.savefig(tmp)
     plt.close(fig)
     return path
+
+
+#: Most frames one animation renders (about a minute of GIF at 30 frames/s).
+MAX_FRAMES = 2000
+
+
+def animation_writer(path: str | Path, fps: float) -> object:
+    """The matplotlib writer for ``path``'s suffix: Pillow for ``.gif`` (no system binary),
+    ffmpeg for ``.mp4``. Raises ScenarioError naming the path when the suffix is neither or
+    ffmpeg is missing, so that nothing is computed first."""
+    from matplotlib import animation
+
+    suffix = Path(path).suffix.lower()
+    if suffix == ".gif":
+        return animation.PillowWriter(fps=fps)
+    if suffix == ".mp4":
+        if not animation.writers.is_available("ffmpeg"):
+            raise ScenarioError(
+                f"invalid value for `--out`: {str(path)!r}: an .mp4 needs the ffmpeg program, "
+                "which is not installed (e.g. `apt-get install ffmpeg`); a .gif needs nothing"
+            )
+        return animation.FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"])
+    raise ScenarioError(f"invalid value for `--out`: {str(path)!r} (must end in .gif or .mp4)")
+
+
+def animate_trajectory(
+    t: np.ndarray,
+    joints: np.ndarray,
+    obstacles: np.ndarray | Sequence[Sequence[float]],
+    path: str | Path,
+    *,
+    n_contacts: np.ndarray | None = None,
+    fps: float = 30.0,
+    speed: float = 0.25,
+    dpi: int = 90,
+    target: tuple[float, float] | None = None,
+    progress: Callable[[int, int], object] | None = None,
+) -> Path:
+    """Write the chain in motion as a GIF (Pillow) or an MP4 (ffmpeg), chosen by ``path``'s
+    suffix: the chain (red while in contact, from ``n_contacts``), the obstacles (x, y, radius
+    in m), the tip path so far and the time. ``t`` (T,) s and ``joints`` (T, N+1, 2) m are
+    sampled at ``fps`` frames per second of video, ``speed`` seconds of motion per second of
+    video (0.25: four times slower than real time). ``progress(done, total)`` is called after
+    each frame. The file appears only when complete."""
+    t = np.asarray(t, dtype=float)
+    joints = np.asarray(joints, dtype=float)
+    if not (np.isfinite(fps) and fps > 0):
+        raise ScenarioError(f"invalid value for `fps`: {fps!r} (must be > 0)")
+    if not (np.isfinite(speed) and speed > 0):
+        raise ScenarioError(f"invalid value for `speed`: {speed!r} (must be > 0)")
+    frames = int(np.floor((t[-1] - t[0]) / speed * fps)) + 1
+    if frames > MAX_FRAMES:
+        raise ScenarioError(
+            f"invalid values for `fps` and `speed`: {frames} frames (more than {MAX_FRAMES}); "
+            "lower fps or raise speed"
+        )
+    writer = animation_writer(path, fps)
+    obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 3)
+    when = t[0] + np.arange(frames) * speed / fps
+    idx = np.clip(np.searchsorted(t, when), 0, len(t) - 1)
+    pts = np.concatenate(
+        [
+            joints.reshape(-1, 2),
+            obstacles[:, :2] + obstacles[:, 2:3],
+            obstacles[:, :2] - obstacles[:, 2:3],
+        ]
+    )
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    pad = 0.05 * float((hi - lo).max())
+    fig, ax = plt.subplots(figsize=(6.0, 6.0), dpi=dpi)
+    for x, y, r in obstacles:
+        ax.add_patch(plt.Circle((x, y), r, color="tab:red", alpha=0.3, lw=0))
+        ax.add_patch(plt.Circle((x, y), r, fill=False, color="tab:red", lw=1.2))
+    ax.plot([0], [0], "ks", ms=6)
+    if target is not None:
+        ax.plot([target[0]], [target[1]], "x", color="black", ms=9, mew=2)
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    ax.set_aspect("equal")
+    ax.grid(True, alpha=0.3)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    (trail,) = ax.plot([], [], "-", color="tab:purple", lw=1.0, alpha=0.8)
+    (chain,) = ax.plot([], [], "-o", color="tab:blue", lw=2.0, ms=3.5)
+    label = ax.set_title(" ", fontsize=10)  # the time, above the axes: it never covers the chain
+    fig.tight_layout()
+    with atomic_path(path) as tmp, writer.saving(fig, str(tmp), dpi):
+        for k, i in enumerate(idx):
+            p = joints[i]
+            chain.set_data(p[:, 0], p[:, 1])
+            touching = n_contacts is not None and n_contacts[i] > 0
+            chain.set_color("tab:red" if touching else "tab:blue")
+            trail.set_data(joints[: i + 1, -1, 0], joints[: i + 1, -1, 1])
+            label.set_text(f"t = {t[i]:.3f} s" + ("   in contact" if touching else ""))
+            writer.grab_frame()
+            if progress is not None:
+                progress(k + 1, frames)
+    plt.close(fig)
+    return Path(path)
