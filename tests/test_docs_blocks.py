@@ -4,10 +4,11 @@
 Blocks are found automatically: a fenced block whose info string is ``bash``, ``sh``, ``shell``,
 ``console`` (only its ``$ `` lines) or ``python``/``py`` is run; any other block (``toml``,
 ``text``, none) is not. Each block runs in a fresh folder that links to the checkout's top-level
-entries (``examples``, ``benchmarks``, ``.venv``, ...; not ``docs``, so nothing is written into the
-docs), with the virtual environment's ``bin`` taken off ``PATH``: a bare ``trunkrs`` or ``python``
-fails as it would for a reader straight after set-up. Python blocks run in the checkout's
-``.venv/bin/python``. The blocks run in parallel; a block fails the test if it exits non-zero.
+entries (``examples``, ``benchmarks``, ``.venv``, ...) and holds a copy of ``docs`` (so nothing is
+written into the docs), with the virtual environment's ``bin`` taken off ``PATH``: a bare
+``trunkrs`` or ``python`` fails as it would for a reader straight after set-up. Python blocks
+run in the checkout's ``.venv/bin/python``. The blocks run in parallel; a block fails the test if
+it exits non-zero.
 
 Comment lines directly above a block's fence change how it is run, one directive a line:
 
@@ -32,6 +33,7 @@ from __future__ import annotations
 import os
 import re
 import shlex
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -46,8 +48,8 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 SHELL_LANGS = {"bash", "sh", "shell", "console"}
 PYTHON_LANGS = {"python", "py"}
-# Entries of the checkout a block's folder does not link to: docs (so that no block writes into
-# it), version control, and output folders a reader may have made.
+# Entries of the checkout a block's folder does not link to: docs (copied instead, so that a
+# block can read it but writes only into its copy), version control, and output folders.
 NOT_LINKED = {"docs", ".git", "out", ".pytest_cache", ".ruff_cache"}
 # Commands that must be named through the checkout's virtual environment in a shell block.
 BARE_TOOLS = {"trunkrs", "python", "python3", "pip", "pip3", "pytest", "maturin", "ruff"}
@@ -235,6 +237,7 @@ def run_block(block: Block) -> Outcome:
         for entry in ROOT.iterdir():
             if entry.name not in NOT_LINKED:
                 (folder / entry.name).symlink_to(entry)
+        shutil.copytree(ROOT / "docs", folder / "docs")
         env = _environment()
         steps = [["bash", "-e", "-o", "pipefail", "-c", cmd] for cmd in block.before]
         if block.is_shell:
