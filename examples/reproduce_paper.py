@@ -42,6 +42,7 @@ from trunkrs.analysis import (
     noise_study,
     obstacle_noise_study,
     polar_angle,
+    sd_metrics,
     workspace,
 )
 from trunkrs.analysis.outputs import ensure_writable_dir, write_text
@@ -110,6 +111,13 @@ def _cm(v: float) -> float | None:
     return None if not math.isfinite(v) else round(v * 100, 3)
 
 
+def _contact_time(e: Any) -> float | None:
+    """The runs' mean time (s) at the ensemble's median contact S."""
+    if not math.isfinite(e.contact_s):
+        return None
+    return round(float(np.interp(e.contact_s, e.env.S, e.env.mean_t)), 3)
+
+
 def _ratio(a: float, b: float) -> float | None:
     return None if not (math.isfinite(a) and math.isfinite(b) and b > 0) else round(a / b, 3)
 
@@ -174,9 +182,23 @@ def fig2_table1(out: Path, cfg: dict[str, Any], args: argparse.Namespace) -> dic
             "sd_share_within_0_1s": _ratio(row.sd_share_0_1s, 1.0),
             "window_s": round(row.window_s, 3) if math.isfinite(row.window_s) else None,
             "contact_s": round(float(e.contact_s), 3) if math.isfinite(e.contact_s) else None,
+            "contact_t_s": _contact_time(e),
             "touched": int(e.touched.sum()),
         }
         for row, e in zip(study.table, study.ensembles, strict=True)
+    ]
+    # The paper's own count: the first 10 runs of the same draws.
+    first10 = [sd_metrics(e.take(np.arange(min(10, e.env.runs)))) for e in study.ensembles]
+    rows10 = [
+        {
+            "noise_pct": r.noise_pct,
+            "sd_max_cm": _cm(r.sd_max_m),
+            "sd_difference_cm": _cm(r.sd_difference_m),
+            "after_over_before": _ratio(r.sd_after_m, r.sd_before_m),
+            "sd_share_within_0_1s": _ratio(r.sd_share_0_1s, 1.0),
+            "contact_s": round(r.contact_s, 3) if math.isfinite(r.contact_s) else None,
+        }
+        for r in first10
     ]
     return {
         "files": ["fig2a.png", "fig2b.png", "fig2c.png", "table1.csv", "table1.md"],
@@ -185,6 +207,7 @@ def fig2_table1(out: Path, cfg: dict[str, Any], args: argparse.Namespace) -> dic
         "length S (the paper's Fig. 2b/2c)",
         "runs_per_amplitude": cfg["noise_runs"],
         "table1": rows,
+        "table1_first_10_runs": rows10,
     }
 
 
