@@ -213,7 +213,7 @@ def plot_plan(
     fig.tight_layout()
     out = Path(path)
     with atomic_path(out) as tmp:
-        fig.savefig(tmp, dpi=120)
+        fig.savefig(tmp, dpi=120, bbox_inches="tight")  # keeps the legend below the scene
     plt.close(fig)
     return out
 
