@@ -182,7 +182,7 @@ def test_scenario_accessors_match_the_file() -> None:
     assert np.array_equal(sc.start_angles, np.zeros(4)) and not sc.start_rates.any()
     assert sc.sim["duration"] == 0.05 and sc.sim == json.loads(sc.to_json())["sim"]
     assert sc.target["x"] == -0.05 and sc.plan["population"] == 6
-    assert sc.contact["friction"] == 1.0 and sc.thickness == 0.0
+    assert sc.contact["friction"] == 10.0 and sc.thickness == 0.0
     assert sc.chain["damping"] == [0.005] * 4
     assert trunkrs.Scenario.from_toml("[chain]\nlinks = 2\nlength = 0.1\n", "t").target is None
 

@@ -50,6 +50,43 @@ def test_fig1_example_strikes_the_obstacle_near_0_3_s() -> None:
     assert traj.max_depth.max() < 1e-5
 
 
+def test_fig1_with_the_default_friction_sticks_and_reaches_the_obstacles_shadow() -> None:
+    # examples/fig1.toml carries only the paper's values; the defaults give mu = 10. The paper's
+    # contact point does not move (§5.2): at least 90 % of the contact time must stick, and the
+    # tip must enter the obstacle's shadow seen from the base (issue 17, "Done when").
+    sc = trunkrs.load_scenario(EXAMPLES / "fig1.toml")
+    assert sc.contact["friction"] == 10.0
+    for model in ("penalty", "rigid"):
+        traj = trunkrs.simulate(sc.replace(contact_model=model))
+        stuck, slip = traj.stats["time_stuck_s"], traj.stats["time_slip_s"]
+        assert 0.18 < stuck + slip < 0.21, (model, stuck, slip)
+        assert stuck >= 0.9 * (stuck + slip), (model, stuck, slip)
+        x, y = traj.tip[:, 0], traj.tip[:, 1]
+        polar = np.degrees(np.arctan2(y, x))
+        half = np.degrees(np.arcsin(0.05 / 0.2))
+        shadow = (np.abs(polar - 90.0) <= half) & (np.hypot(x, y) > 0.2)
+        assert shadow.any(), (model, polar.max())
+        assert traj.contact_summary().startswith("contact 0.19"), traj.contact_summary()
+    # The old default, mu = 1, slides for the whole contact.
+    slides = trunkrs.simulate(
+        trunkrs.Scenario.from_toml(
+            (EXAMPLES / "fig1.toml")
+            .read_text()
+            .replace("damping = 5e4", "damping = 5e4\nfriction = 1.0")
+        )
+    )
+    assert slides.stats["time_stuck_s"] < 0.01 * slides.stats["time_slip_s"]
+
+
+def test_rigid_contact_with_uncapped_friction_is_refused_at_load() -> None:
+    text = SMALL + '[contact]\nmodel = "rigid"\nfriction = "inf"\n'
+    with pytest.raises(trunkrs.ScenarioError, match=r"contact\.friction.*contact\.model"):
+        trunkrs.Scenario.from_toml(text, "rigid-inf")
+    penalty = trunkrs.Scenario.from_toml(SMALL + '[contact]\nfriction = "inf"\n', "penalty-inf")
+    with pytest.raises(trunkrs.ScenarioError, match=r"contact\.friction"):
+        penalty.replace(contact_model="rigid")
+
+
 @pytest.mark.parametrize(
     ("edit", "key", "value"),
     [
@@ -125,11 +162,21 @@ def test_rust_binary_and_python_write_the_same_csv(tmp_path: Path) -> None:
     scenario.write_text(SMALL)
     out = tmp_path / "rust.csv"
     subprocess.run([str(binary), "simulate", str(scenario), "--out", str(out)], check=True)
-    py = trunkrs.simulate(trunkrs.load_scenario(scenario)).to_csv()
-    assert out.read_text() == py
+    traj = trunkrs.simulate(trunkrs.load_scenario(scenario))
+    assert out.read_text() == traj.to_csv()
+    # Both tools' summary lines carry the same contact summary.
+    rust = subprocess.run(
+        [str(binary), "simulate", str(scenario), "--out", str(out)],
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    summary = traj.contact_summary()
+    assert summary.startswith("contact ") and "stuck" in summary, summary
+    assert summary in rust.stderr, rust.stderr
 
 
-def test_cli_simulate_writes_csv_and_plot(tmp_path: Path) -> None:
+def test_cli_simulate_writes_csv_and_plot(tmp_path: Path, capsys) -> None:
     from trunkrs.cli import main
 
     code = main(
@@ -143,6 +190,7 @@ def test_cli_simulate_writes_csv_and_plot(tmp_path: Path) -> None:
         ]
     )
     assert code == 0
+    assert "no contact" in capsys.readouterr().out
     assert (tmp_path / "f.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert (tmp_path / "f.csv").stat().st_size > 1000
 

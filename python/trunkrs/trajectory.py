@@ -61,6 +61,17 @@ class Trajectory:
             stats=dict(d["stats"]),
         )
 
+    def contact_summary(self) -> str:
+        """The contact part of the ``simulate`` summary line: ``"contact 0.197 s, stuck 99.9 %"``
+        (the share of the contact time, s, in which every active contact sticks, from
+        ``stats["time_stuck_s"]`` and ``stats["time_slip_s"]``), or ``"no contact"``. The Rust
+        ``trunk-plan simulate`` prints the same text."""
+        stuck = float(self.stats.get("time_stuck_s", 0.0))
+        contact = stuck + float(self.stats.get("time_slip_s", 0.0))
+        if contact <= 0.0:
+            return "no contact"
+        return f"contact {contact:.3f} s, stuck {100.0 * stuck / contact:.1f} %"
+
     @property
     def n_links(self) -> int:
         """Number of links N."""

@@ -85,7 +85,7 @@ def get_param(doc: Mapping[str, Any], name: str) -> float:
             return float(sum(chain["link_masses"]))
         return float(chain.get("mass", 0.03))
     if name == "friction":
-        return float(doc.get("contact", {}).get("friction", 1.0))
+        return float(doc.get("contact", {}).get("friction", 10.0))  # the default (docs/defaults.md)
     raise IdentificationError(f"unknown parameter {name!r}")
 
 

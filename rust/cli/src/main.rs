@@ -277,11 +277,12 @@ fn run(command: Command, control: &Control) -> Result<(), Failure> {
             }
             output::write_atomic(&out, traj.to_csv_string().as_bytes())?;
             eprintln!(
-                "trunk-plan simulate: {} samples, {} contact events, {} steps in {:.3} s -> {}",
+                "trunk-plan simulate: {} samples, {} contact events, {} steps in {:.3} s; {} -> {}",
                 traj.len(),
                 traj.events.len(),
                 traj.stats.steps,
                 start.elapsed().as_secs_f64(),
+                traj.contact_summary(),
                 out.display()
             );
             Ok(())

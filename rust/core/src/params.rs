@@ -152,7 +152,9 @@ pub struct ContactLaw {
     pub stiffness: f64,
     /// Damping constant c, N·s/m (normal and tangential). Paper: 5e4.
     pub damping: f64,
-    /// Friction coefficient μ: 1 sticks in practice, 0 frictionless, `f64::INFINITY` uncapped.
+    /// Friction coefficient μ: 10 (the default) sticks in the paper's scenes, 0 is
+    /// frictionless, `f64::INFINITY` uncapped (penalty model only). The paper has no friction
+    /// coefficient: its tangential spring-damper holds the contact point (docs/defaults.md).
     pub friction: f64,
     /// Penalty (k, c above) or rigid (k and c unused).
     #[serde(default)]
@@ -167,12 +169,16 @@ impl ContactLaw {
     }
 }
 
+/// The default friction coefficient μ: the smallest round value at which the paper's scenes stick
+/// in both contact models (docs/defaults.md "Friction").
+pub const DEFAULT_FRICTION: f64 = 10.0;
+
 impl Default for ContactLaw {
     fn default() -> Self {
         ContactLaw {
             stiffness: 5e6,
             damping: 5e4,
-            friction: 1.0,
+            friction: DEFAULT_FRICTION,
             model: ContactModel::Penalty,
         }
     }

@@ -62,6 +62,18 @@ impl Trajectory {
         self.t.is_empty()
     }
 
+    /// The contact part of both command-line tools' `simulate` summary line: `"contact 0.197 s,
+    /// stuck 99.9 %"` (the share of the contact time in which every active contact sticks), or
+    /// `"no contact"`. `trunkrs.Trajectory.contact_summary` prints the same text.
+    pub fn contact_summary(&self) -> String {
+        let contact = self.stats.time_stuck_s + self.stats.time_slip_s;
+        if contact <= 0.0 {
+            return "no contact".to_string();
+        }
+        let stuck = 100.0 * self.stats.time_stuck_s / contact;
+        format!("contact {contact:.3} s, stuck {stuck:.1} %")
+    }
+
     /// The CSV of docs/model.md: `t,theta_1..theta_N,omega_1..omega_N,tip_x,tip_y,n_contacts`.
     pub fn to_csv_string(&self) -> String {
         let n = self.n;

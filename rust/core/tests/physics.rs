@@ -552,14 +552,13 @@ fn a_contact_whose_regime_flips_rapidly_goes_over_to_the_live_law() {
         y: 0.04,
         radius: 0.03,
     }];
-    let model = Model::new(
-        &chain,
-        &obs,
-        ContactLaw::default(),
-        [0.0, 0.0],
-        Torque::Constant(0.05),
-    )
-    .unwrap();
+    // μ = 1, the friction this motion was found with: at the default μ = 10 the tail contact
+    // does not hover and no contact goes live.
+    let law = ContactLaw {
+        friction: 1.0,
+        ..ContactLaw::default()
+    };
+    let model = Model::new(&chain, &obs, law, [0.0, 0.0], Torque::Constant(0.05)).unwrap();
     let start = Start::straight(10, 0.0);
     let run = |rtol: f64| simulate(&model, &start, &sim(2.6, 1e-3, rtol, rtol * 1e-1)).unwrap();
     let a = run(1e-6);

@@ -7,6 +7,7 @@ use trunkrs_core::dynamics::rigid;
 use trunkrs_core::model::Model;
 use trunkrs_core::params::{
     Chain, ContactLaw, ContactModel, MassModel, Obstacle, Sim, SolverSettings, Start, Torque,
+    DEFAULT_FRICTION,
 };
 use trunkrs_core::simulate::simulate;
 use trunkrs_core::trajectory::{EventKind, Trajectory};
@@ -245,7 +246,7 @@ fn constraint_accelerations_meet_their_targets() {
 fn rigid_contact_is_the_limit_of_the_penalty_law() {
     // Penalty springs and dampers growing together (c/k = 0.01 s, the paper's ratio): the tip
     // path approaches the rigid one at first order in 1/k (measured: 0.23, 0.025, 0.0026 mm).
-    let rigid = fig1(rigid_law(1.0), 1e-9);
+    let rigid = fig1(rigid_law(DEFAULT_FRICTION), 1e-9);
     let onsets = rigid
         .events
         .iter()
@@ -275,7 +276,7 @@ fn rigid_contact_is_the_limit_of_the_penalty_law() {
 #[test]
 fn the_default_penalty_scene_and_its_rigid_limit_agree_within_a_micrometre() {
     let penalty = fig1(ContactLaw::default(), 1e-9);
-    let rigid = fig1(rigid_law(1.0), 1e-9);
+    let rigid = fig1(rigid_law(DEFAULT_FRICTION), 1e-9);
     let d = max_tip_distance(&penalty, &rigid);
     assert!(d < 1e-6, "tip distance {d:e} m");
     assert_eq!(penalty.events.len(), rigid.events.len());
@@ -295,8 +296,15 @@ fn a_frictional_impact_follows_the_penalty_impact() {
             rtol * 1e-2,
         )
     };
+    // μ = 1: at the default μ = 10 the tip link sticks at once instead of sliding.
     let rigid = run(rigid_law(1.0), 1e-8);
-    let penalty = run(ContactLaw::default(), 1e-8);
+    let penalty = run(
+        ContactLaw {
+            friction: 1.0,
+            ..ContactLaw::default()
+        },
+        1e-8,
+    );
     assert!(
         rigid.events.len() >= 9,
         "the run must include the late impact: {:?}",
@@ -355,53 +363,41 @@ fn a_chain_pressed_against_an_obstacle_comes_to_rest_in_long_steps() {
 }
 
 #[test]
-fn uncapped_friction_glues_without_chattering() {
-    // μ = inf makes the penalty law chatter; the rigid contact glues (no slip, hence no
-    // stick/slip switch) and stays pressed by the torque.
-    let traj = swing(5e-3, rigid_law(f64::INFINITY), 0.05, 1e-6);
-    assert_eq!(
-        traj.events
-            .iter()
-            .filter(|e| e.kind == EventKind::Onset)
-            .count(),
-        1,
-        "{:?}",
-        traj.events
-    );
-    assert_eq!(traj.stats.regime_switches, 0);
-    assert!(traj.n_contacts.last().unwrap() > &0);
-}
-
-#[test]
-fn uncapped_friction_without_a_rigid_motion_is_a_typed_error_naming_the_friction() {
-    // Pulled back by the torque, the glued contact would have to pull, and releasing it drives
-    // the point in: no rigid motion exists with μ = inf (a finite μ lets it slip).
+fn uncapped_friction_is_refused_before_any_step() {
+    // With μ = inf a stuck rigid contact can reach a state where it would have to pull while its
+    // release drives the point in, and no rigid motion exists (the Fig. 1 scene did at
+    // t = 0.303 s). The model refuses the combination up front, naming both keys; a finite μ runs.
     let chain = Chain::uniform(8, 0.32, 0.024, MassModel::Center, 5e-3, 0.0).unwrap();
     let obs = [Obstacle {
         x: 0.1,
         y: 0.15,
         radius: 0.04,
     }];
-    let start = Start {
-        angles: vec![0.0; 8],
-        rates: vec![6.0; 8],
-    };
-    let run = |mu: f64| {
-        let model = Model::new(
+    let model = |mu: f64| {
+        Model::new(
             &chain,
             &obs,
             rigid_law(mu),
             [0.0, 0.0],
             Torque::Constant(-0.3),
         )
-        .unwrap();
-        simulate(&model, &start, &sim(0.3, 1e-4, 1e-6))
     };
-    match run(f64::INFINITY) {
-        Err(e) => assert!(e.to_string().contains("friction = inf"), "{e}"),
-        Ok(t) => panic!("expected no rigid motion, got {:?}", t.events),
+    let e = model(f64::INFINITY).err().expect("refused").to_string();
+    assert!(
+        e.contains("contact.friction") && e.contains("contact.model") && e.contains("inf"),
+        "{e}"
+    );
+    let start = Start {
+        angles: vec![0.0; 8],
+        rates: vec![6.0; 8],
+    };
+    for mu in [1.0, 10.0, 1e3] {
+        let traj = simulate(&model(mu).unwrap(), &start, &sim(0.3, 1e-4, 1e-6)).unwrap();
+        assert!(
+            traj.events.iter().any(|e| e.kind == EventKind::Onset),
+            "μ {mu}"
+        );
     }
-    assert!(run(1.0).is_ok());
 }
 
 #[test]

@@ -352,6 +352,10 @@ fn run<S: Stepper>(
                     &mut fbuf,
                 ),
             };
+            if !active.is_empty() {
+                let stuck = all_stuck(model, &active, radau.y(), &mut sys.ws);
+                sys.stats.contact_time(seg_end - t_old, stuck);
+            }
             // Emit samples in (t_old, seg_end].
             if next_out < grid.len() && grid[next_out] <= seg_end {
                 ybuf.resize(radau.y().len(), 0.0);
@@ -610,6 +614,22 @@ fn any_switch(
         }
         let (_, gn, gt, _) = model.switching(a.pair, y, y[2 * n + c], ws);
         regime_changed(model, a.regime, gn, gt)
+    })
+}
+
+/// Does every active contact stick at the step that ends in state `y`? A frozen regime is the
+/// step's own; a live contact's is read at `y` (this overwrites the kinematics in `ws`).
+fn all_stuck(model: &Model, active: &[Active], y: &[f64], ws: &mut Workspace) -> bool {
+    let n = model.n;
+    if active.iter().any(|a| a.live) {
+        model.kinematics(&y[..n], ws);
+    }
+    active.iter().enumerate().all(|(c, a)| {
+        if !a.live {
+            return a.regime.stick;
+        }
+        let (geo, _, _, v) = model.switching(a.pair, y, y[2 * n + c], ws);
+        regime_of(&model.law, geo.depth, geo.normal, v, y[2 * n + c]).stick
     })
 }
 

@@ -45,6 +45,11 @@ pub struct SolverStats {
     pub error_dominated_by_angles: usize,
     pub error_dominated_by_rates: usize,
     pub error_dominated_by_slip: usize,
+    /// Contact time split by the friction regime, s: every active contact sticking
+    /// (`time_stuck_s`) or at least one slipping (`time_slip_s`); they add up to the simulated
+    /// time with a contact active. The paper's contact sticks (docs/defaults.md "Friction").
+    pub time_stuck_s: f64,
+    pub time_slip_s: f64,
 }
 
 impl SolverStats {
@@ -57,6 +62,14 @@ impl SolverStats {
         } else {
             self.steps_contact += 1;
             self.time_contact_s += h;
+        }
+    }
+    /// Record `dt` seconds of contact, with every contact sticking (`stuck`) or not.
+    pub fn contact_time(&mut self, dt: f64, stuck: bool) {
+        if stuck {
+            self.time_stuck_s += dt;
+        } else {
+            self.time_slip_s += dt;
         }
     }
     /// Record `it` Newton iterations in the current phase.

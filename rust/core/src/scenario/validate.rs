@@ -218,6 +218,18 @@ impl ContactLaw {
                 "must be >= 0 (inf = uncapped)",
             ));
         }
+        if self.rigid() && self.friction.is_infinite() {
+            // A stuck rigid contact that would have to pull while its release drives the point
+            // into the obstacle has no rigid motion at μ = inf (the Fig. 1 scene reaches that
+            // state at t = 0.303 s); a finite μ lets it slip. Refused here, before any step.
+            return Err(TrunkError::invalid(
+                "contact.friction",
+                self.friction,
+                "uncapped friction needs contact.model = \"penalty\": with contact.model = \
+                 \"rigid\" a stuck contact can reach a state with no rigid motion; use a finite friction \
+                 (the default 10 sticks in the paper's scenes)",
+            ));
+        }
         Ok(())
     }
 }
