@@ -382,7 +382,10 @@ fn uncapped_friction_is_refused_before_any_step() {
             Torque::Constant(-0.3),
         )
     };
-    let e = model(f64::INFINITY).err().expect("refused").to_string();
+    let e = match model(f64::INFINITY) {
+        Err(e) => e.to_string(),
+        Ok(_) => panic!("rigid contact with μ = inf accepted"),
+    };
     assert!(
         e.contains("contact.friction") && e.contains("contact.model") && e.contains("inf"),
         "{e}"
