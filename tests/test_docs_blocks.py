@@ -312,6 +312,27 @@ def test_shell_blocks_name_the_checkouts_tools(block: Block) -> None:
     )
 
 
+_INDENTED_COMMAND = re.compile(
+    r"^(?: {4,}|\t)(?:\$ )?(?:\.venv/bin/|trunkrs |python3? |pip |bash |cargo )"
+)
+
+
+def test_no_command_hides_in_an_unfenced_block() -> None:
+    # An indented (unfenced) code block is neither found nor run by this test: fence it.
+    hits = []
+    for path in markdown_files():
+        inside = None
+        for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            m = _FENCE.match(line)
+            if m and inside is None:
+                inside = m["fence"]
+            elif inside is not None and line.strip().startswith(inside):
+                inside = None
+            elif inside is None and _INDENTED_COMMAND.match(line):
+                hits.append(f"{path.relative_to(ROOT)}:{n}: {line.strip()}")
+    assert not hits, f"commands in indented blocks; put them in a ```bash block: {hits}"
+
+
 def test_install_advice_points_at_the_checkout() -> None:
     # `pip install 'trunkrs[x]'` asks a package index for trunkrs; the extras are the checkout's.
     pattern = re.compile(r"""pip install ['"]?trunkrs\[""")
