@@ -34,6 +34,7 @@ def _trunkrs(*args: str, timeout: float = 120) -> subprocess.CompletedProcess[st
         (["--rate", "0.5"], "would trip on every cycle"),
         (["--twin-fault", "bogus"], "invalid twin fault 'bogus'"),
         (["--population", "1"], "`--population`: 1"),
+        (["--population", "100000"], "exceeds the planner's cap"),
         (["--generations", "0"], "`--generations`: 0"),
         (["--seed", str(2**70)], "`--seed`"),
         (["--baud", str(2**40)], "`--baud`: 1099511627776"),

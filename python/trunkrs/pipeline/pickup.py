@@ -133,6 +133,22 @@ class PickupOptions:
         if self.fps is not None and not (self.fps > 0 and math.isfinite(self.fps)):
             raise PipelineError(f"invalid value for `--fps`: {self.fps!r} (must be > 0)")
 
+    def check_plan_size(self, template: dict[str, Any]) -> None:
+        """The GA's simulations, population × (generations + 1), within the planner's cap, with
+        the template's values for what is not given (else the plan step would fail late)."""
+        from trunkrs.planning import DEFAULT_MAX_EVALUATIONS
+
+        plan = template.get("plan", {}) if isinstance(template, dict) else {}
+        pop = self.population if self.population is not None else plan.get("population")
+        gen = self.generations if self.generations is not None else plan.get("generations")
+        if isinstance(pop, int) and isinstance(gen, int):
+            runs = pop * (gen + 1)
+            if runs > DEFAULT_MAX_EVALUATIONS:
+                raise PipelineError(
+                    f"invalid GA size: population {pop} x (generations {gen} + 1) = {runs} "
+                    f"simulations exceeds the planner's cap of {DEFAULT_MAX_EVALUATIONS}"
+                )
+
     def settings(self) -> dict[str, Any]:
         """JSON-ready settings for the manifest (what a resumed run reuses)."""
         d: dict[str, Any] = {
@@ -172,8 +188,13 @@ class Pickup:
         if opts.replan and not opts.resume:
             raise PipelineError("--replan needs --resume (it re-plans an existing run)")
         opts.validate()  # before the folder exists: a bad setting is never stored
-        if not opts.resume and opts.template is not None:
-            sd.to_scenario(_read_toml(Path(opts.template)), str(opts.template))
+        if not opts.resume:
+            if opts.template is not None:
+                template = _read_toml(Path(opts.template))
+                sd.to_scenario(template, str(opts.template))
+            else:
+                template = twin_template() if opts.twin else DEFAULT_SCENARIO
+            opts.check_plan_size(template)
         self.run_folder = RunFolder.create(opts.out, opts.settings(), resume=opts.resume)
         if opts.resume:
             self._apply_resume_overrides()
