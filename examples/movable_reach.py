@@ -35,7 +35,8 @@ from trunkrs import _core
 from trunkrs.outputs import check_writable, write_text
 from trunkrs.planning import plan, plan_obstacles
 
-# Default 10-link, 40 cm chain; one movable obstacle (used only by obstacle planning).
+# Default 10-link, 40 cm chain with a sticking contact (mu = 10, as examples/movable_*.toml); one
+# movable obstacle (used only by obstacle planning).
 SCENE = """
 [chain]
 links = 10
@@ -45,6 +46,8 @@ value = 0.085
 [start]
 angle = -0.2618
 {obstacle}
+[contact]
+friction = 10.0
 [sim]
 duration = 0.5
 [target]
