@@ -191,3 +191,29 @@ def test_radius_sd_is_zero_at_the_straight_start_where_the_position_sd_is_not(
     assert ens.env.sd_of("position")[0] == pytest.approx(expected, rel=1e-9)
     pos = noise_study(fig2_short, [50], runs=8, seed=4, quantity="position", progress=False)
     assert pos.table[0].sd_max_m >= expected
+
+
+def test_take_and_the_interaction_split_use_the_chosen_runs(fig2_short: trunkrs.Scenario) -> None:
+    from trunkrs.analysis import interaction_split
+
+    ens = noise_study(fig2_short, [50], runs=6, seed=1, progress=False).ensembles[0]
+    part = ens.take([0, 2, 5])
+    np.testing.assert_array_equal(part.torques, ens.torques[[0, 2, 5]])
+    np.testing.assert_allclose(part.sd, ens.env.r[[0, 2, 5]].std(axis=0), atol=1e-15)
+    assert part.quantity == "r" and part.along == ens.along
+    with pytest.raises(AnalysisError, match="fewer than 2"):
+        ens.take([3])
+    with pytest.raises(AnalysisError, match="`rows`"):
+        ens.take([0, 6])
+    split = interaction_split(part)
+    groups = split.touched + split.untouched
+    assert len(groups) == 3
+    for stats, trajs in (
+        (split.touched_stats, split.touched),
+        (split.untouched_stats, split.untouched),
+    ):
+        if len(trajs) < 2:
+            continue
+        radii = np.array([np.hypot(*t.tip[-1]) for t in trajs])
+        assert stats.final_radius_sd_m == pytest.approx(float(radii.std()))
+        assert stats.final_radius_mean_m == pytest.approx(float(radii.mean()))

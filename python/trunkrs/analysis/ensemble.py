@@ -66,9 +66,14 @@ class Ensemble:
     def take(self, rows: np.ndarray, *, label: str | None = None, failed: int = 0) -> Ensemble:
         """The ensemble of the runs ``rows`` (positions among the successful runs), on the same
         S grid: e.g. the first 10 of 100 runs, the paper's count, without simulating again."""
-        idx = np.asarray(rows, dtype=int)
+        idx = np.asarray(rows, dtype=int).reshape(-1)
         if idx.size < 2:
             raise AnalysisError(f"invalid ensemble {self.label!r}: fewer than 2 runs to take")
+        n = self.env.runs
+        if idx.min() < 0 or idx.max() >= n:
+            raise AnalysisError(
+                f"invalid value for `rows`: {idx.tolist()} (the ensemble has runs 0..{n - 1})"
+            )
         e = self.env
         env = Envelope(S=e.S, tips=e.tips[idx], r=e.r[idx], phi=e.phi[idx], t=e.t[idx])
         return Ensemble(
