@@ -160,7 +160,9 @@ class RefContact:
 
     stiffness: float = 5e6  # k, N/m
     damping: float = 5e4  # c, N·s/m
-    friction: float = 1.0  # mu; inf = never slip, 0 = frictionless
+    friction: float = (
+        10.0  # mu (trunkrs' default, docs/defaults.md); inf = never slip, 0 = frictionless
+    )
 
 
 @dataclass

@@ -93,7 +93,7 @@ def test_free_chain_matches_the_reference(case: int) -> None:
     assert err < 1e-6, f"N={n} {model}: max angle difference {err:.2e} rad"
 
 
-@pytest.mark.parametrize("friction", [1.0, 0.0, float("inf")])
+@pytest.mark.parametrize("friction", [10.0, 1.0, 0.0, float("inf")])
 def test_contact_scene_matches_the_reference(friction: float) -> None:
     n = 5
     chain = RefChain.uniform(n, 0.2, 0.015, "center", damping=5e-3)
@@ -126,3 +126,62 @@ def test_contact_scene_matches_the_reference(friction: float) -> None:
     err = np.linalg.norm(ours.tip - ref.tip, axis=1).max()
     assert err < 2e-5, f"friction {friction}: tip paths differ by {err:.2e} m"
     assert np.array_equal(ours.n_contacts > 0, ref.n_contacts > 0)
+
+
+def _contact_scene_text(rtol: float | None) -> str:
+    """The contact scene above with trunkrs' default friction, at ``rtol`` (atol = rtol / 10) or,
+    for None, at the default tolerances (no ``rtol``/``atol`` keys)."""
+    chain = RefChain.uniform(5, 0.2, 0.015, "center", damping=5e-3)
+    text = scenario_text(
+        chain,
+        "center",
+        np.zeros(5),
+        np.full(5, 4.0),
+        0.03,
+        [(0.08, 0.12, 0.03)],
+        RefContact(),
+        (0, 0),
+        0.2,
+        1.0,
+    )
+    lines = [line for line in text.splitlines() if not line.startswith(("rtol", "atol"))]
+    if rtol is not None:
+        lines.insert(lines.index("[[obstacle]]"), f"rtol = {rtol!r}\natol = {rtol * 0.1!r}")
+    return "\n".join(lines) + "\n"
+
+
+@pytest.fixture(scope="module")
+def converged_contact_scene() -> np.ndarray:
+    """The independent model's tip path of that scene, converged (Radau, rtol 1e-10)."""
+    chain = RefChain.uniform(5, 0.2, 0.015, "center", damping=5e-3)
+    obstacles = np.array([(0.08, 0.12, 0.03)])
+    ref = simulate_ref(
+        chain,
+        np.zeros(5),
+        np.full(5, 4.0),
+        0.03,
+        obstacles,
+        RefContact(),
+        (0.0, 0.0),
+        0.2,
+        0.005,
+        1e-10,
+        1e-12,
+    )
+    assert [e[3] for e in ref.events] == ["onset"]  # contact from 0.149 s to the end
+    return ref.tip
+
+
+def test_contact_scene_error_falls_with_the_tolerance(converged_contact_scene) -> None:
+    # At the default tolerances the tip stays within 1e-5 m of the converged independent model,
+    # and each tenfold tighter rtol cuts the error (measured: 4.3e-7, 4.7e-8, 4.2e-9 m).
+    errs = []
+    for rtol in (None, 1e-7, 1e-8):
+        sc = trunkrs.Scenario.from_toml(_contact_scene_text(rtol), f"rtol {rtol}")
+        solver = sc.sim["solver"]
+        expected = (1e-6, 1e-7) if rtol is None else (rtol, rtol / 10)
+        assert (solver["rtol"], solver["atol"]) == pytest.approx(expected)
+        ours = trunkrs.simulate(sc)
+        errs.append(float(np.linalg.norm(ours.tip - converged_contact_scene, axis=1).max()))
+    assert errs[0] <= 1e-5, errs
+    assert errs[1] < errs[0] / 3 and errs[2] < errs[1] / 3, errs
