@@ -202,3 +202,47 @@ def test_cli_reports_bad_scenarios_with_exit_code_2(tmp_path: Path, capsys) -> N
     bad.write_text(SMALL.replace("radius = 0.02", "radius = -0.02"))
     assert main(["simulate", str(bad)]) == 2
     assert "radius" in capsys.readouterr().err
+
+
+def _spin_past(clearance_m: float) -> str:
+    """A straight, undamped 6-link chain spinning freely at 5 rad/s (a rigid rotation) whose tip
+    passes an obstacle with ``clearance_m`` to spare at t = 0.16 s."""
+    d = 0.24 + 0.02 + clearance_m
+    return f"""
+[chain]
+links = 6
+length = 0.24
+mass = 0.018
+damping = 0.0
+[start]
+angle = 0.0
+rates = [5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
+[torque]
+value = 0.0
+[[obstacle]]
+x = {float(d * np.cos(0.8))!r}
+y = {float(d * np.sin(0.8))!r}
+radius = 0.02
+[sim]
+duration = 0.3
+"""
+
+
+def test_a_graze_closer_than_the_error_control_resolves_is_reported(tmp_path: Path, capsys) -> None:
+    traj = trunkrs.simulate(trunkrs.Scenario.from_toml(_spin_past(74e-9), "graze"))
+    assert not traj.events
+    st = traj.stats
+    assert st["grazes"] == 1 and abs(st["graze_t_s"] - 0.16) < 1e-4, st
+    assert abs(st["graze_clearance_m"] - 74e-9) < 5e-9, st
+    assert traj.graze_summary().startswith("grazing at t = 0.160 s: clearance 7")
+    assert traj.graze_summary().endswith("result sensitive")
+    clear = trunkrs.simulate(trunkrs.Scenario.from_toml(_spin_past(1e-3), "clear"))
+    assert clear.stats["grazes"] == 0 and clear.graze_summary() == ""
+    # The summary line says so.
+    from trunkrs.cli import main
+
+    path = tmp_path / "graze.toml"
+    path.write_text(_spin_past(74e-9))
+    assert main(["simulate", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "no contact; grazing at t = 0.160 s: clearance 7" in out, out

@@ -72,6 +72,23 @@ class Trajectory:
             return "no contact"
         return f"contact {contact:.3f} s, stuck {100.0 * stuck / contact:.1f} %"
 
+    def graze_summary(self) -> str:
+        """The grazing part of the ``simulate`` summary line, ``""`` when there was none:
+        ``"grazing at t = 0.367 s: clearance 74 nm, result sensitive"`` (a link passed an obstacle
+        closer than the error control resolves), or ``"... touched for 4.5 µs, ..."`` (a contact
+        shorter than 0.1 ms); from ``stats["grazes"]``, ``graze_t_s``, ``graze_clearance_m`` and
+        ``graze_touch_s``. The Rust ``trunk-plan simulate`` prints the same text."""
+        s = self.stats
+        count = int(s.get("grazes", 0))
+        if count == 0:
+            return ""
+        if s["graze_touch_s"] > 0.0:
+            what = f"touched for {s['graze_touch_s'] * 1e6:.1f} µs"
+        else:
+            what = f"clearance {s['graze_clearance_m'] * 1e9:.0f} nm"
+        more = f" (closest of {count})" if count > 1 else ""
+        return f"grazing at t = {s['graze_t_s']:.3f} s: {what}, result sensitive{more}"
+
     @property
     def n_links(self) -> int:
         """Number of links N."""

@@ -41,7 +41,8 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"simulated {traj.t[-1]:.3f} s of a {traj.n_links}-link chain in {wall * 1e3:.1f} ms: "
         f"final tip ({tip[0]:.4f}, {tip[1]:.4f}) m, {onsets} contact onsets, "
-        f"{traj.stats['steps']} steps; {traj.contact_summary()}"
+        f"{traj.stats['steps']} steps; "
+        + "; ".join(s for s in (traj.contact_summary(), traj.graze_summary()) if s)
     )
     if args.out:
         traj.to_csv(args.out)

@@ -282,7 +282,11 @@ fn run(command: Command, control: &Control) -> Result<(), Failure> {
                 traj.events.len(),
                 traj.stats.steps,
                 start.elapsed().as_secs_f64(),
-                traj.contact_summary(),
+                [traj.contact_summary(), traj.graze_summary()]
+                    .into_iter()
+                    .filter(|s| !s.is_empty())
+                    .collect::<Vec<_>>()
+                    .join("; "),
                 out.display()
             );
             Ok(())

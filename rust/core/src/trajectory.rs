@@ -74,6 +74,30 @@ impl Trajectory {
         format!("contact {contact:.3} s, stuck {stuck:.1} %")
     }
 
+    /// The grazing part of the summary line (integrator/graze.rs), empty when there was none:
+    /// `"grazing at t = 0.367 s: clearance 74 nm, result sensitive"`, or for a brief touch
+    /// `"grazing at t = 0.360 s: touched for 4.5 µs, result sensitive"`; the count when more.
+    pub fn graze_summary(&self) -> String {
+        let s = &self.stats;
+        if s.grazes == 0 {
+            return String::new();
+        }
+        let what = if s.graze_touch_s > 0.0 {
+            format!("touched for {:.1} µs", s.graze_touch_s * 1e6)
+        } else {
+            format!("clearance {:.0} nm", s.graze_clearance_m * 1e9)
+        };
+        let more = if s.grazes > 1 {
+            format!(" (closest of {})", s.grazes)
+        } else {
+            String::new()
+        };
+        format!(
+            "grazing at t = {:.3} s: {what}, result sensitive{more}",
+            s.graze_t_s
+        )
+    }
+
     /// The CSV of docs/model.md: `t,theta_1..theta_N,omega_1..omega_N,tip_x,tip_y,n_contacts`.
     pub fn to_csv_string(&self) -> String {
         let n = self.n;

@@ -637,3 +637,56 @@ fn the_last_sample_is_at_the_duration_even_when_it_rounds() {
         assert_eq!(traj.t.len(), (duration / dt).round() as usize + 1);
     }
 }
+
+/// A straight, undamped chain spinning freely is a rigid rotation: its tip passes an obstacle
+/// placed at distance L + R + c from the base with clearance exactly c, at a known time.
+fn spin_past(clearance: f64) -> trunkrs_core::trajectory::Trajectory {
+    let (n, length, w, phi, r): (usize, f64, f64, f64, f64) = (6, 0.24, 5.0, 0.8, 0.02);
+    let chain = Chain::uniform(n, length, 0.018, MassModel::Center, 0.0, 0.0).unwrap();
+    let d = length + r + clearance;
+    let obs = [Obstacle {
+        x: d * phi.cos(),
+        y: d * phi.sin(),
+        radius: r,
+    }];
+    let model = Model::new(
+        &chain,
+        &obs,
+        ContactLaw::default(),
+        [0.0, 0.0],
+        Torque::Constant(0.0),
+    )
+    .unwrap();
+    let start = Start {
+        angles: vec![0.0; n],
+        rates: vec![w; n],
+    };
+    simulate(&model, &start, &sim(0.3, 1e-3, 1e-6, 1e-7)).unwrap()
+}
+
+#[test]
+fn a_pass_closer_than_the_error_control_resolves_is_reported_as_grazing() {
+    // Resolution at rtol 1e-6, atol 1e-7 and 24 cm: 10 · 1.1e-6 · 0.24 = 2.6 µm.
+    let graze = spin_past(74e-9);
+    assert!(graze.events.is_empty(), "{:?}", graze.events);
+    assert_eq!(graze.stats.grazes, 1, "{:?}", graze.stats);
+    let t_pass = 0.8 / 5.0;
+    assert!(
+        (graze.stats.graze_t_s - t_pass).abs() < 1e-4,
+        "{:?}",
+        graze.stats
+    );
+    let c = graze.stats.graze_clearance_m;
+    assert!((c - 74e-9).abs() < 5e-9, "clearance {c:e} m");
+    let text = graze.graze_summary();
+    assert!(
+        text.starts_with("grazing at t = 0.160 s: clearance 7") && text.ends_with("sensitive"),
+        "{text}"
+    );
+    // Resolved passes are not reported: 50 µm is searched (near) but clear, 1 mm is far.
+    for clear in [50e-6, 1e-3] {
+        let pass = spin_past(clear);
+        assert_eq!(pass.stats.grazes, 0, "{clear}: {:?}", pass.stats);
+        assert_eq!(pass.graze_summary(), "");
+    }
+}

@@ -2,6 +2,7 @@
 //! Newton solve they share, and the event-driven simulation loop that locates contact onsets,
 //! releases and regime switches on the dense output.
 
+pub mod graze;
 pub mod newton;
 pub mod radau;
 pub mod rigid_events;

@@ -6,6 +6,7 @@
 
 use crate::contact::{regime_of, Active, Pair, Regime};
 use crate::error::{Result, TrunkError};
+use crate::integrator::graze::GrazeWatch;
 use crate::integrator::rigid_events;
 use crate::integrator::sweep_bound::sweep_bound;
 use crate::model::{Model, Workspace};
@@ -190,6 +191,7 @@ fn run<S: Stepper>(
         });
     }
     y.extend(std::iter::repeat_n(0.0, active.len()));
+    let mut graze = GrazeWatch::new(model, solver.rtol, solver.atol, &g);
 
     let mut t = 0.0;
     let mut next_out = 0usize;
@@ -356,6 +358,10 @@ fn run<S: Stepper>(
                 let stuck = all_stuck(model, &active, radau.y(), &mut sys.ws);
                 sys.stats.contact_time(seg_end - t_old, stuck);
             }
+            if flip_at.is_none() {
+                // `gbuf` holds the step end's event values (the test at c = 1).
+                graze.step(model, dense, t_new, &active, &gbuf, &mut sys.ws, &mut ybuf);
+            }
             // Emit samples in (t_old, seg_end].
             if next_out < grid.len() && grid[next_out] <= seg_end {
                 ybuf.resize(radau.y().len(), 0.0);
@@ -382,6 +388,7 @@ fn run<S: Stepper>(
                 let mut ystar = vec![0.0; radau.y().len()];
                 dense.eval(seg_end, &mut ystar);
                 event_values(model, &ystar[..n], &mut sys.ws, &mut gbuf);
+                graze.restart(&gbuf);
                 if model.law.rigid() {
                     let mut state = ystar[..2 * n].to_vec();
                     let r = rigid_events::restart(
@@ -399,6 +406,7 @@ fn run<S: Stepper>(
                         (&r.releases, EventKind::Release),
                     ] {
                         for &pair in pairs {
+                            graze.event(model, pair, seg_end, kind == EventKind::Onset);
                             record_event(
                                 model,
                                 &sys.ws,
@@ -460,6 +468,7 @@ fn run<S: Stepper>(
                         } else {
                             EventKind::Release
                         };
+                        graze.event(model, pair, seg_end, now);
                         record_event(
                             model,
                             &sys.ws,
@@ -505,6 +514,7 @@ fn run<S: Stepper>(
         }
     }
     traj.stats = stats;
+    graze.report(&mut traj.stats);
     Ok(traj)
 }
 

@@ -50,6 +50,14 @@ pub struct SolverStats {
     /// time with a contact active. The paper's contact sticks (docs/defaults.md "Friction").
     pub time_stuck_s: f64,
     pub time_slip_s: f64,
+    /// Grazing passes (integrator/graze.rs): a link passed an obstacle closer than the error
+    /// control resolves, or touched it for less than 0.1 ms; the result is sensitive to the
+    /// tolerance there. The closest one's time (s), clearance (m, 0 for a touch) and touch
+    /// duration (s, 0 for a miss); all three are 0 when `grazes` is 0.
+    pub grazes: usize,
+    pub graze_t_s: f64,
+    pub graze_clearance_m: f64,
+    pub graze_touch_s: f64,
 }
 
 impl SolverStats {
