@@ -4,7 +4,10 @@ this package adds typed wrappers, analysis, plots, the motor drive and camera tr
 
 from __future__ import annotations
 
-from typing import Any
+# First: a Ctrl-C while the command line tool starts up is an exit 130, not a traceback.
+from trunkrs import _cli_start  # noqa: F401  (isort: skip)
+
+from typing import Any  # noqa: E402
 
 from trunkrs.errors import (
     ChatteringError,

@@ -1,16 +1,31 @@
-"""Checks of keyword arguments at the Python API: wrong types and out-of-range integers become
-the package's typed errors naming the argument (not a bare ``TypeError``/``OverflowError``)."""
+"""Checks of keyword arguments at the Python API and of the command lines' numeric flags: wrong
+types and out-of-range numbers become the package's typed errors (or argparse's exit 2) naming the
+argument and the value, not a bare ``TypeError``/``OverflowError`` traceback."""
 
 from __future__ import annotations
 
+import argparse
+import math
 import numbers
+from collections.abc import Callable
 from typing import Any
 
 from trunkrs.errors import TrunkrsError
 
+#: Largest integer the compiled core takes (i64); bigger ones would be an OverflowError.
+MAX_INT = 2**63 - 1
 
-def int_arg(name: str, value: Any, minimum: int, error: type[TrunkrsError]) -> int | None:
-    """``value`` as an int ``>= minimum`` (``None`` passes through)."""
+#: Most worker threads of one call (the core's ``limits::MAX_THREADS``; docs/limits.md).
+MAX_THREADS = 256
+
+#: Seeds are unsigned 64-bit integers.
+MAX_SEED = 2**64 - 1
+
+
+def int_arg(
+    name: str, value: Any, minimum: int, error: type[TrunkrsError], maximum: int = MAX_INT
+) -> int | None:
+    """``value`` as an int in ``[minimum, maximum]`` (``None`` passes through)."""
     if value is None:
         return None
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
@@ -20,7 +35,68 @@ def int_arg(name: str, value: Any, minimum: int, error: type[TrunkrsError]) -> i
         )
     if value < minimum:
         raise error(f"invalid value for `{name}`: {value} (must be an integer >= {minimum})")
+    if value > maximum:
+        raise error(f"invalid value for `{name}`: {value} (must be an integer <= {maximum})")
     return int(value)
+
+
+def cli_int(minimum: int, maximum: int = MAX_INT, cap: str | None = None) -> Callable[[str], int]:
+    """An argparse ``type=`` for an integer flag in ``[minimum, maximum]``: a value out of range
+    (negative, or too large for the core: an OverflowError otherwise) is refused by argparse
+    with the flag and the value, exit status 2, before any work. With ``cap`` (a noun: "threads")
+    a value above ``maximum`` is reported as exceeding that hard cap."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text.strip())
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"invalid integer: {text!r}") from None
+        if cap is not None and value > maximum:
+            raise argparse.ArgumentTypeError(
+                f"{value} exceeds the cap of {maximum} {cap} (a hard limit, docs/limits.md)"
+            )
+        if value < minimum or value > maximum:
+            bound = f">= {minimum}" if maximum == MAX_INT else f"from {minimum} to {maximum}"
+            raise argparse.ArgumentTypeError(
+                f"{value} is out of range (must be an integer {bound})"
+            )
+        return value
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def cli_float(
+    minimum: float | None = None, *, strict: bool = False, maximum: float | None = None
+) -> Callable[[str], float]:
+    """An argparse ``type=`` for a finite number ``>= minimum`` (``> minimum`` if ``strict``)
+    and ``<= maximum``: NaN, inf and values out of range are refused with the flag and the
+    value, before any work."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"invalid number: {text!r}") from None
+        if not math.isfinite(value):
+            raise argparse.ArgumentTypeError(f"{text} is not a finite number")
+        if minimum is not None and (value <= minimum if strict else value < minimum):
+            op = ">" if strict else ">="
+            raise argparse.ArgumentTypeError(f"{text} is out of range (must be {op} {minimum:g})")
+        if maximum is not None and value > maximum:
+            raise argparse.ArgumentTypeError(f"{text} is out of range (must be <= {maximum:g})")
+        return value
+
+    parse.__name__ = "number"
+    return parse
+
+
+#: ``--seed``: an unsigned 64-bit integer.
+seed_int = cli_int(0, MAX_SEED)
+#: ``--threads``: 1 to the thread cap.
+threads_int = cli_int(1, MAX_THREADS, cap="threads")
+#: A count such as ``--max-evaluations`` or ``--population``: 1 to the core's largest.
+count_int = cli_int(1)
 
 
 def float_arg(name: str, value: Any, error: type[TrunkrsError]) -> float | None:

@@ -4,9 +4,13 @@ seconds (logs stay readable); ``quiet`` silences both."""
 from __future__ import annotations
 
 import sys
+import threading
 import time
+from collections.abc import Callable
 from types import TracebackType
-from typing import Any
+from typing import Any, TypeVar
+
+T = TypeVar("T")
 
 #: Seconds between progress lines when stderr is not a terminal.
 LINE_INTERVAL_S = 5.0
@@ -88,3 +92,27 @@ def format_duration(seconds: float) -> str:
     if seconds < 5400:
         return f"{seconds / 60:.1f} min"
     return f"{seconds / 3600:.1f} h"
+
+
+def interruptible(fn: Callable[..., T], *args: Any, **kwargs: Any) -> T:
+    """``fn(*args, **kwargs)`` run in a worker thread while the main thread waits in short
+    slices, so that Ctrl-C (and SIGTERM, which the CLI turns into the same KeyboardInterrupt)
+    is answered within 0.1 s even while ``fn`` sits in one long C call that does not check for
+    signals (OpenCV on a huge image). On an interrupt the worker is abandoned (it is a daemon
+    thread: the process exits without waiting for it) and KeyboardInterrupt propagates.
+    ``fn``'s own exception is re-raised in the caller."""
+    box: dict[str, Any] = {}
+
+    def work() -> None:
+        try:
+            box["value"] = fn(*args, **kwargs)
+        except BaseException as exc:  # handed to the caller
+            box["error"] = exc
+
+    worker = threading.Thread(target=work, name=getattr(fn, "__name__", "work"), daemon=True)
+    worker.start()
+    while worker.is_alive():
+        worker.join(0.05)
+    if "error" in box:
+        raise box["error"]
+    return box["value"]

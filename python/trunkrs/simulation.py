@@ -28,10 +28,12 @@ def load_scenario(path: str | Path) -> Scenario:
 
     Raises ``trunkrs.ScenarioError`` naming the key and the value of anything invalid.
     """
-    p = Path(path)
-    if p.is_dir():
-        raise ScenarioError(f"{str(p)!r} is a directory, not a scenario file")
-    return Scenario.from_path(p)
+    from trunkrs.outputs import read_text_input
+
+    # Read here, not in the core: the read is capped (docs/limits.md) and answers Ctrl-C while
+    # a FIFO or pipe waits for data.
+    text = read_text_input(path, "scenario", ScenarioError)
+    return Scenario.from_toml(text, str(path))
 
 
 def as_scenario(scenario: ScenarioLike) -> Scenario:

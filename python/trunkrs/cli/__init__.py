@@ -9,8 +9,11 @@ Exit statuses (shared with ``trunk-plan``; docs/cli.md): 0 ok, 1 internal error,
 from __future__ import annotations
 
 import argparse
+import errno
 import importlib
+import os
 import pkgutil
+import signal
 import sys
 
 
@@ -55,21 +58,89 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _raise_interrupt(signum: int, _frame: object) -> None:
+    # SIGTERM and SIGHUP stop a run exactly as Ctrl-C does: the same clean-up, the same best
+    # plan printed and written, exit 130 (docs/cli.md, "Signals").
+    raise KeyboardInterrupt(f"{signal.Signals(signum).name} received")
+
+
+def install_signal_handlers() -> None:
+    """SIGINT raises KeyboardInterrupt (Python's default); SIGTERM and SIGHUP do the same. A
+    signal the parent ignored (``nohup``, a background job) stays ignored. Commands that need
+    more (``drive`` stops the motor first) install their own on top."""
+    from trunkrs._cli_start import ignored_at_start
+
+    if signal.SIGINT not in ignored_at_start:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+    for name in ("SIGTERM", "SIGHUP"):
+        sig = getattr(signal, name, None)
+        if sig is not None and sig not in ignored_at_start:
+            signal.signal(sig, _raise_interrupt)
+
+
+def _stdout_closed() -> None:
+    # Later writes (and the flush at exit) must not raise again: point stdout at /dev/null.
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError):
+        pass
+
+
+def _for_cli_user(message: str) -> str:
+    # The API's InterruptedRun says where the partial result is (".result"); a command-line
+    # user has no such attribute: the command wrote nothing.
+    head, sep, tail = message.partition("; ")
+    if sep and ".result" in tail:
+        return f"{head}; nothing was written"
+    return message
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``trunkrs`` command. Returns the process exit code."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    from trunkrs.errors import TrunkrsError, exit_code
+    from trunkrs.errors import EXIT_INTERRUPTED
+
+    install_signal_handlers()
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+    except KeyboardInterrupt:
+        print("trunkrs: interrupted during start-up; nothing was run", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    from trunkrs.errors import EXIT_INVALID_INPUT, TrunkrsError, exit_code
 
     try:
-        return int(args.func(args) or 0)
+        code = int(args.func(args) or 0)
+        sys.stdout.flush()
+        return code
     except KeyboardInterrupt as exc:
-        detail = f": {exc}" if str(exc) else ""
+        detail = f": {_for_cli_user(str(exc))}" if str(exc) else ""
         print(f"trunkrs {args.command}: interrupted{detail}", file=sys.stderr)
         return exit_code(exc)
     except TrunkrsError as exc:
         print(f"trunkrs {args.command}: error: {exc}", file=sys.stderr)
         return exit_code(exc)
+    except BrokenPipeError:
+        _stdout_closed()
+        print(
+            f"trunkrs {args.command}: error: stdout was closed before the output was written "
+            "(broken pipe)",
+            file=sys.stderr,
+        )
+        return EXIT_INVALID_INPUT
+    except OSError as exc:
+        if exc.errno not in _DISK_ERRORS:
+            raise
+        where = f" {exc.filename!r}" if exc.filename else ""
+        print(
+            f"trunkrs {args.command}: error: cannot write{where}: {exc.strerror}", file=sys.stderr
+        )
+        return EXIT_INVALID_INPUT
+
+
+#: Write failures of the machine, not of trunkrs: a full disk or quota, a read-only file system.
+_DISK_ERRORS = {errno.ENOSPC, errno.EDQUOT, errno.EFBIG, errno.EROFS}
 
 
 if __name__ == "__main__":  # pragma: no cover

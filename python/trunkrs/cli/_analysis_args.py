@@ -7,6 +7,8 @@ import contextlib
 from collections.abc import Iterator
 from typing import Any
 
+from trunkrs._args import MAX_THREADS, seed_int, threads_int
+
 
 def parse_list(text: str) -> list[float]:
     """``"10,25,33,50"`` → [10.0, 25.0, 33.0, 50.0]."""
@@ -66,9 +68,12 @@ def add_sd_definition(p: argparse.ArgumentParser) -> None:
 
 def add_common(p: argparse.ArgumentParser) -> None:
     """Add ``--seed``, ``--threads``, ``--dask`` and ``-q``."""
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    p.add_argument("--seed", type=seed_int, default=0, help="random seed (default 0)")
     p.add_argument(
-        "--threads", type=int, metavar="N", help="batch threads per chunk (default: all)"
+        "--threads",
+        type=threads_int,
+        metavar="N",
+        help=f"batch threads per chunk (default: all; at most {MAX_THREADS})",
     )
     p.add_argument(
         "--dask",
@@ -92,3 +97,18 @@ def dask_client(address: str | None) -> Iterator[Any]:
             client.close()
             if address == "local" and cluster is not None:
                 cluster.close()
+
+
+def check_cap(flag: str, value: int, cap: int, raise_flag: str | None) -> None:
+    """Refuse ``value`` above ``cap`` before anything is allocated (docs/limits.md); the message
+    names the flag, the value, the cap and the flag that raises it (``None``: a hard cap)."""
+    from trunkrs.analysis._common import AnalysisError
+
+    if value <= cap:
+        return
+    how = (
+        f"raise it explicitly with {raise_flag} if you mean it"
+        if raise_flag
+        else "a hard limit, docs/limits.md"
+    )
+    raise AnalysisError(f"invalid value for `{flag}`: {value} (exceeds the cap of {cap}; {how})")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 
+from trunkrs._args import cli_float
 from trunkrs.vision.cli_args import parse_board, parse_pair
 
 
@@ -30,7 +31,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--square",
         required=True,
-        type=float,
+        type=cli_float(0.0, strict=True),
         metavar="METRES",
         help="side of one square in metres, e.g. 0.025",
     )
@@ -50,7 +51,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--markers", metavar="JSON", help="marker configuration (HSV ranges)")
     p.add_argument(
         "--max-rms",
-        type=float,
+        type=cli_float(0.0, strict=True),
         default=None,
         metavar="PX",
         help="refuse a calibration whose reprojection RMS exceeds this (default 1.0)",
@@ -64,10 +65,12 @@ def run(args: argparse.Namespace) -> int:
     import sys
 
     from trunkrs.outputs import check_writable
+    from trunkrs.progress import interruptible
     from trunkrs.vision.calibration import DEFAULT_MAX_RMS_PX, calibrate
     from trunkrs.vision.markers import MarkerConfig
 
-    check_writable(args.out, "--out")
+    inputs = [("image", im) for im in args.images] + [("--plane image", args.plane)]
+    check_writable(args.out, "--out", inputs + [("--markers file", args.markers)])
     cols, rows = args.board
     if cols < rows:
         # OpenCV finds a 9x6 board as 6x9 too, with x and y swapped: say which axis is x.
@@ -78,7 +81,10 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     markers = MarkerConfig.load(args.markers) if args.markers else None
-    cal = calibrate(
+    # In a worker thread: OpenCV holds the main thread for seconds on a huge image, and Ctrl-C
+    # or SIGTERM must still be answered within a fraction of a second.
+    cal = interruptible(
+        calibrate,
         args.images,
         args.board,
         args.square,

@@ -61,16 +61,30 @@ def read_simulated_tip(path: str) -> tuple[object, object]:
     """(t s, tip xy m) from a trajectory CSV written by ``simulate`` (docs/model.md)."""
     import numpy as np
 
+    from trunkrs.outputs import read_text_input
     from trunkrs.vision.errors import TrackingError
     from trunkrs.vision.paths import require_file
 
     p = require_file(path, "trajectory file", TrackingError)
-    with open(p) as fh:
-        header = fh.readline().strip().split(",")
+    lines = read_text_input(p, "trajectory file", TrackingError).splitlines()
+    header = lines[0].strip().split(",") if lines else []
     for col in ("t", "tip_x", "tip_y"):
         if col not in header:
-            raise TrackingError(f"{p} is not a trunkrs simulation CSV (no column {col!r})")
-    data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
+            found = ",".join(header)[:200] if header else "(empty file)"
+            raise TrackingError(
+                f"{p} is not a trunkrs simulation CSV (no column {col!r}; header {found!r})"
+            )
+    body = [ln for ln in lines[1:] if ln.strip()]
+    if not body:
+        raise TrackingError(f"{p} has a header but no data rows (an empty trajectory)")
+    try:
+        data = np.loadtxt(body, delimiter=",", ndmin=2)
+    except ValueError as exc:
+        raise TrackingError(f"{p}: not a table of numbers ({exc})") from None
+    if data.shape[1] != len(header):
+        raise TrackingError(
+            f"{p}: {data.shape[1]} columns in the rows, {len(header)} in the header"
+        )
     idx = [header.index(c) for c in ("t", "tip_x", "tip_y")]
     return data[:, idx[0]], data[:, idx[1:]]
 
@@ -79,12 +93,17 @@ def run(args: argparse.Namespace) -> int:
     """Entry point of ``trunkrs compare``."""
     import numpy as np
 
-    from trunkrs.outputs import check_writable
+    from trunkrs.outputs import check_plot, check_writable
     from trunkrs.vision.compare import compare_trajectories
     from trunkrs.vision.errors import VisionError
     from trunkrs.vision.tracking import TipTrajectory
 
-    check_writable(args.plot, "--plot")
+    check_plot(args.plot, "--plot")
+    check_writable(
+        args.plot,
+        "--plot",
+        [("track", args.track), ("trajectory", args.traj), ("--scenario", args.scenario)],
+    )
     if not (np.isfinite(args.threshold) and args.threshold > 0):
         raise VisionError(f"invalid value for `--threshold`: {args.threshold} (must be > 0, m)")
     exp = TipTrajectory.from_csv(args.track)

@@ -7,6 +7,8 @@ import re
 from collections.abc import Callable
 from pathlib import Path
 
+from trunkrs._args import threads_int
+
 _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 
@@ -47,7 +49,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="T0,T1",
         help="fitted span of simulation time, s (default: 0 to the scenario's duration)",
     )
-    p.add_argument("--threads", type=int, help="parallel simulations (default: all cores)")
+    p.add_argument("--threads", type=threads_int, help="parallel simulations (default: all cores)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=run)
 
@@ -87,8 +89,11 @@ def run(args: argparse.Namespace) -> int:
         record_warnings = _run_folder_trap(args.inputs[0])
     else:
         raise IdentificationError("give SCENARIO TRACK.csv, or RUN_DIR")
-    check_writable(out, "--json")
-    check_writable(out.with_suffix(".png"), "--json (its picture)")
+    # The folder must exist (docs/cli.md: a missing folder is an error, never created), and
+    # neither the JSON nor its picture may be an input.
+    inputs = [("scenario", args.inputs[0]), ("track", track_path)]
+    check_writable(out, "--json", inputs)
+    check_writable(out.with_suffix(".png"), "--json (its picture)", [*inputs, ("--json file", out)])
     track = TipTrajectory.from_csv(track_path)
     say = None if args.quiet else _ChangedLines(lambda m: print(m, file=sys.stderr))
     result, curves = identify(

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import argparse
 
+from trunkrs._args import count_int, threads_int
+
 
 def parse_grid(text: str) -> tuple[int, int]:
     """``"41x41"`` → (angles, torques)."""
@@ -39,13 +41,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="AxT",
         help="start angles × torques (default 41x41, the paper's Fig. 4a)",
     )
-    p.add_argument("--threads", type=int, metavar="N", help="worker threads (default: all)")
+    p.add_argument("--threads", type=threads_int, metavar="N", help="worker threads (default: all)")
     p.add_argument("--plan", metavar="JSON", help="mark this plan result (from `trunkrs plan`)")
     p.add_argument("--solve", action="store_true", help="also run the GA and mark its solution")
     p.add_argument("--npz", metavar="NPZ", help="also save the grid arrays here")
     p.add_argument(
         "--max-points",
-        type=int,
+        type=count_int,
         default=10_000,
         metavar="N",
         help="largest grid accepted (angles × torques, default 10000); raise it explicitly",
@@ -63,13 +65,19 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from trunkrs.errors import PlanError
-    from trunkrs.outputs import atomic_path, check_all
+    from trunkrs.outputs import atomic_path, check_all, check_not_input
     from trunkrs.plan_plots import plot_cost_map
     from trunkrs.planning import PlanResult, _as_scenario, _plan_table, cost_map, estimate_seconds
     from trunkrs.planning import plan as plan_fn
     from trunkrs.progress import format_duration
 
     check_all(plot=args.plot, npz=args.npz)
+    check_not_input(args.plot, "--plot", [("scenario", args.scenario), ("--plan file", args.plan)])
+    check_not_input(
+        args.npz,
+        "--npz",
+        [("scenario", args.scenario), ("--plan file", args.plan), ("--plot file", args.plot)],
+    )
     na, nt = args.grid
     if na * nt > args.max_points:
         raise PlanError(

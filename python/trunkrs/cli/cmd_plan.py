@@ -5,19 +5,23 @@ from __future__ import annotations
 
 import argparse
 
+from trunkrs._args import count_int, seed_int, threads_int
+
 
 def add_common(p: argparse.ArgumentParser) -> None:
     """Arguments shared by ``plan`` and ``plan-obstacles``."""
     p.add_argument("scenario", metavar="SCENARIO", help="scenario TOML with a [target] table")
     p.add_argument("--plot", metavar="PNG", help="write snapshots + convergence curve here")
     p.add_argument("--json", metavar="JSON", help="write the plan result as JSON here")
-    p.add_argument("--threads", type=int, metavar="N", help="worker threads (default: all cores)")
-    p.add_argument("--seed", type=int, metavar="S", help="override plan.seed")
-    p.add_argument("--generations", type=int, metavar="G", help="override plan.generations")
-    p.add_argument("--population", type=int, metavar="P", help="override plan.population")
+    p.add_argument(
+        "--threads", type=threads_int, metavar="N", help="worker threads (default: all cores)"
+    )
+    p.add_argument("--seed", type=seed_int, metavar="S", help="override plan.seed")
+    p.add_argument("--generations", type=count_int, metavar="G", help="override plan.generations")
+    p.add_argument("--population", type=count_int, metavar="P", help="override plan.population")
     p.add_argument(
         "--max-evaluations",
-        type=int,
+        type=count_int,
         default=None,
         metavar="N",
         help="largest population × (generations + 1) accepted (default 250000); raise it "
@@ -98,13 +102,15 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
     import sys
 
     from trunkrs.errors import EXIT_INTERRUPTED, InterruptedRun, PlanError, ScenarioError
-    from trunkrs.outputs import check_all
+    from trunkrs.outputs import check_all, check_not_input
     from trunkrs.planning import DEFAULT_MAX_EVALUATIONS, _as_scenario, estimate_seconds
     from trunkrs.planning import plan as plan_fn
     from trunkrs.planning import plan_obstacles as plan_obstacles_fn
     from trunkrs.progress import format_duration
 
     check_all(json=args.json, plot=args.plot)
+    check_not_input(args.json, "--json", [("scenario", args.scenario), ("--plot file", args.plot)])
+    check_not_input(args.plot, "--plot", [("scenario", args.scenario)])
     sc = _as_scenario(args.scenario)
     fn = plan_obstacles_fn if obstacles else plan_fn
     name = "plan-obstacles" if obstacles else "plan"

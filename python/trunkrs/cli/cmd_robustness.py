@@ -10,7 +10,12 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from trunkrs._args import cli_int
 from trunkrs.cli._analysis_args import add_common, add_sd_definition, dask_client, parse_list
+
+#: Default cap on the simulations of one study, amplitudes × ``--runs`` (raise with
+#: ``--max-runs``; docs/limits.md): every trajectory is held until the statistics are made.
+DEFAULT_MAX_RUNS = 100_000
 
 if TYPE_CHECKING:
     import numpy as np
@@ -40,7 +45,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="A,B,..",
         help="noise amplitudes in %% of torque and start angle (default 10,25,33,50)",
     )
-    p.add_argument("--runs", type=int, default=100, help="runs per amplitude (default 100)")
+    p.add_argument("--runs", type=cli_int(1), default=100, help="runs per amplitude (default 100)")
+    p.add_argument(
+        "--max-runs",
+        type=cli_int(1),
+        default=DEFAULT_MAX_RUNS,
+        metavar="N",
+        help=f"largest number of simulations, amplitudes × --runs (default {DEFAULT_MAX_RUNS}); "
+        "raise it explicitly",
+    )
     p.add_argument(
         "--obstacle-noise",
         type=float,
@@ -62,14 +75,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--free-runs",
-        type=int,
+        type=cli_int(0),
         default=5,
         metavar="K",
         help="Fig. 11: K extra runs without obstacles in the no-contact group (default 5)",
     )
     add_sd_definition(p)
     p.add_argument(
-        "--paths", type=int, default=20, help="tip paths drawn in Figs. 2a/3a (default 20)"
+        "--paths", type=cli_int(0), default=20, help="tip paths drawn in Figs. 2a/3a (default 20)"
     )
     add_common(p)
     p.set_defaults(func=run)
@@ -77,10 +90,17 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Entry point of ``trunkrs robustness``."""
-    from trunkrs.analysis._common import obstacles_of
+    from trunkrs.analysis._common import AnalysisError, obstacles_of
     from trunkrs.analysis.outputs import ensure_writable_dir
     from trunkrs.simulation import load_scenario
 
+    levels = 1 if args.obstacle_noise is not None else len(args.noise)
+    if levels * args.runs > args.max_runs:
+        raise AnalysisError(
+            f"invalid value for `--runs`: {args.runs} × {levels} amplitude(s) = "
+            f"{levels * args.runs} simulations (exceeds the cap of {args.max_runs}; raise it "
+            "explicitly with --max-runs if you mean it)"
+        )
     sc = load_scenario(args.scenario)
     out = ensure_writable_dir(Path(args.out))
     with dask_client(args.dask) as client:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
+from trunkrs._args import cli_float
 from trunkrs.vision.cli_args import parse_pair
 
 
@@ -25,7 +26,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--template", metavar="TOML", help="scenario whose other settings to keep")
     p.add_argument(
         "--obstacle-radius",
-        type=float,
+        type=cli_float(0.0, strict=True),
         metavar="METRES",
         help="known obstacle radius (default: measured from each red disc)",
     )
@@ -37,7 +38,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--start-angle",
-        type=float,
+        type=cli_float(),
         metavar="RAD",
         help="initial chain angle in radians (default: measured from the tip)",
     )
@@ -60,7 +61,16 @@ def run(args: argparse.Namespace) -> int:
     from trunkrs.vision.markers import MarkerConfig
     from trunkrs.vision.scene import DEFAULT_SCENARIO, extract_scene, write_scenario
 
-    check_writable(args.out, "--out")
+    check_writable(
+        args.out,
+        "--out",
+        [
+            ("image", args.image),
+            ("--calib file", args.calib),
+            ("--template", args.template),
+            ("--markers file", args.markers),
+        ],
+    )
     calib = Calibration.load(args.calib)
     markers = MarkerConfig.load(args.markers) if args.markers else None
     defaults = read_template(args.template) if args.template else DEFAULT_SCENARIO

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import time
 
+from trunkrs._args import cli_int
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     """Add the ``simulate`` sub-command."""
@@ -18,7 +20,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", help="scenario TOML file (docs/scenario.md)")
     p.add_argument("--out", help="trajectory CSV to write (format: docs/model.md)")
     p.add_argument("--plot", help="PNG of chain snapshots, obstacles and tip path")
-    p.add_argument("--snapshots", type=int, default=8, help="chain poses drawn (1..200, default 8)")
+    p.add_argument(
+        "--snapshots", type=cli_int(1), default=8, help="chain poses drawn (1..200, default 8)"
+    )
     p.add_argument("--torque", type=float, help="override the constant base torque, N·m")
     p.add_argument("--angle", type=float, help="override the straight start angle, rad")
     p.set_defaults(func=run)
@@ -26,11 +30,13 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the simulation and write the requested outputs."""
-    from trunkrs.outputs import check_all
+    from trunkrs.outputs import check_all, check_writable
     from trunkrs.plots import check_snapshots, plot_trajectory
     from trunkrs.simulation import load_scenario, simulate
 
     check_all(out=args.out, plot=args.plot)
+    check_writable(args.out, "--out", [("scenario", args.scenario)])
+    check_writable(args.plot, "--plot", [("scenario", args.scenario), ("--out file", args.out)])
     check_snapshots(args.snapshots)
     sc = load_scenario(args.scenario)
     t0 = time.perf_counter()

@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from trunkrs._args import cli_float, cli_int
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``track`` sub-command."""
@@ -28,7 +30,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="also draw the path over the first frame (default name: OUT with .png)",
     )
     p.add_argument(
-        "--fps", type=float, metavar="HZ", help="recording frame rate (default: the container's)"
+        "--fps",
+        type=cli_float(0.0, strict=True),
+        metavar="HZ",
+        help="recording frame rate (default: the container's)",
     )
     p.add_argument(
         "--container-time",
@@ -37,19 +42,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--max-speed",
-        type=float,
+        type=cli_float(0.0, strict=True),
         metavar="M_PER_S",
         help="gate jumps faster than this (marks them 'gated')",
     )
     p.add_argument("--markers", metavar="JSON", help="marker configuration (HSV ranges)")
-    p.add_argument("--max-frames", type=int, metavar="N", help="stop after N frames")
+    p.add_argument("--max-frames", type=cli_int(1), metavar="N", help="stop after N frames (>= 1)")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress display")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Track, write the CSV (and the plot); returns the exit code."""
-    from trunkrs.outputs import check_all
+    from trunkrs.outputs import check_plot, check_writable
     from trunkrs.vision.calibration import Calibration
     from trunkrs.vision.markers import MarkerConfig
     from trunkrs.vision.tracking import track_video
@@ -57,7 +62,10 @@ def run(args: argparse.Namespace) -> int:
     png = None
     if args.plot is not None:
         png = Path(args.plot) if args.plot else Path(args.out).with_suffix(".png")
-    check_all(out=args.out, plot=png)
+    inputs = [("video", args.video), ("--calib file", args.calib), ("--markers file", args.markers)]
+    check_writable(args.out, "--out", inputs)
+    check_plot(png, "--plot")
+    check_writable(png, "--plot", inputs + [("--out file", args.out)])
     calib = Calibration.load(args.calib)
     markers = MarkerConfig.load(args.markers) if args.markers else None
     traj = track_video(

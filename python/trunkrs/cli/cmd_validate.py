@@ -77,8 +77,14 @@ def run(args: argparse.Namespace) -> int:
     from trunkrs.analysis.mujoco_ensemble import with_friction
     from trunkrs.analysis.mujoco_validate import CONTACT_PRESETS, build_mjcf, require_mujoco
     from trunkrs.analysis.outputs import ensure_writable_file, write_text
+    from trunkrs.outputs import check_plot, check_writable
     from trunkrs.simulation import load_scenario
 
+    out = Path(args.json)
+    plot = Path(args.plot) if args.plot else out.with_suffix(".png")
+    check_writable(out, "--json", [("scenario", args.scenario)])
+    check_plot(plot, "--plot")
+    check_writable(plot, "--plot", [("scenario", args.scenario), ("--json file", out)])
     sc = load_scenario(args.scenario)
     if args.friction is not None:
         sc = with_friction(sc, args.friction)

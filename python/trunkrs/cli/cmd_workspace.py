@@ -6,7 +6,15 @@ from __future__ import annotations
 import argparse
 import json
 
-from trunkrs.cli._analysis_args import add_common, dask_client
+from trunkrs._args import cli_int
+from trunkrs.cli._analysis_args import add_common, check_cap, dask_client
+
+#: Default cap on ``--samples`` (raise with ``--max-samples``; docs/limits.md). Every motion's
+#: tip path is kept until its cells are marked.
+DEFAULT_MAX_SAMPLES = 100_000
+
+#: Most grid cells per side (hard): two grids of cells² counters.
+MAX_CELLS = 2000
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -22,13 +30,21 @@ def register(sub: argparse._SubParsersAction) -> None:
         ),
     )
     p.add_argument("scenario", metavar="SCENARIO", help="scenario TOML")
-    p.add_argument("--samples", type=int, default=1000, help="random motions (default 1000)")
+    p.add_argument("--samples", type=cli_int(1), default=1000, help="random motions (default 1000)")
     p.add_argument("--out", required=True, metavar="DIR", help="output folder")
     p.add_argument(
         "--cells",
-        type=int,
+        type=cli_int(2),
         default=160,
-        help="grid cells per side over [-L, L], L the chain length (default 160)",
+        help="grid cells per side over [-L, L], L the chain length "
+        f"(default 160, at most {MAX_CELLS})",
+    )
+    p.add_argument(
+        "--max-samples",
+        type=cli_int(1),
+        default=DEFAULT_MAX_SAMPLES,
+        metavar="N",
+        help=f"largest --samples accepted (default {DEFAULT_MAX_SAMPLES}); raise it explicitly",
     )
     add_common(p)
     p.set_defaults(func=run)
@@ -43,6 +59,8 @@ def run(args: argparse.Namespace) -> int:
     from trunkrs.plots_workspace import plot_workspace
     from trunkrs.simulation import load_scenario
 
+    check_cap("--samples", args.samples, args.max_samples, "--max-samples")
+    check_cap("--cells", args.cells, MAX_CELLS, None)
     sc = load_scenario(args.scenario)
     out = ensure_writable_dir(Path(args.out))
     with dask_client(args.dask) as client:

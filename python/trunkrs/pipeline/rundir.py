@@ -8,13 +8,11 @@ with the first step that is not complete and re-runs every step after it."""
 from __future__ import annotations
 
 import json
-import os
-import tempfile
-from collections.abc import Iterator
-from contextlib import contextmanager
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import Any
 
+from trunkrs.errors import OutputPathError
+from trunkrs.outputs import atomic_path, check_writable, write_text
 from trunkrs.pipeline.errors import PipelineError
 
 MANIFEST = "run.json"
@@ -22,38 +20,38 @@ FORMAT = "trunkrs-run-1"
 
 
 def atomic_write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename."""
-    with atomic_path(path) as tmp:
-        tmp.write_text(text)
-
-
-@contextmanager
-def atomic_path(path: Path) -> Iterator[Path]:
-    """Yield a temporary path next to ``path`` (same suffix, so writers that look at the
-    extension still work); on success it is renamed onto ``path``, on error removed."""
-    path = Path(path)
-    fd, name = tempfile.mkstemp(
-        prefix=f".{path.stem}.", suffix=f".tmp{path.suffix}", dir=path.parent
-    )
-    os.close(fd)
-    tmp = Path(name)
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    """Write ``text`` to ``path`` through a temporary file in the same folder and a rename
+    (:func:`trunkrs.outputs.write_text`: random name, O_EXCL, the mode of any other output)."""
+    write_text(path, text)
 
 
 def check_writable_dir(path: Path) -> None:
     """Create ``path`` if needed and prove that a file can be written in it."""
     try:
         path.mkdir(parents=True, exist_ok=True)
-        fd, name = tempfile.mkstemp(prefix=".write-test.", dir=path)
-        os.close(fd)
-        os.unlink(name)
     except OSError as exc:
         raise PipelineError(f"run folder {str(path)!r} is not writable: {exc}") from None
+    try:
+        check_writable(path / MANIFEST, "run folder")
+    except OutputPathError as exc:
+        raise PipelineError(str(exc)) from None
+
+
+def artefact_name(name: object) -> str:
+    """``name`` if it is a relative path that stays inside the run folder (``track.csv``,
+    ``calib/board_0.png``); a manifest entry such as ``../x.toml`` or ``/dev/zero`` is refused,
+    so a run folder is only ever read from inside."""
+    parts = PurePosixPath(name).parts if isinstance(name, str) else ()
+    if (
+        not isinstance(name, str)
+        or not parts
+        or name.startswith("/")
+        or "\\" in name
+        or "\0" in name
+        or any(part in ("..", ".") for part in parts)
+    ):
+        raise PipelineError(f"{MANIFEST}: artefact {name!r} is not a path inside the run folder")
+    return name
 
 
 class RunFolder:
@@ -65,8 +63,8 @@ class RunFolder:
         self.data: dict[str, Any] = {"format": FORMAT, "settings": {}, "steps": {}}
 
     def path(self, name: str) -> Path:
-        """Path of an artefact inside the folder."""
-        return self.root / name
+        """Path of an artefact inside the folder (``name`` must be a plain file name)."""
+        return self.root / artefact_name(name)
 
     # ------------------------------------------------------------------------ manifest i/o
     @classmethod
@@ -177,4 +175,11 @@ class RunFolder:
         return dict(self.data["steps"].get(step) or {})
 
 
-__all__ = ["MANIFEST", "RunFolder", "atomic_path", "atomic_write_text", "check_writable_dir"]
+__all__ = [
+    "MANIFEST",
+    "RunFolder",
+    "atomic_path",
+    "atomic_write_text",
+    "artefact_name",
+    "check_writable_dir",
+]

@@ -3,13 +3,19 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from trunkrs.vision.errors import VisionError
 
+#: Most inner corners per side of a calibration board (hard; docs/limits.md): a board is
+#: allocated as cols × rows corner points before any image is read.
+MAX_BOARD_CORNERS = 200
+
 
 def parse_board(text: str) -> tuple[int, int]:
-    """Parse ``COLSxROWS`` inner-corner counts, e.g. ``9x6``."""
+    """Parse ``COLSxROWS`` inner-corner counts, e.g. ``9x6`` (each 2 to
+    :data:`MAX_BOARD_CORNERS`)."""
     try:
         a, b = text.lower().split("x")
         cols, rows = int(a), int(b)
@@ -17,16 +23,24 @@ def parse_board(text: str) -> tuple[int, int]:
         raise argparse.ArgumentTypeError(f"expected COLSxROWS such as 9x6, got {text!r}") from None
     if cols < 2 or rows < 2:
         raise argparse.ArgumentTypeError(f"a board needs at least 2x2 inner corners, got {text!r}")
+    if cols > MAX_BOARD_CORNERS or rows > MAX_BOARD_CORNERS:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} exceeds the cap of {MAX_BOARD_CORNERS} inner corners per side "
+            "(a hard limit, docs/limits.md)"
+        )
     return cols, rows
 
 
 def parse_pair(text: str) -> tuple[float, float]:
-    """Parse ``X,Y`` (metres)."""
+    """Parse ``X,Y`` (metres): two finite numbers."""
     try:
         a, b = text.split(",")
-        return float(a), float(b)
+        x, y = float(a), float(b)
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected X,Y such as 0.1,-0.2, got {text!r}") from None
+    if not (math.isfinite(x) and math.isfinite(y)):
+        raise argparse.ArgumentTypeError(f"expected two finite numbers X,Y, got {text!r}")
+    return x, y
 
 
 def read_template(path: str | Path) -> dict:
@@ -35,10 +49,11 @@ def read_template(path: str | Path) -> dict:
         import tomllib
     except ModuleNotFoundError:  # Python 3.10
         raise VisionError("--template needs Python >= 3.11 (tomllib)") from None
+    from trunkrs.outputs import read_text_input
     from trunkrs.vision.paths import require_file
 
     p = require_file(path, "template", VisionError)
     try:
-        return tomllib.loads(p.read_text())
+        return tomllib.loads(read_text_input(p, "template", VisionError))
     except tomllib.TOMLDecodeError as exc:
         raise VisionError(f"template {p} is not valid TOML: {exc}") from None

@@ -16,4 +16,6 @@ def require_file(path: str | Path, kind: str, error: type[VisionError], hint: st
     tail = f" ({hint})" if hint else ""
     if p.is_dir():
         raise error(f"{kind} {p} is a directory, not a file{tail}")
+    if p.exists():
+        raise error(f"{kind} {p} is not a regular file (a device, FIFO or socket){tail}")
     raise error(f"{kind} {p} does not exist{tail}")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import io
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -83,20 +84,38 @@ class TipTrajectory:
     @classmethod
     def from_csv(cls, path: str | Path) -> TipTrajectory:
         """Read a CSV written by :meth:`to_csv`."""
+        from trunkrs.outputs import read_text_input
         from trunkrs.vision.paths import require_file
 
         p = require_file(path, "trajectory file", TrackingError)
-        with open(p, newline="") as fh:
-            rows = list(csv.reader(fh))
+        text = read_text_input(p, "trajectory file", TrackingError)
+        rows = list(csv.reader(io.StringIO(text, newline="")))
         if not rows or tuple(rows[0]) != CSV_COLUMNS:
-            raise TrackingError(f"{p} is not a trunkrs tip trajectory (header {CSV_COLUMNS})")
+            found = ",".join(rows[0]) if rows else "(empty file)"
+            raise TrackingError(
+                f"{p} is not a trunkrs tip trajectory: header {found[:200]!r}, expected "
+                f"{','.join(CSV_COLUMNS)!r}"
+            )
         body = rows[1:]
+        if not body:
+            raise TrackingError(f"{p} has a header but no data rows (an empty track)")
+        for i, r in enumerate(body):
+            if len(r) != len(CSV_COLUMNS):
+                raise TrackingError(
+                    f"{p}, line {i + 2}: {len(r)} fields, expected {len(CSV_COLUMNS)}"
+                )
         col = {name: [r[i] for r in body] for i, name in enumerate(CSV_COLUMNS)}
-        f = lambda k: np.array(col[k], dtype=np.float64)  # noqa: E731
+
+        def f(k: str) -> np.ndarray:
+            try:
+                return np.array(col[k], dtype=np.float64)
+            except ValueError as exc:
+                raise TrackingError(f"{p}: column {k!r} holds a non-number ({exc})") from None
+
         t = f("time_s")
         dt = np.diff(t[np.isfinite(t)])
         return cls(
-            frame=np.array(col["frame"], dtype=np.int64),
+            frame=f("frame").astype(np.int64),
             time_s=t,
             x_m=f("x_m"),
             y_m=f("y_m"),

@@ -18,6 +18,7 @@ pub const SOLVER_FAILURE: u8 = 3;
 pub const INTERRUPTED: u8 = 130;
 
 /// A failure with its exit status.
+#[derive(Debug)]
 pub struct Failure {
     pub message: String,
     pub code: u8,

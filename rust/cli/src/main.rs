@@ -178,9 +178,19 @@ fn main() -> ExitCode {
         Command::Map { .. } => "map",
     };
     let control = Control::new();
-    signals::install(&control);
+    signals::install(&control, name);
     match run(cli.command, &control) {
         Ok(()) => ExitCode::from(exit::OK),
+        // A signal that ended the input early (a pipe closed by the same Ctrl-C) is still an
+        // interruption, whatever the parser then said.
+        Err(f) if f.code != exit::INTERRUPTED && signals::received().is_some() => {
+            eprintln!(
+                "trunk-plan {name}: interrupted ({} received; {})",
+                signals::received().unwrap_or("signal"),
+                f.message
+            );
+            ExitCode::from(exit::INTERRUPTED)
+        }
         Err(f) if f.code == exit::INTERRUPTED => {
             eprintln!("trunk-plan {name}: interrupted ({})", f.message);
             ExitCode::from(f.code)
@@ -257,8 +267,9 @@ fn run(command: Command, control: &Control) -> Result<(), Failure> {
             torque,
             angle,
         } => {
-            output::check_writable("--out", &out)?;
+            output::check_writable("--out", &out, &[("scenario", &scenario)])?;
             let sc = Scenario::from_path(&scenario)?;
+            signals::input_read();
             // The overrides go through the scenario's validation (start pose, finite values).
             let sc = Variant {
                 torque,
@@ -302,9 +313,11 @@ fn run(command: Command, control: &Control) -> Result<(), Failure> {
             quiet,
         } => {
             if let Some(path) = &out {
-                output::check_writable("--out", path)?;
+                output::check_writable("--out", path, &[("scenario", &scenario)])?;
             }
+            check_threads(threads)?;
             let sc = Scenario::from_path(&scenario)?;
+            signals::input_read();
             let (na, nt) = parse_grid(&grid)?;
             let total = na.checked_mul(nt);
             trunkrs_core::scenario::limits::check_cap("--grid", total, max_points, "--max-points")?;
@@ -335,9 +348,7 @@ fn run(command: Command, control: &Control) -> Result<(), Failure> {
             let text = serde_json::to_string(&map).map_err(|e| Failure::internal(e.to_string()))?;
             match out {
                 Some(path) => output::write_atomic(&path, text.as_bytes())?,
-                None => {
-                    let _ = writeln!(std::io::stdout().lock(), "{text}");
-                }
+                None => print_stdout(&format!("{text}\n"))?,
             }
             Ok(())
         }
@@ -373,7 +384,10 @@ fn progress_line(r: &GenerationReport, evals_per_s: f64) -> String {
 }
 
 fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Failure> {
-    let sc = Scenario::from_path(&args.scenario)?.with_target(&TargetOverrides {
+    check_threads(args.threads)?;
+    let sc = Scenario::from_path(&args.scenario)?;
+    signals::input_read();
+    let sc = sc.with_target(&TargetOverrides {
         position: args.target,
         velocity: args.velocity,
         orientation: args.orientation,
@@ -431,10 +445,9 @@ fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Fa
             .unwrap_or(&body)
             .trim_end();
         let text = format!("{head},\n  \"wall_time_s\": {wall},\n  \"threads\": {threads}\n}}");
-        // A closed stdout (e.g. `| head`) is not an error worth a panic.
-        let _ = writeln!(std::io::stdout().lock(), "{text}");
+        print_stdout(&format!("{text}\n"))?;
     } else {
-        print_summary(&result, sc.contact.model, wall);
+        print_stdout(&summary(&result, sc.contact.model, wall))?;
     }
     if was_interrupted {
         return Err(interrupted("printed the best plan so far"));
@@ -442,11 +455,36 @@ fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Fa
     Ok(())
 }
 
+/// `--threads`: 1 to the cap of docs/limits.md (a huge count took minutes to start).
+fn check_threads(threads: Option<usize>) -> Result<(), Failure> {
+    Ok(trunkrs_core::scenario::limits::check_threads(
+        "--threads",
+        threads,
+    )?)
+}
+
+/// Write `text` to stdout; a closed stdout (`| head`) is an error naming it, not a panic.
+fn print_stdout(text: &str) -> Result<(), Failure> {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes())
+        .and_then(|()| out.flush())
+        .map_err(|e| {
+            Failure::input(if e.kind() == std::io::ErrorKind::BrokenPipe {
+                "stdout was closed before the result was written (broken pipe)".to_string()
+            } else {
+                format!("cannot write to stdout: {e}")
+            })
+        })
+}
+
 /// The human-readable result; `model` is the scenario's contact model (the verification's).
-fn print_summary(r: &PlanResult, model: ContactModel, wall: f64) {
-    println!("stop reason: {:?}", r.stop_reason);
+fn summary(r: &PlanResult, model: ContactModel, wall: f64) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::new();
+    _ = writeln!(s, "stop reason: {:?}", r.stop_reason);
     for v in &r.variables {
-        println!(
+        _ = writeln!(
+            s,
             "{:<20} = {:.6}   (bounds [{}, {}])",
             v.name, v.value, v.lower, v.upper
         );
@@ -459,14 +497,16 @@ fn print_summary(r: &PlanResult, model: ContactModel, wall: f64) {
         } else {
             "fixed"
         };
-        println!(
+        _ = writeln!(
+            s,
             "obstacle[{i}] ({role}): x {:.4} m, y {:.4} m, radius {:.4} m",
             o.x, o.y, o.radius
         );
     }
     match r.closest {
         Some(c) => {
-            println!(
+            _ = writeln!(
+                s,
                 "closest approach: {:.3} mm at t = {:.4} s, tip ({:.4}, {:.4}) m; cost {:.6} m",
                 c.distance * 1e3,
                 c.t,
@@ -475,16 +515,17 @@ fn print_summary(r: &PlanResult, model: ContactModel, wall: f64) {
                 c.cost
             );
             if let Some(a) = c.velocity_angle {
-                println!("velocity direction error: {:.2} deg", a.to_degrees());
+                _ = writeln!(s, "velocity direction error: {:.2} deg", a.to_degrees());
             }
             if let Some(a) = c.orientation_angle {
-                println!("orientation error: {:.2} deg", a.to_degrees());
+                _ = writeln!(s, "orientation error: {:.2} deg", a.to_degrees());
             }
         }
-        None => println!("no feasible plan found (violation {:.3e})", r.violation),
+        None => _ = writeln!(s, "no feasible plan found (violation {:.3e})", r.violation),
     }
     if let Some(kind) = &r.verify_failure {
-        println!(
+        _ = writeln!(
+            s,
             "the best screened point failed its re-simulation at the scenario's tolerances \
              ({kind})"
         );
@@ -493,7 +534,8 @@ fn print_summary(r: &PlanResult, model: ContactModel, wall: f64) {
         || r.settings.atol.is_some()
         || r.settings.contact_model.is_some();
     if let (true, Some(c)) = (screened, r.screen_cost) {
-        println!(
+        _ = writeln!(
+            s,
             "screening cost {c:.6} m (GA simulations at rtol {:e}, atol {:e}, {} contact; the \
              closest approach above is re-simulated at [sim]'s tolerances, {} contact)",
             r.screen_rtol,
@@ -502,8 +544,10 @@ fn print_summary(r: &PlanResult, model: ContactModel, wall: f64) {
             model_name(model)
         );
     }
-    println!(
+    _ = writeln!(
+        s,
         "{} generations, {} simulations ({} failed), seed {}, {:.2} s wall",
         r.generations, r.evaluations, r.failed_evaluations, r.seed, wall
     );
+    s
 }

@@ -135,9 +135,19 @@ impl TrunkError {
     ) -> Self {
         TrunkError::InvalidInput {
             key: key.into(),
-            value: value.to_string(),
+            value: compact_number(value.to_string()),
             reason: reason.into(),
         }
+    }
+}
+
+/// A number that `Display` spelt out in full (`1e300` is 301 digits in Rust) in the shortest
+/// exact exponent form; any other text is returned as it is.
+fn compact_number(text: String) -> String {
+    let digits = text.trim_start_matches('-').len();
+    match text.parse::<f64>() {
+        Ok(v) if digits > 21 && v.is_finite() => format!("{v:e}"),
+        _ => text,
     }
 }
 

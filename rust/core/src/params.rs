@@ -195,23 +195,31 @@ pub enum Torque {
 }
 
 impl Torque {
-    /// Torque at time `t` (s), N·m.
+    /// Torque at time `t` (s), N·m. Total: a NaN `t` (a diverging integration) gives NaN,
+    /// which the integrator reports as divergence, never an index out of bounds.
     pub fn at(&self, t: f64) -> f64 {
         match self {
             Torque::Constant(v) => *v,
             Torque::Piecewise { times, values } => {
-                let n = times.len();
-                if t <= times[0] {
+                let (Some(&first), Some(&last)) = (times.first(), times.last()) else {
+                    return f64::NAN;
+                };
+                if t.is_nan() {
+                    return f64::NAN;
+                }
+                if t <= first {
                     return values[0];
                 }
-                if t >= times[n - 1] {
-                    return values[n - 1];
+                if t >= last {
+                    return values[values.len() - 1];
                 }
-                // First index with times[k] > t; the segment is [k-1, k].
-                let k = times.partition_point(|&x| x <= t);
+                // First index with times[k] > t; the segment is [k-1, k] (1 <= k < n here).
+                let k = times.partition_point(|&x| x <= t).clamp(1, times.len() - 1);
                 let (t0, t1) = (times[k - 1], times[k]);
-                let w = (t - t0) / (t1 - t0);
-                values[k - 1] + w * (values[k] - values[k - 1])
+                let w = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
+                // (1 - w) v0 + w v1 stays finite for finite values, where v0 + w (v1 - v0)
+                // overflows when the values are near ±f64::MAX.
+                (1.0 - w) * values[k - 1] + w * values[k]
             }
         }
     }

@@ -212,12 +212,8 @@ impl Scenario {
 
     /// Read, parse and validate a scenario file.
     pub fn from_path(path: &Path) -> Result<Scenario> {
-        let name = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| TrunkError::Io {
-            path: name.clone(),
-            message: e.to_string(),
-        })?;
-        Scenario::from_toml_str(&text, &name)
+        let text = limits::read_text_input(path)?;
+        Scenario::from_toml_str(&text, &path.display().to_string())
     }
 
     /// The role of obstacle `i` (fixed when not given).

@@ -46,13 +46,9 @@ pub(crate) fn with_threads<T: Send>(
     threads: Option<usize>,
     f: impl FnOnce() -> T + Send,
 ) -> PyResult<T> {
+    trunkrs_core::scenario::limits::check_threads("threads", threads).map_err(to_py_err)?;
     match threads {
-        None => Ok(f()),
-        Some(0) => Err(to_py_err(trunkrs_core::TrunkError::invalid(
-            "threads",
-            0,
-            "must be >= 1",
-        ))),
+        None | Some(0) => Ok(f()),
         Some(k) => {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(k)

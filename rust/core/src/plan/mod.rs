@@ -182,6 +182,7 @@ fn objective(scenario: &Scenario, options: &PlanOptions) -> Result<Objective> {
 
 /// Run `f` on a fresh rayon pool of `threads` threads (`None`: the current pool).
 pub fn in_pool<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) -> Result<T> {
+    crate::scenario::limits::check_threads("threads", threads)?;
     match threads {
         None => Ok(f()),
         Some(0) => Err(TrunkError::invalid("threads", 0, "must be >= 1")),

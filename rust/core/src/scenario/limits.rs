@@ -45,3 +45,55 @@ pub fn check_cap(key: &str, count: Option<usize>, cap: usize, raise: &str) -> Re
         )),
     }
 }
+
+/// Largest text input read (a scenario file), bytes (hard: 64 MiB). A scenario is a few
+/// kilobytes; the cap stops an endless input such as `/dev/zero` before memory runs out.
+pub const MAX_INPUT_BYTES: u64 = 64 * 1024 * 1024;
+
+/// Most worker threads of one call (hard). More threads than this are never faster on the
+/// machines trunkrs targets, and each costs a stack and start-up time (10 000 took minutes).
+pub const MAX_THREADS: usize = 256;
+
+/// Check a thread count: `None` (all cores) or 1..=[`MAX_THREADS`]; the error names `key`.
+pub fn check_threads(key: &str, threads: Option<usize>) -> Result<()> {
+    match threads {
+        None => Ok(()),
+        Some(0) => Err(TrunkError::invalid(key, 0, "must be >= 1")),
+        Some(k) if k > MAX_THREADS => Err(TrunkError::invalid(
+            key,
+            k,
+            format!("exceeds the cap of {MAX_THREADS} threads (docs/limits.md)"),
+        )),
+        Some(_) => Ok(()),
+    }
+}
+
+/// Read a UTF-8 text file of at most [`MAX_INPUT_BYTES`]; a missing, oversized, endless or
+/// non-UTF-8 input is an [`TrunkError::Io`] naming the path.
+pub fn read_text_input(path: &std::path::Path) -> Result<String> {
+    use std::io::Read;
+    let name = path.display().to_string();
+    let io = |message: String| TrunkError::Io {
+        path: name.clone(),
+        message,
+    };
+    if path.is_dir() {
+        return Err(io("is a directory, not a file".into()));
+    }
+    let file = std::fs::File::open(path).map_err(|e| io(e.to_string()))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_INPUT_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| io(e.to_string()))?;
+    if bytes.len() as u64 > MAX_INPUT_BYTES {
+        return Err(io(format!(
+            "larger than the input cap of {MAX_INPUT_BYTES} bytes (docs/limits.md)"
+        )));
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        io(format!(
+            "not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ))
+    })
+}

@@ -22,7 +22,17 @@ pub(super) fn invalid<T>(
 
 /// `[a, b, c]` with each number in its shortest exact form.
 pub(super) fn fmt_list(v: &[f64]) -> String {
-    let items: Vec<String> = v.iter().map(|x| x.to_string()).collect();
+    let items: Vec<String> = v
+        .iter()
+        .map(|x| {
+            let a = x.abs();
+            if a != 0.0 && a.is_finite() && !(1e-6..1e21).contains(&a) {
+                format!("{x:e}") // 1e300, not 301 digits
+            } else {
+                x.to_string()
+            }
+        })
+        .collect();
     format!("[{}]", items.join(", "))
 }
 
