@@ -157,7 +157,7 @@ def test_a_huge_number_is_printed_short(tmp_path: Path) -> None:
     sc.write_text("[chain]\nlinks = 3\nlength = 0.3\nmass = -1e300\n")
     for cmd in (
         trunkrs_cmd("simulate", sc),
-        [build_binary(), "simulate", sc, "--out", "/dev/null"],
+        [build_binary(), "simulate", sc, "--out", tmp_path / "o.csv"],
     ):
         r = run(cmd)
         _clean(r)

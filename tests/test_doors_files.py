@@ -85,12 +85,16 @@ def test_an_existing_fifo_output_is_written_in_place_not_renamed_over(
 
 @pytest.mark.parametrize("tool", ["trunkrs", "trunk-plan"])
 def test_a_full_disk_is_a_typed_error(tmp_path: Path, tool: str) -> None:
-    """A full disk while writing (`/dev/full`, also through a symlink named `.png` for
-    `--plot`) is exit 2 naming the file, not a traceback or a panic."""
+    """A full disk while writing (`/dev/full`, through symlinks in the test's folder, so that a
+    regression could only replace the link, never the machine's device) is exit 2 naming the
+    file, not a traceback or a panic."""
     sc = scenario(tmp_path)
-    r = run(_tool(tool, "simulate", sc, "--out", "/dev/full"), timeout=120)
+    full = tmp_path / "full.csv"
+    full.symlink_to("/dev/full")
+    r = run(_tool(tool, "simulate", sc, "--out", full), timeout=120)
     assert r.returncode == 2, r.stderr
-    assert "/dev/full" in r.stderr and "No space left" in r.stderr
+    assert "full.csv" in r.stderr and "No space left" in r.stderr
+    assert full.is_symlink()
     assert "Traceback" not in r.stderr and "panicked" not in r.stderr
     if tool == "trunkrs":
         png = tmp_path / "full.png"

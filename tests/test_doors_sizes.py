@@ -75,9 +75,9 @@ def test_the_python_thread_count_is_capped() -> None:
 
 
 @pytest.mark.parametrize("tool", ["trunkrs", "trunk-plan"])
-def test_an_endless_input_fails_fast(tool: str) -> None:
+def test_an_endless_input_fails_fast(tmp_path: Path, tool: str) -> None:
     cmd = [str(build_binary())] if tool == "trunk-plan" else trunkrs_cmd()
-    r, wall, rss = run_child([*cmd, "simulate", "/dev/zero", "--out", "/dev/null"])
+    r, wall, rss = run_child([*cmd, "simulate", "/dev/zero", "--out", tmp_path / "o.csv"])
     assert r.returncode == 2, r.stderr
     assert "input cap" in r.stderr and "/dev/zero" in r.stderr
     assert wall < 20 and rss < MAX_RSS_MB
@@ -115,10 +115,13 @@ def _stop(child: subprocess.Popen[str], sig: int) -> tuple[int, float, str, str]
 
 
 @pytest.mark.parametrize("tool", ["trunkrs", "trunk-plan"])
-def test_ctrl_c_is_answered_while_the_scenario_is_read_from_a_pipe(tool: str) -> None:
+def test_ctrl_c_is_answered_while_the_scenario_is_read_from_a_pipe(
+    tmp_path: Path, tool: str
+) -> None:
     """`sleep 15 | trunk-plan simulate /dev/stdin` used to die only to SIGKILL."""
     cmd = [str(build_binary())] if tool == "trunk-plan" else trunkrs_cmd()
-    child = _popen([*cmd, "simulate", "/dev/stdin", "--out", "/dev/null"], stdin=subprocess.PIPE)
+    out = tmp_path / "o.csv"
+    child = _popen([*cmd, "simulate", "/dev/stdin", "--out", out], stdin=subprocess.PIPE)
     time.sleep(2.0)  # well inside the read: nothing is ever written to the pipe
     assert child.poll() is None
     code, after, _, err = _stop(child, signal.SIGINT)
@@ -128,8 +131,11 @@ def test_ctrl_c_is_answered_while_the_scenario_is_read_from_a_pipe(tool: str) ->
 
 
 @pytest.mark.parametrize("delay_s", [0.15, 0.3, 0.6])
-def test_ctrl_c_during_start_up_is_exit_130_without_a_traceback(delay_s: float) -> None:
-    child = _popen(trunkrs_cmd("simulate", ROOT / "examples" / "fig1.toml", "--out", "/dev/null"))
+def test_ctrl_c_during_start_up_is_exit_130_without_a_traceback(
+    tmp_path: Path, delay_s: float
+) -> None:
+    sc = ROOT / "examples" / "fig1.toml"
+    child = _popen(trunkrs_cmd("simulate", sc, "--out", tmp_path / "o.csv"))
     time.sleep(delay_s)
     code, after, _, err = _stop(child, signal.SIGINT)
     assert "Traceback" not in err and "KeyboardInterrupt" not in err, err
