@@ -111,7 +111,11 @@ def _same_as_input_cases(tmp: Path) -> list[tuple[list[str], Path]]:
         (tmp / name).write_bytes(b"input bytes\n")
     link = tmp / "link.toml"
     link.symlink_to(sc)
+    profile = tmp / "p.toml"
+    profile.write_text("[torque]\nvalue = 0.01\n")
+    drive = ["drive", "--port", tmp / "no-port", "--duration", "0.1"]
     return [
+        (trunkrs_cmd(*drive, "--profile", profile, "--log", profile), profile),
         (trunkrs_cmd("simulate", sc, "--out", sc), sc),
         (trunkrs_cmd("simulate", sc, "--out", link), sc),  # the same file through a symlink
         (trunkrs_cmd("plan", sc, "--json", sc), sc),

@@ -149,7 +149,9 @@ def _validate(args: argparse.Namespace) -> tuple[object, object, float, float, f
             peak_nm = abs(profile.value_nm)
     duration = _positive("--duration", duration)
     if args.log is not None:
-        check_writable(args.log, "--log")
+        check_writable(
+            args.log, "--log", [("--profile", args.profile), ("--motor file", args.motor)]
+        )
     return motor, profile, duration, peak_nm, watchdog
 
 
