@@ -18,8 +18,9 @@ MAX_INT = 2**63 - 1
 #: Most worker threads of one call (the core's ``limits::MAX_THREADS``; docs/limits.md).
 MAX_THREADS = 256
 
-#: Seeds are unsigned 64-bit integers.
-MAX_SEED = 2**64 - 1
+#: Largest seed: a TOML integer (``plan.seed``), so that a seed given on the command line can be
+#: written back into a scenario file.
+MAX_SEED = MAX_INT
 
 
 def int_arg(
@@ -91,7 +92,7 @@ def cli_float(
     return parse
 
 
-#: ``--seed``: an unsigned 64-bit integer.
+#: ``--seed``: 0 to :data:`MAX_SEED`.
 seed_int = cli_int(0, MAX_SEED)
 #: ``--threads``: 1 to the thread cap.
 threads_int = cli_int(1, MAX_THREADS, cap="threads")

@@ -97,17 +97,33 @@ def _for_cli_user(message: str) -> str:
     return message
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``trunkrs`` command. Returns the process exit code."""
+def _interrupted() -> int:
+    """Status 130 for an interrupted command. As the command-line tool the process ends here:
+    CPython re-raises SIGINT at exit (status -2, not 130) when the KeyboardInterrupt was raised
+    inside code that a C extension ran with ``PyRun_*`` during an import, even though it was
+    caught; every clean-up has run by now (``finally`` blocks and context managers)."""
+    from trunkrs._cli_start import started_as_cli
     from trunkrs.errors import EXIT_INTERRUPTED
 
+    if started_as_cli():
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
+        os._exit(EXIT_INTERRUPTED)
+    return EXIT_INTERRUPTED
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``trunkrs`` command. Returns the process exit code."""
     install_signal_handlers()
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
     except KeyboardInterrupt:
         print("trunkrs: interrupted during start-up; nothing was run", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        return _interrupted()
     from trunkrs.errors import EXIT_INVALID_INPUT, TrunkrsError, exit_code
 
     try:
@@ -117,7 +133,7 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as exc:
         detail = f": {_for_cli_user(str(exc))}" if str(exc) else ""
         print(f"trunkrs {args.command}: interrupted{detail}", file=sys.stderr)
-        return exit_code(exc)
+        return _interrupted()
     except TrunkrsError as exc:
         print(f"trunkrs {args.command}: error: {exc}", file=sys.stderr)
         return exit_code(exc)
