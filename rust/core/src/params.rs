@@ -262,6 +262,11 @@ pub enum Method {
     /// default.
     #[default]
     Esdirk4,
+    /// Rang & Angermann's Rosenbrock-W method ROS34PW2 (order 3, L-stable, linearly implicit)
+    /// in every phase.
+    Ros34pw2,
+    /// ROS34PW2 while no contact is active, ESDIRK4 while one is (integrator/phases.rs).
+    Auto,
 }
 
 /// Integrator settings.
