@@ -48,6 +48,7 @@ from bench_common import (
     reference,
     stat,
     timed,
+    with_sim_keys,
     write_atomic,
 )
 from trunkrs import _core
@@ -163,6 +164,25 @@ def fig1(quick: bool) -> tuple[list[str], dict[str, Any]]:
         headline["fig1"] = best
     else:
         out.append("No tolerance in the sweep reached ≤ 0.1 mm.")
+    out += ["", '`method = "auto"` (BDF between contacts, ESDIRK4 in contact):', ""]
+    out += [out[0], out[1]]
+    rows, points, best_auto, _ = _tolerance_sweep(
+        "Fig. 1 auto",
+        with_sim_keys(sc, method="auto"),
+        ref,
+        (1e-3, 1e-4, 1e-5, 1e-6, 1e-7),
+        cols,
+        quick,
+    )
+    out += rows
+    headline["plot_fig1_auto"] = points
+    if best_auto:
+        out.append("")
+        out.append(
+            f"Cheapest auto run at ≤ 0.1 mm: **rtol {best_auto[0]:.0e}: {ms(best_auto[2])} wall "
+            f"({ms(best_auto[3])} CPU), tip error {mm(best_auto[1])}**."
+        )
+        headline["fig1_auto"] = best_auto
     return out, headline
 
 
@@ -262,6 +282,21 @@ def free_chain(quick: bool) -> tuple[list[str], dict[str, Any]]:
     headline: dict[str, Any] = {
         "plot_free": {"trunkrs": [(r["err"], r["wall"]) for r in ours if "err" in r]}
     }
+    progress("free chain: trunkrs auto (BDF) tolerance sweep")
+    ours_auto = trunkrs_sweep(
+        with_sim_keys(sc, method="auto"), ref, (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8), quick
+    )
+    out += ["", '`method = "auto"` (BDF throughout: the chain never touches anything):', ""]
+    out += [out[2], out[3]]
+    for r in ours_auto:
+        if "failed" in r:
+            out.append(f"| {r['rtol']:.0e} | failed: {r['failed']} | | | | |")
+            continue
+        out.append(
+            f"| {r['rtol']:.0e} | {mm(r['err'])} | {ms(r['wall'])} | {ms(r['cpu'])} | "
+            f"{stat(r['stats'], 'steps')} | {stat(r['stats'], 'rhs_evaluations')} |"
+        )
+    headline["plot_free"]["trunkrs auto"] = [(r["err"], r["wall"]) for r in ours_auto if "err" in r]
 
     chain = FreeChain.uniform(10, 0.4, 0.03, 5e-3, TORQUE)
     check_rtol = 1e-8 if quick else 1e-10
@@ -328,6 +363,19 @@ def free_chain(quick: bool) -> tuple[list[str], dict[str, Any]]:
             f"{ms(scipy_01['wall'])} ({mm(scipy_01['err'])}): **{ratio:.0f}×**."
         )
         headline["scipy_01"] = (ratio, ours_01, scipy_01)
+    auto_equal = cheapest(ours_auto, base["err"])
+    auto_01 = cheapest(ours_auto, TIP_TOL_M)
+    if auto_equal and auto_01 and scipy_01:
+        ratio_eq = base["wall"] / auto_equal["wall"]
+        ratio_01 = scipy_01["wall"] / auto_01["wall"]
+        out.append(
+            f"`auto`: at equal accuracy to SciPy rtol 1e-6, rtol {auto_equal['rtol']:.0e} "
+            f"{ms(auto_equal['wall'])} ({mm(auto_equal['err'])}): **{ratio_eq:.0f}×** (CPU "
+            f"{base['cpu'] / auto_equal['cpu']:.0f}×); at its cheapest within 0.1 mm, rtol "
+            f"{auto_01['rtol']:.0e} {ms(auto_01['wall'])} ({mm(auto_01['err'])}): "
+            f"**{ratio_01:.0f}×** (CPU {scipy_01['cpu'] / auto_01['cpu']:.0f}×)."
+        )
+        headline["scipy_auto"] = (ratio_eq, auto_equal, base, ratio_01, auto_01, scipy_01)
     out += ["", *mujoco_part(sc, ref, ours_01, quick, headline)]
     return out, headline
 
@@ -632,6 +680,20 @@ def summary(h: dict[str, Any]) -> list[str]:
             f"{theirs['cpu'] / ours['cpu']:.0f}× CPU (trunkrs rtol {ours['rtol']:.0e} "
             f"{ms(ours['wall'])}; SciPy rtol {theirs['rtol']:.0e} {ms(theirs['wall'])}) | – |"
         )
+    if "fig1_auto" in h:
+        rtol, err, wall, cpu = h["fig1_auto"]
+        out.append(
+            f'| Fig. 1 scene, `method = "auto"` | {ms(wall)} wall, {ms(cpu)} CPU at rtol '
+            f"{rtol:.0e}, tip error {mm(err)} | ≤ 1 ms at ≤ 0.1 mm |"
+        )
+    if "scipy_auto" in h:
+        ratio_eq, eq, base, ratio_01, best, theirs = h["scipy_auto"]
+        out.append(
+            f'| free chain vs SciPy, `method = "auto"` (BDF) | equal accuracy **{ratio_eq:.0f}×** '
+            f"wall ({ms(eq['wall'])}, {mm(eq['err'])}); each at its cheapest ≤ 0.1 mm "
+            f"**{ratio_01:.0f}×** (trunkrs rtol {best['rtol']:.0e} {ms(best['wall'])}, "
+            f"{ms(best['cpu'])} CPU) | ≥ 1000×, ≤ 0.3 ms |"
+        )
     if "mujoco" in h:
         ratio, best, ours = h["mujoco"]
         out.append(
@@ -662,7 +724,10 @@ def plot(h: dict[str, Any], path: Path) -> None:
 
     fig, axes = plt.subplots(1, 2, figsize=(10, 4.2))
     panels = (
-        ("Fig. 1 scene, 0.5 s", {"trunkrs": h.get("plot_fig1", [])}),
+        (
+            "Fig. 1 scene, 0.5 s",
+            {"trunkrs": h.get("plot_fig1", []), "trunkrs auto": h.get("plot_fig1_auto", [])},
+        ),
         ("free 10-link chain, 0.5 s", h.get("plot_free", {})),
     )
     for ax, (title, series) in zip(axes, panels, strict=True):

@@ -262,10 +262,9 @@ pub enum Method {
     /// default.
     #[default]
     Esdirk4,
-    /// Rang & Angermann's Rosenbrock-W method ROS34PW2 (order 3, L-stable, linearly implicit)
-    /// in every phase.
-    Ros34pw2,
-    /// ROS34PW2 while no contact is active, ESDIRK4 while one is (integrator/phases.rs).
+    /// Variable-order BDF (NDF, orders 1-5, SciPy's algorithm) in every phase.
+    Bdf,
+    /// BDF while no contact is active, ESDIRK4 while one is (integrator/phases.rs).
     Auto,
 }
 

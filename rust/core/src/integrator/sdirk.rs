@@ -162,10 +162,10 @@ const SLOW_RATE: f64 = 0.3;
 pub struct Hermite {
     pub t_old: f64,
     pub h: f64,
-    pub(crate) y0: Vec<f64>,
-    pub(crate) f0: Vec<f64>,
-    pub(crate) y1: Vec<f64>,
-    pub(crate) f1: Vec<f64>,
+    y0: Vec<f64>,
+    f0: Vec<f64>,
+    y1: Vec<f64>,
+    f1: Vec<f64>,
 }
 
 impl Hermite {

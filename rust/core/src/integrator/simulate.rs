@@ -6,10 +6,10 @@
 
 use crate::contact::{regime_of, Active, Pair, Regime};
 use crate::error::{Result, TrunkError};
+use crate::integrator::bdf::Bdf;
 use crate::integrator::graze::GrazeWatch;
 use crate::integrator::phases::ByPhase;
 use crate::integrator::rigid_events;
-use crate::integrator::rosw::RosW;
 use crate::integrator::sweep_bound::sweep_bound;
 use crate::model::{Model, Workspace};
 use crate::params::Method;
@@ -99,7 +99,7 @@ pub fn simulate_cancellable(
     match sim.solver.method {
         Method::Sdirk4 => run(model, start, sim, observer, cancelled, Sdirk::new),
         Method::Radau5 => run(model, start, sim, observer, cancelled, Radau::new),
-        Method::Ros34pw2 => run(model, start, sim, observer, cancelled, RosW::new),
+        Method::Bdf => run(model, start, sim, observer, cancelled, Bdf::new),
         Method::Auto => run(model, start, sim, observer, cancelled, ByPhase::new),
         Method::Esdirk4 => run(
             model,

@@ -75,4 +75,7 @@ macro_rules! impl_stepper {
 
 impl_stepper!(crate::sdirk::Sdirk, crate::sdirk::Hermite);
 impl_stepper!(crate::radau::Radau, crate::radau::Dense);
-impl_stepper!(crate::integrator::rosw::RosW, crate::sdirk::Hermite);
+impl_stepper!(
+    crate::integrator::bdf::Bdf,
+    crate::integrator::bdf::BdfDense
+);

@@ -1,0 +1,712 @@
+//! Variable-order BDF (the numerical differentiation formulas, NDF, of orders 1–5) for the smooth
+//! phases between contact events, following SciPy's `solve_ivp(method="BDF")` step for step
+//! (Shampine & Reichelt, "The MATLAB ODE Suite", SIAM J. Sci. Comput. 18 (1997); the quasi-constant
+//! step form with backward differences D rescaled when the step changes).
+//!
+//! Why BDF there: a step is one implicit solve, not five stages. Its Newton iteration keeps one
+//! Jacobian snapshot over many steps and refreshes it only when Newton fails with a stale one;
+//! the structured O(N) matrix of newton.rs is re-factored (about one right-hand side's cost)
+//! whenever the step or the order changes.
+//!
+//! The angle rows `θ − c ω = ψ_θ + ...` are linear: the iterate satisfies them exactly (as the DIRK
+//! stages do), so the residual's θ part is zero and the structured solve needs no
+//! finite-difference θ-derivative.
+
+use super::system::{initial_step, record_dominant, rms, ErrorWeights, StepFailure, System};
+use crate::aba::AbaFactor;
+use crate::newton::{Jacobian, Scratch};
+use crate::stepper::DenseOutput;
+
+/// Highest order.
+pub const MAX_ORDER: usize = 5;
+const NEWTON_MAXITER: usize = 4;
+const MIN_FACTOR: f64 = 0.2;
+const MAX_FACTOR: f64 = 10.0;
+/// Klopfenstein–Shampine NDF coefficients κ (SciPy's, order 1..5; index 0 unused).
+const KAPPA: [f64; MAX_ORDER + 1] = [0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0];
+const ROWS: usize = MAX_ORDER + 3;
+
+#[derive(Debug, Clone, Copy)]
+struct Coeffs {
+    gamma: [f64; MAX_ORDER + 1],
+    alpha: [f64; MAX_ORDER + 1],
+    error_const: [f64; MAX_ORDER + 1],
+}
+
+fn coeffs() -> Coeffs {
+    let mut gamma = [0.0; MAX_ORDER + 1];
+    for k in 1..=MAX_ORDER {
+        gamma[k] = gamma[k - 1] + 1.0 / k as f64;
+    }
+    let mut alpha = [0.0; MAX_ORDER + 1];
+    let mut error_const = [0.0; MAX_ORDER + 1];
+    for k in 0..=MAX_ORDER {
+        alpha[k] = (1.0 - KAPPA[k]) * gamma[k];
+        error_const[k] = KAPPA[k] * gamma[k] + 1.0 / (k as f64 + 1.0);
+    }
+    Coeffs {
+        gamma,
+        alpha,
+        error_const,
+    }
+}
+
+type Square = [[f64; MAX_ORDER + 1]; MAX_ORDER + 1];
+
+/// SciPy's `compute_R`: the matrix that re-expresses backward differences of order `order` for a
+/// step scaled by `factor`.
+fn compute_r(order: usize, factor: f64) -> Square {
+    let mut m = [[0.0; MAX_ORDER + 1]; MAX_ORDER + 1];
+    for j in 0..=order {
+        m[0][j] = 1.0;
+    }
+    for i in 1..=order {
+        for j in 1..=order {
+            m[i][j] = (i as f64 - 1.0 - factor * j as f64) / i as f64;
+        }
+    }
+    for i in 1..=order {
+        for j in 0..=order {
+            m[i][j] *= m[i - 1][j];
+        }
+    }
+    m
+}
+
+/// Rescale the differences `d[..=order]` for a step multiplied by `factor`.
+fn change_d(d: &mut [Vec<f64>], order: usize, factor: f64, tmp: &mut Vec<f64>) {
+    let r = compute_r(order, factor);
+    let u = compute_r(order, 1.0);
+    let mut ru = [[0.0; MAX_ORDER + 1]; MAX_ORDER + 1];
+    for i in 0..=order {
+        for j in 0..=order {
+            ru[i][j] = (0..=order).map(|k| r[i][k] * u[k][j]).sum();
+        }
+    }
+    let dim = d[0].len();
+    tmp.resize((order + 1) * dim, 0.0);
+    for i in 0..=order {
+        let row = &mut tmp[i * dim..(i + 1) * dim];
+        row.fill(0.0);
+        for (k, dk) in d.iter().enumerate().take(order + 1) {
+            let w = ru[k][i];
+            for (x, v) in row.iter_mut().zip(dk) {
+                *x += w * v;
+            }
+        }
+    }
+    for (i, di) in d.iter_mut().enumerate().take(order + 1) {
+        di.copy_from_slice(&tmp[i * dim..(i + 1) * dim]);
+    }
+}
+
+/// Dense output of the last step: the polynomial through the last `order + 1` points.
+#[derive(Debug, Clone, Default)]
+pub struct BdfDense {
+    pub t_old: f64,
+    t: f64,
+    h: f64,
+    order: usize,
+    d: Vec<Vec<f64>>,
+}
+
+impl BdfDense {
+    /// Copy `other` into `self`, re-using the buffers.
+    pub fn copy_from(&mut self, other: &BdfDense) {
+        self.t_old = other.t_old;
+        self.t = other.t;
+        self.h = other.h;
+        self.order = other.order;
+        self.d.resize(other.d.len(), Vec::new());
+        for (dst, src) in self.d.iter_mut().zip(&other.d) {
+            dst.clear();
+            dst.extend_from_slice(src);
+        }
+    }
+
+    /// The whole state at `t` in [t_old, t_new].
+    pub fn eval(&self, t: f64, out: &mut [f64]) {
+        out.copy_from_slice(&self.d[0]);
+        let mut p = 1.0;
+        for j in 0..self.order {
+            // (t − t_shift_j) / denom_j with t_shift_j = t_new − j h, denom_j = (j + 1) h.
+            p *= (t - (self.t - j as f64 * self.h)) / ((j as f64 + 1.0) * self.h);
+            for (o, v) in out.iter_mut().zip(&self.d[j + 1]) {
+                *o += p * v;
+            }
+        }
+    }
+}
+
+impl DenseOutput for BdfDense {
+    fn t_old(&self) -> f64 {
+        self.t_old
+    }
+    fn eval(&self, t: f64, out: &mut [f64]) {
+        BdfDense::eval(self, t, out)
+    }
+}
+
+/// The integrator state. Every buffer lives here, so a step allocates nothing once grown.
+pub struct Bdf {
+    pub t: f64,
+    pub y: Vec<f64>,
+    h_abs: f64,
+    pub dense: Option<BdfDense>,
+    weights: ErrorWeights,
+    max_step: f64,
+    newton_tol: f64,
+    co: Coeffs,
+    order: usize,
+    n_equal_steps: usize,
+    d: Vec<Vec<f64>>,
+    jac: Jacobian,
+    /// Whether `jac` has been taken during the current step (SciPy's `current_jac`).
+    have_jac: bool,
+    /// The shift the factor is for (NaN: none).
+    fac_lambda: f64,
+    fac: AbaFactor<f64>,
+    scratch: Scratch<f64>,
+    ypred: Vec<f64>,
+    psi: Vec<f64>,
+    ycur: Vec<f64>,
+    dcur: Vec<f64>,
+    fcur: Vec<f64>,
+    dy: Vec<f64>,
+    scale: Vec<f64>,
+    err: Vec<f64>,
+    tmp: Vec<f64>,
+    /// Constant step and order, no error control (for verifying the order of the formulas).
+    fixed: bool,
+}
+
+impl Bdf {
+    /// Start at (t0, y0); `h0` a suggested first step (≤ 0: the starting-step heuristic). `atol`
+    /// holds one absolute tolerance per component (see `ErrorWeights`).
+    pub fn new(
+        sys: &mut System,
+        t0: f64,
+        y0: Vec<f64>,
+        rtol: f64,
+        atol: Vec<f64>,
+        max_step: f64,
+        h0: f64,
+    ) -> Bdf {
+        let dim = y0.len();
+        let mut f = vec![0.0; dim];
+        sys.rhs(t0, &y0, &mut f);
+        let h = if h0 > 0.0 {
+            h0
+        } else {
+            initial_step(sys, t0, &y0, &f, rtol, &atol, max_step)
+        }
+        .min(max_step);
+        let mut d = vec![vec![0.0; dim]; ROWS];
+        d[0].copy_from_slice(&y0);
+        for (x, v) in d[1].iter_mut().zip(&f) {
+            *x = v * h;
+        }
+        let mut jac = Jacobian::default();
+        jac.update(sys.model, &y0, &f, &sys.active, &mut sys.ws);
+        sys.stats.jacobian_evaluations += 1;
+        let z = || vec![0.0; dim];
+        Bdf {
+            t: t0,
+            y: y0,
+            h_abs: h,
+            dense: None,
+            weights: ErrorWeights {
+                n: sys.model.n,
+                rtol,
+                atol,
+            },
+            max_step,
+            newton_tol: (10.0 * f64::EPSILON / rtol).max(0.03f64.min(rtol.sqrt())),
+            co: coeffs(),
+            order: 1,
+            n_equal_steps: 0,
+            d,
+            jac,
+            have_jac: true,
+            fac_lambda: f64::NAN,
+            fac: AbaFactor::new(),
+            scratch: Scratch::default(),
+            ypred: z(),
+            psi: z(),
+            ycur: z(),
+            dcur: z(),
+            fcur: f,
+            dy: z(),
+            scale: z(),
+            err: z(),
+            tmp: Vec::new(),
+            fixed: false,
+        }
+    }
+
+    /// Constant step `h` and order `order` from an exact history `hist` (y at t − order·h, …,
+    /// t − h, t, oldest first), without error control: for verifying the formulas' order.
+    pub fn with_fixed_history(mut self, h: f64, order: usize, hist: &[Vec<f64>]) -> Self {
+        assert!(hist.len() == order + 1 && (1..=MAX_ORDER).contains(&order));
+        // D[j] = ∇^j y_n, the backward differences at the constant step.
+        let mut level: Vec<Vec<f64>> = hist.to_vec();
+        for j in 0..=order {
+            self.d[j].copy_from_slice(level.last().expect("non-empty"));
+            level = level
+                .windows(2)
+                .map(|w| w[1].iter().zip(&w[0]).map(|(a, b)| a - b).collect())
+                .collect();
+        }
+        for row in self.d.iter_mut().skip(order + 1) {
+            row.fill(0.0);
+        }
+        self.y.copy_from_slice(&hist[order]);
+        self.h_abs = h;
+        self.order = order;
+        self.fixed = true;
+        self
+    }
+
+    /// The step size proposed for the next step.
+    pub fn next_step(&self) -> f64 {
+        self.h_abs
+    }
+
+    /// The current order (1..=5).
+    pub fn order(&self) -> usize {
+        self.order
+    }
+
+    /// Set the θ part of the iterate so that the linear angle rows hold exactly:
+    /// d_θ = c ω − ψ_θ, θ = θ_pred + d_θ.
+    fn angle_rows(&mut self, n: usize, c: f64) {
+        for k in 0..n {
+            self.dcur[k] = c * self.ycur[n + k] - self.psi[k];
+            self.ycur[k] = self.ypred[k] + self.dcur[k];
+        }
+    }
+
+    /// SciPy's `solve_bdf_system`: Newton on `c f(y) − ψ − d = 0`, `y = y_pred + d`.
+    /// Returns (converged, iterations).
+    fn newton(&mut self, sys: &mut System, t_new: f64, c: f64) -> (bool, usize) {
+        let n = sys.model.n;
+        let dim = self.y.len();
+        let lambda = 1.0 / c;
+        self.ycur.copy_from_slice(&self.ypred);
+        self.dcur.fill(0.0);
+        self.angle_rows(n, c);
+        let mut dy_norm_old: Option<f64> = None;
+        // The fixed-step order check iterates to the rounding level.
+        let maxiter = if self.fixed { 30 } else { NEWTON_MAXITER };
+        for k in 0..maxiter {
+            sys.rhs(t_new, &self.ycur, &mut self.fcur);
+            if self.fcur.iter().any(|v| !v.is_finite()) {
+                return (false, k + 1);
+            }
+            // (I − cJ) dy = c f − ψ − d  ⇔  (λ − J) dy = λ (c f − ψ − d); θ part exactly 0.
+            self.dy[..n].fill(0.0);
+            for i in n..dim {
+                self.dy[i] = lambda * (c * self.fcur[i] - self.psi[i] - self.dcur[i]);
+            }
+            self.jac.solve_with(
+                sys.model,
+                lambda,
+                &self.fac,
+                &mut self.dy,
+                &mut sys.ws,
+                &mut self.scratch,
+            );
+            let dy_norm = rms(&self.dy, &self.scale);
+            if !dy_norm.is_finite() {
+                return (false, k + 1);
+            }
+            let rate = dy_norm_old.map(|old| dy_norm / old);
+            if let Some(r) = rate {
+                if r >= 1.0 || r.powi((maxiter - k) as i32) / (1.0 - r) * dy_norm > self.newton_tol
+                {
+                    return (false, k + 1);
+                }
+            }
+            for i in n..dim {
+                self.ycur[i] += self.dy[i];
+                self.dcur[i] += self.dy[i];
+            }
+            self.angle_rows(n, c);
+            if dy_norm == 0.0 || rate.is_some_and(|r| r / (1.0 - r) * dy_norm < self.newton_tol) {
+                return (true, k + 1);
+            }
+            dy_norm_old = Some(dy_norm);
+        }
+        (false, maxiter)
+    }
+
+    fn factor(&mut self, sys: &mut System, lambda: f64) {
+        if self.fac_lambda != lambda {
+            self.jac
+                .factor_into(sys.model, lambda, &mut self.fac, &mut self.scratch);
+            sys.stats.factorizations += 1;
+            self.fac_lambda = lambda;
+        }
+    }
+
+    fn rescale(&mut self, factor: f64) {
+        change_d(&mut self.d, self.order, factor, &mut self.tmp);
+        self.n_equal_steps = 0;
+    }
+
+    /// One accepted step towards `t_bound` (never past it).
+    pub fn step(&mut self, sys: &mut System, t_bound: f64) -> Result<(), StepFailure> {
+        let n = sys.model.n;
+        let dim = self.y.len();
+        let contacts = sys.active.len();
+        let t = self.t;
+        let min_step = 10.0 * (t.abs() * f64::EPSILON).max(1e-300);
+        let mut h_abs = self.h_abs;
+        if h_abs > self.max_step {
+            self.rescale(self.max_step / h_abs);
+            h_abs = self.max_step;
+        } else if h_abs < min_step {
+            self.rescale(min_step / h_abs);
+            h_abs = min_step;
+        }
+        let order = self.order;
+        let co = self.co;
+        self.have_jac = false;
+        let (t_new, error_norm, safety) = loop {
+            if h_abs < min_step {
+                return Err(StepFailure::TooSmall { h: h_abs });
+            }
+            let mut t_new = t + h_abs;
+            if t_new > t_bound {
+                t_new = t_bound;
+                self.rescale((t_new - t) / h_abs);
+            }
+            let h = t_new - t;
+            h_abs = h;
+            // Predictor and ψ from the differences.
+            self.ypred.fill(0.0);
+            for row in self.d.iter().take(order + 1) {
+                for (p, v) in self.ypred.iter_mut().zip(row) {
+                    *p += v;
+                }
+            }
+            self.weights.fill(&self.ypred, &self.ypred, &mut self.scale);
+            self.psi.fill(0.0);
+            for j in 1..=order {
+                let w = co.gamma[j] / co.alpha[order];
+                for (p, v) in self.psi.iter_mut().zip(&self.d[j]) {
+                    *p += w * v;
+                }
+            }
+            let c = h / co.alpha[order];
+            let (converged, iters) = loop {
+                self.factor(sys, 1.0 / c);
+                let (ok, it) = self.newton(sys, t_new, c);
+                sys.stats.newton(it, contacts);
+                if ok || self.have_jac {
+                    break (ok, it);
+                }
+                // A stale Jacobian: take one at the predictor and try again.
+                sys.stats.newton_failures += 1;
+                sys.rhs(t_new, &self.ypred, &mut self.fcur);
+                self.jac.update_after_rhs(
+                    sys.model,
+                    &self.ypred,
+                    &self.fcur,
+                    &sys.active,
+                    &mut sys.ws,
+                );
+                sys.stats.jacobian_evaluations += 1;
+                self.fac_lambda = f64::NAN;
+                self.have_jac = true;
+            };
+            if !converged {
+                sys.stats.newton_failures += 1;
+                sys.stats.rejected(true);
+                h_abs *= 0.5;
+                self.rescale(0.5);
+                continue;
+            }
+            let safety =
+                0.9 * (2 * NEWTON_MAXITER + 1) as f64 / (2 * NEWTON_MAXITER + iters) as f64;
+            self.weights.fill(&self.ycur, &self.ycur, &mut self.scale);
+            for (e, v) in self.err.iter_mut().zip(&self.dcur) {
+                *e = co.error_const[order] * v;
+            }
+            let error_norm = rms(&self.err, &self.scale);
+            record_dominant(&self.err, &self.scale, n, &mut sys.stats);
+            if !self.fixed && !(error_norm <= 1.0) {
+                sys.stats.rejected(false);
+                let factor = if error_norm.is_finite() {
+                    (safety * error_norm.powf(-1.0 / (order as f64 + 1.0))).max(MIN_FACTOR)
+                } else {
+                    MIN_FACTOR
+                };
+                h_abs *= factor;
+                self.rescale(factor);
+                continue;
+            }
+            break (t_new, error_norm, safety);
+        };
+        sys.stats.accepted(h_abs, contacts);
+        self.n_equal_steps += 1;
+        let t_old = t;
+        self.t = t_new;
+        self.y.copy_from_slice(&self.ycur);
+        self.h_abs = h_abs;
+        // Update the differences.
+        let (lo, hi) = self.d.split_at_mut(order + 2);
+        for ((x, dd), prev) in hi[0].iter_mut().zip(&self.dcur).zip(&lo[order + 1]) {
+            *x = dd - prev;
+        }
+        lo[order + 1].copy_from_slice(&self.dcur);
+        for i in (0..=order).rev() {
+            let (a, b) = self.d.split_at_mut(i + 1);
+            for (x, v) in a[i].iter_mut().zip(&b[0]) {
+                *x += v;
+            }
+        }
+        let dense = self.dense.get_or_insert_with(BdfDense::default);
+        dense.t_old = t_old;
+        dense.t = t_new;
+        dense.h = h_abs;
+        dense.order = order;
+        dense.d.resize(order + 1, Vec::new());
+        for (dst, src) in dense.d.iter_mut().zip(&self.d) {
+            dst.clear();
+            dst.extend_from_slice(src);
+        }
+        if self.fixed || self.n_equal_steps < order + 1 {
+            return Ok(());
+        }
+        let norm_of = |k: usize, row: &[f64], err: &mut Vec<f64>, scale: &[f64]| -> f64 {
+            err.clear();
+            err.extend(row.iter().map(|v| co.error_const[k] * v));
+            rms(err, scale)
+        };
+        let error_m_norm = if order > 1 {
+            norm_of(order - 1, &self.d[order], &mut self.err, &self.scale)
+        } else {
+            f64::INFINITY
+        };
+        let error_p_norm = if order < MAX_ORDER {
+            norm_of(order + 1, &self.d[order + 2], &mut self.err, &self.scale)
+        } else {
+            f64::INFINITY
+        };
+        self.err.resize(dim, 0.0);
+        let norms = [error_m_norm, error_norm, error_p_norm];
+        let mut best = 0;
+        let mut best_factor = f64::NEG_INFINITY;
+        for (i, e) in norms.iter().enumerate() {
+            let f = if *e == 0.0 {
+                f64::INFINITY
+            } else {
+                e.powf(-1.0 / (order + i) as f64)
+            };
+            if f > best_factor {
+                best_factor = f;
+                best = i;
+            }
+        }
+        self.order = order + best - 1;
+        let factor = MAX_FACTOR.min(safety * best_factor);
+        self.h_abs *= factor;
+        self.rescale(factor);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Model;
+    use crate::params::{Chain, ContactLaw, MassModel, Torque};
+    use crate::radau::SolverStats;
+    use crate::sdirk::{esdirk4, Sdirk};
+
+    fn chain_model() -> Model {
+        let chain = Chain::uniform(4, 0.16, 0.012, MassModel::Rod, 2e-3, 0.01).unwrap();
+        Model::new(
+            &chain,
+            &[],
+            ContactLaw::default(),
+            [0.0, 0.0],
+            Torque::Constant(0.01),
+        )
+        .unwrap()
+    }
+
+    fn y0() -> Vec<f64> {
+        vec![0.0, 0.3, 0.6, 0.9, 2.0, 1.0, 0.0, -1.0]
+    }
+
+    fn system(model: &Model) -> System<'_> {
+        System {
+            model,
+            active: Vec::new(),
+            ws: model.workspace(),
+            stats: SolverStats::default(),
+        }
+    }
+
+    /// State at `t_end` with BDF at `rtol` (atol = rtol·1e-2), the accepted steps and the highest
+    /// order used.
+    fn bdf_run(model: &Model, rtol: f64, t_end: f64) -> (Vec<f64>, usize, usize) {
+        let mut sys = system(model);
+        let d = y0().len();
+        let mut st = Bdf::new(&mut sys, 0.0, y0(), rtol, vec![rtol * 1e-2; d], 1.0, 0.0);
+        let mut max_order = 1;
+        while st.t < t_end {
+            st.step(&mut sys, t_end).unwrap();
+            max_order = max_order.max(st.order());
+        }
+        (st.y.clone(), sys.stats.steps, max_order)
+    }
+
+    fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn rescaling_the_differences_there_and_back_is_the_identity() {
+        let mut d: Vec<Vec<f64>> = (0..ROWS)
+            .map(|i| (0..3).map(|k| ((i * 3 + k) as f64).sin()).collect())
+            .collect();
+        let orig = d.clone();
+        let mut tmp = Vec::new();
+        for order in 1..=MAX_ORDER {
+            change_d(&mut d, order, 1.0, &mut tmp);
+            assert!(max_diff(&d[0], &orig[0]) < 1e-15);
+            change_d(&mut d, order, 2.5, &mut tmp);
+            change_d(&mut d, order, 0.4, &mut tmp);
+            for i in 0..=order {
+                assert!(
+                    max_diff(&d[i], &orig[i]) < 1e-12,
+                    "order {order}, row {i}: {:?} vs {:?}",
+                    d[i],
+                    orig[i]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn dense_output_interpolates_the_new_and_the_previous_point() {
+        let model = chain_model();
+        let mut sys = system(&model);
+        let d = y0().len();
+        let mut st = Bdf::new(&mut sys, 0.0, y0(), 1e-6, vec![1e-8; d], 1.0, 0.0);
+        let mut out = vec![0.0; d];
+        for _ in 0..40 {
+            let y_old = st.y.clone();
+            st.step(&mut sys, 1.0).unwrap();
+            let dense = st.dense.as_ref().unwrap();
+            dense.eval(st.t, &mut out);
+            assert!(max_diff(&out, &st.y) < 1e-12, "at t_new");
+            dense.eval(dense.t_old, &mut out);
+            assert!(
+                max_diff(&out, &y_old) < 1e-9,
+                "at t_old (order {}): {:?} vs {:?}",
+                st.order(),
+                out,
+                y_old
+            );
+        }
+        assert!(st.order() > 1, "the order rose from 1");
+    }
+
+    #[test]
+    fn error_falls_with_the_tolerance_and_the_order_rises_to_five() {
+        // Smooth, mildly stiff free chain: the error against a tight ESDIRK4 run falls with rtol
+        // (by at least 5x per decade here), the controller raises the order to 4-5, and the
+        // steps grow more slowly than a low-order method's would (1.2-1.5x per decade).
+        let model = chain_model();
+        let t_end = 0.2;
+        let reference = exact_at(&model, &[t_end])[0].clone();
+        let mut last: Option<(f64, usize)> = None;
+        for rtol in [1e-5, 1e-6, 1e-7, 1e-8] {
+            let (y, steps, max_order) = bdf_run(&model, rtol, t_end);
+            let err = max_diff(&y[..4], &reference[..4]);
+            eprintln!("BDF rtol {rtol:e}: {steps} steps, max order {max_order}, error {err:.3e}");
+            assert!(
+                max_order >= 4,
+                "rtol {rtol}: order only reached {max_order}"
+            );
+            assert!(err < 1e3 * rtol, "rtol {rtol}: error {err:e}");
+            if let Some((e0, s0)) = last {
+                assert!(err < e0 / 3.0, "rtol {rtol}: error {err:e} after {e0:e}");
+                let growth = steps as f64 / s0 as f64;
+                assert!(growth < 1.8, "rtol {rtol}: steps grew {growth:.2}x");
+            }
+            last = Some((err, steps));
+        }
+    }
+
+    /// Exact states (tight ESDIRK4) at the times `ts`.
+    fn exact_at(model: &Model, ts: &[f64]) -> Vec<Vec<f64>> {
+        let mut sys = system(model);
+        let d = y0().len();
+        let mut st = Sdirk::new(&mut sys, 0.0, y0(), 1e-13, vec![1e-15; d], 1.0, 0.0)
+            .with_tableau(esdirk4());
+        ts.iter()
+            .map(|&t| {
+                while st.t < t {
+                    st.step(&mut sys, t).unwrap();
+                }
+                st.y.clone()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn fixed_step_error_falls_with_the_order_of_the_formula() {
+        // The NDF formulas of orders 1 and 2, run at a constant step from an exact history: the
+        // global error at t_end falls as h^k. (Orders 3-5 are still pre-asymptotic on this
+        // chain at steps where the history and the error stay above rounding: observed 1.9-3.4;
+        // the tolerance test below checks that the controller reaches them and converges.)
+        let model = chain_model();
+        let t_end = 0.08;
+        let exact_end = exact_at(&model, &[t_end])[0].clone();
+        for order in 1..=2 {
+            let steps = [2e-3, 1e-3, 5e-4];
+            let errs: Vec<f64> = steps
+                .iter()
+                .map(|&h| {
+                    let ts: Vec<f64> = (0..=order).map(|j| j as f64 * h).collect();
+                    let hist = exact_at(&model, &ts);
+                    let mut sys = system(&model);
+                    let d = y0().len();
+                    let t0 = ts[order];
+                    let mut st = Bdf::new(
+                        &mut sys,
+                        t0,
+                        hist[order].clone(),
+                        1e-10,
+                        vec![1e-12; d],
+                        1.0,
+                        h,
+                    )
+                    .with_fixed_history(h, order, &hist);
+                    while st.t < t_end - 1e-12 {
+                        st.step(&mut sys, f64::INFINITY).unwrap();
+                    }
+                    assert!((st.t - t_end).abs() < 1e-9, "ended at {}", st.t);
+                    assert_eq!(sys.stats.rejected_steps, 0, "h {h}: a step was rejected");
+                    max_diff(&st.y[..4], &exact_end[..4])
+                })
+                .collect();
+            let orders: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
+            eprintln!("NDF order {order}: errors {errs:?}, observed {orders:?}");
+            for p in &orders {
+                assert!(
+                    (p - order as f64).abs() < 0.3,
+                    "NDF order {order}: observed {p:.2} (errors {errs:?})"
+                );
+            }
+        }
+    }
+}
