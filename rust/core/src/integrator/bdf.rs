@@ -435,7 +435,7 @@ impl Bdf {
             }
             let error_norm = rms(&self.err, &self.scale);
             record_dominant(&self.err, &self.scale, n, &mut sys.stats);
-            if !self.fixed && !(error_norm <= 1.0) {
+            if !self.fixed && (!error_norm.is_finite() || error_norm > 1.0) {
                 sys.stats.rejected(false);
                 let factor = if error_norm.is_finite() {
                     (safety * error_norm.powf(-1.0 / (order as f64 + 1.0))).max(MIN_FACTOR)

@@ -12,10 +12,10 @@ use crate::stepper::{DenseOutput, Stepper};
 
 /// The stepper of one segment.
 pub enum ByPhase {
-    /// No active contact: BDF.
-    Smooth(Bdf, Option<PhaseDense>),
+    /// No active contact: BDF (both boxed: their buffers are large and unequal).
+    Smooth(Box<Bdf>, Option<PhaseDense>),
     /// At least one active contact: ESDIRK4.
-    Contact(Sdirk, Option<PhaseDense>),
+    Contact(Box<Sdirk>, Option<PhaseDense>),
 }
 
 /// The dense output of either stepper (a copy, refreshed after every step).
@@ -57,10 +57,13 @@ impl ByPhase {
         h0: f64,
     ) -> ByPhase {
         if ByPhase::smooth(sys) {
-            ByPhase::Smooth(Bdf::new(sys, t0, y0, rtol, atol, max_step, h0), None)
+            ByPhase::Smooth(
+                Box::new(Bdf::new(sys, t0, y0, rtol, atol, max_step, h0)),
+                None,
+            )
         } else {
             ByPhase::Contact(
-                Sdirk::new(sys, t0, y0, rtol, atol, max_step, h0).with_tableau(esdirk4()),
+                Box::new(Sdirk::new(sys, t0, y0, rtol, atol, max_step, h0).with_tableau(esdirk4())),
                 None,
             )
         }
