@@ -27,7 +27,7 @@ generations = {gens}
 torque_bounds = [-0.05, 0.05]
 angle_bounds = [-1.0, 2.0]
 min_abs_torque = 0.01
-{extra}
+{defaults}{extra}
 """
 
 
@@ -36,4 +36,9 @@ def small_plan_toml(
 ) -> str:
     """The scene's TOML with target (tx, ty) m, GA population and generations, and extra
     ``[plan]`` lines."""
-    return _SMALL.format(tx=tx, ty=ty, pop=pop, gens=gens, extra=extra)
+    # The tests written for the paper's setting keep it: no default screening and no
+    # good-enough stop, unless ``extra`` sets them.
+    defaults = "".join(
+        f"{k} = {v}\n" for k, v in (("screen", "false"), ("goal", "0.0")) if f"{k} =" not in extra
+    )
+    return _SMALL.format(tx=tx, ty=ty, pop=pop, gens=gens, extra=extra, defaults=defaults)

@@ -28,7 +28,7 @@ __version__ = "0.1.0"
 
 def __getattr__(name: str) -> Any:
     # The planner is imported on first use: it pulls in tqdm and the GA bindings.
-    if name in ("plan", "plan_obstacles", "PlanResult", "cost_map"):
+    if name in ("plan", "plan_obstacles", "PlanResult", "PlanProblem", "cost_map"):
         from trunkrs import planning
 
         return getattr(planning, name)

@@ -100,6 +100,10 @@ def plan(
     plan_rtol: float | None = None,
     plan_atol: float | None = None,
     plan_contact_model: str | None = None,
+    screen: bool | None = None,
+    goal: float | None = None,
+    evaluator: Callable[[list[list[float]]], tuple[list[float], list[float], list[str | None]]]
+    | None = None,
 ) -> dict[str, Any]: ...
 def plan_obstacles(
     scenario: Scenario,
@@ -115,5 +119,57 @@ def plan_obstacles(
     plan_rtol: float | None = None,
     plan_atol: float | None = None,
     plan_contact_model: str | None = None,
+    screen: bool | None = None,
+    goal: float | None = None,
+    evaluator: Callable[[list[list[float]]], tuple[list[float], list[float], list[str | None]]]
+    | None = None,
 ) -> dict[str, Any]: ...
 def cost_map(scenario: Scenario, *args: Any, **kwargs: Any) -> Any: ...
+
+class PlanProblem:
+    """The planner's cost of one scenario as a vectorised, GIL-free function (docs/planner.md,
+    "Other optimizers")."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        kind: str = "torque_angle",
+        direction_weight: float | None = None,
+        plan_rtol: float | None = None,
+        plan_atol: float | None = None,
+        plan_contact_model: str | None = None,
+        screen: bool | None = None,
+    ) -> None: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def names(self) -> list[str]: ...
+    @property
+    def dim(self) -> int: ...
+    @property
+    def lower(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def upper(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def bounds(self) -> list[tuple[float, float]]: ...
+    @property
+    def screening(self) -> dict[str, Any]: ...
+    def repair(self, x: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
+    def violation(self, x: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
+    def cost(
+        self,
+        x: npt.NDArray[np.float64],
+        threads: int | None = None,
+        repair: bool = True,
+        verified: bool = False,
+    ) -> npt.NDArray[np.float64]: ...
+    def evaluate(
+        self,
+        x: npt.NDArray[np.float64],
+        threads: int | None = None,
+        repair: bool = True,
+        verified: bool = False,
+    ) -> dict[str, Any]: ...
+    def ga_scores(
+        self, x: npt.NDArray[np.float64], threads: int | None = None
+    ) -> tuple[list[float], list[float], list[str | None]]: ...

@@ -29,6 +29,7 @@ points (default 10 000); both are checked before anything runs and can be raised
 from __future__ import annotations
 
 import json
+import logging
 import os
 import time
 from collections.abc import Callable, Sequence
@@ -44,7 +45,18 @@ from trunkrs.errors import InterruptedRun, PlanError
 from trunkrs.outputs import write_text
 from trunkrs.progress import Progress
 
-__all__ = ["CostMap", "PlanResult", "cost_map", "estimate_seconds", "plan", "plan_obstacles"]
+_log = logging.getLogger("trunkrs.planning")
+
+__all__ = [
+    "CostMap",
+    "PlanProblem",
+    "PlanResult",
+    "connect_dask",
+    "cost_map",
+    "estimate_seconds",
+    "plan",
+    "plan_obstacles",
+]
 
 #: Default caps (the core's; docs/limits.md).
 DEFAULT_MAX_EVALUATIONS = 250_000
@@ -141,6 +153,13 @@ class PlanResult:
     verify_failure: str | None = None
     """Failure kind (e.g. ``"step_budget"``) when the re-simulation of the best point at the
     scenario's tolerances failed; the plan is then infeasible."""
+    stop_detail: str = ""
+    """Why the run stopped, in words (e.g. the verified cost within ``plan.goal``)."""
+    verifications: int = 0
+    """Re-simulations of a best point with the scenario's own model by the good-enough stop."""
+    verified_history: np.ndarray | None = None
+    """Per generation, the verified cost of the best point where the good-enough stop checked
+    it (NaN elsewhere), m; ``best_history`` is the GA's (screening) cost."""
 
     @classmethod
     def from_core(
@@ -196,6 +215,9 @@ class PlanResult:
             screen_atol=d.get("screen_atol"),
             screen_contact_model=d.get("screen_contact_model"),
             verify_failure=d.get("verify_failure"),
+            stop_detail=d.get("stop_detail", ""),
+            verifications=int(d.get("verifications", 0)),
+            verified_history=_history(d["history"], "verified_cost"),
         )
 
     def to_dict(self) -> dict[str, Any]:
@@ -227,7 +249,7 @@ class PlanResult:
 
     def summary(self) -> str:
         """A few human-readable lines."""
-        lines = [f"stop reason: {self.stop_reason}"]
+        lines = [f"stop reason: {self.stop_detail or self.stop_reason}"]
         lines += [f"{k:<20} = {v:.6f}" for k, v in self.variables.items()]
         if self.obstacles is not None:
             for i, (o, role) in enumerate(
@@ -253,7 +275,14 @@ class PlanResult:
                 "the best screened point failed its re-simulation at the scenario's tolerances "
                 f"({self.verify_failure})"
             )
-        screened = any(self.settings.get(k) is not None for k in ("rtol", "atol", "contact_model"))
+        screened = self.screen_cost is not None and self.screen_cost != self.cost
+        if self.scenario is not None:
+            solver = self.scenario.sim["solver"]
+            screened = (self.screen_rtol, self.screen_atol, self.screen_contact_model) != (
+                solver["rtol"],
+                solver["atol"],
+                self.scenario.contact["model"],
+            )
         if screened and self.screen_cost is not None:
             # The verification's model is the scenario's (unknown for a result read from JSON).
             verified = (
@@ -290,6 +319,9 @@ def _run(
     plan_rtol: Any = None,
     plan_atol: Any = None,
     plan_contact_model: Any = None,
+    screen: Any = None,
+    goal: Any = None,
+    client: Any = None,
     target_keys: dict[str, Any] | None = None,
 ) -> PlanResult:
     sc = _as_scenario(scenario)
@@ -310,15 +342,34 @@ def _run(
         "plan_atol": float_arg("plan.atol", plan_atol, PlanError),
         # Its values ("penalty", "rigid") are the core's rule, errors naming the key.
         "plan_contact_model": str_arg("plan.contact_model", plan_contact_model, PlanError),
+        "screen": _bool_arg("plan.screen", screen),
+        # The core checks it (finite, >= 0), naming plan.goal.
+        "goal": float_arg("plan.goal", goal, PlanError),
     }
     if callback is not None and not callable(callback):
         raise PlanError(f"callback must be callable, not {type(callback).__name__}")
     bar = Progress(label, None, "gen", quiet=not progress)
+    evaluator = None
+    if client is not None:
+        kind = "obstacles" if core_fn is _core.plan_obstacles else "torque_angle"
+        evaluator = _dask_evaluator(client, sc, kind, overrides)
 
     def observe(report: dict[str, Any]) -> Any:
-        if bar.total is None:
-            bar.set_total(int(report["max_generations"]) + 1)
+        # Expected end: the stall rule's, if nothing improves any more (a new best moves it
+        # on, the goal may stop the run sooner); never past the cap.
+        g = int(report["generation"])
+        stall = overrides["stall_generations"] or sc.plan["stall_generations"]
+        bar.set_total(
+            min(int(report["max_generations"]), g + stall - int(report["stall_count"])) + 1
+        )
         best = report.get("best_cost")
+        _log.debug(
+            "%s: generation %d, best %s m, %d simulations",
+            label,
+            report["generation"],
+            best,
+            report["evaluations"],
+        )
         bar.update(
             int(report["generation"]) + 1,
             best="none" if best is None else f"{best:.3e} m",
@@ -331,7 +382,7 @@ def _run(
 
     start = time.perf_counter()
     try:
-        d = core_fn(sc, threads=threads, progress=observe, **overrides)
+        d = core_fn(sc, threads=threads, progress=observe, evaluator=evaluator, **overrides)
     except InterruptedRun as exc:
         partial = getattr(exc, "result", None)
         if isinstance(partial, dict):
@@ -344,6 +395,114 @@ def _run(
     return PlanResult.from_core(
         d, wall_time_s=time.perf_counter() - start, threads=threads, scenario=sc
     )
+
+
+def PlanProblem(  # noqa: N802 - it builds the class of that name
+    scenario: Any,
+    kind: str = "torque_angle",
+    *,
+    direction_weight: float | None = None,
+    plan_rtol: float | None = None,
+    plan_atol: float | None = None,
+    plan_contact_model: str | None = None,
+    screen: bool | None = None,
+) -> _core.PlanProblem:
+    """The planner's cost of ``scenario`` (a path or a ``Scenario``) as a vectorised function
+    for other optimizers: ``kind`` ``"torque_angle"`` (the variables of :func:`plan`) or
+    ``"obstacles"`` (those of :func:`plan_obstacles`); the options are :func:`plan`'s.
+
+    ``p.cost(X)`` scores an (n, d) array in parallel with the GIL released (rows repaired as
+    the GA repairs them, simulated with the GA's screening settings; ``verified=True``: with
+    the scenario's own); ``p.bounds``, ``p.lower``, ``p.upper``, ``p.names``, ``p.repair(X)``,
+    ``p.violation(X)`` and ``p.evaluate(X)`` (every part of the score) go with it.
+    """
+    return _core.PlanProblem(
+        _as_scenario(scenario),
+        str_arg("kind", kind, PlanError),
+        direction_weight=float_arg("direction_weight", direction_weight, PlanError),
+        plan_rtol=float_arg("plan.rtol", plan_rtol, PlanError),
+        plan_atol=float_arg("plan.atol", plan_atol, PlanError),
+        plan_contact_model=str_arg("plan.contact_model", plan_contact_model, PlanError),
+        screen=_bool_arg("plan.screen", screen),
+    )
+
+
+def _bool_arg(name: str, value: Any) -> bool | None:
+    """``None`` or a bool; a PlanError naming ``name`` otherwise."""
+    if value is None or isinstance(value, bool):
+        return value
+    raise PlanError(f"invalid value for `{name}`: {value!r} (must be True or False)")
+
+
+#: Points per Dask task of a plan: a generation of 50 is two tasks, one per worker core.
+DASK_CHUNK = 25
+
+
+def _remote_scores(
+    toml: str, kind: str, options: dict[str, Any], points: list[list[float]]
+) -> tuple[list[float], list[float], list[str | None]]:
+    """Score GA points with the screening settings (this runs on a Dask worker)."""
+    problem = _core.PlanProblem(_core.Scenario.from_toml(toml, "<plan>"), kind, **options)
+    return problem.ga_scores(np.asarray(points, dtype=float).reshape(len(points), -1), threads=1)
+
+
+def _dask_evaluator(
+    client: Any, sc: _core.Scenario, kind: str, overrides: dict[str, Any]
+) -> Callable[[list[list[float]]], tuple[list[float], list[float], list[str | None]]]:
+    """The GA's evaluator that sends each generation to the Dask ``client``'s workers, in
+    chunks, and gathers the scores in order. Each score is the same deterministic simulation
+    as a local one, so the plan is bit-identical to the local plan."""
+    toml = sc.to_toml()
+    options = {
+        "direction_weight": overrides["direction_weight"],
+        "plan_rtol": overrides["plan_rtol"],
+        "plan_atol": overrides["plan_atol"],
+        "plan_contact_model": overrides["plan_contact_model"],
+        "screen": overrides["screen"],
+    }
+
+    def evaluate(points: list[list[float]]) -> tuple[list[float], list[float], list[str | None]]:
+        chunks = [points[i : i + DASK_CHUNK] for i in range(0, len(points), DASK_CHUNK)]
+        futures = [
+            client.submit(_remote_scores, toml, kind, options, c, pure=False) for c in chunks
+        ]
+        try:
+            parts = client.gather(futures)
+        except BaseException:
+            client.cancel(futures)
+            raise
+        costs: list[float] = []
+        gates: list[float] = []
+        failures: list[str | None] = []
+        for c, g, f in parts:
+            costs += c
+            gates += g
+            failures += f
+        return costs, gates, failures
+
+    return evaluate
+
+
+def connect_dask(address: str, timeout_s: float = 5.0) -> Any:
+    """A Dask ``Client`` for ``address`` (``"local"``: an in-process cluster), or a
+    ``PlanError`` within ``timeout_s`` seconds when the scheduler cannot be reached or Dask is
+    not installed."""
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise PlanError(
+            "invalid option `--dask`: Dask is not installed (pip install -e '.[dask]' in the "
+            "checkout)"
+        ) from None
+    if address == "local":
+        return Client(LocalCluster(processes=False, n_workers=1, threads_per_worker=2))
+    try:
+        return Client(address, timeout=f"{timeout_s}s")
+    except (OSError, TimeoutError) as exc:
+        raise PlanError(
+            f"invalid value for `--dask`: {address!r} (no Dask scheduler answered within "
+            f"{timeout_s:g} s: {exc})"
+        ) from None
 
 
 def _with_target(sc: Any, keys: dict[str, Any]) -> Any:
@@ -362,7 +521,7 @@ def plan(
     scenario: Any,
     *,
     threads: int | None = None,
-    progress: bool = True,
+    progress: bool = False,
     callback: Callable[[dict[str, Any]], Any] | None = None,
     seed: int | None = None,
     generations: int | None = None,
@@ -374,6 +533,9 @@ def plan(
     plan_rtol: float | None = None,
     plan_atol: float | None = None,
     plan_contact_model: str | None = None,
+    screen: bool | None = None,
+    goal: float | None = None,
+    client: Any = None,
     target: tuple[float, float] | None = None,
     velocity: tuple[float, float] | None = None,
     orientation: tuple[float, float] | None = None,
@@ -383,8 +545,10 @@ def plan(
     closest to the scenario's target, with the GA settings of its ``[plan]`` table.
 
     ``scenario`` is a path or a ``trunkrs._core.Scenario``. ``threads``: rayon threads (default:
-    all cores; the result does not depend on it). ``progress``: show a tqdm bar on stderr when
-    it is a terminal. ``callback(report)`` is called after every generation with a dict
+    all cores; the result does not depend on it). ``progress``: show progress on stderr (a tqdm
+    bar on a terminal, a line every few seconds otherwise); off by default, the library does not
+    print (each generation is logged at DEBUG level on the ``trunkrs.planning`` logger).
+    ``callback(report)`` is called after every generation with a dict
     (generation, max_generations, best_cost, mean_cost, best_x, evaluations, failed_evaluations,
     feasible_count, stall_count, elapsed_s, evaluations_per_s); returning ``False`` stops the run.
     ``seed``, ``generations``, ``population``, ``stall_generations`` override ``[plan]``;
@@ -395,7 +559,13 @@ def plan(
     of the GA's (screening) simulations, and ``plan_contact_model`` (``"penalty"`` or
     ``"rigid"``) overrides ``[plan] contact_model``, their contact model; the best point is
     re-simulated at ``[sim]``'s tolerances with ``[contact]``'s model, which give ``cost`` and
-    ``distance``, and the GA's own cost is ``screen_cost``.
+    ``distance``, and the GA's own cost is ``screen_cost``. ``screen`` overrides ``[plan]
+    screen`` (the default screening: rtol 1e-4 and the rigid contact model; ``False``: the GA
+    simulates as ``[sim]`` and ``[contact]`` say). ``goal`` (m) overrides ``[plan] goal``, the
+    good-enough stop (default 1e-4): the run stops once its best plan, verified with the
+    scenario's own model and tolerances, has a cost within it; 0 keeps only the stall rule.
+    ``client``: a ``distributed.Client``; each generation is then simulated on its workers
+    (bit-identical to the local plan; see :func:`connect_dask`).
     ``target`` ((x, y) m), ``velocity`` and ``orientation`` (directions) and ``window``
     ((t0, t1) s) replace the scenario's ``[target]`` keys. Obstacles marked ``movable = true``
     are placed jointly with the torque and angle; ``avoid = true`` obstacles are gates the chain
@@ -422,6 +592,9 @@ def plan(
         plan_rtol=plan_rtol,
         plan_atol=plan_atol,
         plan_contact_model=plan_contact_model,
+        screen=screen,
+        goal=goal,
+        client=client,
         target_keys={
             "target": target,
             "velocity": velocity,
@@ -435,7 +608,7 @@ def plan_obstacles(
     scenario: Any,
     *,
     threads: int | None = None,
-    progress: bool = True,
+    progress: bool = False,
     callback: Callable[[dict[str, Any]], Any] | None = None,
     seed: int | None = None,
     generations: int | None = None,
@@ -447,6 +620,9 @@ def plan_obstacles(
     plan_rtol: float | None = None,
     plan_atol: float | None = None,
     plan_contact_model: str | None = None,
+    screen: bool | None = None,
+    goal: float | None = None,
+    client: Any = None,
     target: tuple[float, float] | None = None,
     velocity: tuple[float, float] | None = None,
     orientation: tuple[float, float] | None = None,
@@ -477,6 +653,9 @@ def plan_obstacles(
         plan_rtol=plan_rtol,
         plan_atol=plan_atol,
         plan_contact_model=plan_contact_model,
+        screen=screen,
+        goal=goal,
+        client=client,
         target_keys={
             "target": target,
             "velocity": velocity,

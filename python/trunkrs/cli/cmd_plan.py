@@ -60,6 +60,25 @@ def add_common(p: argparse.ArgumentParser) -> None:
         help="override plan.contact_model: contact model of the GA's screening simulations "
         "(the best point is re-simulated with contact.model)",
     )
+    p.add_argument(
+        "--goal",
+        type=float,
+        metavar="M",
+        help="override plan.goal (m): stop once the best plan, verified with the scenario's "
+        "own model and tolerances, passes within this (default 1e-4; 0: stall rule only)",
+    )
+    p.add_argument(
+        "--no-screen",
+        action="store_true",
+        help="plan.screen = false: the GA simulates as [sim] and [contact] say, without the "
+        "default screening (rtol 1e-4, rigid contact)",
+    )
+    p.add_argument(
+        "--dask",
+        metavar="ADDRESS",
+        help="simulate each generation on this Dask scheduler ('local': an in-process "
+        "cluster); the plan is the same as a local one",
+    )
     p.add_argument("--quiet", "-q", action="store_true", help="no progress display")
 
 
@@ -100,10 +119,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def execute(args: argparse.Namespace, obstacles: bool) -> int:
     """Run the planner for ``plan``/``plan-obstacles``; returns the exit code."""
     import sys
+    import time
 
-    from trunkrs.errors import EXIT_INTERRUPTED, InterruptedRun, PlanError, ScenarioError
+    from trunkrs.errors import EXIT_INTERRUPTED, InterruptedRun, PlanError
     from trunkrs.outputs import check_all, check_not_input
-    from trunkrs.planning import DEFAULT_MAX_EVALUATIONS, _as_scenario, estimate_seconds
+    from trunkrs.planning import DEFAULT_MAX_EVALUATIONS, _as_scenario, connect_dask
     from trunkrs.planning import plan as plan_fn
     from trunkrs.planning import plan_obstacles as plan_obstacles_fn
     from trunkrs.progress import format_duration
@@ -124,23 +144,33 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
             f"invalid value for `--population × (--generations + 1)`: {budget} (exceeds the "
             f"cap of {cap}; raise it explicitly with --max-evaluations if you mean it)"
         )
-    # The calibration run of the estimate simulates at the GA's (screening) tolerances, with
-    # its contact model.
-    rtol = args.plan_rtol if args.plan_rtol is not None else settings.get("rtol")
-    atol = args.plan_atol if args.plan_atol is not None else settings.get("atol")
-    model = args.plan_contact_model or settings.get("contact_model")
-    try:
-        screen = sc.replace(rtol=rtol, atol=atol, contact_model=model)
-    except ScenarioError:
-        screen = None  # invalid: the planner refuses it below, naming plan.rtol / plan.atol
-    if not args.quiet and budget > 0 and screen is not None:
-        eta = estimate_seconds(screen, budget, args.threads)
+    if not args.quiet and budget > 0:
         print(
-            f"trunkrs {name}: up to {budget} simulations (fewer if it stalls), "
-            f"at most about {format_duration(eta)}",
+            f"trunkrs {name}: up to {budget} simulations; it stops sooner by the goal "
+            "(plan.goal) or the stall rule, and estimates its time from generation 0",
             file=sys.stderr,
         )
+    started = time.perf_counter()
+    stall = settings["stall_generations"]
+
+    def announce(report: dict) -> None:
+        # After generation 0: the measured cost of a generation times the generations the
+        # stall rule needs at least (a new best adds more; the goal may stop it sooner).
+        if args.quiet or report["generation"] != 0:
+            return
+        per_gen = time.perf_counter() - started
+        cap_gens = min(generations, max(1, stall))
+        eta = per_gen * cap_gens
+        print(
+            f"trunkrs {name}: generation 0 took {per_gen:.2f} s "
+            f"({report['evaluations']} simulations); about {format_duration(eta)} more if "
+            f"nothing improves ({cap_gens} stall generations), at most "
+            f"{format_duration(per_gen * generations)} at the generation cap",
+            file=sys.stderr,
+        )
+
     status = 0
+    client = connect_dask(args.dask) if args.dask else None
     try:
         result = fn(
             sc,
@@ -153,6 +183,10 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
             plan_rtol=args.plan_rtol,
             plan_atol=args.plan_atol,
             plan_contact_model=args.plan_contact_model,
+            screen=False if args.no_screen else None,
+            goal=args.goal,
+            client=client,
+            callback=announce,
             direction_weight=args.direction_weight,
             target=args.target,
             velocity=args.velocity,
@@ -165,6 +199,9 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
             raise
         print(f"trunkrs {name}: interrupted; the best plan so far follows", file=sys.stderr)
         status = EXIT_INTERRUPTED
+    finally:
+        if client is not None:
+            client.close()
     print(result.summary())
     if args.json:
         result.to_json(args.json)

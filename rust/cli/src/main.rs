@@ -142,6 +142,15 @@ struct PlanArgs {
     /// or rigid (the best point is verified with contact.model).
     #[arg(long, value_parser = parse_contact_model, value_name = "penalty|rigid")]
     plan_contact_model: Option<ContactModel>,
+    /// Override plan.goal, m: stop once the best plan, verified with the scenario's own model
+    /// and tolerances, passes within this (default 1e-4, 0.1 mm; 0: the paper's stall rule
+    /// only).
+    #[arg(long, allow_negative_numbers = true, value_name = "M")]
+    goal: Option<f64>,
+    /// The GA simulates as [sim] and [contact] say (plan.screen = false), without the default
+    /// screening (rtol 1e-4, rigid contact).
+    #[arg(long)]
+    no_screen: bool,
 }
 
 /// `--plan-contact-model`: the values of `contact.model`, refused with the core's message.
@@ -383,6 +392,9 @@ fn progress_line(r: &GenerationReport, evals_per_s: f64) -> String {
     )
 }
 
+/// Seconds between plan progress lines when stderr is not a terminal.
+const LOG_INTERVAL: Duration = Duration::from_secs(5);
+
 fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Failure> {
     check_threads(args.threads)?;
     let sc = Scenario::from_path(&args.scenario)?;
@@ -402,14 +414,25 @@ fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Fa
         rtol: args.plan_rtol,
         atol: args.plan_atol,
         contact_model: args.plan_contact_model,
+        goal: args.goal,
+        screen: args.no_screen.then_some(false),
         ..PlanOptions::default()
     };
     // Validate the settings (and the budget cap) before the first simulation.
     plan::effective_settings(&sc.plan, &options)?;
     let quiet = args.quiet;
     let start = Instant::now();
+    // On a terminal a line per generation; otherwise (a log) one every few seconds.
+    let every = if std::io::stderr().is_terminal() {
+        Duration::ZERO
+    } else {
+        LOG_INTERVAL
+    };
+    let mut last_line: Option<Instant> = None;
     let mut observer = |r: &GenerationReport| {
-        if !quiet {
+        let due = last_line.is_none_or(|t| t.elapsed() >= every);
+        if !quiet && due {
+            last_line = Some(Instant::now());
             let rate = r.evaluations as f64 / start.elapsed().as_secs_f64().max(1e-9);
             let mut err = std::io::stderr().lock();
             let _ = writeln!(err, "{}", progress_line(r, rate));
@@ -447,7 +470,7 @@ fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Fa
         let text = format!("{head},\n  \"wall_time_s\": {wall},\n  \"threads\": {threads}\n}}");
         print_stdout(&format!("{text}\n"))?;
     } else {
-        print_stdout(&summary(&result, sc.contact.model, wall))?;
+        print_stdout(&summary(&result, &sc, wall))?;
     }
     if was_interrupted {
         return Err(interrupted("printed the best plan so far"));
@@ -477,11 +500,13 @@ fn print_stdout(text: &str) -> Result<(), Failure> {
         })
 }
 
-/// The human-readable result; `model` is the scenario's contact model (the verification's).
-fn summary(r: &PlanResult, model: ContactModel, wall: f64) -> String {
+/// The human-readable result; `sc` is the scenario planned for (its model and tolerances are
+/// the verification's).
+fn summary(r: &PlanResult, sc: &Scenario, wall: f64) -> String {
     use std::fmt::Write as _;
+    let model = sc.contact.model;
     let mut s = String::new();
-    _ = writeln!(s, "stop reason: {:?}", r.stop_reason);
+    _ = writeln!(s, "stop reason: {}", r.stop_explanation());
     for v in &r.variables {
         _ = writeln!(
             s,
@@ -530,9 +555,9 @@ fn summary(r: &PlanResult, model: ContactModel, wall: f64) -> String {
              ({kind})"
         );
     }
-    let screened = r.settings.rtol.is_some()
-        || r.settings.atol.is_some()
-        || r.settings.contact_model.is_some();
+    let screened = r.screen_rtol != sc.sim.solver.rtol
+        || r.screen_atol != sc.sim.solver.atol
+        || r.screen_contact_model != model;
     if let (true, Some(c)) = (screened, r.screen_cost) {
         _ = writeln!(
             s,

@@ -141,7 +141,31 @@ pub struct PlanSettings {
     /// `contact.model`). The reported best point is re-simulated with `[contact]`'s.
     #[serde(default)]
     pub contact_model: Option<ContactModel>,
+    /// Screen by default: with `rtol` / `contact_model` absent, the GA's simulations run at
+    /// [`DEFAULT_SCREEN_RTOL`] (or `sim.rtol`, if looser) with the rigid contact model (the
+    /// scenario's model in a scene with gates). `false`: the GA simulates exactly as `[sim]`
+    /// and `[contact]` say (the paper's setting). The reported plan is verified either way.
+    #[serde(default = "default_true")]
+    pub screen: bool,
+    /// Good-enough stop, m: the GA stops once its best candidate, re-simulated with the
+    /// scenario's own model and tolerances, has a cost ≤ `goal`. 0: only the paper's stall rule
+    /// and the generation cap stop it.
+    #[serde(default = "default_goal")]
+    pub goal: f64,
 }
+
+fn default_true() -> bool {
+    true
+}
+
+fn default_goal() -> f64 {
+    DEFAULT_GOAL
+}
+
+/// Default screening relative tolerance of the GA's simulations (docs/planner.md, "Screening").
+pub const DEFAULT_SCREEN_RTOL: f64 = 1e-4;
+/// Default good-enough stop `plan.goal`, m (0.1 mm; docs/planner.md, "Good-enough stop").
+pub const DEFAULT_GOAL: f64 = 1e-4;
 
 // 3.1416 is the paper's bound, not an approximation of π.
 #[allow(clippy::approx_constant)]
@@ -163,6 +187,8 @@ impl Default for PlanSettings {
             rtol: None,
             atol: None,
             contact_model: None,
+            screen: true,
+            goal: DEFAULT_GOAL,
         }
     }
 }
@@ -175,27 +201,42 @@ impl PlanSettings {
     }
 
     /// The integrator settings of the GA's (screening) simulations: `solver` (the scenario's
-    /// `[sim]` settings) with `plan.rtol` / `plan.atol` in place of its tolerances when given.
+    /// `[sim]` settings) with `plan.rtol` / `plan.atol` in place of its tolerances when given;
+    /// absent, with `screen` on, the rtol is [`DEFAULT_SCREEN_RTOL`] unless `[sim]`'s is looser.
     pub fn screening_solver(&self, solver: &SolverSettings) -> SolverSettings {
+        let default_rtol = if self.screen {
+            solver.rtol.max(DEFAULT_SCREEN_RTOL)
+        } else {
+            solver.rtol
+        };
         SolverSettings {
-            rtol: self.rtol.unwrap_or(solver.rtol),
+            rtol: self.rtol.unwrap_or(default_rtol),
             atol: self.atol.unwrap_or(solver.atol),
             ..*solver
         }
     }
 
-    /// True when `plan.rtol` or `plan.atol` differs from `solver`'s (the GA screens at other
-    /// tolerances than the scenario's).
-    pub fn screens(&self, solver: &SolverSettings) -> bool {
+    /// True when the GA's simulations differ from the scenario's (other tolerances or another
+    /// contact model).
+    pub fn screens(&self, solver: &SolverSettings, contact: &ContactLaw, has_gates: bool) -> bool {
         self.screening_solver(solver) != *solver
+            || self.screening_contact(contact, has_gates) != *contact
     }
 
     /// The contact law of the GA's (screening) simulations: `contact` (the scenario's
-    /// `[contact]`) with `plan.contact_model` in place of its model when given. The rigid model
-    /// ignores k and c, so they are kept for a penalty screening of a rigid scenario.
-    pub fn screening_contact(&self, contact: &ContactLaw) -> ContactLaw {
+    /// `[contact]`) with `plan.contact_model` in place of its model when given; absent, with
+    /// `screen` on, the rigid model, except in a scene with gates (`has_gates`), where the
+    /// scenario's model is kept: a rigid chain stops on a gate's surface, so the gate's
+    /// penetration measure would not see the touch. The rigid model ignores k and c, so they are
+    /// kept for a penalty screening of a rigid scenario.
+    pub fn screening_contact(&self, contact: &ContactLaw, has_gates: bool) -> ContactLaw {
+        let default_model = if self.screen && !has_gates {
+            ContactModel::Rigid
+        } else {
+            contact.model
+        };
         ContactLaw {
-            model: self.contact_model.unwrap_or(contact.model),
+            model: self.contact_model.unwrap_or(default_model),
             ..*contact
         }
     }

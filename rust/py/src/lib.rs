@@ -4,6 +4,7 @@
 
 mod errors;
 mod plan;
+mod plan_problem;
 mod py_scenario;
 mod py_trajectory;
 mod run;

@@ -14,7 +14,7 @@
 //! Python layer (`trunkrs.planning`) wraps them.
 
 use std::ops::ControlFlow;
-use std::sync::mpsc;
+use std::sync::{mpsc, Mutex};
 use std::time::{Duration, Instant};
 
 use numpy::{PyArray1, PyArrayMethods};
@@ -22,7 +22,7 @@ use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use trunkrs_core::ga::GenerationReport;
-use trunkrs_core::plan::{self as core_plan, Control, PlanOptions, PlanResult};
+use trunkrs_core::plan::{self as core_plan, Control, PlanKind, PlanOptions, PlanResult};
 use trunkrs_core::scenario::limits::DEFAULT_MAX_GRID_POINTS;
 use trunkrs_core::scenario::{contact_model_named, Scenario};
 use trunkrs_core::TrunkError;
@@ -43,6 +43,7 @@ fn is_plan_key(key: &str) -> bool {
                 | "obstacle"
                 | "angles"
                 | "torques"
+                | "X"
         )
         || key.starts_with("angles[")
         || key.starts_with("torques[")
@@ -64,7 +65,7 @@ fn errors_class<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>>
 
 /// Core error → Python: invalid planner settings become `trunkrs.errors.PlanError`, everything
 /// else goes through the common mapping.
-fn plan_err(py: Python<'_>, e: TrunkError) -> PyErr {
+pub(crate) fn plan_err(py: Python<'_>, e: TrunkError) -> PyErr {
     if let TrunkError::InvalidInput { key, .. } = &e {
         if is_plan_key(key) {
             if let Ok(cls) = errors_class(py, "PlanError") {
@@ -128,6 +129,40 @@ fn classify(py: Python<'_>, e: PyErr) -> Stop {
     }
 }
 
+/// What the worker thread asks of the calling thread.
+enum Ask {
+    /// A generation is done: report it, answer whether to go on.
+    Report(GenerationReport),
+    /// Evaluate these points with the Python evaluator (e.g. on Dask).
+    Evaluate(Vec<Vec<f64>>),
+}
+
+/// The calling thread's answer.
+enum Answer {
+    Go(bool),
+    Scores(Vec<Result<(f64, f64), String>>),
+}
+
+/// The Python evaluator's answer for `n` points: `(costs, gates, failures)` with failures a
+/// list of `None` or a failure kind.
+fn scores_from_py(value: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<Result<(f64, f64), String>>> {
+    let (costs, gates, failures): (Vec<f64>, Vec<f64>, Vec<Option<String>>) = value.extract()?;
+    if costs.len() != n || gates.len() != n || failures.len() != n {
+        return Err(PyRuntimeError::new_err(format!(
+            "the plan evaluator returned {} / {} / {} scores for {n} points",
+            costs.len(),
+            gates.len(),
+            failures.len()
+        )));
+    }
+    Ok((0..n)
+        .map(|i| match &failures[i] {
+            Some(kind) => Err(kind.clone()),
+            None => Ok((costs[i], gates[i])),
+        })
+        .collect())
+}
+
 #[allow(clippy::too_many_arguments)]
 fn run<'py>(
     py: Python<'py>,
@@ -136,6 +171,7 @@ fn run<'py>(
     options: PlanOptions,
     threads: Option<usize>,
     progress: Option<Bound<'py, PyAny>>,
+    evaluator: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     // Validate the settings up front: clear errors before any thread starts.
     let settings =
@@ -147,38 +183,55 @@ fn run<'py>(
         ));
     }
     check_callable("progress", progress.as_ref())?;
+    check_callable("evaluator", evaluator.as_ref())?;
     // Cancelled on Ctrl-C: the generation being computed stops within a sample of simulated
     // time and is discarded; the result is the best of the completed generations.
     let control = Control::new();
     let worker_control = control.clone();
     let max_generations = settings.generations;
-    let (report_tx, mut report_rx) = mpsc::channel::<GenerationReport>();
-    let (reply_tx, reply_rx) = mpsc::channel::<bool>();
+    let (ask_tx, mut ask_rx) = mpsc::channel::<Ask>();
+    let (answer_tx, answer_rx) = mpsc::channel::<Answer>();
     let started = Instant::now();
     let mut stop = Stop::Normal;
+    let kind = if obstacles {
+        PlanKind::Obstacles
+    } else {
+        PlanKind::TorqueAngle
+    };
+    let remote = evaluator.is_some();
 
     let outcome = std::thread::scope(|s| {
         let worker = s.spawn(move || {
-            let mut observer = move |r: &GenerationReport| {
-                if report_tx.send(r.clone()).is_err() {
-                    return ControlFlow::Break(());
-                }
-                match reply_rx.recv() {
-                    Ok(true) => ControlFlow::Continue(()),
-                    _ => ControlFlow::Break(()),
+            // The observer and the evaluator both talk to the calling thread, one at a time.
+            // Owned here, so the channel closes when the worker ends.
+            let link = Mutex::new((ask_tx, answer_rx));
+            let ask = |msg: Ask| -> Option<Answer> {
+                let guard = link.lock().ok()?;
+                guard.0.send(msg).ok()?;
+                guard.1.recv().ok()
+            };
+            let mut observer = |r: &GenerationReport| match ask(Ask::Report(r.clone())) {
+                Some(Answer::Go(true)) => ControlFlow::Continue(()),
+                _ => ControlFlow::Break(()),
+            };
+            let external = |xs: &[&[f64]]| -> Vec<Result<(f64, f64), String>> {
+                let pts = xs.iter().map(|x| x.to_vec()).collect();
+                match ask(Ask::Evaluate(pts)) {
+                    Some(Answer::Scores(v)) => v,
+                    _ => vec![Err("interrupted".to_string()); xs.len()],
                 }
             };
+            let external: Option<&core_plan::BatchEvaluator<'_>> =
+                if remote { Some(&external) } else { None };
             core_plan::in_pool(threads, || {
-                if obstacles {
-                    core_plan::plan_obstacles_with(
-                        scenario,
-                        &options,
-                        &mut observer,
-                        &worker_control,
-                    )
-                } else {
-                    core_plan::plan_with(scenario, &options, &mut observer, &worker_control)
-                }
+                core_plan::run_kind(
+                    kind,
+                    scenario,
+                    &options,
+                    &mut observer,
+                    &worker_control,
+                    external,
+                )
             })
             .and_then(|r| r)
         });
@@ -188,12 +241,36 @@ fn run<'py>(
             // Wait without the GIL; the receiver travels into the closure and back (it is Send
             // but not Sync).
             let (msg, rx) = py.detach(move || {
-                let m = report_rx.recv_timeout(Duration::from_millis(50));
-                (m, report_rx)
+                let m = ask_rx.recv_timeout(Duration::from_millis(50));
+                (m, ask_rx)
             });
-            report_rx = rx;
+            ask_rx = rx;
             match msg {
-                Ok(report) => {
+                Ok(Ask::Evaluate(points)) => {
+                    let n = points.len();
+                    let scored = if stopping {
+                        Err(None)
+                    } else {
+                        evaluator
+                            .as_ref()
+                            .ok_or(None)
+                            .and_then(|f| f.call1((points,)).map_err(Some))
+                            .and_then(|v| scores_from_py(&v, n).map_err(Some))
+                    };
+                    let answer = match scored {
+                        Ok(v) => v,
+                        Err(e) => {
+                            if let Some(e) = e {
+                                stop = classify(py, e);
+                            }
+                            stopping = true;
+                            control.cancel();
+                            vec![Err("interrupted".to_string()); n]
+                        }
+                    };
+                    let _ = answer_tx.send(Answer::Scores(answer));
+                }
+                Ok(Ask::Report(report)) => {
                     let mut go = !stopping;
                     if go {
                         if let Err(e) = py.check_signals() {
@@ -224,7 +301,7 @@ fn run<'py>(
                     }
                     stopping |= !go;
                     // The worker may already have finished; a closed channel is fine.
-                    let _ = reply_tx.send(go);
+                    let _ = answer_tx.send(Answer::Go(go));
                 }
                 Err(mpsc::RecvTimeoutError::Timeout) => {
                     if !stopping {
@@ -276,6 +353,8 @@ fn options(
     max_evaluations: Option<i64>,
     tolerances: (Option<f64>, Option<f64>),
     contact_model: Option<&str>,
+    screen: Option<bool>,
+    goal: Option<f64>,
 ) -> PyResult<PlanOptions> {
     let plan_count = |name: &str, v: Option<i64>, min: i64| -> PyResult<Option<usize>> {
         count_arg(name, v, min).map_err(|_| {
@@ -305,6 +384,9 @@ fn options(
             .map(|m| contact_model_named("plan.contact_model", m))
             .transpose()
             .map_err(|e| plan_err(py, e))?,
+        screen,
+        // Checked by the core (`effective_settings`), errors naming plan.goal.
+        goal,
     })
 }
 
@@ -323,13 +405,17 @@ fn threads_arg(py: Python<'_>, threads: Option<i64>) -> PyResult<Option<usize>> 
 /// simulations, and `plan_contact_model` (`"penalty"` or `"rigid"`) overrides
 /// `plan.contact_model`, their contact model; the best point is re-simulated at `[sim]`'s
 /// tolerances with `[contact]`'s model (`cost`, `closest`), the GA's own cost of it is
-/// `screen_cost`. `progress(dict)` is
+/// `screen_cost`. `screen` overrides `plan.screen` (default screening on or off) and `goal`
+/// `plan.goal` (m; the good-enough stop, 0: off). `evaluator(points)`, if given, computes each
+/// generation's simulations instead of the local pool (e.g. on Dask): a list of points in,
+/// `(costs, gate_violations, failures)` out, as `PlanProblem.scores` returns them for the
+/// screening settings. `progress(dict)` is
 /// called after every generation (keys: generation, max_generations, best_cost, mean_cost,
 /// best_x, evaluations, failed_evaluations, feasible_count, stall_count, elapsed_s,
 /// evaluations_per_s); returning False stops the run. Ctrl-C raises
 /// `trunkrs.errors.InterruptedRun` whose `result` is the partial result.
 #[pyfunction]
-#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None, plan_rtol=None, plan_atol=None, plan_contact_model=None))]
+#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None, plan_rtol=None, plan_atol=None, plan_contact_model=None, screen=None, goal=None, evaluator=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan<'py>(
     py: Python<'py>,
@@ -346,6 +432,9 @@ fn plan<'py>(
     plan_rtol: Option<f64>,
     plan_atol: Option<f64>,
     plan_contact_model: Option<&str>,
+    screen: Option<bool>,
+    goal: Option<f64>,
+    evaluator: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let o = options(
         py,
@@ -358,16 +447,18 @@ fn plan<'py>(
         max_evaluations,
         (plan_rtol, plan_atol),
         plan_contact_model,
+        screen,
+        goal,
     )?;
     let threads = threads_arg(py, threads)?;
-    run(py, &scenario.inner, false, o, threads, progress)
+    run(py, &scenario.inner, false, o, threads, progress, evaluator)
 }
 
 /// Plan the positions and radii of the scenario's obstacles (their number is the scenario's
 /// `[[obstacle]]` count) for its fixed torque and start (paper §4.3). Same arguments and result
 /// shape as `plan`.
 #[pyfunction]
-#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None, plan_rtol=None, plan_atol=None, plan_contact_model=None))]
+#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None, plan_rtol=None, plan_atol=None, plan_contact_model=None, screen=None, goal=None, evaluator=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan_obstacles<'py>(
     py: Python<'py>,
@@ -384,6 +475,9 @@ fn plan_obstacles<'py>(
     plan_rtol: Option<f64>,
     plan_atol: Option<f64>,
     plan_contact_model: Option<&str>,
+    screen: Option<bool>,
+    goal: Option<f64>,
+    evaluator: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let o = options(
         py,
@@ -396,9 +490,11 @@ fn plan_obstacles<'py>(
         max_evaluations,
         (plan_rtol, plan_atol),
         plan_contact_model,
+        screen,
+        goal,
     )?;
     let threads = threads_arg(py, threads)?;
-    run(py, &scenario.inner, true, o, threads, progress)
+    run(py, &scenario.inner, true, o, threads, progress, evaluator)
 }
 
 /// The cost landscape (paper Fig. 4a): closest approach for every (torque, angle) of the grid,
@@ -479,5 +575,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan, m)?)?;
     m.add_function(wrap_pyfunction!(plan_obstacles, m)?)?;
     m.add_function(wrap_pyfunction!(cost_map, m)?)?;
+    m.add_class::<crate::plan_problem::PyPlanProblem>()?;
     Ok(())
 }

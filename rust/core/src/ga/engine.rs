@@ -55,6 +55,12 @@ pub fn minimize<P: Problem + ?Sized>(
     let mut stall = StallTracker::new(settings.stall_tolerance);
     let mut history = Vec::new();
     let mut generation = 0;
+    let goal = settings.goal.filter(|&g| g > 0.0);
+    // The good-enough stop's latest check: the verified cost of the best so far, and whether
+    // it is that of the current best (a new best is checked again).
+    let mut verified: Option<f64> = None;
+    let mut verified_current = false;
+    let mut verifications = 0;
 
     let stop_reason = loop {
         let ord = order(&outcomes);
@@ -67,14 +73,29 @@ pub fn minimize<P: Problem + ?Sized>(
         };
         if improved {
             best = Some((xs[top].clone(), outcomes[top]));
+            verified_current = false;
         }
         let (best_x, best_out) = best.as_ref().expect("set above");
         stall.update(*best_out);
+
+        // Good-enough stop: a best whose own cost is within the goal is checked once (one
+        // verified evaluation on this thread; deterministic, so thread counts agree).
+        let mut checked_now = None;
+        if let (Some(g), Some(c)) = (goal, best_out.cost()) {
+            if c <= g && !verified_current && !problem.cancelled() {
+                verified = problem.verified_cost(best_x);
+                verified_current = true;
+                verifications += 1;
+                checked_now = verified;
+            }
+        }
+        let goal_met = verified_current && matches!((goal, verified), (Some(g), Some(v)) if v <= g);
 
         let (mean_cost, feasible_count) = feasible_mean(&outcomes);
         history.push(HistoryEntry {
             best_cost: best_out.cost(),
             mean_cost,
+            verified_cost: checked_now,
         });
         let report = GenerationReport {
             generation,
@@ -86,6 +107,7 @@ pub fn minimize<P: Problem + ?Sized>(
             failed_evaluations: failed,
             feasible_count,
             stall_count: stall.count(),
+            verified_cost: verified,
         };
         let flow = observer(&report);
 
@@ -95,6 +117,9 @@ pub fn minimize<P: Problem + ?Sized>(
         );
         if target_hit {
             break StopReason::TargetReached;
+        }
+        if goal_met {
+            break StopReason::Goal;
         }
         if problem.cancelled() {
             break StopReason::Interrupted;
@@ -163,6 +188,7 @@ pub fn minimize<P: Problem + ?Sized>(
         generations: generation,
         evaluations,
         failed_evaluations: failed,
+        verifications,
         stop_reason,
         seed,
         settings: recorded,

@@ -53,25 +53,19 @@ impl Outcome {
     }
 }
 
-/// Scores one point: constraints first, and the (expensive) cost only if feasible.
-/// Returns the outcome and whether `evaluate` was called.
-fn assess<P: Problem + ?Sized>(problem: &P, x: &[f64]) -> (Outcome, bool) {
+/// The constraint violation of `x`, a NaN or infinite one as [`FAILED_VIOLATION`].
+fn violation_of<P: Problem + ?Sized>(problem: &P, x: &[f64]) -> f64 {
     let v = problem.constraint_violation(x);
-    let v = if v.is_nan() || v.is_infinite() {
+    if v.is_nan() || v.is_infinite() {
         FAILED_VIOLATION
     } else {
         v
-    };
-    if v > 0.0 {
-        return (
-            Outcome::Infeasible {
-                violation: v,
-                failed: false,
-            },
-            false,
-        );
     }
-    let outcome = match problem.evaluate_with_violation(x) {
+}
+
+/// The outcome of an evaluated point. Returns it and whether it counts as an evaluation.
+fn classify<P: Problem + ?Sized>(problem: &P, scored: Option<(f64, f64)>) -> (Outcome, bool) {
+    let outcome = match scored {
         Some((cost, post)) if cost.is_finite() && post.is_finite() && post > 0.0 => {
             Outcome::Infeasible {
                 violation: post,
@@ -99,13 +93,39 @@ fn assess<P: Problem + ?Sized>(problem: &P, x: &[f64]) -> (Outcome, bool) {
     (outcome, true)
 }
 
-/// Scores `xs` in parallel. `collect` keeps input order and the counts are summed afterwards on
-/// the calling thread, so nothing depends on scheduling. Returns (outcomes, evaluations, failed).
+/// Scores `xs`: constraints first, then the (expensive) cost of the feasible points in one
+/// [`Problem::evaluate_batch`] (parallel by default). Results keep input order and the counts
+/// are summed afterwards on the calling thread, so nothing depends on scheduling. Returns
+/// (outcomes, evaluations, failed).
 pub(crate) fn assess_all<P: Problem + ?Sized>(
     problem: &P,
     xs: &[Vec<f64>],
 ) -> (Vec<Outcome>, usize, usize) {
-    let scored: Vec<(Outcome, bool)> = xs.par_iter().map(|x| assess(problem, x)).collect();
+    let violations: Vec<f64> = xs.par_iter().map(|x| violation_of(problem, x)).collect();
+    let feasible: Vec<&[f64]> = xs
+        .iter()
+        .zip(&violations)
+        .filter(|(_, &v)| v <= 0.0)
+        .map(|(x, _)| x.as_slice())
+        .collect();
+    let mut evaluated = problem.evaluate_batch(&feasible).into_iter();
+    let scored: Vec<(Outcome, bool)> = violations
+        .iter()
+        .map(|&v| {
+            if v > 0.0 {
+                (
+                    Outcome::Infeasible {
+                        violation: v,
+                        failed: false,
+                    },
+                    false,
+                )
+            } else {
+                // A batch shorter than asked counts its missing points as failed.
+                classify(problem, evaluated.next().flatten())
+            }
+        })
+        .collect();
     let evaluations = scored.iter().filter(|s| s.1).count();
     let failed = scored
         .iter()

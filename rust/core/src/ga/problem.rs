@@ -24,6 +24,26 @@ pub trait Problem: Sync {
     fn evaluate_with_violation(&self, x: &[f64]) -> Option<(f64, f64)> {
         self.evaluate(x).map(|c| (c, 0.0))
     }
+    /// Evaluate a batch of points with [`Problem::evaluate_with_violation`], in order. Default:
+    /// in parallel on rayon's pool. A problem may send the batch elsewhere (e.g. a cluster);
+    /// it must return the same values as the default, so that results do not depend on where
+    /// they were computed.
+    fn evaluate_batch(&self, xs: &[&[f64]]) -> Vec<Option<(f64, f64)>> {
+        use rayon::prelude::*;
+        xs.par_iter()
+            .map(|x| self.evaluate_with_violation(x))
+            .collect()
+    }
+    /// The cost of `x` as the caller will report it, for the good-enough stop
+    /// ([`super::GaSettings::goal`]): e.g. a screening problem re-simulates `x` with the
+    /// accurate model. `None`: infeasible or failed. Default: [`Problem::evaluate_with_violation`]
+    /// (feasible when its violation is 0).
+    fn verified_cost(&self, x: &[f64]) -> Option<f64> {
+        match self.evaluate_with_violation(x) {
+            Some((c, v)) if c.is_finite() && v <= 0.0 => Some(c),
+            _ => None,
+        }
+    }
     /// Total constraint violation, 0 when `x` is feasible. Values ≤ 0 count as feasible;
     /// NaN counts as the largest violation. Must be cheap: it is called for every individual.
     fn constraint_violation(&self, _x: &[f64]) -> f64 {

@@ -24,6 +24,9 @@ pub struct GenerationReport {
     pub feasible_count: usize,
     /// Generations since the last significant improvement (see the stall rule).
     pub stall_count: usize,
+    /// Verified cost of the best so far ([`super::Problem::verified_cost`]), when the
+    /// good-enough stop has checked it (the latest check; `None` before the first).
+    pub verified_cost: Option<f64>,
 }
 
 /// Why a run stopped.
@@ -36,6 +39,8 @@ pub enum StopReason {
     Stall,
     /// A feasible cost ≤ `target_cost` was found.
     TargetReached,
+    /// The best point's verified cost is ≤ `goal` (the good-enough stop).
+    Goal,
     /// The observer asked to stop; the result holds the best so far.
     Observer,
     /// The problem reported cancellation (Ctrl-C, SIGTERM); the result holds the best of the
@@ -50,6 +55,10 @@ pub struct HistoryEntry {
     pub best_cost: Option<f64>,
     /// Mean feasible cost of this generation.
     pub mean_cost: Option<f64>,
+    /// Verified cost of the best so far, when the good-enough stop checked it in this
+    /// generation (`None` otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub verified_cost: Option<f64>,
 }
 
 /// The outcome of [`super::minimize`]. Identical (bit for bit) for a given problem, settings
@@ -68,6 +77,9 @@ pub struct GaResult {
     pub evaluations: usize,
     /// Of those, failed ones.
     pub failed_evaluations: usize,
+    /// Calls of `Problem::verified_cost` by the good-enough stop (not counted in
+    /// `evaluations`).
+    pub verifications: usize,
     pub stop_reason: StopReason,
     pub seed: u64,
     /// The settings used, with `elite_count` resolved.

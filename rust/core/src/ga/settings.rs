@@ -54,6 +54,10 @@ pub struct GaSettings {
     pub seed: u64,
     /// Stop as soon as a feasible cost ≤ this is found.
     pub target_cost: Option<f64>,
+    /// Good-enough stop: once the best feasible cost is ≤ this, the best point is checked with
+    /// [`Problem::verified_cost`] (once per new best), and the run stops when that is ≤ this
+    /// too ([`super::StopReason::Goal`]). `None` or 0: no such stop.
+    pub goal: Option<f64>,
     /// Individuals to start from (each of length dim, inside the bounds, at most `population`
     /// rows); the rest of the initial population is uniform in the bounds.
     pub initial_population: Option<Vec<Vec<f64>>>,
@@ -74,6 +78,7 @@ impl Default for GaSettings {
             mutation_shrink: 0.5,
             seed: 1,
             target_cost: None,
+            goal: None,
             initial_population: None,
         }
     }
@@ -159,6 +164,11 @@ impl GaSettings {
                 self.mutation_shrink,
                 "must be in [0, 1]",
             ));
+        }
+        if let Some(g) = self.goal {
+            if !(g.is_finite() && g >= 0.0) {
+                return Err(TrunkError::invalid("goal", g, "must be finite and >= 0"));
+            }
         }
         if let Some(t) = self.target_cost {
             if t.is_nan() {

@@ -37,6 +37,7 @@
 //! bit-identical for any thread count.
 
 pub mod cost;
+pub mod external;
 pub mod landscape;
 pub mod problems;
 pub mod result;
@@ -44,6 +45,8 @@ pub mod scene;
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_goal;
 #[cfg(test)]
 mod tests_movable;
 #[cfg(test)]
@@ -59,8 +62,9 @@ use crate::scenario::limits::{check_cap, DEFAULT_MAX_EVALUATIONS, DEFAULT_MAX_GR
 use crate::scenario::{PlanSettings, Scenario, Target};
 
 pub use cost::{ClosestApproach, Objective, DEFAULT_DIRECTION_WEIGHT};
+pub use external::{CostFunction, PointScore};
 pub use landscape::CostMap;
-pub use problems::{ObstacleProblem, TorqueAngleProblem};
+pub use problems::{BatchEvaluator, Evaluation, ObstacleProblem, TorqueAngleProblem};
 pub use result::{PlanKind, PlanResult, Variable};
 pub use scene::{PlacedObstacle, Roles};
 
@@ -84,6 +88,10 @@ pub struct PlanOptions {
     pub atol: Option<f64>,
     /// Override `plan.contact_model`: the contact model of the GA's simulations.
     pub contact_model: Option<ContactModel>,
+    /// Override `plan.screen`: default screening on (`true`) or off.
+    pub screen: Option<bool>,
+    /// Override `plan.goal`, m: the good-enough stop (0: off).
+    pub goal: Option<f64>,
 }
 
 /// The observer type of the planning functions: called once per generation on the calling
@@ -115,6 +123,12 @@ pub fn effective_settings(plan: &PlanSettings, options: &PlanOptions) -> Result<
     }
     if options.contact_model.is_some() {
         p.contact_model = options.contact_model;
+    }
+    if let Some(on) = options.screen {
+        p.screen = on;
+    }
+    if let Some(g) = options.goal {
+        p.goal = g;
     }
     p.validate()?;
     let cap = options.max_evaluations.unwrap_or(DEFAULT_MAX_EVALUATIONS);
@@ -148,6 +162,7 @@ pub fn ga_settings(plan: &PlanSettings, options: &PlanOptions) -> GaSettings {
         crossover_fraction: plan.crossover_fraction,
         seed: plan.seed,
         target_cost: options.target_cost,
+        goal: Some(plan.goal).filter(|&g| g > 0.0),
         ..GaSettings::default()
     }
 }
@@ -228,7 +243,7 @@ fn finish(
     // planning): every obstacle in file order, flagged `movable` / `avoid`.
     let obstacles = (kind == PlanKind::Obstacles || !roles.movable.is_empty())
         .then(|| roles.placed(&roles.layout(triples)));
-    PlanResult {
+    let mut result = PlanResult {
         kind,
         variables,
         torque,
@@ -248,14 +263,18 @@ fn finish(
         generations: ga.generations,
         evaluations: ga.evaluations,
         failed_evaluations: ga.failed_evaluations,
+        verifications: ga.verifications,
         failures,
         stop_reason: ga.stop_reason,
+        stop_detail: String::new(),
         seed: ga.seed,
         settings,
         ga_settings: ga.settings,
         history: ga.history,
         version: ga.version,
-    }
+    };
+    result.stop_detail = result.stop_explanation();
+    result
 }
 
 /// Paper §4.1: plan the constant base torque and the straight start angle (obstacles fixed).
@@ -278,26 +297,14 @@ pub fn plan_with(
     observer: &mut Observer<'_>,
     control: &Control,
 ) -> Result<PlanResult> {
-    let settings = effective_settings(&scenario.plan, options)?;
-    let obj = objective(scenario, options)?;
-    let (sc, screen) = screening_scenarios(scenario, &settings);
-    let mut problem = TorqueAngleProblem::new(&screen, obj.clone());
-    problem.control = control.clone();
-    let ga = minimize(&problem, &ga_settings(&settings, options), observer)?;
-    let verified = verify(&ga, &screen, |x| {
-        TorqueAngleProblem::new(&sc, problem.objective.clone()).score_gated(x)
-    });
-    Ok(finish(
+    run_kind(
         PlanKind::TorqueAngle,
-        &problem.roles,
-        problem.variable_names(),
-        problem.bounds(),
-        ga,
-        verified,
-        &obj,
-        settings,
-        problem.failures.snapshot(),
-    ))
+        scenario,
+        options,
+        observer,
+        control,
+        None,
+    )
 }
 
 /// Paper §4.3: plan the positions and radii of the scenario's movable obstacles (the file's
@@ -320,38 +327,97 @@ pub fn plan_obstacles_with(
     observer: &mut Observer<'_>,
     control: &Control,
 ) -> Result<PlanResult> {
-    Roles::of(scenario, true).require_movable()?;
+    run_kind(
+        PlanKind::Obstacles,
+        scenario,
+        options,
+        observer,
+        control,
+        None,
+    )
+}
+
+/// Either planner, with an optional evaluator that computes the GA's simulations elsewhere
+/// (e.g. on a cluster; it must return what local evaluation returns, and then so does the
+/// plan). The good-enough stop and the final verification run here.
+pub fn run_kind(
+    kind: PlanKind,
+    scenario: &Scenario,
+    options: &PlanOptions,
+    observer: &mut Observer<'_>,
+    control: &Control,
+    external: Option<&BatchEvaluator<'_>>,
+) -> Result<PlanResult> {
+    if kind == PlanKind::Obstacles {
+        Roles::of(scenario, true).require_movable()?;
+    }
     let settings = effective_settings(&scenario.plan, options)?;
     let obj = objective(scenario, options)?;
     let (sc, screen) = screening_scenarios(scenario, &settings);
-    let mut problem = ObstacleProblem::new(&screen, obj.clone());
-    problem.control = control.clone();
-    let ga = minimize(&problem, &ga_settings(&settings, options), observer)?;
-    let verified = verify(&ga, &screen, |x| {
-        ObstacleProblem::new(&sc, problem.objective.clone()).score_gated(x)
-    });
+    let evaluation = Evaluation {
+        verify: Some(&sc),
+        external,
+    };
+    let ga_set = ga_settings(&settings, options);
+    let (roles, names, bounds, ga, verified, failures) = match kind {
+        PlanKind::TorqueAngle => {
+            let mut problem = TorqueAngleProblem::new(&screen, obj.clone());
+            problem.control = control.clone();
+            problem.evaluation = evaluation;
+            let ga = minimize(&problem, &ga_set, observer)?;
+            let verified = verify(&ga, &screen, |x| {
+                problem.score_in(&sc, x, &Control::default())
+            });
+            let names = problem.variable_names();
+            let failures = problem.failures.snapshot();
+            (
+                problem.roles.clone(),
+                names,
+                problem.bounds(),
+                ga,
+                verified,
+                failures,
+            )
+        }
+        PlanKind::Obstacles => {
+            let mut problem = ObstacleProblem::new(&screen, obj.clone());
+            problem.control = control.clone();
+            problem.evaluation = evaluation;
+            let ga = minimize(&problem, &ga_set, observer)?;
+            let verified = verify(&ga, &screen, |x| {
+                problem.score_in(&sc, x, &Control::default())
+            });
+            let names = problem.names();
+            let failures = problem.failures.snapshot();
+            (
+                problem.roles.clone(),
+                names,
+                problem.bounds(),
+                ga,
+                verified,
+                failures,
+            )
+        }
+    };
     Ok(finish(
-        PlanKind::Obstacles,
-        &problem.roles,
-        problem.names(),
-        problem.bounds(),
-        ga,
-        verified,
-        &obj,
-        settings,
-        problem.failures.snapshot(),
+        kind, &roles, names, bounds, ga, verified, &obj, settings, failures,
     ))
 }
 
 /// The scenario with the run's `[plan]` settings (its `[sim]` and `[contact]` untouched: the
 /// verification's), and its copy with the screening tolerances and contact model (the GA's).
-fn screening_scenarios(scenario: &Scenario, settings: &PlanSettings) -> (Scenario, Scenario) {
+pub fn screening_scenarios(scenario: &Scenario, settings: &PlanSettings) -> (Scenario, Scenario) {
     let mut sc = scenario.clone();
     sc.plan = settings.clone();
     let mut screen = sc.clone();
     screen.sim.solver = settings.screening_solver(&sc.sim.solver);
-    screen.contact = settings.screening_contact(&sc.contact);
+    screen.contact = settings.screening_contact(&sc.contact, has_gates(&sc));
     (sc, screen)
+}
+
+/// Whether the scene has gates (`avoid = true` obstacles).
+pub fn has_gates(scenario: &Scenario) -> bool {
+    scenario.roles.iter().any(|r| r.avoid)
 }
 
 /// The best point re-simulated at the scenario's `[sim]` settings and `[contact]` model.

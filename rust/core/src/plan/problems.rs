@@ -166,6 +166,60 @@ pub fn repair_torque(tau: f64, m: f64, lo: f64, hi: f64) -> f64 {
         .unwrap_or(tau)
 }
 
+/// Evaluates a batch of feasible points elsewhere (e.g. on a Dask cluster), in order: each
+/// point's cost and gate violation (m, m·s), or its failure kind. It must return what the local
+/// evaluation returns, so that a plan does not depend on where it was computed.
+pub type BatchEvaluator<'a> = dyn Fn(&[&[f64]]) -> Vec<Result<(f64, f64), String>> + Sync + 'a;
+
+/// What a planning problem shares: its verification scenario (the good-enough stop's) and an
+/// optional evaluator that replaces the local simulations.
+#[derive(Clone, Copy, Default)]
+pub struct Evaluation<'a> {
+    /// The scenario the best point is verified with (its own model and tolerances); `None`:
+    /// the problem's own scenario.
+    pub verify: Option<&'a Scenario>,
+    /// Evaluates batches instead of the local rayon pool.
+    pub external: Option<&'a BatchEvaluator<'a>>,
+}
+
+impl std::fmt::Debug for Evaluation<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Evaluation")
+            .field("verify", &self.verify.is_some())
+            .field("external", &self.external.is_some())
+            .finish()
+    }
+}
+
+/// A batch through the external evaluator, failures tallied as the local evaluation tallies
+/// them.
+fn evaluate_external(
+    external: &BatchEvaluator<'_>,
+    failures: &FailureTally,
+    xs: &[&[f64]],
+) -> Vec<Option<(f64, f64)>> {
+    external(xs)
+        .into_iter()
+        .map(|r| match r {
+            Ok(s) => Some(s),
+            Err(kind) => {
+                if kind != "interrupted" {
+                    failures.add(&kind);
+                }
+                None
+            }
+        })
+        .collect()
+}
+
+/// The verified cost of a scored point: its cost when it simulated and touched no gate.
+fn verified(scored: Result<(ClosestApproach, f64), &'static str>) -> Option<f64> {
+    match scored {
+        Ok((c, 0.0)) => Some(c.cost),
+        _ => None,
+    }
+}
+
 /// Evaluate through [`score_gated`], tallying failures.
 fn evaluate_point(
     failures: &FailureTally,
@@ -180,6 +234,14 @@ fn evaluate_point(
             None
         }
     }
+}
+
+/// The GA's default batch: every point on rayon's pool, in order.
+fn local_batch<P: Problem>(problem: &P, xs: &[&[f64]]) -> Vec<Option<(f64, f64)>> {
+    use rayon::prelude::*;
+    xs.par_iter()
+        .map(|x| problem.evaluate_with_violation(x))
+        .collect()
 }
 
 /// Bounds of `count` obstacle triples `[x, y, r]`.
@@ -205,6 +267,8 @@ pub struct TorqueAngleProblem<'a> {
     pub failures: FailureTally,
     /// Cancellation and progress (simulations finished).
     pub control: Control,
+    /// Verification scenario and external evaluator.
+    pub evaluation: Evaluation<'a>,
 }
 
 impl<'a> TorqueAngleProblem<'a> {
@@ -220,6 +284,7 @@ impl<'a> TorqueAngleProblem<'a> {
             roles: Roles::of(scenario, false),
             failures: FailureTally::default(),
             control: Control::default(),
+            evaluation: Evaluation::default(),
         }
     }
 
@@ -265,11 +330,21 @@ impl<'a> TorqueAngleProblem<'a> {
 
     /// Score a point and measure its gate violation (m·s).
     pub fn score_gated(&self, x: &[f64]) -> Result<(ClosestApproach, f64), &'static str> {
+        self.score_in(self.scenario, x, &self.control)
+    }
+
+    /// [`Self::score_gated`] in `scenario` (this problem's, or its verification scenario).
+    pub fn score_in(
+        &self,
+        scenario: &Scenario,
+        x: &[f64],
+        control: &Control,
+    ) -> Result<(ClosestApproach, f64), &'static str> {
         score_gated(
-            self.scenario,
+            scenario,
             &self.variant_of(x),
             &self.objective,
-            &self.control,
+            control,
             Some(&self.roles),
         )
     }
@@ -295,6 +370,18 @@ impl Problem for TorqueAngleProblem<'_> {
 
     fn evaluate_with_violation(&self, x: &[f64]) -> Option<(f64, f64)> {
         evaluate_point(&self.failures, self.score_gated(x))
+    }
+
+    fn evaluate_batch(&self, xs: &[&[f64]]) -> Vec<Option<(f64, f64)>> {
+        match self.evaluation.external {
+            Some(ext) => evaluate_external(ext, &self.failures, xs),
+            None => local_batch(self, xs),
+        }
+    }
+
+    fn verified_cost(&self, x: &[f64]) -> Option<f64> {
+        let sc = self.evaluation.verify.unwrap_or(self.scenario);
+        verified(self.score_in(sc, x, &Control::default()))
     }
 
     fn constraint_violation(&self, x: &[f64]) -> f64 {
@@ -323,6 +410,8 @@ pub struct ObstacleProblem<'a> {
     pub failures: FailureTally,
     /// Cancellation and progress (simulations finished).
     pub control: Control,
+    /// Verification scenario and external evaluator.
+    pub evaluation: Evaluation<'a>,
 }
 
 impl<'a> ObstacleProblem<'a> {
@@ -334,6 +423,7 @@ impl<'a> ObstacleProblem<'a> {
             roles: Roles::of(scenario, true),
             failures: FailureTally::default(),
             control: Control::default(),
+            evaluation: Evaluation::default(),
         }
     }
 
@@ -354,16 +444,26 @@ impl<'a> ObstacleProblem<'a> {
 
     /// Score a point and measure its gate violation (m·s).
     pub fn score_gated(&self, x: &[f64]) -> Result<(ClosestApproach, f64), &'static str> {
+        self.score_in(self.scenario, x, &self.control)
+    }
+
+    /// [`Self::score_gated`] in `scenario` (this problem's, or its verification scenario).
+    pub fn score_in(
+        &self,
+        scenario: &Scenario,
+        x: &[f64],
+        control: &Control,
+    ) -> Result<(ClosestApproach, f64), &'static str> {
         let variant = Variant {
             torque: None,
             angle: None,
             obstacles: Some(self.layout(x)),
         };
         score_gated(
-            self.scenario,
+            scenario,
             &variant,
             &self.objective,
-            &self.control,
+            control,
             Some(&self.roles),
         )
     }
@@ -384,6 +484,18 @@ impl Problem for ObstacleProblem<'_> {
 
     fn evaluate_with_violation(&self, x: &[f64]) -> Option<(f64, f64)> {
         evaluate_point(&self.failures, self.score_gated(x))
+    }
+
+    fn evaluate_batch(&self, xs: &[&[f64]]) -> Vec<Option<(f64, f64)>> {
+        match self.evaluation.external {
+            Some(ext) => evaluate_external(ext, &self.failures, xs),
+            None => local_batch(self, xs),
+        }
+    }
+
+    fn verified_cost(&self, x: &[f64]) -> Option<f64> {
+        let sc = self.evaluation.verify.unwrap_or(self.scenario);
+        verified(self.score_in(sc, x, &Control::default()))
     }
 
     fn constraint_violation(&self, x: &[f64]) -> f64 {

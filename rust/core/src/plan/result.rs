@@ -82,9 +82,14 @@ pub struct PlanResult {
     pub evaluations: usize,
     /// Of those, failed ones.
     pub failed_evaluations: usize,
+    /// Re-simulations of a best point with the scenario's own model and tolerances by the
+    /// good-enough stop (`plan.goal`); not counted in `evaluations`.
+    pub verifications: usize,
     /// Failed simulations by kind (`step_budget`, `diverged`, `chattering`, ...).
     pub failures: BTreeMap<String, usize>,
     pub stop_reason: StopReason,
+    /// Why it stopped, in words ([`PlanResult::stop_explanation`]).
+    pub stop_detail: String,
     pub seed: u64,
     /// The scenario's `[plan]` settings with the run's overrides applied.
     pub settings: PlanSettings,
@@ -100,6 +105,46 @@ impl PlanResult {
     /// Pretty JSON text.
     pub fn to_json_pretty(&self) -> String {
         serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }
+
+    /// Why the run stopped, in words, e.g. `goal: the verified cost 0.061 mm is within the
+    /// goal 0.1 mm (plan.goal)`.
+    pub fn stop_explanation(&self) -> String {
+        let mm = |v: f64| format!("{:.3} mm", v * 1e3);
+        let s = &self.settings;
+        match self.stop_reason {
+            StopReason::Goal => format!(
+                "goal: the best plan, verified with the scenario's own model and tolerances, \
+                 has cost {} <= the goal {} (plan.goal)",
+                self.cost.map_or_else(|| "?".into(), mm),
+                mm(s.goal)
+            ),
+            StopReason::Stall => format!(
+                "stall: {} generations without an improvement of the GA's best cost by more \
+                 than {:e} m (plan.stall_generations){}",
+                s.stall_generations,
+                s.stall_tolerance,
+                if s.goal > 0.0 {
+                    format!("; the goal {} was not reached", mm(s.goal))
+                } else {
+                    String::new()
+                }
+            ),
+            StopReason::Generations => format!(
+                "generations: the cap of {} generations (plan.generations){}",
+                s.generations,
+                if s.goal > 0.0 {
+                    format!("; the goal {} was not reached", mm(s.goal))
+                } else {
+                    String::new()
+                }
+            ),
+            StopReason::TargetReached => "target_reached: the GA's cost reached target_cost".into(),
+            StopReason::Observer => "observer: the progress callback asked to stop".into(),
+            StopReason::Interrupted => {
+                "interrupted: the best plan of the completed generations".into()
+            }
+        }
     }
 
     /// Minimum tip–target distance of the plan, m (None when nothing feasible was found).

@@ -2,10 +2,19 @@
 //! point is verified at the scenario's `[sim]` tolerances.
 
 use super::problems::{score_gated, score_variant, ObstacleProblem, TorqueAngleProblem};
-use super::tests::{plan_on_one_and_two_threads, quiet, small};
+use super::tests::{plan_on_one_and_two_threads, quiet};
 use super::*;
 use crate::batch::{simulate_variant, Variant};
 use crate::error::TrunkError;
+
+/// The shared small scene with the default screening and the good-enough stop off, so that
+/// only the screening options a test gives apply (as before screening was the default).
+fn small() -> Scenario {
+    let mut s = super::tests::small();
+    s.plan.screen = false;
+    s.plan.goal = 0.0;
+    s
+}
 
 /// A loose screening tolerance: far from `sim.rtol` = 1e-6, so the costs differ visibly.
 const LOOSE: f64 = 1e-3;
@@ -353,7 +362,10 @@ fn screening_contact_model_option_is_applied_and_validated() {
     let sc = small();
     let p = effective_settings(&sc.plan, &rigid_screening(None)).unwrap();
     assert_eq!(p.contact_model, Some(ContactModel::Rigid));
-    assert_eq!(p.screening_contact(&sc.contact).model, ContactModel::Rigid);
+    assert_eq!(
+        p.screening_contact(&sc.contact, true).model,
+        ContactModel::Rigid
+    );
     // Other bad settings are still refused with their key when a model is given.
     let bad = PlanOptions {
         rtol: Some(2.0),

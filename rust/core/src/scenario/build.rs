@@ -295,6 +295,8 @@ pub(super) fn build(raw: RawScenario) -> Result<Scenario> {
         rtol: p.rtol,
         atol: p.atol,
         contact_model: p.contact_model,
+        screen: p.screen.unwrap_or(dp.screen),
+        goal: p.goal.unwrap_or(dp.goal),
     };
 
     let scenario = Scenario {

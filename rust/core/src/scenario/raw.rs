@@ -177,6 +177,10 @@ pub(super) struct RawPlan {
     pub atol: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub contact_model: Option<crate::params::ContactModel>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub screen: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal: Option<f64>,
 }
 
 /// A per-link quantity: one number for every link, or a list of N.

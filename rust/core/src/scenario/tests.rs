@@ -394,6 +394,8 @@ fn tapered_rod_chain_and_bent_pose() {
             rtol: Some(1e-4),
             atol: Some(1e-6),
             contact_model: Some(crate::params::ContactModel::Rigid),
+            screen: true,
+            goal: crate::scenario::DEFAULT_GOAL,
         }
     );
     assert_eq!(s.plan.elite(), 4);
@@ -1013,17 +1015,26 @@ fn bad_screening_tolerances() {
 
 #[test]
 fn screening_tolerances_default_to_sim() {
-    let s = ok(&with("[sim]\nrtol = 1e-5\natol = 1e-8\n"));
+    // With the default screening off, absent tolerances are [sim]'s.
+    let s = ok(&with(
+        "[sim]\nrtol = 1e-5\natol = 1e-8\n[plan]\nscreen = false\n",
+    ));
     assert_eq!((s.plan.rtol, s.plan.atol), (None, None));
-    assert!(!s.plan.screens(&s.sim.solver));
+    assert!(!s.plan.screens(&s.sim.solver, &s.contact, false));
     assert_eq!(s.plan.screening_solver(&s.sim.solver), s.sim.solver);
+    // On (the default): rtol 1e-4 unless [sim]'s is looser; atol stays [sim]'s.
+    let s = ok(&with("[sim]\nrtol = 1e-5\natol = 1e-8\n"));
+    let screen = s.plan.screening_solver(&s.sim.solver);
+    assert_eq!((screen.rtol, screen.atol), (1e-4, 1e-8));
+    let s = ok(&with("[sim]\nrtol = 1e-3\n"));
+    assert_eq!(s.plan.screening_solver(&s.sim.solver).rtol, 1e-3);
     let s = ok(&with(
         "[sim]\nrtol = 1e-5\natol = 1e-8\n[plan]\nrtol = 1e-3\n",
     ));
     let screen = s.plan.screening_solver(&s.sim.solver);
     assert_eq!((screen.rtol, screen.atol), (1e-3, 1e-8));
     assert_eq!(screen.max_steps, s.sim.solver.max_steps);
-    assert!(s.plan.screens(&s.sim.solver));
+    assert!(s.plan.screens(&s.sim.solver, &s.contact, false));
     // Absent stays absent in the canonical form, so it keeps following [sim].
     let out = ok(CHAIN).to_toml_string();
     let plan_table = out.split("[plan]").nth(1).unwrap_or_default();
@@ -1086,13 +1097,22 @@ fn screening_contact_model_defaults_to_contact_and_round_trips() {
     use crate::params::ContactModel;
     let s = ok(&with("[contact]\nstiffness = 1e6\n"));
     assert_eq!(s.plan.contact_model, None);
-    assert_eq!(s.plan.screening_contact(&s.contact), s.contact);
+    // Screening on (the default): rigid, except with gates; off: the scenario's.
+    assert_eq!(
+        s.plan.screening_contact(&s.contact, false).model,
+        ContactModel::Rigid
+    );
+    assert_eq!(s.plan.screening_contact(&s.contact, true), s.contact);
+    let off = ok(&with(
+        "[contact]\nstiffness = 1e6\n[plan]\nscreen = false\n",
+    ));
+    assert_eq!(off.plan.screening_contact(&off.contact, false), off.contact);
     let s = ok(&with(
         "[contact]\nstiffness = 1e6\n[plan]\ncontact_model = \"rigid\"\n",
     ));
     assert_eq!(s.plan.contact_model, Some(ContactModel::Rigid));
     assert_eq!(s.contact.model, ContactModel::Penalty);
-    let screen = s.plan.screening_contact(&s.contact);
+    let screen = s.plan.screening_contact(&s.contact, true);
     assert_eq!(screen.model, ContactModel::Rigid);
     assert_eq!(
         (screen.stiffness, screen.friction),

@@ -433,6 +433,7 @@ impl PlanSettings {
         }
         check_toml_int("plan.stall_generations", self.stall_generations as u64)?;
         check_non_negative("plan.stall_tolerance", self.stall_tolerance)?;
+        check_non_negative("plan.goal", self.goal)?;
         if let Some(e) = self.elite_count {
             if e >= self.population {
                 return invalid(

@@ -156,6 +156,8 @@ impl Scenario {
                 rtol: p.rtol,
                 atol: p.atol,
                 contact_model: p.contact_model,
+                screen: Some(p.screen),
+                goal: Some(p.goal),
             }),
         }
     }

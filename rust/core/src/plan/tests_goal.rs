@@ -1,0 +1,161 @@
+//! The default screening, the good-enough stop (`plan.goal`), the external batch evaluator and
+//! the cost function for other optimizers.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use super::problems::score_variant;
+use super::tests::{plan_on_one_and_two_threads, quiet, small};
+use super::*;
+use crate::ga::StopReason;
+
+fn objective_of(sc: &Scenario) -> Objective {
+    Objective::new(sc.target.unwrap(), &sc.chain.lengths)
+}
+
+#[test]
+fn screening_is_on_by_default_rigid_and_loose_and_off_on_request() {
+    let sc = small();
+    assert!(sc.plan.screen);
+    let (own, screen) = screening_scenarios(&sc, &sc.plan);
+    assert_eq!(own.sim.solver, sc.sim.solver);
+    assert_eq!(screen.sim.solver.rtol, crate::scenario::DEFAULT_SCREEN_RTOL);
+    assert_eq!(screen.sim.solver.atol, sc.sim.solver.atol);
+    assert_eq!(screen.contact.model, ContactModel::Rigid);
+    let off = PlanOptions {
+        screen: Some(false),
+        ..PlanOptions::default()
+    };
+    let settings = effective_settings(&sc.plan, &off).unwrap();
+    let (_, screen) = screening_scenarios(&sc, &settings);
+    assert_eq!(screen.sim.solver, sc.sim.solver);
+    assert_eq!(screen.contact, sc.contact);
+    // A scene with a gate keeps its own contact model (a rigid chain does not penetrate a
+    // gate, so the touch would not be seen) but still screens the tolerance.
+    let mut gated = sc.clone();
+    gated.roles = vec![crate::scenario::ObstacleRole {
+        movable: false,
+        avoid: true,
+    }];
+    let (_, screen) = screening_scenarios(&gated, &gated.plan);
+    assert_eq!(screen.contact.model, ContactModel::Penalty);
+    assert_eq!(screen.sim.solver.rtol, crate::scenario::DEFAULT_SCREEN_RTOL);
+}
+
+#[test]
+fn goal_stops_on_a_verified_cost_within_it() {
+    let mut sc = small();
+    sc.plan.generations = 40;
+    sc.plan.stall_generations = 40;
+    // Unreachable within 40 generations of 12: the stall and cap rules are all that stop it.
+    let never = PlanOptions {
+        goal: Some(1e-12),
+        ..PlanOptions::default()
+    };
+    let long = plan(&sc, &never, &mut quiet()).unwrap();
+    assert_ne!(long.stop_reason, StopReason::Goal);
+    // A goal the run passes on the way (the target is 67 mm out of reach; the best falls
+    // below 70 mm near generation 8): it stops there, on a verified cost within the goal.
+    let goal = 0.07;
+    let opts = PlanOptions {
+        goal: Some(goal),
+        ..PlanOptions::default()
+    };
+    let r = plan_on_one_and_two_threads(&sc, &opts);
+    assert_eq!(r.stop_reason, StopReason::Goal, "{}", r.stop_explanation());
+    assert!(r.generations < long.generations);
+    assert!(r.cost.unwrap() <= goal);
+    assert!(r.verifications >= 1);
+    // The reported cost is the scenario's own simulation of the plan (not the screening's).
+    let v = TorqueAngleProblem::variant(&[r.torque.unwrap(), r.angle.unwrap()]);
+    let exact = score_variant(&sc, &v, &objective_of(&sc), &Control::default()).unwrap();
+    assert_eq!(r.cost, Some(exact.cost));
+    let checked = r.history.iter().rev().find_map(|h| h.verified_cost);
+    assert_eq!(checked, r.cost);
+    assert!(r.stop_explanation().starts_with("goal:"));
+    // Goal 0 is the paper's stall-only stop: the same run as without any goal check.
+    let off = PlanOptions {
+        goal: Some(0.0),
+        ..PlanOptions::default()
+    };
+    let r0 = plan(&sc, &off, &mut quiet()).unwrap();
+    assert_eq!(r0.verifications, 0);
+    assert_ne!(r0.stop_reason, StopReason::Goal);
+    assert_eq!(r0.history.len(), long.history.len());
+    // A negative or NaN goal is refused, naming the key.
+    for bad in [-1e-4, f64::NAN] {
+        let o = PlanOptions {
+            goal: Some(bad),
+            ..PlanOptions::default()
+        };
+        match plan(&sc, &o, &mut quiet()) {
+            Err(crate::TrunkError::InvalidInput { key, .. }) => assert_eq!(key, "plan.goal"),
+            other => panic!("{other:?}"),
+        }
+    }
+}
+
+#[test]
+fn an_external_evaluator_gives_the_local_plan() {
+    // The evaluator a Dask run uses: the cost function's scores of each batch.
+    let sc = small();
+    let opts = PlanOptions::default();
+    let local = plan(&sc, &opts, &mut quiet()).unwrap();
+    let f = CostFunction::new(&sc, PlanKind::TorqueAngle, &opts).unwrap();
+    let batches = AtomicUsize::new(0);
+    let external = |xs: &[&[f64]]| -> Vec<std::result::Result<(f64, f64), String>> {
+        batches.fetch_add(1, Ordering::Relaxed);
+        let rows: Vec<Vec<f64>> = xs.iter().map(|x| x.to_vec()).collect();
+        f.score(&rows, false, &Control::default())
+            .into_iter()
+            .map(|s| match (s.failure, s.cost) {
+                (Some(kind), _) => Err(kind.to_string()),
+                (None, Some(c)) => Ok((c, s.violation)),
+                (None, None) => Err("not_simulated".to_string()),
+            })
+            .collect()
+    };
+    let remote = run_kind(
+        PlanKind::TorqueAngle,
+        &sc,
+        &opts,
+        &mut quiet(),
+        &Control::default(),
+        Some(&external),
+    )
+    .unwrap();
+    assert_eq!(remote, local);
+    assert_eq!(batches.load(Ordering::Relaxed), local.generations + 1);
+}
+
+#[test]
+fn the_cost_function_scores_as_the_ga_does() {
+    let sc = small();
+    let opts = PlanOptions::default();
+    let f = CostFunction::new(&sc, PlanKind::TorqueAngle, &opts).unwrap();
+    assert_eq!(f.names(), vec!["torque", "angle"]);
+    let (lo, hi) = f.bounds();
+    assert_eq!(lo, vec![sc.plan.torque_bounds[0], sc.plan.angle_bounds[0]]);
+    assert_eq!(hi, vec![sc.plan.torque_bounds[1], sc.plan.angle_bounds[1]]);
+    // Repair mirrors a torque out of the band |τ| < min_abs_torque and clamps into the box.
+    let mut x = vec![0.002, 10.0];
+    f.repair(&mut x);
+    assert_eq!(x, vec![2.0 * sc.plan.min_abs_torque - 0.002, hi[1]]);
+    // Its scores are the screening simulation's (the GA's), and the verified ones the
+    // scenario's own.
+    let r = plan(&sc, &opts, &mut quiet()).unwrap();
+    let best = vec![r.torque.unwrap(), r.angle.unwrap()];
+    let scored = f.score(std::slice::from_ref(&best), false, &Control::default());
+    assert_eq!(scored[0].cost, r.screen_cost);
+    let verified = f.score(std::slice::from_ref(&best), true, &Control::default());
+    assert_eq!(verified[0].cost, r.cost);
+    // A start inside the obstacle is infeasible and not simulated.
+    let blocked: Vec<f64> = vec![0.03, (0.15f64).atan2(-0.05)];
+    let s = &f.score(&[blocked], false, &Control::default())[0];
+    assert!(!s.simulated && !s.feasible() && s.violation > 0.0);
+    // The obstacle problem exposes its triples.
+    let g = CostFunction::new(&sc, PlanKind::Obstacles, &opts).unwrap();
+    assert_eq!(
+        g.names(),
+        vec!["obstacle[0].x", "obstacle[0].y", "obstacle[0].radius"]
+    );
+}
