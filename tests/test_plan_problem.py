@@ -52,13 +52,14 @@ def test_cost_is_the_ga_screening_cost_and_verified_the_reported_one(scene):
 def test_goal_stops_with_a_verified_plan_and_says_why(tmp_path):
     path = tmp_path / "s.toml"
     path.write_text(small_plan_toml(pop=12, gens=40, extra="stall_generations = 40\n"))
-    # The target is about 67 mm out of reach; the best passes 70 mm within a few generations.
-    r = plan(path, goal=0.07, screen=True, threads=2)
-    assert r.stop_reason == "goal" and r.cost <= 0.07
-    assert r.stop_detail.startswith("goal:") and "goal" in r.summary()
-    assert r.verifications >= 1 and np.nanmin(r.verified_history) == r.cost
+    # The target is out of reach: aim at the best of generation 10 of a run without goal.
     off = plan(path, goal=0.0, screen=True, threads=2)
     assert off.stop_reason != "goal" and off.verifications == 0
+    goal = float(off.best_history[10]) * 1.01
+    r = plan(path, goal=goal, screen=True, threads=2)
+    assert r.stop_reason == "goal" and r.cost <= goal and r.generations < off.generations
+    assert r.stop_detail.startswith("goal:") and "goal" in r.summary()
+    assert r.verifications >= 1 and np.nanmin(r.verified_history) == r.cost
     with pytest.raises(PlanError, match="plan.goal"):
         plan(path, goal=-1.0)
 

@@ -53,9 +53,10 @@ fn goal_stops_on_a_verified_cost_within_it() {
     };
     let long = plan(&sc, &never, &mut quiet()).unwrap();
     assert_ne!(long.stop_reason, StopReason::Goal);
-    // A goal the run passes on the way (the target is 67 mm out of reach; the best falls
-    // below 70 mm near generation 8): it stops there, on a verified cost within the goal.
-    let goal = 0.07;
+    // A goal the run passes on the way (the target is out of reach; take the best of its
+    // tenth generation, 1 % up): it stops there, on a verified cost within the goal.
+    let goal = long.history[10].best_cost.unwrap() * 1.01;
+    assert!(goal < long.history[0].best_cost.unwrap());
     let opts = PlanOptions {
         goal: Some(goal),
         ..PlanOptions::default()
