@@ -6,6 +6,10 @@ be tried in a minute without a camera. The ground truth is written next to the i
 from __future__ import annotations
 
 import json
+import os
+import shlex
+import shutil
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,16 +31,46 @@ class DemoData:
     readme: Path
 
 
-def _commands(d: Path) -> str:
+def trunkrs_command() -> str:
+    """How to call this installation's ``trunkrs`` from the current folder, for commands a
+    reader copies: plain ``trunkrs`` when that is this installation's script on ``PATH``, else
+    the script as it was started (``.venv/bin/trunkrs`` after ``scripts/setup.sh``), else the
+    ``trunkrs`` script next to the running Python (relative to the current folder when it lies
+    inside it), else ``PYTHON -m trunkrs.cli``."""
+    started = Path(sys.argv[0]) if sys.argv and sys.argv[0] else None
+    if started is None or started.name != "trunkrs" or not started.is_file():
+        started = None
+    script = started or Path(sys.executable).parent / "trunkrs"
+    on_path = shutil.which("trunkrs")
+    if on_path and script.is_file() and os.path.samefile(on_path, script):
+        return "trunkrs"
+    if started is not None and str(started) != started.name:
+        return shlex.quote(str(started))
+    if script.is_file():
+        try:
+            rel = script.absolute().relative_to(Path.cwd())
+            return shlex.quote(str(rel))
+        except ValueError:
+            return shlex.quote(str(script.absolute()))
+    return f"{shlex.quote(sys.executable)} -m trunkrs.cli"
+
+
+def _commands(d: Path, tool: str) -> str:
+    q = shlex.quote(str(d))
+    where = (
+        ""
+        if d.is_absolute()
+        else f"\nRun them from the folder `demo-data` ran in ({Path.cwd()}).\n"
+    )
     return f"""Sample data written by `trunkrs demo-data` (synthetic camera, known ground truth).
 
 Try, in this order (each takes seconds; board_plane.png sorts last, as calibrate wants):
-
-  trunkrs calibrate {d}/board_*.png --board 9x6 --square 0.03 --out {d}/calib.json
-  trunkrs scene {d}/snapshot.png --calib {d}/calib.json --out {d}/scene.toml
-  trunkrs track {d}/tip.avi --calib {d}/calib.json --out {d}/track.csv --plot
-  trunkrs simulate {d}/scene.toml --out {d}/sim.csv
-  trunkrs compare {d}/track.csv {d}/sim.csv --scenario {d}/scene.toml --plot {d}/compare.png
+{where}
+  {tool} calibrate {q}/board_*.png --board 9x6 --square 0.03 --out {q}/calib.json
+  {tool} scene {q}/snapshot.png --calib {q}/calib.json --out {q}/scene.toml
+  {tool} track {q}/tip.avi --calib {q}/calib.json --out {q}/track.csv --plot
+  {tool} simulate {q}/scene.toml --out {q}/sim.csv
+  {tool} compare {q}/track.csv {q}/sim.csv --scenario {q}/scene.toml --plot {q}/compare.png
 
 The tip in the video follows a made-up path, not a simulation, so `compare` shows the workflow,
 not agreement. truth.json holds the true obstacles, target, camera matrix and tip path (world
@@ -44,9 +78,13 @@ metres) to check calibrate, scene and track against.
 """
 
 
-def write_demo_data(folder: str | Path, *, frames: int | None = None, seed: int = 1) -> DemoData:
+def write_demo_data(
+    folder: str | Path, *, frames: int | None = None, seed: int = 1, command: str | None = None
+) -> DemoData:
     """Render the sample set into ``folder`` (created if missing). ``frames`` shortens the
-    video (default: the renderer's 36 frames at 120 fps). Deterministic for a given ``seed``."""
+    video (default: the renderer's 36 frames at 120 fps). Deterministic for a given ``seed``.
+    ``README.txt`` lists the commands to try next, calling ``command`` (default:
+    :func:`trunkrs_command`, this installation's ``trunkrs`` as it can be called from here)."""
     import cv2
 
     from trunkrs.outputs import atomic_path, write_text
@@ -115,5 +153,5 @@ def write_demo_data(folder: str | Path, *, frames: int | None = None, seed: int 
         + "\n",
     )
     readme = root / "README.txt"
-    write_text(readme, _commands(root))
+    write_text(readme, _commands(root, command or trunkrs_command()))
     return DemoData(root, calib, snapshot, video, truth, readme)
