@@ -1,24 +1,34 @@
-"""Planner suite: reachable targets solved by the trunkrs GA, SciPy differential evolution and
-random search at the same budget of simulations.
+"""Planner suite: the trunkrs GA, SciPy's differential evolution, CMA-ES and random search on
+the same reachable targets, at the same budget of simulations, all on the library's cost.
 
-Each target is made reachable by simulating a random (torque, angle) in one of several obstacle
-scenes and taking a random point of its tip path (after the first 30 % of the motion). A method
-succeeds when its closest approach is within ``--tol`` (default 5 mm); every method stops as soon
-as it succeeds, and is charged the simulations it ran (at most ``--budget``).
+Every method scores its points with ``trunkrs.PlanProblem`` of the target's scene: the GA
+through ``trunkrs.plan`` (whose cost that is), the others through the runners of
+``examples/plan_with_optimizers.py`` (``PlanProblem.repair``, ``.violation`` for the start-pose
+check and the simulation count, ``.cost``). The cost is Eq. 7's closest approach with the GA's
+screening settings; each method's best point is then re-simulated with the scene's own model and
+tolerances (``verified``).
 
-- GA: ``trunkrs.plan`` with the scene's ``[plan]`` settings, ``generations`` capped so that
-  ``population × (generations + 1) ≤ budget``, ``target_cost = tol``.
-- DE: ``scipy.optimize.differential_evolution`` (``vectorized=True``: each generation is one
-  parallel ``trunkrs._core.simulate_batch`` call), ``maxiter`` capped to the budget,
-  ``polish=False``, stopped by its callback at success. The |τ| band is handled with the same
-  mirror repair as the GA (the objective evaluates the repaired point).
-- Random search: uniform over the feasible set (torque band excluded), in batches.
+Targets. Target ``i`` is in layout ``i mod 3`` (1, 2 or 3 fixed obstacles; 10 links, 40 cm,
+0.5 s). A random (τ, θ₀) is drawn in the bounds, repaired, kept if its start pose is admissible
+(``PlanProblem.violation == 0``) and simulated with the screening settings; a random point of
+the last 70 % of its tip path is the target. So each target has an exact solution of cost 0.
+A method succeeds when its best cost is at most ``--tol`` (default 0.1 mm, the planner's default
+``plan.goal``); it stops there, and is charged the simulations it ran. At 5 mm (the suite's
+earlier tolerance) random search succeeded on 50 of 51 targets; at 0.1 mm the basin of a target
+is a thin band of (τ, θ₀), and random search mostly fails at these budgets.
 
-All three use the same cost: the closest approach on the continuous tip polyline (Eq. 7).
+- GA: ``trunkrs.plan`` with the scene's ``[plan]`` (population 50 by default), ``generations``
+  capped so that population + generations × (population − elites) ≤ budget,
+  ``target_cost = tol``, ``goal = 0`` (no verification runs during the search, which the other
+  methods do not get either).
+- DE: ``scipy.optimize.differential_evolution``, ``vectorized=True`` (30 points a generation).
+- CMA-ES: ``cma``'s ask/tell, population 16, restarts from random points.
+- Random search: uniform points, repaired, in batches of 50.
 
-Run (long; not part of CI)::
+Run (about 4 minutes of CPU at the defaults)::
 
-    .venv/bin/python benchmarks/plan_suite.py --targets 50 --budget 1500 --threads 2
+    .venv/bin/python benchmarks/plan_suite.py --targets 24 --budget 600 --threads 2 \
+        --out benchmarks/results_plan_suite.md
 """
 
 from __future__ import annotations
@@ -26,13 +36,20 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import statistics
 import sys
 import time
-from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
 
 import numpy as np
+import trunkrs
 from trunkrs import _core
 from trunkrs.planning import plan
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
+from plan_with_optimizers import RUNNERS, OptimizerResult  # noqa: E402
 
 SCENE = """
 [chain]
@@ -44,9 +61,11 @@ damping = 5e-3
 angle = 0.0
 [torque]
 value = 0.05
+{contact}
 {obstacles}
 [sim]
 duration = {duration}
+{sim_extra}
 [target]
 x = {tx}
 y = {ty}
@@ -68,8 +87,21 @@ LAYOUTS = [
 ]
 
 
-def scene_text(layout, tx, ty, args, seed=1):
+def scene_text(
+    layout: list[tuple[float, float, float]],
+    tx: float,
+    ty: float,
+    args: argparse.Namespace,
+    seed: int = 1,
+    screening: dict | None = None,
+) -> str:
+    """The scene's TOML; with ``screening`` (``PlanProblem.screening``) its ``[sim]`` and
+    ``[contact]`` are the GA's screening settings (to draw targets the cost can reach)."""
     obs = "\n".join(f"[[obstacle]]\nx = {x}\ny = {y}\nradius = {r}" for x, y, r in layout)
+    contact, sim_extra = "", ""
+    if screening is not None:
+        contact = f'[contact]\nmodel = "{screening["contact_model"]}"'
+        sim_extra = f"rtol = {screening['rtol']}\natol = {screening['atol']}"
     return SCENE.format(
         links=args.links,
         obstacles=obs,
@@ -78,199 +110,175 @@ def scene_text(layout, tx, ty, args, seed=1):
         ty=ty,
         population=args.population,
         seed=seed,
+        contact=contact,
+        sim_extra=sim_extra,
     )
 
 
-def polyline_distance(tip: np.ndarray, target: np.ndarray) -> float:
-    """Distance from ``target`` to the polyline through ``tip`` (T, 2) (the GA's Eq. 7 cost)."""
-    a, b = tip[:-1], tip[1:]
-    d = b - a
-    len2 = np.einsum("ij,ij->i", d, d)
-    s = np.where(len2 > 0, np.einsum("ij,ij->i", target - a, d) / np.where(len2 > 0, len2, 1), 0)
-    q = a + np.clip(s, 0, 1)[:, None] * d
-    return float(np.min(np.hypot(*(q - target).T)))
-
-
-def repair(tau: np.ndarray, m: float, lo: float, hi: float) -> np.ndarray:
-    """The GA's mirror repair of torques in the band (−m, m) (bounds symmetric here)."""
-    tau = np.asarray(tau, dtype=float).copy()
-    inside = np.abs(tau) < m
-    sign = np.where(tau < 0, -1.0, 1.0)
-    tau[inside] = (sign * (2 * m - np.abs(tau)))[inside]
-    return np.clip(tau, lo, hi)
-
-
-@dataclass
-class Outcome:
-    success: bool
-    sims: int
-    best: float
-    seconds: float
-
-
-class Evaluator:
-    """Batched cost evaluation with a simulation counter."""
-
-    def __init__(self, sc, target, threads):
-        self.sc, self.target, self.threads = sc, np.asarray(target), threads
-        self.sims = 0
-        self.best = math.inf
-
-    def __call__(self, torques, angles) -> np.ndarray:
-        out = _core.simulate_batch(
-            self.sc,
-            torques=[float(t) for t in torques],
-            angles=[float(a) for a in angles],
-            threads=self.threads,
-            raise_on_error=False,
-        )
-        self.sims += len(out)
-        costs = np.array(
-            [
-                polyline_distance(np.asarray(d["tip"]), self.target) if isinstance(d, dict) else 1e3
-                for d in out
-            ]
-        )
-        self.best = min(self.best, float(costs.min()))
-        return costs
-
-
-def blocked(sc_json, angle) -> bool:
-    lengths = np.asarray(sc_json["chain"]["lengths"])
-    joints = np.concatenate([[0.0], np.cumsum(lengths)])
-    u = np.array([math.cos(angle), math.sin(angle)])
-    for o in sc_json["obstacles"]:
-        c = np.array([o["x"], o["y"]])
-        s = np.clip(np.dot(c, u), 0, joints[-1])
-        if np.hypot(*(s * u - c)) < o["radius"]:
-            return True
-    return False
-
-
-def run_ga(sc, args) -> Outcome:
-    t0 = time.perf_counter()
-    gens = max(1, args.budget // args.population - 1)
-    r = plan(sc, threads=args.threads, progress=False, generations=gens, target_cost=args.tol)
-    d = r.distance if r.distance is not None else math.inf
-    return Outcome(d <= args.tol, r.evaluations, d, time.perf_counter() - t0)
-
-
-def run_de(sc, target, args, seed) -> Outcome:
-    from scipy.optimize import differential_evolution
-
-    ev = Evaluator(sc, target, args.threads)
-    popsize = 15  # SciPy's default: 15 × dim = 30 individuals
-
-    def f(x):  # vectorized: x has shape (2, S)
-        tau = repair(x[0], 0.02, -0.1, 0.1)
-        return ev(tau, x[1])
-
-    per_gen = popsize * 2
-    maxiter = max(1, args.budget // per_gen - 1)
-    t0 = time.perf_counter()
-    differential_evolution(
-        f,
-        bounds=[(-0.1, 0.1), (-3.1416, 3.1416)],
-        popsize=popsize,
-        maxiter=maxiter,
-        seed=seed,
-        polish=False,
-        vectorized=True,
-        updating="deferred",
-        tol=0,
-        callback=lambda *a, **k: ev.best <= args.tol,
-    )
-    return Outcome(ev.best <= args.tol, ev.sims, ev.best, time.perf_counter() - t0)
-
-
-def run_random(sc, target, args, seed) -> Outcome:
-    rng = np.random.default_rng(seed)
-    ev = Evaluator(sc, target, args.threads)
-    t0 = time.perf_counter()
-    while ev.sims < args.budget and ev.best > args.tol:
-        k = min(50, args.budget - ev.sims)
-        mag = rng.uniform(0.02, 0.1, k)
-        tau = np.where(rng.random(k) < 0.5, -mag, mag)
-        ev(tau, rng.uniform(-3.1416, 3.1416, k))
-    return Outcome(ev.best <= args.tol, ev.sims, ev.best, time.perf_counter() - t0)
-
-
-def make_targets(args):
-    """(layout index, torque, angle, tip point) for each reachable target."""
+def make_targets(args: argparse.Namespace) -> list[dict]:
+    """Each target: its layout, the (τ, θ₀) whose screening motion passes through it, and the
+    point. Start poses are checked by ``PlanProblem.violation``, points repaired by its
+    ``repair``."""
     rng = np.random.default_rng(args.seed)
-    targets = []
+    problems = [
+        trunkrs.PlanProblem(_core.Scenario.from_toml(scene_text(lay, 0, 0, args)))
+        for lay in LAYOUTS
+    ]
+    targets: list[dict] = []
     while len(targets) < args.targets:
         li = len(targets) % len(LAYOUTS)
-        sc = _core.Scenario.from_toml(scene_text(LAYOUTS[li], 0.0, 0.0, args))
-        info = json.loads(sc.to_json())
-        mag = rng.uniform(0.02, 0.1)
-        tau = mag if rng.random() < 0.5 else -mag
-        angle = rng.uniform(-3.1416, 3.1416)
-        if blocked(info, angle):
-            continue
+        p = problems[li]
+        lo, hi = np.asarray(p.lower), np.asarray(p.upper)
+        x = p.repair((lo + rng.random(lo.size) * (hi - lo))[None, :])
+        if p.violation(x)[0] != 0.0:
+            continue  # the straight start would be inside an obstacle
+        screen_sc = _core.Scenario.from_toml(
+            scene_text(LAYOUTS[li], 0, 0, args, screening=p.screening)
+        )
         try:
-            d = _core.simulate(sc, torque=tau, angle=angle)
+            d = _core.simulate(screen_sc, torque=float(x[0, 0]), angle=float(x[0, 1]))
         except Exception:  # noqa: BLE001 - a failed draw is simply redrawn
             continue
         tip = np.asarray(d["tip"])
         k = int(rng.integers(int(0.3 * len(tip)), len(tip)))
-        targets.append((li, tau, angle, tuple(tip[k])))
+        targets.append({"layout": li, "source": x[0].tolist(), "target": tip[k].tolist()})
     return targets
 
 
-def main(argv=None) -> int:
+def run_ga(problem: object, sc: _core.Scenario, args: argparse.Namespace, seed: int) -> dict:
+    """``trunkrs.plan`` capped at the budget; the same fields as an optimizer result."""
+    elite = math.ceil(0.05 * args.population)
+    gens = max(1, (args.budget - args.population) // (args.population - elite))
+    w0, c0 = time.perf_counter(), time.process_time()
+    r = plan(
+        sc,
+        threads=args.threads,
+        seed=seed,
+        generations=gens,
+        target_cost=args.tol,
+        goal=0.0,
+    )
+    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+    best = r.screen_cost if r.screen_cost is not None else math.inf
+    return {
+        "method": "ga",
+        "seed": seed,
+        "budget": args.budget,
+        "best_x": [r.torque, r.angle],
+        "best_cost": best,
+        "simulations": r.evaluations,
+        "success": best <= args.tol,
+        "tol": args.tol,
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "verified_cost": r.cost if r.cost is not None else math.nan,
+        "generations": r.generations,
+        "stop_reason": r.stop_reason,
+    }
+
+
+def run_method(m: str, problem: object, sc: _core.Scenario, args, seed: int) -> dict:
+    """One method on one target."""
+    if m == "ga":
+        return run_ga(problem, sc, args, seed)
+    r: OptimizerResult = RUNNERS[m](
+        problem, args.budget, seed=seed, tol=args.tol, threads=args.threads
+    )
+    d = r.__dict__.copy()
+    d.pop("history_x"), d.pop("history_cost")
+    return d
+
+
+NAMES = {
+    "ga": "GA (trunkrs)",
+    "de": "differential evolution (SciPy)",
+    "cma": "CMA-ES (cma)",
+    "random": "random search",
+}
+
+
+def summary(rows: list[dict], methods: list[str], args: argparse.Namespace) -> str:
+    """The Markdown table of the run."""
+    tol_mm = args.tol * 1e3
+    out = [
+        f"| method | success (cost ≤ {tol_mm:g} mm) | verified ≤ {tol_mm:g} mm | "
+        "median best cost | mean simulations | median simulations of successes | "
+        "wall | CPU |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    n = len(rows)
+    for m in methods:
+        rs = [r[m] for r in rows]
+        ok = [o for o in rs if o["success"]]
+        ver = sum(1 for o in rs if o["verified_cost"] <= args.tol)
+        med_ok = statistics.median(o["simulations"] for o in ok) if ok else float("nan")
+        out.append(
+            f"| {NAMES.get(m, m)} | {len(ok)}/{n} ({100 * len(ok) / n:.0f} %) | {ver}/{n} | "
+            f"{statistics.median(o['best_cost'] for o in rs) * 1e3:.3f} mm | "
+            f"{statistics.mean(o['simulations'] for o in rs):.0f} | {med_ok:.0f} | "
+            f"{sum(o['wall_s'] for o in rs):.1f} s | {sum(o['cpu_s'] for o in rs):.1f} s |"
+        )
+    return "\n".join(out)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the suite, print each target's outcome and the summary; optionally write both."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--targets", type=int, default=50)
-    p.add_argument("--budget", type=int, default=1500, help="simulations per method and target")
-    p.add_argument("--tol", type=float, default=0.005, help="success distance, m")
+    p.add_argument("--targets", type=int, default=24)
+    p.add_argument("--budget", type=int, default=600, help="simulations per method and target")
+    p.add_argument("--tol", type=float, default=1e-4, help="success cost, m")
     p.add_argument("--links", type=int, default=10)
-    p.add_argument("--duration", type=float, default=0.5)
-    p.add_argument("--population", type=int, default=50)
-    p.add_argument("--threads", type=int, default=None)
-    p.add_argument("--seed", type=int, default=2024)
-    p.add_argument("--methods", default="ga,de,random")
+    p.add_argument("--duration", type=float, default=0.5, help="s")
+    p.add_argument("--population", type=int, default=50, help="the GA's")
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--seed", type=int, default=2024, help="seed of the target draws")
+    p.add_argument("--methods", default="ga,de,cma,random")
+    p.add_argument("--out", metavar="PATH", help="write the Markdown report here")
     p.add_argument("--json", metavar="PATH", help="write per-target outcomes here")
     args = p.parse_args(argv)
-    methods = args.methods.split(",")
+    methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    bad = [m for m in methods if m != "ga" and m not in RUNNERS]
+    if bad:
+        p.error(f"--methods: unknown {bad}; choose from ga, {', '.join(RUNNERS)}")
 
+    load0 = os.getloadavg()[0]
+    w0, c0 = time.perf_counter(), time.process_time()
     targets = make_targets(args)
-    rows = []
-    for i, (li, tau, angle, (tx, ty)) in enumerate(targets):
-        sc = _core.Scenario.from_toml(scene_text(LAYOUTS[li], tx, ty, args, seed=1 + i))
-        row = {"layout": li, "target": [tx, ty], "source": [tau, angle]}
+    rows, lines = [], []
+    for i, t in enumerate(targets):
+        seed = 1 + i
+        tx, ty = t["target"]
+        sc = _core.Scenario.from_toml(scene_text(LAYOUTS[t["layout"]], tx, ty, args, seed=seed))
+        problem = trunkrs.PlanProblem(sc)
+        row = {**t, "seed": seed}
         for m in methods:
-            if m == "ga":
-                o = run_ga(sc, args)
-            elif m == "de":
-                o = run_de(sc, (tx, ty), args, seed=1 + i)
-            else:
-                o = run_random(sc, (tx, ty), args, seed=1 + i)
-            row[m] = o.__dict__
+            row[m] = run_method(m, problem, sc, args, seed)
         rows.append(row)
         line = "  ".join(
-            f"{m}: {'ok ' if row[m]['success'] else 'MISS'} {row[m]['best'] * 1e3:7.2f} mm "
-            f"{row[m]['sims']:5d} sims"
+            f"{m}: {'ok ' if row[m]['success'] else 'MISS'} {row[m]['best_cost'] * 1e3:7.3f} mm "
+            f"{row[m]['simulations']:4d} sims"
             for m in methods
         )
-        print(f"[{i + 1:3d}/{len(targets)}] layout {li}  {line}", flush=True)
+        lines.append(f"| {i + 1} | {t['layout']} | {seed} | {line} |")
+        print(f"[{i + 1:3d}/{len(targets)}] layout {t['layout']} seed {seed}  {line}", flush=True)
+    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
 
-    print(
-        f"\n{len(rows)} targets, budget {args.budget} simulations, success <= {args.tol * 1e3} mm"
+    head = (
+        f"Produced by `python benchmarks/plan_suite.py {' '.join(argv or sys.argv[1:])}` on "
+        f"{datetime.now(timezone.utc):%Y-%m-%d}: {len(rows)} targets (target draws seeded "
+        f"{args.seed}; target i's GA, DE, CMA-ES and random search seeded 1 + i), budget "
+        f"{args.budget} simulations per method and target, success at a screening cost ≤ "
+        f"{args.tol * 1e3:g} mm; {args.links} links, {args.duration} s, GA population "
+        f"{args.population}; {args.threads} threads. Whole run {wall:.0f} s wall, {cpu:.0f} s "
+        f"CPU (load average {load0:.1f} at the start, {os.getloadavg()[0]:.1f} at the end)."
     )
-    print("| method | success | mean simulations | median simulations (successes) | wall s |")
-    print("|---|---|---|---|---|")
-    for m in methods:
-        ok = [r[m] for r in rows if r[m]["success"]]
-        sims = [r[m]["sims"] for r in rows]
-        med = np.median([o["sims"] for o in ok]) if ok else float("nan")
-        wall = sum(r[m]["seconds"] for r in rows)
-        print(
-            f"| {m} | {len(ok)}/{len(rows)} ({100 * len(ok) / len(rows):.0f} %) | "
-            f"{np.mean(sims):.0f} | {med:.0f} | {wall:.0f} |"
-        )
+    table = summary(rows, methods, args)
+    print("\n" + head + "\n\n" + table)
+    if args.out:
+        per = "\n".join(["| target | layout | seed | outcome |", "|---|---|---|---|", *lines])
+        Path(args.out).write_text(f"{head}\n\n{table}\n\nPer target:\n\n{per}\n")
     if args.json:
-        with open(args.json, "w") as fh:
-            json.dump({"args": vars(args), "rows": rows}, fh, indent=1)
+        Path(args.json).write_text(json.dumps({"args": vars(args), "rows": rows}, indent=1))
     return 0
 
 
