@@ -185,3 +185,47 @@ def test_a_closed_stdout_is_a_typed_error(tmp_path: Path, tool: str) -> None:
     child.wait(60)
     assert child.returncode == 2, err
     assert "broken pipe" in err and "Traceback" not in err and "panicked" not in err
+
+
+def test_non_utf8_input_files_are_typed_errors_naming_the_file(tmp_path: Path) -> None:
+    """Every text input read through a flag (`--motor`, `--template`, a `drive --profile` TOML
+    or CSV, `compare`'s two CSVs, `--markers`, `--calib`, `map --plan`, a run's `run.json`)
+    with bytes that are not UTF-8: exit 2, the file named, no traceback (some used to raise
+    UnicodeDecodeError)."""
+    bad_toml = tmp_path / "latin.toml"
+    bad_toml.write_bytes(b'name = "caf\xe9"\n')
+    bad_csv = tmp_path / "latin.csv"
+    bad_csv.write_bytes(b"t_s,torque_request_nm\n0,\xe9\n")
+    bad_json = tmp_path / "latin.json"
+    bad_json.write_bytes(b'{"format": "caf\xe9"}\n')
+    track = tmp_path / "trk.csv"
+    track.write_text(
+        "frame,time_s,x_m,y_m,u_px,v_px,area_px,status\n0,0,0,0,0,0,1,ok\n1,0.01,0.01,0,0,0,1,ok\n"
+    )
+    sc = scenario(tmp_path)
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    (run_dir / "run.json").write_bytes(b'{"format": "trunkrs-run-1", "x": "\xe9"}\n')
+    no_port = tmp_path / "no-port"
+    drive = ["drive", "--port", no_port, "--duration", "0.1"]
+    pickup = ["pickup", "--twin", "--out"]
+    cases = [
+        (trunkrs_cmd(*drive, "--torque", "0.01", "--motor", bad_toml), bad_toml),
+        (trunkrs_cmd(*drive, "--profile", bad_toml), bad_toml),
+        (trunkrs_cmd(*drive, "--profile", bad_csv), bad_csv),
+        (trunkrs_cmd("emulate-drive", "--motor", bad_toml), bad_toml),
+        (trunkrs_cmd(*pickup, tmp_path / "p1", "--template", bad_toml), bad_toml),
+        (trunkrs_cmd(*pickup, tmp_path / "p2", "--motor", bad_toml), bad_toml),
+        (trunkrs_cmd(*pickup, tmp_path / "p3", "--markers", bad_json), bad_json),
+        (trunkrs_cmd("compare", bad_csv, sc), bad_csv),
+        (trunkrs_cmd("compare", track, bad_csv), bad_csv),
+        (trunkrs_cmd("scene", track, "--calib", bad_json, "--out", tmp_path / "s.toml"), bad_json),
+        (trunkrs_cmd("map", sc, "--plan", bad_json, "--plot", tmp_path / "m.png"), bad_json),
+        (trunkrs_cmd("report", run_dir), run_dir / "run.json"),
+    ]
+    for cmd, culprit in cases:
+        r = run(cmd, timeout=120)
+        shown = " ".join(str(c) for c in cmd[3:])
+        _clean(r)
+        assert str(culprit) in r.stderr and "not UTF-8" in r.stderr, f"{shown}: {r.stderr}"
+    assert not no_port.exists() and not (tmp_path / "m.png").exists()

@@ -10,13 +10,14 @@ import numbers
 from collections.abc import Callable
 from typing import Any
 
+from trunkrs import limits as _limits
 from trunkrs.errors import TrunkrsError
 
 #: Largest integer the compiled core takes (i64); bigger ones would be an OverflowError.
 MAX_INT = 2**63 - 1
 
-#: Most worker threads of one call (the core's ``limits::MAX_THREADS``; docs/limits.md).
-MAX_THREADS = 256
+#: Most worker threads of one call (:mod:`trunkrs.limits`, the core's ``limits::MAX_THREADS``).
+MAX_THREADS = _limits.MAX_THREADS
 
 #: Largest seed: a TOML integer (``plan.seed``), so that a seed given on the command line can be
 #: written back into a scenario file.

@@ -12,18 +12,21 @@ umask, usually 0644), not ``mkstemp``'s 0600."""
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import stat
 import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
+from typing import TextIO
 
+from trunkrs import limits
 from trunkrs.errors import OutputPathError, TrunkrsError
 
 PathLike = str | os.PathLike[str]
 
-#: Largest text input (scenario, profile, template, CSV, JSON) read, bytes (docs/limits.md).
-MAX_INPUT_BYTES = 64 * 1024 * 1024
+#: Largest text input (scenario, profile, template, CSV, JSON) read, bytes (:mod:`trunkrs.limits`).
+MAX_INPUT_BYTES = limits.MAX_INPUT_BYTES
 
 #: Figure formats ``--plot`` accepts (matplotlib's raster and vector writers).
 PLOT_SUFFIXES = (".png", ".pdf", ".svg", ".jpg", ".jpeg", ".eps", ".ps", ".tif", ".tiff", ".webp")
@@ -182,6 +185,90 @@ def atomic_path(path: PathLike) -> Iterator[Path]:
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+class StreamingOutput:
+    """A text output written piece by piece while the work runs (the drive log), under the
+    same rules as :func:`atomic_path`: the rows go to a temporary file with a random name,
+    created ``O_EXCL`` in the target's folder (a file or symlink planted there is never opened),
+    and :meth:`close` renames it to ``path``, so an existing file or symlink at ``path`` is
+    replaced, never written through (a symlink's target is left as it was). An existing FIFO or
+    device is written in place; a FIFO without a reader is refused at once (the writer never
+    blocks). Until :meth:`close`, the rows are in :attr:`temp_path` (``None`` when written in
+    place): that is where they are after SIGKILL or a power cut. ``OSError`` (a full disk)
+    becomes :class:`OutputPathError` naming ``path``."""
+
+    def __init__(self, path: PathLike, flag: str = "output") -> None:
+        self.path = Path(path)
+        self.temp_path: Path | None = None
+        try:
+            if _is_special(self.path):
+                fd = os.open(self.path, os.O_WRONLY | os.O_NONBLOCK | os.O_CLOEXEC)
+                os.set_blocking(fd, True)
+            else:
+                fd, name = tempfile.mkstemp(
+                    prefix=f".{self.path.stem}.",
+                    suffix=f".tmp{self.path.suffix}",
+                    dir=_folder(self.path),
+                )
+                self.temp_path = Path(name)
+                os.fchmod(fd, _new_file_mode())
+        except OSError as exc:
+            why = "a FIFO with no reader" if exc.errno == errno.ENXIO else exc.strerror or exc
+            raise OutputPathError(f"{flag} {str(self.path)!r}: cannot write ({why})") from None
+        self.file: TextIO = os.fdopen(fd, "w", encoding="utf-8", newline="")
+
+    def write(self, text: str, flush: bool = True) -> None:
+        """Write ``text`` (and flush it to the operating system)."""
+        try:
+            self.file.write(text)
+            if flush:
+                self.file.flush()
+        except OSError as exc:
+            raise _write_error(self.path, exc) from None
+
+    def sync(self) -> None:
+        """fsync a regular file (a FIFO or device has nothing to sync)."""
+        if self.temp_path is None:
+            return
+        try:
+            os.fsync(self.file.fileno())
+        except OSError as exc:
+            raise _write_error(self.path, exc) from None
+
+    def close(self) -> None:
+        """Flush, fsync, close and rename into place (idempotent). Called after a failed or
+        interrupted run too, and after a failed write (a full disk): the rows that reached the
+        file are kept at ``path``; the first ``OSError`` is then raised as
+        :class:`OutputPathError`."""
+        if self.file.closed:
+            return
+        err: OSError | None = None
+        try:
+            self.file.flush()
+            if self.temp_path is not None:
+                os.fsync(self.file.fileno())
+        except OSError as exc:
+            err = exc
+        try:
+            self.file.close()  # closes the descriptor even when its last flush fails
+        except OSError as exc:
+            err = err or exc
+        if self.temp_path is not None:
+            try:
+                os.replace(self.temp_path, self.path)
+            except OSError as exc:
+                self.temp_path.unlink(missing_ok=True)
+                err = err or exc
+            self.temp_path = None
+        if err is not None:
+            raise _write_error(self.path, err) from None
+
+    def __enter__(self) -> StreamingOutput:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
 
 
 def write_text(path: PathLike, text: str) -> None:

@@ -14,11 +14,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from trunkrs import limits  # noqa: E402
 from trunkrs.errors import ScenarioError  # noqa: E402
 from trunkrs.trajectory import Trajectory  # noqa: E402
 
-#: Most chain poses one figure draws (more are unreadable and slow to render).
-MAX_SNAPSHOTS = 200
+#: Most chain poses one figure draws (more are unreadable and slow to render; trunkrs.limits).
+MAX_SNAPSHOTS = limits.MAX_SNAPSHOTS
 
 
 def check_snapshots(snapshots: object) -> int:
@@ -183,8 +184,8 @@ def plot_trajectory(
     return path
 
 
-#: Most frames one animation renders (about a minute of GIF at 30 frames/s).
-MAX_FRAMES = 2000
+#: Most frames one animation renders (about a minute of GIF at 30 frames/s; trunkrs.limits).
+MAX_FRAMES = limits.MAX_ANIMATION_FRAMES
 
 
 def animation_writer(path: str | Path, fps: float) -> object:

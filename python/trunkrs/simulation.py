@@ -16,6 +16,7 @@ import numpy as np
 from trunkrs import _core
 from trunkrs._args import float_arg, int_arg
 from trunkrs.errors import InterruptedRun, ScenarioError
+from trunkrs.limits import check_threads
 from trunkrs.trajectory import Trajectory
 
 Scenario = _core.Scenario
@@ -161,7 +162,7 @@ def simulate_batch(
             torques=_floats("torques", torques),
             angles=_floats("angles", angles),
             obstacle_layouts=layouts,
-            threads=int_arg("threads", threads, 1, ScenarioError),
+            threads=check_threads(threads, ScenarioError),
             raise_on_error=bool(raise_on_error),
             progress=callback,
             max_items=int_arg("max_items", max_items, 1, ScenarioError),

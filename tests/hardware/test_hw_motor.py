@@ -88,5 +88,5 @@ def test_bad_motor_files_name_the_key(tmp_path: Path, edit: tuple[str, str], mes
 
 
 def test_missing_motor_file(tmp_path: Path) -> None:
-    with pytest.raises(MotorConfigError, match="cannot read"):
+    with pytest.raises(MotorConfigError, match="nope.toml' does not exist"):
         load_motor(tmp_path / "nope.toml")

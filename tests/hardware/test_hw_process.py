@@ -62,8 +62,11 @@ def test_sigkill_keeps_every_logged_row(emulator: DriveEmulator, tmp_path: Path)
         child.kill()
     finally:
         child.communicate(timeout=60)
-    # row k is written and flushed before torque command k+1 is sent
-    assert len(read_drive_log(log)["t_s"]) >= sent - 1
+    # row k is written and flushed before torque command k+1 is sent; SIGKILL ran no rename, so
+    # the rows are in the log's temporary file next to it (docs/hardware.md)
+    (kept,) = tmp_path.glob(".run.*.tmp.csv")
+    assert not log.exists()
+    assert len(read_drive_log(kept)["t_s"]) >= sent - 1
     # SIGKILL runs no handler, but the drive guardian (a separate process) stops the motor
     assert emulator.wait_for(lambda e: not e.motor_on, timeout_s=20)
 

@@ -93,9 +93,13 @@ def test_rows_are_on_disk_before_close_and_torn_lines_are_skipped(tmp_path: Path
     log = DriveLogWriter(path)
     log.write(_sample(0.0, 0.01))
     log.write(_sample(0.01, 0.02))
-    # not closed: the rows must already be readable (flushed as they go)
-    assert len(read_drive_log(path)["t_s"]) == 2
+    # not closed: the rows must already be readable (flushed as they go) in the temporary
+    # file next to the log, which is where they are after SIGKILL or a power cut
+    assert log.temp_path is not None and log.temp_path.parent == tmp_path
+    assert not path.exists()
+    assert len(read_drive_log(log.temp_path)["t_s"]) == 2
     log.close()
+    assert log.temp_path is None and len(read_drive_log(path)["t_s"]) == 2
     with open(path, "a") as f:
         f.write("0.02,0.03,0.3")  # a torn last line, as after a crash mid-write
     assert len(read_drive_log(path)["t_s"]) == 2

@@ -161,7 +161,11 @@ def test_lost_line_tries_the_stop_warns_and_exits_4(tmp_path: Path) -> None:
         log = tmp_path / "run.csv"
         child = drive_cli(device, "--duration", "60", "--watchdog", "3", "--log", str(log))
         deadline = time.monotonic() + 60
-        while not (log.exists() and log.read_text().count("\n") > 10):  # the motor is on
+
+        def rows() -> int:  # during the run the rows are in the log's temporary file
+            return sum(p.read_text().count("\n") for p in tmp_path.glob(".run.*.tmp.csv"))
+
+        while rows() <= 10:  # the motor is on
             assert child.poll() is None and time.monotonic() < deadline, child.communicate()
             time.sleep(0.05)
         emu.kill()  # the line is gone: the pty's master closes
@@ -173,6 +177,8 @@ def test_lost_line_tries_the_stop_warns_and_exits_4(tmp_path: Path) -> None:
     assert child.returncode == 4, err
     assert "WARNING: motor off NOT confirmed" in err and "Traceback" not in err
     assert "switch the drive's power off" in err
+    assert log.read_text().count("\n") > 10, "the rows of the lost run were not kept at --log"
+    assert not list(tmp_path.glob(".run.*")), "the temporary file was left behind"
 
 
 def test_termios_error_from_the_port_still_writes_the_raw_stop(

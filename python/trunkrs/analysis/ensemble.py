@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from trunkrs._args import MAX_INT
 from trunkrs.analysis._common import AnalysisError
 from trunkrs.analysis.parametrise import (
     Envelope,
@@ -18,6 +19,13 @@ from trunkrs.analysis.parametrise import (
     time_envelope,
 )
 from trunkrs.analysis.scaleout import flatten, run_sweep
+from trunkrs.limits import (
+    DEFAULT_MAX_RUNS,
+    MAX_ENVELOPE_POINTS,
+    cap_error,
+    check_count,
+    check_threads,
+)
 from trunkrs.simulation import Scenario
 from trunkrs.trajectory import Trajectory
 
@@ -119,12 +127,21 @@ def run_ensemble(
     threads: int | None = None,
     client: Any = None,
     progress: bool = True,
+    max_runs: int = DEFAULT_MAX_RUNS,
 ) -> Ensemble:
     """Simulate every (torque, angle, layout) in one sweep and collect the ensemble; S is
     parametrised ``along`` the arc length or time, and :attr:`Ensemble.sd` is the SD of
-    ``quantity`` (:mod:`trunkrs.analysis.parametrise`)."""
+    ``quantity`` (:mod:`trunkrs.analysis.parametrise`). Every trajectory is held until the
+    ensemble is made, so the runs (the length of ``torques``) are capped by ``max_runs``
+    (default 100 000; raise it explicitly), ``points`` and ``threads`` as in
+    :func:`trunkrs.analysis.noise_study` (:mod:`trunkrs.limits`)."""
     check_along(along)
     check_quantity(quantity)
+    max_runs = check_count("max_runs", max_runs, 1, MAX_INT, AnalysisError)
+    if len(torques) > max_runs:
+        raise cap_error("torques", f"{len(torques)} runs", max_runs, AnalysisError, "max_runs=")
+    points = check_count("points", points, 2, MAX_ENVELOPE_POINTS, AnalysisError)
+    threads = check_threads(threads, AnalysisError)
     results = flatten(
         run_sweep(
             scenario,

@@ -33,8 +33,16 @@ from typing import Any
 
 import numpy as np
 
+from trunkrs._args import MAX_INT
 from trunkrs.analysis._common import AnalysisError, check_positive, nominal_inputs
 from trunkrs.analysis.ensemble import Ensemble, run_ensemble
+from trunkrs.limits import (
+    DEFAULT_MAX_RUNS,
+    MAX_ENVELOPE_POINTS,
+    cap_error,
+    check_count,
+    check_threads,
+)
 from trunkrs.simulation import ScenarioLike
 
 DEFAULT_NOISE = (10.0, 25.0, 33.0, 50.0)
@@ -231,11 +239,20 @@ def _check_levels(noise: Sequence[float]) -> list[float]:
     return levels
 
 
-def check_runs(runs: int) -> int:
-    """``runs`` if it is an integer of at least 2 (an SD needs two runs)."""
-    if isinstance(runs, bool) or int(runs) != runs or runs < 2:
-        raise AnalysisError(f"invalid value for `runs`: {runs!r} (need an integer >= 2)")
-    return int(runs)
+def check_runs(runs: int, max_runs: int = DEFAULT_MAX_RUNS, levels: int = 1) -> int:
+    """``runs`` if it is an integer of at least 2 (an SD needs two runs) and ``levels × runs``
+    is at most ``max_runs`` (:mod:`trunkrs.limits`; checked before anything is allocated)."""
+    max_runs = check_count("max_runs", max_runs, 1, MAX_INT, AnalysisError)
+    runs = check_count("runs", runs, 2, MAX_INT, AnalysisError)
+    if levels * runs > max_runs:
+        shown = f"{runs}" if levels == 1 else f"{runs} × {levels} amplitudes = {levels * runs}"
+        raise cap_error("runs", shown, max_runs, AnalysisError, "max_runs= (--max-runs)")
+    return runs
+
+
+def check_points(points: int) -> int:
+    """``points`` of the common S grid: an integer from 2 to the hard cap."""
+    return check_count("points", points, 2, MAX_ENVELOPE_POINTS, AnalysisError)
 
 
 def noise_study(
@@ -250,6 +267,7 @@ def noise_study(
     threads: int | None = None,
     client: Any = None,
     progress: bool = True,
+    max_runs: int = DEFAULT_MAX_RUNS,
 ) -> NoiseStudy:
     """Run Table 1: for each amplitude a in ``noise`` (%), ``runs`` simulations with the torque and
     the start angle each scaled by (1 + a/100·U(−1, 1)). All levels run as one parallel sweep
@@ -257,10 +275,16 @@ def noise_study(
     ``along``: S is the normalised arc length (``"arc"``, the paper's) or the normalised time
     (``"time"``). ``quantity``: the SD is of the tip's radius (``"r"``, the paper's Fig. 2c) or
     of its position (``"position"``).
+
+    Caps (:mod:`trunkrs.limits`, checked before anything is allocated): amplitudes × ``runs`` at
+    most ``max_runs`` (default 100 000; raise it explicitly), ``points`` at most 100 000 and
+    ``threads`` at most 256 (hard).
     """
-    sc, torque, angle = nominal_inputs(scenario)
     levels = _check_levels(noise)
-    runs = check_runs(runs)
+    runs = check_runs(runs, max_runs, len(levels))
+    points = check_points(points)
+    threads = check_threads(threads, AnalysisError)
+    sc, torque, angle = nominal_inputs(scenario)
     inputs = [noise_inputs(torque, angle, a, runs, seed) for a in levels]
     tq = np.concatenate([i[0] for i in inputs])
     an = np.concatenate([i[1] for i in inputs])

@@ -14,7 +14,8 @@ import numpy as np
 
 from trunkrs.analysis._common import AnalysisError, check_positive, nominal_inputs, obstacles_of
 from trunkrs.analysis.ensemble import Ensemble, run_ensemble
-from trunkrs.analysis.noise import check_runs, level_rng
+from trunkrs.analysis.noise import check_points, check_runs, level_rng
+from trunkrs.limits import DEFAULT_MAX_RUNS, check_threads
 from trunkrs.simulation import ScenarioLike
 
 OBSTACLE_STREAM = 1
@@ -83,13 +84,17 @@ def obstacle_noise_study(
     threads: int | None = None,
     client: Any = None,
     progress: bool = True,
+    max_runs: int = DEFAULT_MAX_RUNS,
 ) -> ObstacleNoiseResult:
     """Run Fig. 3: ``runs`` simulations with the obstacle centres perturbed by ±``noise_pct`` %;
     S along the arc length or time (``along``) and the SD of ``quantity``, as in
-    :func:`trunkrs.analysis.noise_study`."""
-    sc, torque, angle = nominal_inputs(scenario)
+    :func:`trunkrs.analysis.noise_study`, with the same caps (``runs`` at most ``max_runs``,
+    default 100 000; ``points``, ``threads``; :mod:`trunkrs.limits`)."""
     p = check_positive("obstacle_noise", noise_pct)
-    runs = check_runs(runs)
+    runs = check_runs(runs, max_runs)
+    points = check_points(points)
+    threads = check_threads(threads, AnalysisError)
+    sc, torque, angle = nominal_inputs(scenario)
     obs = obstacles_of(sc)
     if obs.shape[0] == 0:
         raise AnalysisError("invalid scenario for obstacle noise: it has no [[obstacle]]")

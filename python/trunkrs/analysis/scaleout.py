@@ -20,6 +20,7 @@ import numpy as np
 
 from trunkrs.analysis._common import AnalysisError
 from trunkrs.errors import InterruptedRun
+from trunkrs.limits import check_threads
 from trunkrs.progress import Progress
 from trunkrs.simulation import Scenario, simulate_batch
 
@@ -100,6 +101,7 @@ def run_sweep(
     ``client``: a ``distributed.Client``; chunks then run on its workers. Ctrl-C stops after the
     current chunk (locally) or cancels the outstanding chunks (Dask) and raises ``InterruptedRun``.
     """
+    threads = check_threads(threads, AnalysisError)  # before any chunk is built or sent
     n = _length(torques, angles, layouts)
     if chunk_size < 1:
         raise AnalysisError(f"invalid value for `chunk_size`: {chunk_size} (need >= 1)")

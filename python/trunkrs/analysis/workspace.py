@@ -27,9 +27,11 @@ from typing import Any
 
 import numpy as np
 
+from trunkrs._args import MAX_INT
 from trunkrs.analysis._common import AnalysisError, obstacles_of, scenario_doc, total_length
 from trunkrs.analysis.rigid_arm import in_shadow, rigid_area, rigid_mask
 from trunkrs.analysis.scaleout import run_sweep
+from trunkrs.limits import DEFAULT_MAX_SAMPLES, MAX_CELLS, check_count, check_threads
 from trunkrs.simulation import ScenarioLike, as_scenario
 
 WORKSPACE_STREAM = 2
@@ -190,14 +192,22 @@ def workspace(
     client: Any = None,
     chunk_size: int = 32,
     progress: bool = True,
+    max_samples: int = DEFAULT_MAX_SAMPLES,
 ) -> WorkspaceResult:
     """Sample ``samples`` random motions (family in the module docstring) and compare the tip's
-    workspace with the rigid arm's on a grid of ``cells × cells`` over [−L, L]²."""
+    workspace with the rigid arm's on a grid of ``cells × cells`` over [−L, L]².
+
+    Caps (:mod:`trunkrs.limits`, checked before anything is allocated): ``samples`` at most
+    ``max_samples`` (default 100 000; raise it explicitly), ``cells`` at most 2000 per side and
+    ``threads`` at most 256 (hard)."""
+    max_samples = check_count("max_samples", max_samples, 1, MAX_INT, AnalysisError)
+    samples = check_count(
+        "samples", samples, 1, max_samples, AnalysisError, "max_samples= (--max-samples)"
+    )
+    cells = check_count("cells", cells, 2, MAX_CELLS, AnalysisError)
+    threads = check_threads(threads, AnalysisError)
+    chunk_size = check_count("chunk_size", chunk_size, 1, MAX_INT, AnalysisError)
     sc = as_scenario(scenario)
-    if isinstance(samples, bool) or int(samples) != samples or samples < 1:
-        raise AnalysisError(f"invalid value for `samples`: {samples!r} (need an integer >= 1)")
-    if isinstance(cells, bool) or int(cells) != cells or cells < 2:
-        raise AnalysisError(f"invalid value for `cells`: {cells!r} (need an integer >= 2)")
     length = total_length(sc)
     obs = obstacles_of(sc)
     torques, angles, tr, ar = workspace_inputs(sc, int(samples), seed, torque_range, angle_range)

@@ -103,12 +103,6 @@ def check_cap(flag: str, value: int, cap: int, raise_flag: str | None) -> None:
     """Refuse ``value`` above ``cap`` before anything is allocated (docs/limits.md); the message
     names the flag, the value, the cap and the flag that raises it (``None``: a hard cap)."""
     from trunkrs.analysis._common import AnalysisError
+    from trunkrs.limits import check_cap as check
 
-    if value <= cap:
-        return
-    how = (
-        f"raise it explicitly with {raise_flag} if you mean it"
-        if raise_flag
-        else "a hard limit, docs/limits.md"
-    )
-    raise AnalysisError(f"invalid value for `{flag}`: {value} (exceeds the cap of {cap}; {how})")
+    check(flag, value, cap, AnalysisError, raise_flag)

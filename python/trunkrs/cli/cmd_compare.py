@@ -49,12 +49,17 @@ def simulated_joints(theta: object, tip: object) -> object:
 
 def read_simulated_theta(path: str) -> object:
     """The absolute link angles (T, N), rad, of a trajectory CSV written by ``simulate``."""
+    import io
+
     import numpy as np
 
-    with open(path) as fh:
-        header = fh.readline().strip().split(",")
+    from trunkrs.outputs import read_text_input
+    from trunkrs.vision.errors import TrackingError
+
+    text = read_text_input(path, "trajectory file", TrackingError)
+    header = text.partition("\n")[0].strip().split(",")
     cols = [i for i, c in enumerate(header) if c.startswith("theta_")]
-    return np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2, usecols=cols)
+    return np.loadtxt(io.StringIO(text), delimiter=",", skiprows=1, ndmin=2, usecols=cols)
 
 
 def read_simulated_tip(path: str) -> tuple[object, object]:

@@ -7,9 +7,7 @@ from __future__ import annotations
 import argparse
 
 from trunkrs._args import cli_int
-
-#: Most video frames (hard; docs/limits.md): the sample video is rendered frame by frame.
-MAX_FRAMES = 10_000
+from trunkrs.limits import MAX_DEMO_FRAMES as MAX_FRAMES
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -60,7 +60,6 @@ def run(args: argparse.Namespace) -> int:
     """Entry point of ``trunkrs map``."""
     import json
     import sys
-    from pathlib import Path
 
     import numpy as np
 
@@ -87,8 +86,11 @@ def run(args: argparse.Namespace) -> int:
     sc = _as_scenario(args.scenario)
     result = None
     if args.plan:
+        from trunkrs.outputs import read_text_input
+
+        text = read_text_input(args.plan, "--plan", PlanError)
         try:
-            result = PlanResult.from_core(json.loads(Path(args.plan).read_text()))
+            result = PlanResult.from_core(json.loads(text))
         except (OSError, ValueError, KeyError, TypeError) as exc:
             raise PlanError(f"--plan {args.plan!r}: not a plan result JSON ({exc})") from None
     if not args.quiet:

@@ -12,10 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 from trunkrs._args import cli_int
 from trunkrs.cli._analysis_args import add_common, add_sd_definition, dask_client, parse_list
-
-#: Default cap on the simulations of one study, amplitudes × ``--runs`` (raise with
-#: ``--max-runs``; docs/limits.md): every trajectory is held until the statistics are made.
-DEFAULT_MAX_RUNS = 100_000
+from trunkrs.limits import DEFAULT_MAX_RUNS
 
 if TYPE_CHECKING:
     import numpy as np
@@ -92,14 +89,16 @@ def run(args: argparse.Namespace) -> int:
     """Entry point of ``trunkrs robustness``."""
     from trunkrs.analysis._common import AnalysisError, obstacles_of
     from trunkrs.analysis.outputs import ensure_writable_dir
+    from trunkrs.limits import cap_error
     from trunkrs.simulation import load_scenario
 
     levels = 1 if args.obstacle_noise is not None else len(args.noise)
-    if levels * args.runs > args.max_runs:
-        raise AnalysisError(
-            f"invalid value for `--runs`: {args.runs} × {levels} amplitude(s) = "
-            f"{levels * args.runs} simulations (exceeds the cap of {args.max_runs}; raise it "
-            "explicitly with --max-runs if you mean it)"
+    free = free_runs_of(args)
+    total = levels * args.runs + free
+    if total > args.max_runs:  # the same count as the API's max_runs= (trunkrs.limits)
+        shown = f"{args.runs} × {levels} amplitude(s)" + (f" + {free} free runs" if free else "")
+        raise cap_error(
+            "--runs", f"{shown} = {total} simulations", args.max_runs, AnalysisError, "--max-runs"
         )
     sc = load_scenario(args.scenario)
     out = ensure_writable_dir(Path(args.out))
@@ -140,6 +139,7 @@ def _inputs(
         threads=args.threads,
         client=client,
         progress=not args.quiet,
+        max_runs=args.max_runs,
     )
     wall = time.perf_counter() - t0
     write_text(out / "table1.csv", study.to_csv())
@@ -164,6 +164,7 @@ def _inputs(
             layouts=[np.zeros((0, 3))] * k,
             label="no obstacle",
             noise_pct=split_ens.noise_pct,
+            max_runs=args.max_runs,
             threads=args.threads,
             client=client,
             progress=not args.quiet,
@@ -192,6 +193,11 @@ def _inputs(
     return 0
 
 
+def free_runs_of(args: argparse.Namespace) -> int:
+    """The Fig. 11 runs without obstacles that count towards ``--max-runs``."""
+    return 0 if args.obstacle_noise is not None else int(args.free_runs)
+
+
 def _cm(v: float) -> str:
     return "–" if not math.isfinite(v) else f"{v * 100:.2f}"
 
@@ -214,6 +220,7 @@ def _obstacle(
         threads=args.threads,
         client=client,
         progress=not args.quiet,
+        max_runs=args.max_runs,
     )
     write_text(out / "obstacle_noise.csv", res.to_csv())
     ens = res.ensemble

@@ -8,13 +8,7 @@ import json
 
 from trunkrs._args import cli_int
 from trunkrs.cli._analysis_args import add_common, check_cap, dask_client
-
-#: Default cap on ``--samples`` (raise with ``--max-samples``; docs/limits.md). Every motion's
-#: tip path is kept until its cells are marked.
-DEFAULT_MAX_SAMPLES = 100_000
-
-#: Most grid cells per side (hard): two grids of cells² counters.
-MAX_CELLS = 2000
+from trunkrs.limits import DEFAULT_MAX_SAMPLES, MAX_CELLS
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -72,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
             threads=args.threads,
             client=client,
             progress=not args.quiet,
+            max_samples=args.max_samples,
         )
     doc = ws.to_dict()
     write_text(out / "workspace.json", json.dumps(doc, indent=2) + "\n")

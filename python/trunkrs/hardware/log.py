@@ -13,21 +13,23 @@ drive acknowledged that ``TC``: the drive applied the new current in between. Lo
 
 Every row is flushed to the operating system as soon as it is written (a crash or an exception
 never loses the rows written so far) and the file is fsync'ed every ``fsync_every_s`` and on close
-(against power loss). A torn last line, if any, is skipped when reading."""
+(against power loss). The rows go to a temporary file with a random name next to the log, renamed
+to the log's name when the run ends (after a fault, a lost line or a signal too), so an existing
+file or symlink there is replaced, never written through; after SIGKILL or a power cut the rows
+are in that ``.NAME.*.tmp.csv`` file. A torn last line, if any, is skipped when reading."""
 
 from __future__ import annotations
 
 import csv
 import io
-import os
 import time
 from pathlib import Path
-from typing import TextIO
 
 import numpy as np
 
 from trunkrs.hardware.errors import ProfileError
 from trunkrs.hardware.session import Sample
+from trunkrs.outputs import StreamingOutput, read_text_input
 
 COLUMNS = (
     "t_s",
@@ -47,42 +49,45 @@ SOURCES = {"measured": "torque_measured_nm", "commanded": "torque_command_nm"}
 
 
 class DriveLogWriter:
-    """Append samples to a CSV file; a context manager that closes (and fsyncs) it."""
+    """Append samples to a CSV file; a context manager that closes (and fsyncs) it.
+
+    The file is written under the package's output rules (:class:`trunkrs.outputs.
+    StreamingOutput`): the rows go to a temporary file with a random name in the log's folder,
+    renamed to ``path`` on :meth:`close` (after a fault or a signal too), so a file or symlink
+    at ``path`` is replaced, never written through; a FIFO or device is written in place. After
+    SIGKILL or a power cut the rows are in :attr:`temp_path`."""
 
     def __init__(self, path: str | Path, fsync_every_s: float = 0.5) -> None:
         self.path = Path(path)
         self.rows = 0
         self._fsync_every_s = fsync_every_s
         self._last_sync = time.monotonic()
-        self._file: TextIO = open(self.path, "w", encoding="utf-8", newline="")  # noqa: SIM115
-        self._file.write(",".join(COLUMNS) + "\n")
-        self._file.flush()
+        self._out = StreamingOutput(self.path, "drive log")
+        self._out.write(",".join(COLUMNS) + "\n")
+
+    @property
+    def temp_path(self) -> Path | None:
+        """Where the rows are until :meth:`close` (``None`` for a FIFO or device)."""
+        return self._out.temp_path
 
     def write(self, sample: Sample) -> None:
         """Write one row and flush it."""
         s = sample
-        self._file.write(
+        self._out.write(
             f"{s.t_s:.6f},{s.torque_request_nm!r},{s.current_command_a!r},"
             f"{s.current_measured_a!r},{s.torque_command_nm!r},{s.torque_measured_nm!r},"
             f"{s.position_counts},{s.velocity_counts_per_s},{s.angle_rad!r},{s.omega_rad_per_s!r},"
             f"{s.tc_acked_s:.6f}\n"
         )
-        self._file.flush()
         self.rows += 1
         now = time.monotonic()
         if now - self._last_sync >= self._fsync_every_s:
-            os.fsync(self._file.fileno())
+            self._out.sync()
             self._last_sync = now
 
     def close(self) -> None:
-        """Flush, fsync and close (idempotent)."""
-        if self._file.closed:
-            return
-        self._file.flush()
-        try:
-            os.fsync(self._file.fileno())
-        finally:
-            self._file.close()
+        """Flush, fsync, close and rename into place (idempotent)."""
+        self._out.close()
 
     def __enter__(self) -> DriveLogWriter:
         return self
@@ -94,10 +99,7 @@ class DriveLogWriter:
 def read_drive_log(path: str | Path) -> dict[str, np.ndarray]:
     """Read a drive log into one float array per column. Rows that are incomplete or unparsable
     (a torn last line after a crash) are skipped."""
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ProfileError(f"cannot read drive log {str(path)!r}: {exc}") from None
+    text = read_text_input(path, "drive log", ProfileError)
     reader = csv.reader(io.StringIO(text))
     header = next(reader, None)
     if header is None or tuple(header) not in (COLUMNS, LEGACY_COLUMNS):

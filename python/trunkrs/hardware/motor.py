@@ -176,10 +176,9 @@ def load_motor(path: str | Path | None = None) -> MotorModel:
         text = resources.files("trunkrs.hardware").joinpath(DEFAULT_MOTOR_FILE).read_text("utf-8")
         source = f"bundled {DEFAULT_MOTOR_FILE}"
     else:
-        try:
-            text = Path(path).read_text(encoding="utf-8")
-        except OSError as exc:
-            raise MotorConfigError(f"cannot read motor file {str(path)!r}: {exc}") from None
+        from trunkrs.outputs import read_text_input
+
+        text = read_text_input(path, "motor file", MotorConfigError)
         source = str(path)
     data = _toml.loads(text, MotorConfigError, source)
     return motor_from_dict(data, source=source)

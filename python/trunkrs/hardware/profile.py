@@ -122,10 +122,9 @@ def load_profile(path: str | Path) -> ConstantTorque | PiecewiseLinearTorque:
 
         times, values = profile_from_log(path)
         return PiecewiseLinearTorque(times, values)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ProfileError(f"cannot read profile {str(path)!r}: {exc}") from None
+    from trunkrs.outputs import read_text_input
+
+    text = read_text_input(path, "profile", ProfileError)
     data = _toml.loads(text, ProfileError, str(path))
     table = data.get("torque")
     if not isinstance(table, dict):

@@ -57,11 +57,12 @@ class PlannedRun:
 
 def read_plan(path: Path) -> dict[str, Any]:
     """Read ``plan.json`` (as written by the plan step)."""
+    from trunkrs.outputs import read_text_input
+
+    text = read_text_input(path, "plan", PipelineError)
     try:
-        return json.loads(Path(path).read_text())
-    except FileNotFoundError:
-        raise PipelineError(f"plan {str(path)!r} does not exist") from None
-    except (OSError, json.JSONDecodeError) as exc:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
         raise PipelineError(f"plan {str(path)!r} is not readable JSON: {exc}") from None
 
 

@@ -115,13 +115,14 @@ def apply_params(doc: Mapping[str, Any], values: Mapping[str, float]) -> dict[st
 
 def read_identified(path: Path) -> dict[str, float]:
     """The fitted values of an ``identify.json``."""
+    from trunkrs.outputs import read_text_input
+
+    if not Path(path).exists():
+        raise IdentificationError(f"{str(path)!r} does not exist: run `trunkrs identify` first")
+    text = read_text_input(path, "identification result", IdentificationError)
     try:
-        data = json.loads(Path(path).read_text())
+        data = json.loads(text)
         return {k: float(v["value"]) for k, v in data["parameters"].items()}
-    except FileNotFoundError:
-        raise IdentificationError(
-            f"{str(path)!r} does not exist: run `trunkrs identify` first"
-        ) from None
     except (OSError, KeyError, TypeError, ValueError, json.JSONDecodeError) as exc:
         raise IdentificationError(f"{str(path)!r} is not an identification result: {exc}") from None
 

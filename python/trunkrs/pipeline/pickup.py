@@ -477,10 +477,9 @@ def _say_drive_failure(record: dict[str, Any]) -> None:
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise PipelineError(f"template {str(path)!r} cannot be read: {exc}") from None
+    from trunkrs.outputs import read_text_input
+
+    text = read_text_input(path, "template", PipelineError)
     return sd.loads_toml(text, f"template {str(path)!r}")
 
 

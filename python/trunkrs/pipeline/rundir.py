@@ -12,7 +12,7 @@ from pathlib import Path, PurePosixPath
 from typing import Any
 
 from trunkrs.errors import OutputPathError
-from trunkrs.outputs import atomic_path, check_writable, write_text
+from trunkrs.outputs import atomic_path, check_writable, read_text_input, write_text
 from trunkrs.pipeline.errors import PipelineError
 
 MANIFEST = "run.json"
@@ -98,9 +98,10 @@ class RunFolder:
 
     def load(self) -> None:
         """Read the manifest."""
+        text = read_text_input(self.manifest_path, "run manifest", PipelineError)
         try:
-            data = json.loads(self.manifest_path.read_text())
-        except (OSError, ValueError) as exc:  # ValueError: bad JSON or not UTF-8
+            data = json.loads(text)
+        except ValueError as exc:
             raise PipelineError(f"cannot read {str(self.manifest_path)!r}: {exc}") from None
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise PipelineError(f"{str(self.manifest_path)!r} is not a trunkrs run manifest")

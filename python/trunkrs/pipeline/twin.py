@@ -31,6 +31,7 @@ from trunkrs.hardware.clock import VirtualClock
 from trunkrs.hardware.emulator import DriveEmulator, EmulatorConfig
 from trunkrs.hardware.emulator_model import DriveModelConfig
 from trunkrs.hardware.motor import MotorModel
+from trunkrs.outputs import atomic_path
 from trunkrs.pipeline import render
 from trunkrs.pipeline import scenario_doc as sd
 from trunkrs.pipeline.camera import VideoFileWriter
@@ -220,13 +221,17 @@ class TwinRig:
         cam, maps = self._camera()
         folder.mkdir(parents=True, exist_ok=True)
         paths = []
-        for k, pose in enumerate(render.TILTED_POSES):
-            p = folder / f"board_{k}.png"
-            cv2.imwrite(str(p), render.tilted_board_image(cam, pose, self.rng))
+        images = [
+            (f"board_{k}.png", render.tilted_board_image(cam, pose, self.rng))
+            for k, pose in enumerate(render.TILTED_POSES)
+        ]
+        images.append(("board_plane.png", render.plane_image(cam, maps, self.rng)))
+        for name, img in images:
+            p = folder / name
+            with atomic_path(p) as tmp:  # the package's output rules: never through a link
+                if not cv2.imwrite(str(tmp), img):
+                    raise PipelineError(f"cannot write {str(p)!r}")
             paths.append(p)
-        p = folder / "board_plane.png"
-        cv2.imwrite(str(p), render.plane_image(cam, maps, self.rng))
-        paths.append(p)
         return paths
 
     def frame(self, theta: np.ndarray, lengths: np.ndarray) -> np.ndarray:

@@ -26,6 +26,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from trunkrs.limits import MAX_BOARD_CORNERS, check_count
 from trunkrs.vision.errors import CalibrationError
 from trunkrs.vision.markers import MarkerConfig, as_config, detect_one
 
@@ -52,6 +53,21 @@ def read_image(image: ImageLike) -> np.ndarray:
     return img
 
 
+def check_board(board: object) -> tuple[int, int]:
+    """``board`` as ``(columns, rows)`` inner-corner counts, each an integer from 2 to the cap of
+    :data:`trunkrs.limits.MAX_BOARD_CORNERS` (hard; checked before any corner point is
+    allocated)."""
+    if not isinstance(board, (tuple, list)) or len(board) != 2:
+        raise CalibrationError(
+            f"invalid value for `board`: {board!r} (need (columns, rows) inner-corner counts)"
+        )
+    cols, rows = (
+        check_count(f"board[{k}]", v, 2, MAX_BOARD_CORNERS, CalibrationError)
+        for k, v in enumerate(board)
+    )
+    return cols, rows
+
+
 def _canonical_order(gray: np.ndarray, corners: np.ndarray, board: tuple[int, int]) -> np.ndarray:
     """Reverse the corner order if corner 0's outer square is light (see module docstring)."""
     nx, ny = board
@@ -76,6 +92,7 @@ def find_board_corners(image: ImageLike, board: tuple[int, int]) -> np.ndarray |
 
     ``board`` is the number of inner corners ``(columns, rows)``, e.g. ``(9, 6)``.
     """
+    board = check_board(board)
     img = read_image(image)
     gray = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
     # FAST_CHECK rejects views without a board quickly (the full search can take seconds).
@@ -97,7 +114,7 @@ def find_board_corners(image: ImageLike, board: tuple[int, int]) -> np.ndarray |
 
 def board_points(board: tuple[int, int], square_m: float) -> np.ndarray:
     """Board-frame coordinates (N×3, metres, z = 0) of the inner corners in canonical order."""
-    nx, ny = board
+    nx, ny = check_board(board)
     jj, ii = np.mgrid[0:ny, 0:nx]
     return np.column_stack([ii.ravel() * square_m, jj.ravel() * square_m, np.zeros(nx * ny)])
 
@@ -236,9 +253,12 @@ class Calibration:
         p = require_file(
             path, "calibration file", CalibrationError, "create one with `trunkrs calibrate`"
         )
+        from trunkrs.outputs import read_text_input
+
+        text = read_text_input(p, "calibration file", CalibrationError)
         try:
-            data = json.loads(p.read_text())
-        except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
             raise CalibrationError(f"calibration file {p} is not valid JSON: {exc}") from None
         return cls.from_dict(data, source=str(p))
 
@@ -347,8 +367,7 @@ def calibrate(
     """
     if square_m <= 0 or not math.isfinite(square_m):
         raise CalibrationError(f"square size must be a positive length in metres, got {square_m}")
-    if board[0] < 2 or board[1] < 2:
-        raise CalibrationError(f"board must have at least 2x2 inner corners, got {board}")
+    board = check_board(board)
     views = list(images)
     if names is None:
         names = [

@@ -6,11 +6,8 @@ import argparse
 import math
 from pathlib import Path
 
+from trunkrs.limits import MAX_BOARD_CORNERS
 from trunkrs.vision.errors import VisionError
-
-#: Most inner corners per side of a calibration board (hard; docs/limits.md): a board is
-#: allocated as cols × rows corner points before any image is read.
-MAX_BOARD_CORNERS = 200
 
 
 def parse_board(text: str) -> tuple[int, int]:

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from trunkrs.limits import MAX_DEMO_FRAMES, check_count
 from trunkrs.vision.errors import VisionError
 
 
@@ -81,22 +82,24 @@ metres) to check calibrate, scene and track against.
 def write_demo_data(
     folder: str | Path, *, frames: int | None = None, seed: int = 1, command: str | None = None
 ) -> DemoData:
-    """Render the sample set into ``folder`` (created if missing). ``frames`` shortens the
-    video (default: the renderer's 36 frames at 120 fps). Deterministic for a given ``seed``.
-    ``README.txt`` lists the commands to try next, calling ``command`` (default:
-    :func:`trunkrs_command`, this installation's ``trunkrs`` as it can be called from here)."""
+    """Render the sample set into ``folder`` (created if missing). ``frames`` shortens or
+    lengthens the video (default: the renderer's 36 frames at 120 fps; 2 to the hard cap of
+    :data:`trunkrs.limits.MAX_DEMO_FRAMES`, checked before anything is rendered or created).
+    Deterministic for a given ``seed``. ``README.txt`` lists the commands to try next, calling
+    ``command`` (default: :func:`trunkrs_command`, this installation's ``trunkrs`` as it can be
+    called from here)."""
     import cv2
 
     from trunkrs.outputs import atomic_path, write_text
     from trunkrs.pipeline import render as vr
 
+    n = vr.N_FRAMES
+    if frames is not None:
+        n = check_count("frames", frames, 2, MAX_DEMO_FRAMES, VisionError)
     root = Path(folder)
     if root.exists() and not root.is_dir():
         raise VisionError(f"demo-data folder {root} exists and is not a folder")
     root.mkdir(parents=True, exist_ok=True)
-    n = vr.N_FRAMES if frames is None else int(frames)
-    if n < 2:
-        raise VisionError(f"invalid value for `frames`: {n} (must be >= 2)")
     rng = np.random.default_rng(seed)
     cam = vr.Camera()
     maps = cam.world_maps()

@@ -343,8 +343,11 @@ class MarkerConfig:
         from trunkrs.vision.paths import require_file
 
         p = require_file(path, "marker configuration", MarkerError)
+        from trunkrs.outputs import read_text_input
+
+        text = read_text_input(p, "marker configuration", MarkerError)
         try:
-            data = json.loads(p.read_text())
+            data = json.loads(text)
         except json.JSONDecodeError as exc:
             raise MarkerError(f"marker configuration {p} is not valid JSON: {exc}") from None
         if not isinstance(data, dict):
