@@ -115,8 +115,8 @@ def test_the_plan_command_estimates_its_run_time(tmp_path: Path) -> None:
     sc = scenario(tmp_path)
     r, _, _ = run_child(trunkrs_cmd("plan", sc, "--generations", "1", "--population", "4"))
     assert r.returncode == 0, r.stderr
-    assert "up to 8 simulations" in r.stderr and "generation 0 took" in r.stderr
-    assert "at the generation cap" in r.stderr
+    # The forecast itself follows a few generations (tests/test_plan_estimate.py).
+    assert "up to 8 simulations" in r.stderr and "estimates its time" in r.stderr
 
 
 if __name__ == "__main__":  # pragma: no cover

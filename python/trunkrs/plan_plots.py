@@ -1,7 +1,8 @@
 """Plots of planning results (matplotlib, Agg backend, written to files).
 
 - :func:`plot_plan`: snapshots of the planned motion with the target and obstacles (like the
-  paper's Fig. 4b) next to the GA's convergence curve.
+  paper's Fig. 4b) next to the GA's convergence curve (:func:`draw_convergence`: screening and
+  verified costs, each named).
 - :func:`plot_cost_map`: the Fig. 4a heat map of the minimum tip–target distance over (start
   angle, torque), with the GA's solution marked.
 """
@@ -17,7 +18,7 @@ from trunkrs import _core
 from trunkrs.outputs import atomic_path
 from trunkrs.planning import CostMap, PlanResult, _as_scenario
 
-__all__ = ["plot_cost_map", "plot_plan", "simulate_plan"]
+__all__ = ["draw_convergence", "plot_cost_map", "plot_plan", "simulate_plan"]
 
 
 def _pyplot():
@@ -131,7 +132,8 @@ def plot_plan(
     title: str | None = None,
 ) -> Path:
     """Chain snapshots of the planned motion (with the tip path, obstacles and target) and the
-    convergence curve (best and mean cost per generation). Returns the written path."""
+    convergence curve (:func:`draw_convergence`: the GA's screening costs per generation and the
+    verified ones). Returns the written path."""
     plt = _pyplot()
     sc = _as_scenario(scenario)
     lengths = np.asarray(sc.link_lengths, dtype=float)
@@ -198,24 +200,70 @@ def plot_plan(
         var = ", ".join(f"{k} = {v:.4g}" for k, v in list(result.variables.items())[:2]) + ", ..."
     ax.set_title(title or f"{var}\nmin distance {dist}", fontsize=9)
 
-    gens = np.arange(len(result.best_history))
-    axc.semilogy(gens, result.best_history, "-", color="tab:blue", label="best so far")
-    axc.semilogy(gens, result.mean_history, "-", color="tab:gray", alpha=0.7, label="mean")
-    axc.set_xlabel("generation")
-    axc.set_ylabel("cost [m]")
-    axc.grid(True, which="both", alpha=0.3)
-    axc.legend(fontsize=8)
-    axc.set_title(
-        f"{result.generations} generations, {result.evaluations} simulations, "
-        f"stop: {result.stop_reason}",
-        fontsize=9,
-    )
+    draw_convergence(axc, result, sc)
     fig.tight_layout()
     out = Path(path)
     with atomic_path(out) as tmp:
         fig.savefig(tmp, dpi=120, bbox_inches="tight")  # keeps the legend below the scene
     plt.close(fig)
     return out
+
+
+def draw_convergence(ax: Any, result: PlanResult, scenario: Any = None) -> None:
+    """The GA's convergence on ``ax``, each curve named for the simulations behind it: the
+    best and mean cost per generation from the GA's **screening** simulations (its tolerances
+    and contact model), the costs the good-enough stop **verified** with the scenario's own
+    ``[sim]`` tolerances and ``[contact]`` model, and the reported plan's verified cost."""
+    sc = None if scenario is None else _as_scenario(scenario)
+    screening = "screening"
+    if result.screen_rtol is not None:
+        screening += f", rtol {result.screen_rtol:g}"
+    if result.screen_contact_model is not None:
+        screening += f", {result.screen_contact_model}"
+    verified = "verified"
+    if sc is not None:
+        verified += f", rtol {sc.sim['solver']['rtol']:g}, {sc.contact['model']}"
+    gens = np.arange(len(result.best_history))
+    ax.semilogy(
+        gens, result.best_history, "-", color="tab:blue", label=f"GA best so far ({screening})"
+    )
+    ax.semilogy(
+        gens,
+        result.mean_history,
+        "-",
+        color="tab:gray",
+        alpha=0.7,
+        label=f"GA mean ({screening})",
+    )
+    checked = result.verified_history
+    if checked is not None and np.isfinite(checked).any():
+        ax.semilogy(
+            gens,
+            checked,
+            "s",
+            mfc="none",
+            mec="tab:green",
+            ms=6,
+            label="best, verified by the goal check",
+        )
+    if result.cost is not None and result.cost > 0:
+        ax.semilogy(
+            [result.generations],
+            [result.cost],
+            "*",
+            color="tab:red",
+            ms=11,
+            label=f"reported plan ({verified}): {result.cost * 1e3:.3g} mm",
+        )
+    ax.set_xlabel("generation")
+    ax.set_ylabel("cost [m]: GA screening (lines), verified (markers)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title(
+        f"{result.generations} generations, {result.evaluations} simulations, "
+        f"stop: {result.stop_reason}",
+        fontsize=9,
+    )
 
 
 def plot_cost_map(

@@ -43,6 +43,7 @@ from trunkrs import _core
 from trunkrs._args import float_arg, int_arg, str_arg
 from trunkrs.errors import InterruptedRun, PlanError
 from trunkrs.outputs import write_text
+from trunkrs.plan_estimate import PlanEstimator
 from trunkrs.progress import Progress
 
 _log = logging.getLogger("trunkrs.planning")
@@ -354,24 +355,35 @@ def _run(
         kind = "obstacles" if core_fn is _core.plan_obstacles else "torque_angle"
         evaluator = _dask_evaluator(client, sc, kind, overrides)
 
+    stall = overrides["stall_generations"] or sc.plan["stall_generations"]
+    goal = overrides["goal"] if overrides["goal"] is not None else sc.plan["goal"]
+    estimator: PlanEstimator | None = None
+
     def observe(report: dict[str, Any]) -> Any:
-        # Expected end: the stall rule's, if nothing improves any more (a new best moves it
-        # on, the goal may stop the run sooner); never past the cap.
-        g = int(report["generation"])
-        stall = overrides["stall_generations"] or sc.plan["stall_generations"]
-        bar.set_total(
-            min(int(report["max_generations"]), g + stall - int(report["stall_count"])) + 1
-        )
+        # The expected end and time left by the stall and goal rules, from the measured cost
+        # of the recent simulations (trunkrs.plan_estimate); never past the cap.
+        nonlocal estimator
+        if estimator is None:
+            estimator = PlanEstimator(
+                max_generations=int(report["max_generations"]),
+                stall_generations=stall,
+                goal=goal,
+            )
+        forecast = estimator.update(report)
+        report["forecast"] = forecast
+        bar.set_total(forecast.end_generation + 1)
         best = report.get("best_cost")
         _log.debug(
-            "%s: generation %d, best %s m, %d simulations",
+            "%s: generation %d, best %s m, %d simulations, about %.1f s left",
             label,
             report["generation"],
             best,
             report["evaluations"],
+            forecast.seconds_left,
         )
         bar.update(
             int(report["generation"]) + 1,
+            left_s=forecast.seconds_left,
             best="none" if best is None else f"{best:.3e} m",
             evals=report["evaluations"],
             stall=report["stall_count"],
@@ -550,7 +562,10 @@ def plan(
     print (each generation is logged at DEBUG level on the ``trunkrs.planning`` logger).
     ``callback(report)`` is called after every generation with a dict
     (generation, max_generations, best_cost, mean_cost, best_x, evaluations, failed_evaluations,
-    feasible_count, stall_count, elapsed_s, evaluations_per_s); returning ``False`` stops the run.
+    feasible_count, stall_count, verified_cost, elapsed_s, evaluations_per_s, and ``forecast``:
+    a :class:`trunkrs.plan_estimate.PlanForecast` of the run's end and time left, from the
+    measured cost of the recent simulations and the stall and goal rules); returning ``False``
+    stops the run.
     ``seed``, ``generations``, ``population``, ``stall_generations`` override ``[plan]``;
     ``target_cost`` (m) stops as soon as the cost is at most that. ``direction_weight`` (m per
     unit of 1 − cos, default 0.05) weighs the target's velocity/orientation terms, if any.

@@ -29,6 +29,7 @@ class Progress:
         self._start = time.monotonic()
         self._last_line = self._start
         self._done = 0
+        self._left_s: float | None = None
         if not quiet and sys.stderr.isatty():
             from tqdm.auto import tqdm
 
@@ -40,9 +41,12 @@ class Progress:
         if self._bar is not None:
             self._bar.total = self.total
 
-    def update(self, done: int, **postfix: Any) -> None:
-        """Record that ``done`` items are finished."""
+    def update(self, done: int, *, left_s: float | None = None, **postfix: Any) -> None:
+        """Record that ``done`` items are finished; ``left_s``, when given, is the caller's
+        forecast of the seconds still to run (instead of the elapsed time scaled by the items
+        left)."""
         self._done = int(done)
+        self._left_s = left_s
         if self.quiet:
             return
         if self._bar is not None:
@@ -60,7 +64,9 @@ class Progress:
         elapsed = now - self._start
         of = f"/{self.total}" if self.total else ""
         text = f"{self.label}: {self._done}{of} {self.unit} in {elapsed:.0f} s"
-        if self.total and self._done:
+        if self._left_s is not None:
+            text += f", about {format_duration(self._left_s)} left"
+        elif self.total and self._done:
             left = elapsed * (self.total - self._done) / self._done
             text += f", about {left:.0f} s left"
         if postfix:
@@ -86,7 +92,9 @@ class Progress:
 
 
 def format_duration(seconds: float) -> str:
-    """``95`` → ``"1.6 min"``; for run-time estimates."""
+    """``95`` → ``"1.6 min"``, ``2.34`` → ``"2.3 s"``; for run-time estimates."""
+    if seconds < 10:
+        return f"{seconds:.1f} s"
     if seconds < 90:
         return f"{seconds:.0f} s"
     if seconds < 5400:

@@ -4,6 +4,7 @@ scenario's target (paper §4.1), with the GA settings of its ``[plan]`` table.""
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 from trunkrs._args import count_int, seed_int, threads_int
 
@@ -119,14 +120,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def execute(args: argparse.Namespace, obstacles: bool) -> int:
     """Run the planner for ``plan``/``plan-obstacles``; returns the exit code."""
     import sys
-    import time
 
     from trunkrs.errors import EXIT_INTERRUPTED, InterruptedRun, PlanError
     from trunkrs.outputs import check_all, check_not_input
     from trunkrs.planning import DEFAULT_MAX_EVALUATIONS, _as_scenario, connect_dask
     from trunkrs.planning import plan as plan_fn
     from trunkrs.planning import plan_obstacles as plan_obstacles_fn
-    from trunkrs.progress import format_duration
 
     check_all(json=args.json, plot=args.plot)
     check_not_input(args.json, "--json", [("scenario", args.scenario), ("--plot file", args.plot)])
@@ -147,28 +146,22 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
     if not args.quiet and budget > 0:
         print(
             f"trunkrs {name}: up to {budget} simulations; it stops sooner by the goal "
-            "(plan.goal) or the stall rule, and estimates its time from generation 0",
+            "(plan.goal) or the stall rule, and estimates its time once a few generations ran",
             file=sys.stderr,
         )
-    started = time.perf_counter()
-    stall = settings["stall_generations"]
+    goal = args.goal if args.goal is not None else settings["goal"]
+    announced = False
 
     def announce(report: dict) -> None:
-        # After generation 0: the measured cost of a generation times the generations the
-        # stall rule needs at least (a new best adds more; the goal may stop it sooner).
-        if args.quiet or report["generation"] != 0:
+        # Once: after the first generations, from the measured cost of their simulations and
+        # the stall and goal rules (trunkrs.plan_estimate).
+        nonlocal announced
+        if args.quiet or announced or not should_announce(report, goal):
             return
-        per_gen = time.perf_counter() - started
-        cap_gens = min(generations, max(1, stall))
-        eta = per_gen * cap_gens
-        print(
-            f"trunkrs {name}: generation 0 took {per_gen:.2f} s "
-            f"({report['evaluations']} simulations); about {format_duration(eta)} more if "
-            f"nothing improves ({cap_gens} stall generations), at most "
-            f"{format_duration(per_gen * generations)} at the generation cap",
-            file=sys.stderr,
-        )
+        announced = True
+        print(f"trunkrs {name}: {describe_forecast(report['forecast'], goal)}", file=sys.stderr)
 
+    status = 0
     status = 0
     client = connect_dask(args.dask) if args.dask else None
     try:
@@ -212,6 +205,40 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
         plot_plan(result.scenario or sc, result, args.plot)
         print(f"wrote {args.plot}")
     return status
+
+
+def should_announce(report: dict, goal: float) -> bool:
+    """Whether the run-time forecast is worth printing after this generation report: after
+    generation 3 once 2 s have passed (the first generations are cheaper than the rest: the
+    population has not yet found the obstacles), after generation 1 at 5 s, after generation 0
+    at 20 s; never on the report of a run the goal is ending."""
+    g, t = int(report["generation"]), float(report["elapsed_s"])
+    verified = report.get("verified_cost")
+    if goal > 0 and verified is not None and verified <= goal:
+        return False
+    return (g >= 3 and t >= 2.0) or (g >= 1 and t >= 5.0) or t >= 20.0
+
+
+def describe_forecast(forecast: Any, goal: float) -> str:
+    """The forecast of :class:`trunkrs.plan_estimate.PlanEstimator` in words."""
+    from trunkrs.progress import format_duration
+
+    f = forecast
+    text = (
+        f"{f.generation + 1} generations in {format_duration(f.elapsed_s)} "
+        f"({f.seconds_per_simulation * 1e3:.1f} ms per simulation lately, "
+        f"{f.simulations_per_generation:.0f} per generation); about "
+        f"{format_duration(f.seconds_left)} more, "
+    )
+    if f.rule == "goal":
+        return text + (
+            f"until the best cost, falling as it did lately, reaches the goal {goal * 1e3:g} mm "
+            f"near generation {f.end_generation}"
+        )
+    if f.rule == "cap":
+        return text + f"to the generation cap ({f.end_generation})"
+    sooner = f"; the goal {goal * 1e3:g} mm (plan.goal) may end it sooner" if goal > 0 else ""
+    return text + f"until the stall rule ends it near generation {f.end_generation}{sooner}"
 
 
 def run(args: argparse.Namespace) -> int:

@@ -101,6 +101,7 @@ fn report_dict<'py>(
     d.set_item("failed_evaluations", r.failed_evaluations)?;
     d.set_item("feasible_count", r.feasible_count)?;
     d.set_item("stall_count", r.stall_count)?;
+    d.set_item("verified_cost", r.verified_cost)?;
     d.set_item("elapsed_s", elapsed)?;
     let rate = if elapsed > 0.0 {
         r.evaluations as f64 / elapsed
@@ -411,7 +412,8 @@ fn threads_arg(py: Python<'_>, threads: Option<i64>) -> PyResult<Option<usize>> 
 /// `(costs, gate_violations, failures)` out, as `PlanProblem.scores` returns them for the
 /// screening settings. `progress(dict)` is
 /// called after every generation (keys: generation, max_generations, best_cost, mean_cost,
-/// best_x, evaluations, failed_evaluations, feasible_count, stall_count, elapsed_s,
+/// best_x, evaluations, failed_evaluations, feasible_count, stall_count, verified_cost (the
+/// good-enough stop's latest verified cost of the best so far, m, or None), elapsed_s,
 /// evaluations_per_s); returning False stops the run. Ctrl-C raises
 /// `trunkrs.errors.InterruptedRun` whose `result` is the partial result.
 #[pyfunction]
