@@ -1,11 +1,25 @@
 """Type stubs of the compiled core ``trunkrs._core`` (Rust, PyO3)."""
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, final
 
 import numpy as np
 import numpy.typing as npt
 
+__all__ = [
+    "Scenario",
+    "simulate",
+    "simulate_batch",
+    "core_version",
+    "batch_wall_time",
+    "trajectory_csv",
+    "plan",
+    "plan_obstacles",
+    "cost_map",
+    "PlanProblem",
+]
+
+@final
 class Scenario:
     """A validated simulation scenario (TOML schema: docs/scenario.md)."""
 
@@ -58,6 +72,8 @@ class Scenario:
     def target(self) -> dict[str, Any] | None: ...
     @property
     def plan(self) -> dict[str, Any]: ...
+    @property
+    def obstacle_roles(self) -> list[dict[str, bool]]: ...
 
 def simulate(
     scenario: Scenario,
@@ -124,14 +140,22 @@ def plan_obstacles(
     evaluator: Callable[[list[list[float]]], tuple[list[float], list[float], list[str | None]]]
     | None = None,
 ) -> dict[str, Any]: ...
-def cost_map(scenario: Scenario, *args: Any, **kwargs: Any) -> Any: ...
+def cost_map(
+    scenario: Scenario,
+    angles: list[float],
+    torques: list[float],
+    threads: int | None = None,
+    progress: Callable[[int], object] | None = None,
+    max_points: int | None = None,
+) -> dict[str, Any]: ...
 
+@final
 class PlanProblem:
     """The planner's cost of one scenario as a vectorised, GIL-free function (docs/planner.md,
     "Other optimizers")."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         scenario: Scenario,
         kind: str = "torque_angle",
         direction_weight: float | None = None,
@@ -139,7 +163,7 @@ class PlanProblem:
         plan_atol: float | None = None,
         plan_contact_model: str | None = None,
         screen: bool | None = None,
-    ) -> None: ...
+    ) -> PlanProblem: ...
     @property
     def kind(self) -> str: ...
     @property

@@ -1,5 +1,6 @@
 """Typed errors of the motor drive. Every one is a :class:`trunkrs.errors.HardwareError`, so
-the ``trunkrs`` command line prints it and exits with status 2 (after the motor is switched off)."""
+the ``trunkrs`` command line prints it after the motor is switched off, and exits with status 2
+for a bad motor file or profile (input) and 4 for a drive fault or time-out."""
 
 from __future__ import annotations
 

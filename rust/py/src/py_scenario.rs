@@ -154,8 +154,6 @@ impl PyScenario {
         PyArray1::from_vec(py, flat).reshape([self.inner.obstacles.len(), 3])
     }
 
-    /// The base torque: `{"kind": "constant", "value": N·m}` or
-    /// `{"kind": "piecewise", "times": [s], "values": [N·m]}`.
     /// Planner role of each obstacle: a list of dicts `{movable, avoid}` (file order).
     #[getter]
     fn obstacle_roles<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
@@ -165,6 +163,8 @@ impl PyScenario {
         py_value(py, &roles)
     }
 
+    /// The base torque: `{"kind": "constant", "value": N·m}` or
+    /// `{"kind": "piecewise", "times": [s], "values": [N·m]}`.
     #[getter]
     fn torque<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let d = pyo3::types::PyDict::new(py);
