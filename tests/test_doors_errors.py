@@ -91,6 +91,13 @@ def _flag_cases(tmp: Path) -> list[tuple[list[str], str]]:
                         tmp / "t.csv", "--max-frames", "0"),
             "--max-frames",
         ),
+        # trunk-plan: a negative count names the flag (clap took "-1" for an unknown option)
+        ([build_binary(), "plan", sc, "--threads", "-1"], "--threads"),
+        ([build_binary(), "plan", sc, "--seed", "-1"], "--seed"),
+        ([build_binary(), "plan", sc, "--population", "-3"], "--population"),
+        ([build_binary(), "plan", sc, "--seed", BIG], "--seed"),
+        ([build_binary(), "map", sc, "--max-points", "-5"], "--max-points"),
+        ([build_binary(), "map", sc, "--threads", "-1"], "--threads"),
     ]  # fmt: skip
 
 

@@ -109,6 +109,8 @@ def _same_as_input_cases(tmp: Path) -> list[tuple[list[str], Path]]:
     sc = scenario(tmp)
     for name in ("v.avi", "img.png", "trk.csv", "calib.json", "a.png"):
         (tmp / name).write_bytes(b"input bytes\n")
+    for name in ("workspace.json", "fig11.json"):  # scenarios named as a study's output file
+        (tmp / name).write_bytes(sc.read_bytes())
     link = tmp / "link.toml"
     link.symlink_to(sc)
     profile = tmp / "p.toml"
@@ -146,6 +148,9 @@ def _same_as_input_cases(tmp: Path) -> list[tuple[list[str], Path]]:
             ),
             tmp / "a.png",
         ),  # noqa: E501
+        (trunkrs_cmd("validate", sc, "--json", tmp / "v.json", "--mjcf", sc), sc),
+        (trunkrs_cmd("workspace", tmp / "workspace.json", "--out", tmp), tmp / "workspace.json"),
+        (trunkrs_cmd("robustness", tmp / "fig11.json", "--out", tmp), tmp / "fig11.json"),
         ([str(build_binary()), "simulate", str(sc), "--out", str(sc)], sc),
         ([str(build_binary()), "map", str(sc), "--out", str(link)], sc),
     ]

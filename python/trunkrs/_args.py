@@ -58,7 +58,9 @@ def cli_int(minimum: int, maximum: int = MAX_INT, cap: str | None = None) -> Cal
                 f"{value} exceeds the cap of {maximum} {cap} (a hard limit, docs/limits.md)"
             )
         if value < minimum or value > maximum:
-            bound = f">= {minimum}" if maximum == MAX_INT else f"from {minimum} to {maximum}"
+            # a value too large for the core says the largest (not only ">= 0")
+            low = maximum == MAX_INT and value < minimum
+            bound = f">= {minimum}" if low else f"from {minimum} to {maximum}"
             raise argparse.ArgumentTypeError(
                 f"{value} is out of range (must be an integer {bound})"
             )

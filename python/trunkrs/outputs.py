@@ -285,6 +285,10 @@ def write_bytes(path: PathLike, data: bytes) -> None:
             fh.write(data)
 
 
+def _size(n: int) -> str:
+    return f"{n >> 20} MiB" if n >= 1 << 20 and n % (1 << 20) == 0 else f"{n} bytes"
+
+
 def read_text_input(
     path: PathLike,
     what: str,
@@ -311,8 +315,8 @@ def read_text_input(
                 size += len(chunk)
                 if size > max_bytes:
                     raise error(
-                        f"{what} {str(p)!r}: larger than the input cap of {max_bytes} bytes "
-                        "(docs/limits.md)"
+                        f"{what} {str(p)!r}: larger than the input cap of "
+                        f"{_size(max_bytes)} (a hard limit, docs/limits.md)"
                     )
                 chunks.append(chunk)
     except OSError as exc:

@@ -87,6 +87,41 @@ def test_report_on_a_malformed_run_json(tmp_path: Path, manifest: bytes) -> None
     assert "run.json" in res.stderr and "Traceback" not in res.stderr
 
 
+@pytest.mark.parametrize(
+    ("settings", "text"),
+    [
+        ({}, "setting 'mode' is None"),
+        ({"mode": 5}, "setting 'mode' is 5"),
+        ({"mode": "twin", "population": "x", "twin": {}}, "setting 'population' is 'x'"),
+        ({"mode": "twin", "population": 1, "twin": {}}, "stored invalid value for `--population`"),
+        ({"mode": "twin", "rate_hz": -1, "twin": {}}, "stored invalid value for `--rate`: -1"),
+        ({"mode": "twin", "twin": {"fps": "x"}}, "setting 'twin' is invalid"),
+        ({"mode": "twin", "twin": 3}, "setting 'twin' is 3"),
+        ({"mode": "hardware"}, "setting 'camera' is missing"),
+        ({"mode": "twin", "motor": 7, "twin": {}}, "setting 'motor' is 7"),
+    ],
+)
+def test_resume_of_a_damaged_manifest_is_a_typed_error(tmp_path: Path, settings, text) -> None:
+    """The settings a resumed run reads back are checked as the command line's are: an edited
+    or damaged run.json used to end in a KeyError or TypeError traceback."""
+    manifest = {"format": "trunkrs-run-1", "settings": settings, "steps": {}}
+    (tmp_path / MANIFEST).write_text(json.dumps(manifest))
+    res = _trunkrs("pickup", "--twin", "--out", str(tmp_path), "--resume", "-q", timeout=60)
+    assert res.returncode == 2, res.stderr
+    assert text in res.stderr and "run.json" in res.stderr, res.stderr
+    assert "Traceback" not in res.stderr
+
+
+def test_resume_replaces_a_bad_stored_population(tmp_path: Path) -> None:
+    """`--resume --population 12` over a stored 1 (written by an older version) is accepted."""
+    manifest = {"format": "trunkrs-run-1", "settings": {"mode": "twin", "population": 1,
+                                                        "twin": {}}, "steps": {}}  # fmt: skip
+    (tmp_path / MANIFEST).write_text(json.dumps(manifest))
+    pick = Pickup(PickupOptions(out=tmp_path, resume=True, population=12, quiet=True))
+    assert pick.run_folder.settings["population"] == 12
+    assert RunFolder.open(tmp_path).settings["population"] == 12
+
+
 def test_resume_with_a_new_population_replaces_the_stored_one(twin_run_copy: Path) -> None:
     before = RunFolder.open(twin_run_copy)
     assert before.is_complete("plan")

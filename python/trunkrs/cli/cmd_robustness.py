@@ -14,6 +14,21 @@ from trunkrs._args import cli_int
 from trunkrs.cli._analysis_args import add_common, add_sd_definition, dask_client, parse_list
 from trunkrs.limits import DEFAULT_MAX_RUNS
 
+#: The files a study writes into ``--out``.
+OUTPUT_FILES = (
+    "table1.csv",
+    "table1.md",
+    "fig2a.png",
+    "fig2b.png",
+    "fig2c.png",
+    "fig11a.png",
+    "fig11b.png",
+    "fig11.json",
+    "obstacle_noise.csv",
+    "fig3a.png",
+    "fig3b.png",
+)
+
 if TYPE_CHECKING:
     import numpy as np
 
@@ -100,6 +115,10 @@ def run(args: argparse.Namespace) -> int:
         raise cap_error(
             "--runs", f"{shown} = {total} simulations", args.max_runs, AnalysisError, "--max-runs"
         )
+    from trunkrs.outputs import check_not_input
+
+    for name in OUTPUT_FILES:  # a file the study writes must not be the scenario it reads
+        check_not_input(Path(args.out) / name, "--out", [("scenario", args.scenario)])
     sc = load_scenario(args.scenario)
     out = ensure_writable_dir(Path(args.out))
     with dask_client(args.dask) as client:

@@ -85,6 +85,11 @@ def run(args: argparse.Namespace) -> int:
     check_writable(out, "--json", [("scenario", args.scenario)])
     check_plot(plot, "--plot")
     check_writable(plot, "--plot", [("scenario", args.scenario), ("--json file", out)])
+    check_writable(
+        args.mjcf,
+        "--mjcf",
+        [("scenario", args.scenario), ("--json file", out), ("--plot file", plot)],
+    )
     sc = load_scenario(args.scenario)
     if args.friction is not None:
         sc = with_friction(sc, args.friction)

@@ -55,6 +55,10 @@ def run(args: argparse.Namespace) -> int:
 
     check_cap("--samples", args.samples, args.max_samples, "--max-samples")
     check_cap("--cells", args.cells, MAX_CELLS, None)
+    from trunkrs.outputs import check_not_input
+
+    for name in ("workspace.json", "workspace.png"):
+        check_not_input(Path(args.out) / name, "--out", [("scenario", args.scenario)])
     sc = load_scenario(args.scenario)
     out = ensure_writable_dir(Path(args.out))
     with dask_client(args.dask) as client:

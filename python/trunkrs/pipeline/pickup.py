@@ -37,6 +37,7 @@ import cv2
 
 from trunkrs.hardware.execute import check_loop_timing
 from trunkrs.hardware.motor import load_motor
+from trunkrs.limits import MAX_THREADS
 from trunkrs.pipeline import scenario_doc as sd
 from trunkrs.pipeline.camera import open_camera
 from trunkrs.pipeline.errors import PipelineError
@@ -124,7 +125,7 @@ class PickupOptions:
             "--population": (self.population, 2, MAX_GA_SIZE),
             "--generations": (self.generations, 1, MAX_GA_SIZE),
             "--seed": (self.seed, 0, 2**64 - 1),
-            "--threads": (self.threads, 1, 4096),
+            "--threads": (self.threads, 1, MAX_THREADS),
         }
         for flag, (value, lo, hi) in checks.items():
             int_arg(flag, value, lo, PipelineError)
@@ -171,6 +172,61 @@ class PickupOptions:
         return d
 
 
+def check_stored_settings(s: dict[str, Any], out: Path, where: str) -> None:
+    """Check the settings a resumed run reads from its manifest as the command line's are
+    checked (:meth:`PickupOptions.validate`, the twin's own checks), so that an edited or
+    damaged ``run.json`` is a :class:`PipelineError` naming the setting, not a ``KeyError``
+    later."""
+
+    def bad(key: str, why: str) -> PipelineError:
+        return PipelineError(
+            f"{where}: setting {key!r} {why} (the run folder was edited or is damaged; start a "
+            "new run with another --out)"
+        )
+
+    mode = s.get("mode")
+    if mode not in ("twin", "hardware"):
+        raise bad("mode", f"is {mode!r}, not 'twin' or 'hardware'")
+    for key in ("camera", "port", "calib", "motor", "template", "markers"):
+        value = s.get(key)
+        if value is not None and not isinstance(value, str):
+            raise bad(key, f"is {value!r}, not a string")
+    if mode == "hardware":
+        for key in ("camera", "port", "calib"):
+            if not isinstance(s.get(key), str):
+                raise bad(key, "is missing (a hardware run needs it)")
+    for key in ("baud", "population", "generations", "seed"):
+        value = s.get(key)
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int)):
+            raise bad(key, f"is {value!r}, not an integer")
+    for key in ("fps", "rate_hz"):
+        value = s.get(key)
+        if value is not None and (isinstance(value, bool) or not isinstance(value, (int, float))):
+            raise bad(key, f"is {value!r}, not a number")
+    opts = PickupOptions(
+        out=out,
+        twin=mode == "twin",
+        baud=s.get("baud", 19200),
+        fps=s.get("fps"),
+        rate_hz=s.get("rate_hz"),
+        population=s.get("population"),
+        generations=s.get("generations"),
+        seed=s.get("seed"),
+    )
+    try:
+        opts.validate()
+    except PipelineError as exc:
+        raise PipelineError(f"{where}: stored {exc}") from None
+    if mode == "twin":
+        twin = s.get("twin")
+        if not isinstance(twin, dict):
+            raise bad("twin", f"is {twin!r}, not an object")
+        try:
+            TwinConfig.from_dict(twin)
+        except (TypeError, ValueError, PipelineError) as exc:
+            raise bad("twin", f"is invalid ({exc})") from None
+
+
 class Pickup:
     """One pick-up run in a run folder; :meth:`run` executes the missing steps in order."""
 
@@ -197,7 +253,10 @@ class Pickup:
             opts.check_plan_size(template)
         self.run_folder = RunFolder.create(opts.out, opts.settings(), resume=opts.resume)
         if opts.resume:
-            self._apply_resume_overrides()
+            self._apply_resume_overrides()  # a bad stored value may be replaced here
+            check_stored_settings(
+                self.run_folder.settings, Path(opts.out), str(self.run_folder.manifest_path)
+            )
         s = self.run_folder.settings
         self.twin = s["mode"] == "twin"
         if self.twin:

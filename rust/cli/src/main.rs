@@ -77,13 +77,13 @@ enum Command {
         #[arg(long, default_value = "41x41")]
         grid: String,
         /// Worker threads (default: all cores).
-        #[arg(long)]
+        #[arg(long, allow_negative_numbers = true)]
         threads: Option<usize>,
         /// Output JSON file (default: stdout).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Largest grid (angles × torques) accepted; raise it explicitly for bigger maps.
-        #[arg(long, default_value_t = DEFAULT_MAX_GRID_POINTS)]
+        #[arg(long, default_value_t = DEFAULT_MAX_GRID_POINTS, allow_negative_numbers = true)]
         max_points: usize,
         /// No progress lines on stderr.
         #[arg(long, short)]
@@ -99,19 +99,19 @@ struct PlanArgs {
     #[arg(long)]
     json: bool,
     /// Worker threads (default: all cores). The result does not depend on it.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     threads: Option<usize>,
     /// Override plan.seed.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     seed: Option<u64>,
     /// Override plan.generations.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     generations: Option<usize>,
     /// Override plan.population.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     population: Option<usize>,
     /// Largest population × (generations + 1) accepted; raise it explicitly for longer runs.
-    #[arg(long, default_value_t = DEFAULT_MAX_EVALUATIONS)]
+    #[arg(long, default_value_t = DEFAULT_MAX_EVALUATIONS, allow_negative_numbers = true)]
     max_evaluations: usize,
     /// No per-generation progress on stderr.
     #[arg(long, short)]
