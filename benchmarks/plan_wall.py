@@ -1,6 +1,10 @@
 """Wall and CPU time of a full plan with the paper's GA settings on the Fig. 4 scene, with 1 and 2
 threads, simulations per second, and the speed-up (targets: ≤ 10 s on 2 cores, ≥ 1.7× from 1 to
-2 threads on an idle machine).
+2 threads on an idle machine); then a plan on a fresh two-obstacle scene
+(``benchmarks/fresh_scene.toml``: 10 links, 0.5 s, ``[plan]`` with only seed, population and
+stall generations, so every planner default applies and no flag is given) on the largest thread
+count (target: ≤ 10 s on 2 cores; the goal is ≤ 1 s). ``--fresh-only`` times only that,
+``--no-fresh`` skips it.
 
 The runs must give bit-identical results (same seed) for every thread count; the script checks
 that and exits 1 if not. Use ``--generations G`` to time a capped run (the speed-up is per
@@ -17,6 +21,7 @@ Run (long; not part of CI)::
     python benchmarks/plan_wall.py --plan-rtol 1e-4        # GA screens at rtol 1e-4
     python benchmarks/plan_wall.py --plan-rtol 1e-4 --plan-contact-model rigid  # ... rigid
     python benchmarks/plan_wall.py --ga-seeds 2,3,4,5  # also other GA seeds (2 threads)
+    python benchmarks/plan_wall.py --fresh-only --threads 2 --repeat 3  # the fresh scene only
 
 With ``--plan-rtol R`` / ``--plan-atol A`` the GA's simulations run at those (screening)
 tolerances and the best point is re-simulated at the scenario's ``[sim]`` tolerances; the table
@@ -55,6 +60,8 @@ from trunkrs.planning import cost_map, plan
 
 HERE = Path(__file__).resolve().parent
 FIG4 = HERE.parent / "examples" / "fig4.toml"
+#: The fresh two-obstacle scene: default [plan] settings (no screening keys), no flags.
+FRESH = HERE / "fresh_scene.toml"
 #: Converged reference of the accuracy study.
 REF_RTOL, REF_ATOL = 1e-9, 1e-10
 
@@ -163,6 +170,21 @@ def main(argv=None) -> int:
     )
     p.add_argument("--seed", type=int, default=1, help="seed of --accuracy's motions")
     p.add_argument(
+        "--goal",
+        type=float,
+        default=None,
+        metavar="M",
+        help="override plan.goal (m) of the timed plans (0: the paper's stall-only stop); "
+        "the fresh scene keeps its default",
+    )
+    fresh = p.add_mutually_exclusive_group()
+    fresh.add_argument(
+        "--fresh-only",
+        action="store_true",
+        help="time only the plan on the fresh scene (benchmarks/fresh_scene.toml, defaults)",
+    )
+    fresh.add_argument("--no-fresh", action="store_true", help="skip the fresh scene")
+    p.add_argument(
         "--ga-seeds",
         default=None,
         metavar="S1,S2,...",
@@ -189,6 +211,8 @@ def main(argv=None) -> int:
         screen += f" --plan-atol {args.plan_atol:g}"
     if args.plan_contact_model is not None:
         screen += f" --plan-contact-model {args.plan_contact_model}"
+    if args.goal is not None:
+        screen += f" --goal {args.goal:g}"
     if args.accuracy is not None:
         lines = accuracy(
             sc,
@@ -213,6 +237,14 @@ def main(argv=None) -> int:
     results = {}
     speed0 = _speed_check(sc)
     print(f"speed check: {speed0:.2f} ms CPU per yardstick simulation", flush=True)
+    if args.fresh_only:
+        try:
+            lines = _fresh(sc, max(threads), args.repeat, speed0, load0)
+        except KeyboardInterrupt:
+            print("interrupted", file=sys.stderr)
+            return 130
+        _write(args.out, lines)
+        return 0
     try:
         for k in threads:
             best = None
@@ -287,7 +319,7 @@ def main(argv=None) -> int:
         lines += [
             "",
             f"The scenario's seed and `--ga-seeds {args.ga_seeds}`: the wall time depends on how "
-            "many generations a run needs before it stalls.",
+            "many generations a run needs before it stops (by the goal, or the stall rule).",
             "",
             "| seed | threads | wall | CPU | generations | simulations | CPU per simulation "
             "(the plan's CPU / simulations) | verified distance |",
@@ -308,8 +340,70 @@ def main(argv=None) -> int:
             f"Wall over these seeds: median {float(np.median(walls)):.2f} s, "
             f"largest {walls[-1]:.2f} s."
         )
+    if not args.no_fresh:
+        try:
+            lines += [""] + _fresh(sc, max(threads), args.repeat, speed1, os.getloadavg()[0])
+        except KeyboardInterrupt:
+            print("interrupted", file=sys.stderr)
+            return 130
     _write(args.out, lines)
     return 0 if same else 1
+
+
+def _fresh(
+    yardstick: _core.Scenario, threads: int, repeat: int, speed0: float, load0: float
+) -> list[str]:
+    """Time the plan on the fresh scene with its defaults (``repeat`` runs, all reported);
+    returns the report lines. ``speed0``/``load0``: the yardstick (of the scene
+    ``yardstick``) and the load before it."""
+    sc = _core.Scenario.from_path(FRESH)
+    runs = []
+    for _ in range(repeat):
+        c0, t0 = time.process_time(), time.perf_counter()
+        r = plan(sc, threads=threads, progress=False)
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        runs.append((wall, cpu, r))
+        print(
+            f"fresh scene, {threads} threads: {wall:8.2f} s wall  {cpu:8.2f} s CPU  "
+            f"{r.generations} generations  {r.evaluations} simulations  "
+            f"{r.verifications} verifications  screening cost {_mm(r.screen_cost):.4f} mm  "
+            f"verified distance {_mm(r.distance):.4f} mm  stop {r.stop_reason}",
+            flush=True,
+        )
+    speed1 = _speed_check(yardstick)
+    print(f"speed check after the fresh scene: {speed1:.2f} ms", flush=True)
+    same = all(x[2].core == runs[0][2].core for x in runs)
+    best = min(x[0] for x in runs)
+    r = runs[0][2]
+    ratio_cpu = min(x[1] for x in runs) / threads
+    lines = [
+        f"Fresh two-obstacle scene (`{FRESH.name}`: 10 links, 0.4 m, 30 g, 0.5 s, `[plan]` "
+        f"with only seed 1, population 50, stall 50: the default screening at rtol "
+        f"{r.screen_rtol:g} with the {r.screen_contact_model} model, the default goal "
+        f"{r.settings['goal'] * 1e3:g} mm, friction mu = {sc.contact['friction']:g}), "
+        f"{threads} threads, {repeat} run(s); load average {load0:.1f} before, "
+        f"{os.getloadavg()[0]:.1f} after. Yardstick (the script's 60 rigid simulations at "
+        f"rtol 1e-4, one thread, CPU per simulation): {speed0:.2f} ms before, {speed1:.2f} ms "
+        "after.",
+        "",
+        "| run | wall | CPU | CPU/wall | generations | simulations | verifications | "
+        "screening cost | verified distance | stop |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for i, (wall, cpu, x) in enumerate(runs, 1):
+        lines.append(
+            f"| {i} | {wall:.2f} s | {cpu:.2f} s | {cpu / wall:.2f} | {x.generations} | "
+            f"{x.evaluations} | {x.verifications} | {_mm(x.screen_cost):.4f} mm | "
+            f"{_mm(x.distance):.4f} mm | {x.stop_reason} |"
+        )
+    lines += [
+        "",
+        f"Identical results over the runs: **{same}**. Best wall **{best:.2f} s** against the "
+        f"≤ 10 s target ({'met' if best <= 10 else 'not met'}); the ≤ 1 s goal is "
+        f"{best:.1f}× away on this machine. Its CPU is {ratio_cpu:.2f} s per core: with "
+        f"{threads} cores to itself the plan would take about that, {ratio_cpu:.1f}× the goal.",
+    ]
+    return lines
 
 
 def _int_list(p: argparse.ArgumentParser, flag: str, text: str, least: int) -> list[int]:
@@ -348,6 +442,7 @@ def _timed_plan(sc, args, threads: int, seed: int | None = None):
         plan_rtol=args.plan_rtol,
         plan_atol=args.plan_atol,
         plan_contact_model=args.plan_contact_model,
+        goal=args.goal,
     )
     return time.perf_counter() - t0, time.process_time() - c0, r
 

@@ -9,7 +9,7 @@ import math
 import pytest
 from plan_scenes import small_plan_toml
 from trunkrs.cli import cmd_plan
-from trunkrs.plan_estimate import GOAL_REACH, PlanEstimator, PlanForecast
+from trunkrs.plan_estimate import GOAL_REACH, GOAL_SLOWDOWN, PlanEstimator, PlanForecast
 from trunkrs.planning import plan
 
 
@@ -80,10 +80,12 @@ def test_the_goal_rule_extrapolates_the_recent_fall_of_the_best_cost():
     f = feed(est, reps)
     # Generation 0 (16x the goal): too far for the trend, the stall rule's figure.
     assert bests[0] > GOAL_REACH * 1e-4 and f[0].rule == "stall"
-    # Generation 1 (8x): falling by ln 2 per generation; 8x needs 3 more generations.
-    assert f[1].rule == "goal" and f[1].end_generation == 1 + 3
-    assert f[3].rule == "goal" and f[3].end_generation == 3 + 1
-    assert f[3].seconds_left == pytest.approx(1 * 47 * 0.005)
+    # Generation 1 (8x): falling by ln 2 per generation, expected to slow by GOAL_SLOWDOWN;
+    # 8x needs 3 generations at the full rate.
+    assert GOAL_SLOWDOWN == 2.0
+    assert f[1].rule == "goal" and f[1].end_generation == 1 + 3 * 2
+    assert f[3].rule == "goal" and f[3].end_generation == 3 + 1 * 2
+    assert f[3].seconds_left == pytest.approx(2 * 47 * 0.005)
     # A best within the goal: its check runs now; one generation more at most.
     reps = reports([0.005] * 2, [47] * 2, [2e-4, 5e-5], [0, 0])
     f = feed(PlanEstimator(max_generations=500, stall_generations=50, goal=1e-4), reps)[-1]
@@ -107,7 +109,7 @@ def test_the_rate_window_forgets_early_exploration():
     reps = reports([0.005] * 21, [47] * 21, bests, [0] * 21)
     est = PlanEstimator(max_generations=500, stall_generations=50, goal=bests[-1] / 5)
     f = feed(est, reps)[-1]
-    rate = math.log(bests[10] / bests[20]) / 10  # ln(1/0.95) per generation
+    rate = math.log(bests[10] / bests[20]) / 10 / GOAL_SLOWDOWN  # ln(1/0.95) / 2 per generation
     assert f.rule == "goal"
     assert f.end_generation == 20 + math.ceil(math.log(5) / rate)
 
@@ -135,7 +137,7 @@ def test_the_announcement_waits_for_the_first_generations_and_says_the_rule():
     f = feed(PlanEstimator(max_generations=500, stall_generations=50, goal=1e-4), reps)[-1]
     text = cmd_plan.describe_forecast(f, 1e-4)
     assert "4 generations in" in text and "5.0 ms per simulation" in text
-    assert "goal 0.1 mm" in text and "generation 4" in text
+    assert "goal 0.1 mm" in text and "generation 5" in text
     stall = reports([0.005] * 4, [47] * 4, [0.02] * 4, [0, 1, 2, 3])
     f = feed(PlanEstimator(max_generations=500, stall_generations=50, goal=1e-4), stall)[-1]
     assert "stall rule" in cmd_plan.describe_forecast(f, 1e-4)

@@ -17,9 +17,11 @@ the simulations a generation runs, times the measured wall time of one simulatio
   S``.
 - **the goal rule** (``plan.goal`` = g): once the best cost is within :data:`GOAL_REACH` × g
   (the GA is converging), the best cost's recent rate of decrease, per generation over the last
-  :data:`RATE_WINDOW` generations, is extrapolated down to g. Farther away the early drops say
-  little about the end (they come from exploration), and the goal only shortens the stall
-  rule's figure without replacing it.
+  :data:`RATE_WINDOW` generations, is extrapolated down to g at 1 / :data:`GOAL_SLOWDOWN` of
+  that rate: the fall slows near the optimum, and the goal needs the verified cost within g too
+  (on the fresh two-obstacle scene the full rate said generation 7, the goal stopped the run at
+  generation 11). Farther away the early drops say little about the end (they come from
+  exploration), and the goal only shortens the stall rule's figure without replacing it.
 - **the generation cap** bounds both.
 
 Everything here is arithmetic on the reports: deterministic, and tested by feeding it reports
@@ -33,7 +35,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
-__all__ = ["GOAL_REACH", "IMPROVING_PRIOR", "PlanEstimator", "PlanForecast"]
+__all__ = ["GOAL_REACH", "GOAL_SLOWDOWN", "IMPROVING_PRIOR", "PlanEstimator", "PlanForecast"]
 
 #: Generations whose wall time and simulation count give the cost of the next ones.
 TIME_WINDOW = 5
@@ -41,6 +43,8 @@ TIME_WINDOW = 5
 RATE_WINDOW = 10
 #: The goal rule forecasts only once the best cost is within this factor of the goal.
 GOAL_REACH = 10.0
+#: The goal rule expects the best cost to fall this many times slower than it did lately.
+GOAL_SLOWDOWN = 2.0
 #: Until the run shows otherwise, its last significant improvement is expected at this
 #: multiple of ``stall_generations``.
 IMPROVING_PRIOR = 1.0
@@ -150,5 +154,5 @@ class PlanEstimator:
         earlier = self._best[g - w] if w > 0 else None
         if earlier is None or earlier <= best:
             return None
-        rate = math.log(earlier / best) / w  # per generation
+        rate = math.log(earlier / best) / w / GOAL_SLOWDOWN  # per generation
         return g + max(1, math.ceil(math.log(best / self.goal) / rate))
