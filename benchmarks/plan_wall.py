@@ -170,6 +170,12 @@ def main(argv=None) -> int:
     )
     p.add_argument("--seed", type=int, default=1, help="seed of --accuracy's motions")
     p.add_argument(
+        "--no-screen",
+        action="store_true",
+        help="plan.screen = false for the timed plans: the GA simulates as [sim] and [contact] "
+        "say (the fresh scene keeps its default)",
+    )
+    p.add_argument(
         "--goal",
         type=float,
         default=None,
@@ -213,6 +219,8 @@ def main(argv=None) -> int:
         screen += f" --plan-contact-model {args.plan_contact_model}"
     if args.goal is not None:
         screen += f" --goal {args.goal:g}"
+    if args.no_screen:
+        screen += " --no-screen"
     if args.accuracy is not None:
         lines = accuracy(
             sc,
@@ -443,6 +451,7 @@ def _timed_plan(sc, args, threads: int, seed: int | None = None):
         plan_atol=args.plan_atol,
         plan_contact_model=args.plan_contact_model,
         goal=args.goal,
+        screen=False if args.no_screen else None,
     )
     return time.perf_counter() - t0, time.process_time() - c0, r
 

@@ -13,10 +13,13 @@ the callback may return ``False`` to stop the run. Ctrl-C stops within a fractio
 whose ``result`` attribute is the :class:`PlanResult` of the best point of the completed
 generations.
 
-Screening (docs/planner.md, "Screening tolerance"): ``[plan] rtol`` / ``atol`` (or the
-``plan_rtol=`` / ``plan_atol=`` arguments) set the integrator tolerances of the GA's simulations,
-which only rank candidates, and ``[plan] contact_model`` (or ``plan_contact_model=``) their
-contact model (``"rigid"``, the penalty law's fast exact limit, or ``"penalty"``). The best point
+Screening (docs/planner.md, "Screening"): by default (``[plan] screen = true``) the GA's
+simulations, which only rank candidates, use the rigid contact model (the penalty law's fast
+exact limit; the scenario's own model in a scene with gates) at rtol 1e-4. ``[plan] rtol`` /
+``atol`` (or the ``plan_rtol=`` / ``plan_atol=`` arguments) set their integrator tolerances and
+``[plan] contact_model`` (or ``plan_contact_model=``) their contact model (``"rigid"`` or
+``"penalty"``) explicitly; ``screen=False`` simulates as ``[sim]`` and ``[contact]`` say. The run
+stops early once a verified best cost is within ``[plan] goal`` (default 1e-4 m). The best point
 is then re-simulated at the scenario's ``[sim]`` tolerances with its ``[contact]`` model:
 :attr:`PlanResult.cost` and :attr:`PlanResult.distance` come from that verification,
 :attr:`PlanResult.screen_cost` is the GA's own cost of the point.

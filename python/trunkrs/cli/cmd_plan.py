@@ -232,8 +232,8 @@ def describe_forecast(forecast: Any, goal: float) -> str:
     )
     if f.rule == "goal":
         return text + (
-            f"until the best cost, falling as it did lately, reaches the goal {goal * 1e3:g} mm "
-            f"near generation {f.end_generation}"
+            "until the best cost, falling at half its recent rate, reaches the goal "
+            f"{goal * 1e3:g} mm near generation {f.end_generation}"
         )
     if f.rule == "cap":
         return text + f"to the generation cap ({f.end_generation})"
