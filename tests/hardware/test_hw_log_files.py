@@ -10,12 +10,14 @@ the motor switched off."""
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import stat
 import subprocess
 import threading
 from pathlib import Path
 
+import pytest
 from hw_helpers import TRUNKRS, drive_cli, python_env
 from trunkrs.hardware import read_drive_log
 from trunkrs.hardware.emulator import DriveEmulator
@@ -133,3 +135,46 @@ def test_a_full_disk_during_the_log_is_exit_2_with_the_motor_off(
     assert "run.csv" in err and "No space left" in err and "Traceback" not in err
     assert "motor off (confirmed by the drive)" in err
     assert full.is_symlink() and not emulator.motor_on
+
+
+@pytest.mark.parametrize(
+    "sig", [signal.SIGUSR1, signal.SIGTERM, signal.SIGINT], ids=lambda s: signal.Signals(s).name
+)
+def test_a_signal_followed_by_sigcont_keeps_the_log_and_names_the_first(
+    emulator: DriveEmulator, tmp_path: Path, sig: int
+) -> None:
+    """`timeout -s SIG` sends SIGCONT right after SIG, to the child and again to its group. The
+    second signal used to be raised inside the first one's unwinding: the log stayed in its
+    temporary file, and the error named SIGCONT. Now later signals are held while the first one
+    unwinds."""
+    log = tmp_path / "run.csv"
+    child = drive_cli(emulator.device, "--duration", "60", "--watchdog", "3", "--log", str(log))
+    ok = emulator.wait_for(
+        lambda e: sum(1 for r in e.received if r.text.startswith("TC=")) >= 10, timeout_s=60
+    )
+    assert ok, _finish(child)
+    for s in (sig, signal.SIGCONT, sig, signal.SIGCONT):  # what `timeout` does, at once
+        child.send_signal(s)
+    _, err = _finish(child)
+    assert child.returncode == 130, err
+    assert "motor off (confirmed by the drive)" in err and "Traceback" not in err
+    assert "SIGCONT" not in err, err
+    assert len(read_drive_log(log)["t_s"]) >= 5
+    assert [p.name for p in tmp_path.iterdir()] == ["run.csv"], "the log stayed in its temp file"
+    assert emulator.safe_stop_received()
+
+
+@pytest.mark.skipif(shutil.which("timeout") is None, reason="needs coreutils' timeout")
+def test_the_issue_command_under_timeout_keeps_the_log(
+    emulator: DriveEmulator, tmp_path: Path
+) -> None:
+    """`timeout -s USR1 3 trunkrs drive --port PTY --torque 0.03 --duration 10 --log run.csv`."""
+    log = tmp_path / "run.csv"
+    cmd = ["timeout", "--preserve-status", "-s", "USR1", "3", *TRUNKRS, "drive"]
+    cmd += ["--port", emulator.device, "--torque", "0.03", "--duration", "10", "--log", str(log)]
+    cmd += ["--timeout", "1", "--watchdog", "3"]
+    r = subprocess.run(cmd, env=python_env(), capture_output=True, text=True, timeout=120)
+    assert r.returncode == 130, r.stderr
+    assert "received SIGUSR1" in r.stderr and "motor off (confirmed by the drive)" in r.stderr
+    assert log.is_file() and [p.name for p in tmp_path.iterdir()] == ["run.csv"]
+    assert emulator.safe_stop_received()

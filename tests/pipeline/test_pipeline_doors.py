@@ -97,7 +97,7 @@ def test_report_on_a_malformed_run_json(tmp_path: Path, manifest: bytes) -> None
         ({"mode": "twin", "rate_hz": -1, "twin": {}}, "stored invalid value for `--rate`: -1"),
         ({"mode": "twin", "twin": {"fps": "x"}}, "setting 'twin' is invalid"),
         ({"mode": "twin", "twin": 3}, "setting 'twin' is 3"),
-        ({"mode": "hardware"}, "setting 'camera' is missing"),
+        ({"mode": "hardware", "port": 3}, "setting 'port' is 3"),
         ({"mode": "twin", "motor": 7, "twin": {}}, "setting 'motor' is 7"),
     ],
 )

@@ -86,14 +86,27 @@ class DriveLogWriter:
             self._last_sync = now
 
     def close(self) -> None:
-        """Flush, fsync, close and rename into place (idempotent)."""
-        self._out.close()
+        """Flush, fsync, close and rename into place (idempotent). Signals are held while it
+        runs, so that a second signal (``timeout`` sends SIGCONT after its signal, also to the
+        process group) cannot leave the rows in the temporary file; one held at a normal close
+        is raised after it."""
+        self._close(raise_held=True)
+
+    def _close(self, raise_held: bool) -> None:
+        from trunkrs.hardware.signals import deferred_signals, exception_for_signal
+
+        held: list[int] = []
+        with deferred_signals(held):
+            self._out.close()
+        if held and raise_held:
+            raise exception_for_signal(held[0])
 
     def __enter__(self) -> DriveLogWriter:
         return self
 
-    def __exit__(self, *exc: object) -> None:
-        self.close()
+    def __exit__(self, exc_type: object, *exc: object) -> None:
+        # After an exception the run is already ending: a signal held meanwhile adds nothing.
+        self._close(raise_held=exc_type is None)
 
 
 def read_drive_log(path: str | Path) -> dict[str, np.ndarray]:

@@ -294,6 +294,9 @@ class DriveSession:
                 gc.enable()
                 self._gc_paused = False
             atexit.unregister(self._atexit_stop)
+        # Signals held since the first one raised count as arrived during the stop sequence.
+        pending[:0] = self._signals.held
+        self._signals.held.clear()
         self._signals.restore()  # after deferred_signals has put its own handlers back
         self._pending_signals = pending
         return report
@@ -327,7 +330,10 @@ class DriveSession:
 
     # -------------------------------------------------------------------------- control loop
     def check(self) -> None:
-        """Raise the watchdog's error if it tripped."""
+        """Raise a signal held since an earlier one (see
+        :class:`~trunkrs.hardware.signals.TerminationHandlers`), or the watchdog's error if it
+        tripped."""
+        self._signals.raise_held()
         if self.watchdog is not None and self.watchdog.tripped.is_set():
             assert self.watchdog.trip_error is not None
             raise self.watchdog.trip_error

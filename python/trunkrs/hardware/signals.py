@@ -86,10 +86,6 @@ def _in_main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
-def _raise_terminated(signum: int, frame: FrameType | None) -> None:
-    raise exception_for_signal(signum)
-
-
 def _should_catch(sig: int, handler: Any) -> bool:
     """Default handlers and a program's own handlers (which may end the process without a stop
     sequence, e.g. with ``os._exit``) are replaced; a deliberate SIG_IGN (``nohup``) is kept, and
@@ -103,21 +99,45 @@ def _should_catch(sig: int, handler: Any) -> bool:
 class TerminationHandlers:
     """Install handlers that raise :class:`SessionTerminated` on the signals listed in the
     module docstring; restore the previous handlers on :meth:`restore`. Does nothing outside the
-    main thread."""
+    main thread.
+
+    Only the first signal (SIGINT included, raised as ``KeyboardInterrupt``) is raised at once.
+    Any later one is held in :attr:`held` until :meth:`raise_held` (the control loop calls it
+    every cycle): a second signal that comes while the first one's exception unwinds
+    (``timeout`` sends SIGCONT right after its signal, twice) would otherwise be raised inside
+    that unwinding, in a ``finally`` block or an ``__exit__``, and cut short what it does
+    (renaming the log into place, even reaching the stop sequence)."""
 
     def __init__(self) -> None:
         self._previous: dict[int, Any] = {}
+        self.raised = False
+        self.held: list[int] = []
+
+    def _handle(self, signum: int, frame: FrameType | None) -> None:
+        if self.raised:
+            self.held.append(signum)
+            return
+        self.raised = True
+        raise exception_for_signal(signum)
+
+    def raise_held(self) -> None:
+        """Raise the first held signal, if any (the run goes on after the first one's exception
+        was caught: the next signal must not be lost)."""
+        if self.held:
+            signum = self.held.pop(0)
+            raise exception_for_signal(signum)
 
     def install(self) -> None:
         """Install the handlers (idempotent)."""
         if self._previous or not _in_main_thread():
             return
-        for sig in TERMINATING_SIGNALS:
+        # SIGINT too: it stays a KeyboardInterrupt, raised once like the others.
+        for sig in (signal.SIGINT, *TERMINATING_SIGNALS):
             try:
                 current = signal.getsignal(sig)
                 if not _should_catch(sig, current):
                     continue
-                self._previous[sig] = signal.signal(sig, _raise_terminated)
+                self._previous[sig] = signal.signal(sig, self._handle)
             except (OSError, ValueError, RuntimeError):  # not settable on this platform
                 continue
 
@@ -129,6 +149,7 @@ class TerminationHandlers:
             with contextlib.suppress(OSError, ValueError, RuntimeError):
                 signal.signal(sig, handler if handler is not None else signal.SIG_DFL)
         self._previous.clear()
+        self.raised = False
 
 
 @contextlib.contextmanager

@@ -191,10 +191,9 @@ def check_stored_settings(s: dict[str, Any], out: Path, where: str) -> None:
         value = s.get(key)
         if value is not None and not isinstance(value, str):
             raise bad(key, f"is {value!r}, not a string")
-    if mode == "hardware":
-        for key in ("camera", "port", "calib"):
-            if not isinstance(s.get(key), str):
-                raise bad(key, "is missing (a hardware run needs it)")
+    for key in ("camera", "port", "calib", "motor", "template", "markers", "fps"):
+        s.setdefault(key, None)  # a step that needs a missing one says so (Pickup.needed)
+    s.setdefault("baud", 19200)
     for key in ("baud", "population", "generations", "seed"):
         value = s.get(key)
         if value is not None and (isinstance(value, bool) or not isinstance(value, int)):
@@ -289,6 +288,17 @@ class Pickup:
             return sd.doc_of(sd.to_scenario(_read_toml(Path(t)), t))
         return twin_template() if self.run_folder.settings["mode"] == "twin" else DEFAULT_SCENARIO
 
+    def needed(self, key: str) -> str:
+        """The stored setting ``key`` that a hardware step needs (``--camera``, ``--port``,
+        ``--calib``); a run folder without it is a :class:`PipelineError` naming it."""
+        value = self.run_folder.settings.get(key)
+        if not isinstance(value, str):
+            raise PipelineError(
+                f"{str(self.run_folder.manifest_path)!r} has no {key} setting: this hardware "
+                f"step needs --{key} (start a new run with it)"
+            )
+        return value
+
     def p(self, name: str) -> Path:
         """Path of an artefact."""
         return self.run_folder.path(name)
@@ -302,7 +312,7 @@ class Pickup:
             cal = calibrate(images, BOARD, SQUARE_M, progress=False)
             arts = ["calib.json", *(f"calib/{p.name}" for p in images)]
         else:
-            src = Path(self.run_folder.settings["calib"])
+            src = Path(self.needed("calib"))
             cal = Calibration.load(src)
             arts = ["calib.json"]
         with atomic_path(self.p("calib.json")) as tmp:
@@ -314,7 +324,7 @@ class Pickup:
         if self.twin:
             img = self.rig.snapshot()
         else:
-            with open_camera(self.run_folder.settings["camera"]) as cam:
+            with open_camera(self.needed("camera")) as cam:
                 img = cam.read()
             assert img is not None
         with atomic_path(self.p("snapshot.png")) as tmp:
@@ -401,8 +411,8 @@ class Pickup:
         else:
             res = execute_hardware(
                 planned,
-                camera=s["camera"],
-                port=s["port"],
+                camera=self.needed("camera"),
+                port=self.needed("port"),
                 baud=s["baud"],
                 motor=self.motor,
                 rate_hz=s["rate_hz"],
