@@ -49,6 +49,15 @@ CASES = [
     ("board_points((9, 10**5), 0.02)", "`board[1]`: 100000", "cap of 200", None),
     ("write_demo_data(OUT, frames=10**9)", "`frames`: 1000000000", "cap of 10000", None),
     ("trunkrs.simulate_batch(sc, torques=[0.02], threads=10**4)", "threads", "cap of 256", None),
+    (
+        "validate_ensemble(sc, runs=10**9)",
+        "`runs`: 1000000000",
+        "cap of 100000",
+        "max_runs=",
+    ),
+    ("validate(sc, max_halvings=10**6)", "`max_halvings`: 1000000", "cap of 20", None),
+    ("TwinConfig(fps=1e9)", "`fps`: 1000000000.0", "cap of 10000", None),
+    ("PickupOptions(out=OUT, fps=1e7).validate()", "`--fps`: 10000000.0", "cap of 10000", None),
 ]
 
 # The child limits itself (address space 4 GiB, 60 s of CPU), so that a regression fails the
@@ -61,6 +70,10 @@ import trunkrs
 from trunkrs.analysis import noise_study, obstacle_noise_study, run_ensemble, run_sweep, workspace
 from trunkrs.vision.calibration import board_points, calibrate
 from trunkrs.vision.demo import write_demo_data
+from trunkrs.pipeline.pickup import PickupOptions
+from trunkrs.analysis.mujoco_ensemble import validate_ensemble
+from trunkrs.analysis.mujoco_validate import validate
+from trunkrs.pipeline.twin import TwinConfig
 sc = trunkrs.load_scenario(sys.argv[1])
 OUT = sys.argv[2]
 for line in sys.stdin.read().splitlines():

@@ -69,6 +69,7 @@ def _flag_cases(tmp: Path) -> list[tuple[list[str], str]]:
         (trunkrs_cmd("plan", sc, "--population", BIG), "--population"),
         (trunkrs_cmd("map", sc, "--plot", tmp / "m.png", "--max-points", BIG), "--max-points"),
         (trunkrs_cmd("workspace", sc, "--seed", "-1", "--out", tmp / "w"), "--seed"),
+        (trunkrs_cmd("validate", sc, "--json", tmp / "v.json", "--seed", "-1"), "--seed"),
         (trunkrs_cmd("robustness", sc, "--paths", "-1", "--out", tmp / "r"), "--paths"),
         (trunkrs_cmd("robustness", sc, "--free-runs", "-1", "--out", tmp / "r"), "--free-runs"),
         (

@@ -43,6 +43,15 @@ def _caps(tmp: Path) -> list[tuple[list[str], str]]:
             "--board",
         ),
         (trunkrs_cmd("demo-data", tmp / "d", "--frames", "1000000000"), "--frames"),
+        (
+            trunkrs_cmd("validate", sc, "--json", tmp / "v.json", "--ensemble", "1000000000"),
+            "--ensemble",
+        ),
+        (
+            trunkrs_cmd("validate", sc, "--json", tmp / "v.json", "--max-halvings", "1000000"),
+            "--max-halvings",
+        ),
+        (trunkrs_cmd("pickup", "--twin", "--out", tmp / "p", "--fps", "1e9"), "--fps"),
         ([binary, "plan", str(sc), "--threads", "3000"], "--threads"),
         ([binary, "map", str(sc), "--threads", "3000"], "--threads"),
     ]

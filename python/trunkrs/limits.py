@@ -44,6 +44,14 @@ MAX_DEMO_FRAMES = 10_000
 #: Most frames of one animation (``animate``; about a minute of GIF at 30 frames/s; hard).
 MAX_ANIMATION_FRAMES = 2000
 
+#: Most MuJoCo step halvings of one validation (``max_halvings``, ``--max-halvings``; hard): each
+#: one doubles the MuJoCo run time.
+MAX_HALVINGS = 20
+
+#: Highest camera frame rate, Hz (``pickup --fps``, the twin's ``fps``; hard): the twin renders
+#: one frame per 1/fps of the motion.
+MAX_FPS = 10_000
+
 #: Most chain snapshots in one figure (``--snapshots``; hard): more are unreadable and slow.
 MAX_SNAPSHOTS = 200
 
@@ -114,6 +122,8 @@ __all__ = [
     "MAX_CELLS",
     "MAX_DEMO_FRAMES",
     "MAX_ENVELOPE_POINTS",
+    "MAX_FPS",
+    "MAX_HALVINGS",
     "MAX_INPUT_BYTES",
     "MAX_SNAPSHOTS",
     "MAX_THREADS",

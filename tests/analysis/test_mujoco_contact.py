@@ -123,5 +123,7 @@ def test_validate_says_when_halvings_ran_out(
     assert "did not converge" in err and "after 1 halvings" in err
     assert json.loads(out.read_text())["converged"] is False
     assert mujoco.MjModel.from_xml_path(str(tmp_path / "m.xml")).ngeom == 10
-    assert main(["validate", str(scene), "--json", str(out), "--ensemble", "1"]) == 2
-    assert "`runs`: 1" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_info:  # refused by the argument parser
+        main(["validate", str(scene), "--json", str(out), "--ensemble", "1"])
+    assert exit_info.value.code == 2
+    assert "argument --ensemble: 1 is out of range" in capsys.readouterr().err

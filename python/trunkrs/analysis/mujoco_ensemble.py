@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from trunkrs._args import MAX_INT
 from trunkrs.analysis._common import AnalysisError, check_positive, nominal_inputs
 from trunkrs.analysis.ensemble import first_onset
 from trunkrs.analysis.mujoco_validate import (
@@ -29,6 +30,7 @@ from trunkrs.analysis.mujoco_validate import (
     run_mujoco,
 )
 from trunkrs.analysis.noise import noise_inputs
+from trunkrs.limits import DEFAULT_MAX_RUNS, check_count
 from trunkrs.simulation import Scenario, ScenarioLike, as_scenario, simulate
 
 
@@ -130,17 +132,20 @@ def validate_ensemble(
     reference_rtol: float = 1e-8,
     reference_atol: float = 1e-10,
     check_step: bool = True,
+    max_runs: int = DEFAULT_MAX_RUNS,
 ) -> EnsembleValidation:
     """Run the §4.2 ensemble: ``runs`` noisy inputs (±``noise_pct`` % on torque and start angle,
     seeded) with the scenario's obstacles and the same inputs without them, in trunkrs (at tight
     tolerances) and in MuJoCo (step ``timestep`` s, contact ``contact``). ``friction`` overrides
     the scenario's μ in both. With ``check_step`` the obstacle runs are repeated in MuJoCo at half
-    the step and the largest change is reported."""
+    the step and the largest change is reported. ``runs`` is capped by ``max_runs`` (default
+    100 000; raise it explicitly; :mod:`trunkrs.limits`), checked before anything is drawn."""
+    max_runs = check_count("max_runs", max_runs, 1, MAX_INT, AnalysisError)
+    runs = check_count("runs", runs, 2, max_runs, AnalysisError, "max_runs= (--max-runs)")
+    seed = check_count("seed", seed, 0, MAX_INT, AnalysisError)
     sc, torque, angle = nominal_inputs(scenario)
     if friction is not None:
         sc = with_friction(sc, friction)
-    if int(runs) != runs or runs < 2:
-        raise AnalysisError(f"invalid value for `runs`: {runs!r} (need an integer >= 2)")
     check_positive("noise_pct", noise_pct, allow_zero=True)
     check_positive("timestep", timestep)
     obstacles = np.asarray(sc.obstacles, dtype=float).reshape(-1, 3)

@@ -40,6 +40,7 @@ import numpy as np
 
 from trunkrs.analysis._common import AnalysisError, scenario_doc
 from trunkrs.analysis.ensemble import first_onset
+from trunkrs.limits import MAX_HALVINGS, check_count
 from trunkrs.simulation import ScenarioLike, as_scenario, simulate
 from trunkrs.trajectory import Trajectory
 
@@ -342,10 +343,7 @@ def validate(
     the settings ``contact``. MuJoCo's step starts at ``timestep`` (s) and is halved until
     successive tip paths agree within ``converge_tol_m``, or ``max_halvings`` is reached; the
     result says which (``converged``)."""
-    if int(max_halvings) != max_halvings or max_halvings < 1:
-        raise AnalysisError(
-            f"invalid value for `max_halvings`: {max_halvings!r} (need an integer >= 1)"
-        )
+    max_halvings = check_count("max_halvings", max_halvings, 1, MAX_HALVINGS, AnalysisError)
     sc = as_scenario(scenario)
     ref_sc = sc.replace(rtol=reference_rtol, atol=reference_atol)
     t0 = time.perf_counter()

@@ -8,6 +8,9 @@ import argparse
 import json
 import sys
 
+from trunkrs._args import cli_int, seed_int
+from trunkrs.limits import DEFAULT_MAX_RUNS, MAX_HALVINGS
+
 FIRST_STEP_S = 1e-4
 """s: the first MuJoCo step of a single validation (halved until it converges)."""
 ENSEMBLE_STEP_S = 1e-5
@@ -42,7 +45,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--tol", type=float, default=2e-5, help="MuJoCo convergence tolerance, m (default 2e-5)"
     )
-    p.add_argument("--max-halvings", type=int, default=6, help="most step halvings (default 6)")
+    p.add_argument(
+        "--max-halvings",
+        type=cli_int(1, MAX_HALVINGS, cap="halvings"),
+        default=6,
+        help=f"most step halvings (default 6, at most {MAX_HALVINGS})",
+    )
     p.add_argument(
         "--friction",
         type=float,
@@ -57,7 +65,17 @@ def register(sub: argparse._SubParsersAction) -> None:
         "MuJoCo's own defaults (default plastic; docs/validation.md)",
     )
     p.add_argument(
-        "--ensemble", type=int, metavar="N", help="run the §4.2 ensemble, N runs per group"
+        "--ensemble",
+        type=cli_int(2),
+        metavar="N",
+        help="run the §4.2 ensemble, N runs per group",
+    )
+    p.add_argument(
+        "--max-runs",
+        type=cli_int(1),
+        default=DEFAULT_MAX_RUNS,
+        metavar="N",
+        help=f"largest --ensemble accepted (default {DEFAULT_MAX_RUNS}); raise it explicitly",
     )
     p.add_argument(
         "--noise",
@@ -65,7 +83,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=50.0,
         help="ensemble noise, ± percent of nominal (default 50)",
     )
-    p.add_argument("--seed", type=int, default=0, help="ensemble seed (default 0)")
+    p.add_argument("--seed", type=seed_int, default=0, help="ensemble seed (default 0)")
     p.set_defaults(func=run)
 
 
@@ -85,6 +103,10 @@ def run(args: argparse.Namespace) -> int:
     check_writable(out, "--json", [("scenario", args.scenario)])
     check_plot(plot, "--plot")
     check_writable(plot, "--plot", [("scenario", args.scenario), ("--json file", out)])
+    if args.ensemble is not None:
+        from trunkrs.limits import check_cap
+
+        check_cap("--ensemble", args.ensemble, args.max_runs, AnalysisError, "--max-runs")
     check_writable(
         args.mjcf,
         "--mjcf",
@@ -153,7 +175,13 @@ def _run_ensemble(args, sc, step, contact, out, plot, mjcf) -> int:  # type: ign
     from trunkrs.plots_validation import plot_ensemble_validation
 
     v = validate_ensemble(
-        sc, runs=args.ensemble, noise_pct=args.noise, seed=args.seed, timestep=step, contact=contact
+        sc,
+        runs=args.ensemble,
+        noise_pct=args.noise,
+        seed=args.seed,
+        timestep=step,
+        contact=contact,
+        max_runs=args.max_runs,
     )
     r = v.result
     write_text(out, json.dumps(r.to_dict(), indent=2) + "\n")

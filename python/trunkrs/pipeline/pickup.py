@@ -37,7 +37,7 @@ import cv2
 
 from trunkrs.hardware.execute import check_loop_timing
 from trunkrs.hardware.motor import load_motor
-from trunkrs.limits import MAX_THREADS
+from trunkrs.limits import MAX_FPS, MAX_THREADS, check_cap
 from trunkrs.pipeline import scenario_doc as sd
 from trunkrs.pipeline.camera import open_camera
 from trunkrs.pipeline.errors import PipelineError
@@ -133,6 +133,8 @@ class PickupOptions:
                 raise PipelineError(f"invalid value for `{flag}`: {value} (must be <= {hi})")
         if self.fps is not None and not (self.fps > 0 and math.isfinite(self.fps)):
             raise PipelineError(f"invalid value for `--fps`: {self.fps!r} (must be > 0)")
+        if self.fps is not None:
+            check_cap("--fps", self.fps, MAX_FPS, PipelineError)
 
     def check_plan_size(self, template: dict[str, Any]) -> None:
         """The GA's simulations, population × (generations + 1), within the planner's cap, with

@@ -31,6 +31,7 @@ from trunkrs.hardware.clock import VirtualClock
 from trunkrs.hardware.emulator import DriveEmulator, EmulatorConfig
 from trunkrs.hardware.emulator_model import DriveModelConfig
 from trunkrs.hardware.motor import MotorModel
+from trunkrs.limits import MAX_FPS, check_cap
 from trunkrs.outputs import atomic_path
 from trunkrs.pipeline import render
 from trunkrs.pipeline import scenario_doc as sd
@@ -114,6 +115,7 @@ class TwinConfig:
             value = getattr(self, name)
             if not (ok and math.isfinite(value)):
                 raise PipelineError(f"invalid twin setting {name} = {value!r}")
+        check_cap("fps", self.fps, MAX_FPS, PipelineError)  # one rendered frame per 1/fps
         if isinstance(self.fault_after, bool) or not (
             isinstance(self.fault_after, int) and 0 <= self.fault_after <= 10**9
         ):
