@@ -246,3 +246,19 @@ def test_a_graze_closer_than_the_error_control_resolves_is_reported(tmp_path: Pa
     assert main(["simulate", str(path)]) == 0
     out = capsys.readouterr().out
     assert "no contact; grazing at t = 0.160 s: clearance 7" in out, out
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "field"),
+    [
+        ({"torques": ...}, "`torques`: Ellipsis"),
+        ({"angles": "abc"}, "`angles`: 'abc'"),
+        ({"obstacle_layouts": ...}, "`obstacle_layouts`: Ellipsis"),
+        ({"obstacle_layouts": 5}, "`obstacle_layouts`: 5"),
+    ],
+)
+def test_a_batch_placeholder_is_a_named_error_not_a_type_error(kwargs, field) -> None:
+    # A literal `torques=...` copied from a sketch is refused naming the argument and value.
+    sc = trunkrs.load_scenario(EXAMPLES / "fig1.toml")
+    with pytest.raises(trunkrs.errors.ScenarioError, match=field):
+        trunkrs.simulate_batch(sc, **kwargs)

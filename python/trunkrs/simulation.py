@@ -110,7 +110,15 @@ def _floats(name: str, values: Sequence[float] | np.ndarray | None) -> list[floa
     try:
         return [float(x) for x in np.asarray(values, dtype=float).ravel()]
     except (TypeError, ValueError):
-        raise ScenarioError(f"invalid value for `{name}`: must be a sequence of numbers") from None
+        raise ScenarioError(
+            f"invalid value for `{name}`: {_shown(values)} (must be a sequence of numbers)"
+        ) from None
+
+
+def _shown(value: object) -> str:
+    """``repr(value)``, cut to 60 characters, for an error message."""
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
 
 
 def simulate_batch(
@@ -138,9 +146,15 @@ def simulate_batch(
     sc = as_scenario(scenario)
     layouts = None
     if obstacle_layouts is not None:
+        if isinstance(obstacle_layouts, (str, bytes)) or not hasattr(obstacle_layouts, "__len__"):
+            raise ScenarioError(
+                f"invalid value for `obstacle_layouts`: {_shown(obstacle_layouts)} (must be a "
+                "sequence of (k, 3) arrays of x, y, radius in m)"
+            )
         layouts = [
             _obstacle_array(o, f"obstacle_layouts[{i}]") for i, o in enumerate(obstacle_layouts)
         ]
+    torque_list, angle_list = _floats("torques", torques), _floats("angles", angles)
     lengths = link_lengths(sc)
 
     def wrap(r: object) -> object:
@@ -148,7 +162,7 @@ def simulate_batch(
             return Trajectory.from_core(r, lengths)
         return r
 
-    counts = [len(v) for v in (torques, angles, obstacle_layouts) if v is not None]
+    counts = [len(v) for v in (torque_list, angle_list, layouts) if v is not None]
     bar = None
     callback = progress if callable(progress) else None
     if progress is True:
@@ -159,8 +173,8 @@ def simulate_batch(
     try:
         out = _core.simulate_batch(
             sc,
-            torques=_floats("torques", torques),
-            angles=_floats("angles", angles),
+            torques=torque_list,
+            angles=angle_list,
             obstacle_layouts=layouts,
             threads=check_threads(threads, ScenarioError),
             raise_on_error=bool(raise_on_error),
