@@ -139,3 +139,20 @@ def test_recovers_the_twins_damping_from_its_rendered_track(twin_run: Path) -> N
     # With the drive's record of every torque command, the residual is near the tracking noise.
     assert res["rms_residual_m"]["fitted"] < 1e-3 < res["rms_residual_m"]["initial"]
     assert abs(b["value"] - true_b) / true_b < 0.02
+
+
+def test_a_residual_far_above_the_noise_is_warned(tmp_path: Path) -> None:
+    """A wrong torque record (0.03 N·m fitted to a 0.04 N·m motion): damping alone cannot make
+    up for it, the residual stays far above the tracking noise, and the fit says not to trust
+    its values; the right record fits to the noise without that warning."""
+    track = tmp_path / "track.csv"
+    _synthetic_track(track, 6e-3, offset_s=0.0, noise_m=2e-4)
+    tip = TipTrajectory.from_csv(track)
+    wrong = apply_params(BASE, {})
+    wrong["torque"] = {**BASE["torque"], "value": 0.03}
+    fit, _ = identify(wrong, tip, ["damping"], threads=2)
+    text = " ".join(fit.warnings)
+    assert "the model misses part of the motion" in text and "not to be trusted" in text
+    good, _ = identify(BASE, tip, ["damping"], threads=2)
+    assert not any("misses part of the motion" in w for w in good.warnings)
+    assert good.values[0] == pytest.approx(6e-3, rel=0.02)
