@@ -105,3 +105,19 @@ def test_the_run_folder_scene_is_flagged_as_a_trap(
     assert abs(b - TWIN_DAMPING) / TWIN_DAMPING < 0.02
     assert res2["parameters"]["mass"]["value"] == pytest.approx(0.03, rel=0.02)
     assert not res2["warnings"]
+
+
+def test_the_twin_seed_is_asked_for_on_the_command_line(twin_run: Path, tmp_path: Path) -> None:
+    """``--twin-seed N``: two pick-ups with the same seed give the same record; another seed
+    (the default 1 of ``twin_run``) another camera noise, so another track."""
+    runs = [tmp_path / "a", tmp_path / "b"]
+    for run in runs:
+        argv = ["pickup", "--twin", "--out", str(run), "--twin-seed", "7", "-q", "--threads", "2"]
+        assert main(argv) == 0
+    for name in ("drive.csv", "executed.toml", "track.csv", "twin_truth.npz"):
+        assert (runs[0] / name).read_bytes() == (runs[1] / name).read_bytes(), name
+    assert RunFolder.open(runs[0]).settings["twin"]["seed"] == 7
+    assert RunFolder.open(twin_run).settings["twin"]["seed"] == 1
+    assert (runs[0] / "track.csv").read_bytes() != (twin_run / "track.csv").read_bytes()
+    with pytest.raises(SystemExit):
+        main(["pickup", "--twin", "--out", str(tmp_path / "c"), "--twin-seed", "-1", "-q"])

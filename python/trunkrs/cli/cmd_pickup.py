@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from trunkrs._args import seed_int
+
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``pickup`` sub-command."""
@@ -63,6 +65,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "corrupt, slow, stall)",
     )
     p.add_argument(
+        "--twin-seed",
+        type=seed_int,
+        default=None,
+        metavar="N",
+        help="seed of the twin's camera noise and fault randomness (default 1: the same "
+        "settings and seed give the same run record)",
+    )
+    p.add_argument(
         "--twin-clock",
         choices=("virtual", "wall"),
         default=None,
@@ -102,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
         "fault": args.twin_fault,
         "clock": args.twin_clock,
         "stall_s": args.twin_stall,
+        "seed": args.twin_seed,
     }
     if args.twin_fault:
         changes["fault_after"] = args.twin_fault_after
