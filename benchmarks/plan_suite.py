@@ -25,9 +25,9 @@ is a thin band of (τ, θ₀), and random search mostly fails at these budgets.
 - CMA-ES: ``cma``'s ask/tell, population 16, restarts from random points.
 - Random search: uniform points, repaired, in batches of 50.
 
-Run (about 4 minutes of CPU at the defaults)::
+Run (about 2 minutes of CPU; wall time depends on the load)::
 
-    .venv/bin/python benchmarks/plan_suite.py --targets 24 --budget 600 --threads 2 \
+    .venv/bin/python benchmarks/plan_suite.py --targets 12 --budget 600 --threads 2 \
         --out benchmarks/results_plan_suite.md
 """
 
@@ -203,20 +203,22 @@ def summary(rows: list[dict], methods: list[str], args: argparse.Namespace) -> s
     out = [
         f"| method | success (cost ≤ {tol_mm:g} mm) | verified ≤ {tol_mm:g} mm | "
         "median best cost | mean simulations | median simulations of successes | "
-        "wall | CPU |",
-        "|---|---|---|---|---|---|---|---|",
+        "wall | CPU | CPU per simulation |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     n = len(rows)
     for m in methods:
         rs = [r[m] for r in rows]
         ok = [o for o in rs if o["success"]]
         ver = sum(1 for o in rs if o["verified_cost"] <= args.tol)
-        med_ok = statistics.median(o["simulations"] for o in ok) if ok else float("nan")
+        med_ok = f"{statistics.median(o['simulations'] for o in ok):.0f}" if ok else "—"
         out.append(
             f"| {NAMES.get(m, m)} | {len(ok)}/{n} ({100 * len(ok) / n:.0f} %) | {ver}/{n} | "
             f"{statistics.median(o['best_cost'] for o in rs) * 1e3:.3f} mm | "
-            f"{statistics.mean(o['simulations'] for o in rs):.0f} | {med_ok:.0f} | "
-            f"{sum(o['wall_s'] for o in rs):.1f} s | {sum(o['cpu_s'] for o in rs):.1f} s |"
+            f"{statistics.mean(o['simulations'] for o in rs):.0f} | {med_ok} | "
+            f"{sum(o['wall_s'] for o in rs):.1f} s | {sum(o['cpu_s'] for o in rs):.1f} s | "
+            f"{sum(o['cpu_s'] for o in rs) / max(1, sum(o['simulations'] for o in rs)) * 1e3:.2f}"
+            " ms |"
         )
     return "\n".join(out)
 
@@ -224,7 +226,7 @@ def summary(rows: list[dict], methods: list[str], args: argparse.Namespace) -> s
 def main(argv: list[str] | None = None) -> int:
     """Run the suite, print each target's outcome and the summary; optionally write both."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--targets", type=int, default=24)
+    p.add_argument("--targets", type=int, default=12)
     p.add_argument("--budget", type=int, default=600, help="simulations per method and target")
     p.add_argument("--tol", type=float, default=1e-4, help="success cost, m")
     p.add_argument("--links", type=int, default=10)
@@ -259,7 +261,12 @@ def main(argv: list[str] | None = None) -> int:
             f"{row[m]['simulations']:4d} sims"
             for m in methods
         )
-        lines.append(f"| {i + 1} | {t['layout']} | {seed} | {line} |")
+        cells = " | ".join(
+            f"{'ok' if row[m]['success'] else '**miss**'} {row[m]['best_cost'] * 1e3:.3f} mm "
+            f"({row[m]['verified_cost'] * 1e3:.3f}), {row[m]['simulations']}"
+            for m in methods
+        )
+        lines.append(f"| {i + 1} | {t['layout']} | ({tx:.4f}, {ty:.4f}) | {seed} | {cells} |")
         print(f"[{i + 1:3d}/{len(targets)}] layout {t['layout']} seed {seed}  {line}", flush=True)
     wall, cpu = time.perf_counter() - w0, time.process_time() - c0
 
@@ -275,10 +282,22 @@ def main(argv: list[str] | None = None) -> int:
     table = summary(rows, methods, args)
     print("\n" + head + "\n\n" + table)
     if args.out:
-        per = "\n".join(["| target | layout | seed | outcome |", "|---|---|---|---|", *lines])
-        Path(args.out).write_text(f"{head}\n\n{table}\n\nPer target:\n\n{per}\n")
+        cols = " | ".join(NAMES.get(m, m) for m in methods)
+        per = "\n".join(
+            [
+                f"| target | layout | point (x, y) m | seed | {cols} |",
+                "|---|---|---|---|" + "---|" * len(methods),
+                *lines,
+            ]
+        )
+        note = (
+            "Per target, each method's best screening cost (its verified cost) and the "
+            "simulations it ran:"
+        )
+        Path(args.out).write_text(f"{head}\n\n{table}\n\n{note}\n\n{per}\n")
     if args.json:
-        Path(args.json).write_text(json.dumps({"args": vars(args), "rows": rows}, indent=1))
+        info = {"args": vars(args), "head": head, "wall_s": wall, "cpu_s": cpu, "rows": rows}
+        Path(args.json).write_text(json.dumps(info, indent=1))
     return 0
 
 

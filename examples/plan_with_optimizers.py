@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 import time
 from dataclasses import asdict, dataclass, field
@@ -124,7 +125,10 @@ class CountedCost:
     def result(self, method: str, seed: int, wall_s: float, cpu_s: float) -> OptimizerResult:
         """The run's :class:`OptimizerResult`, its best point verified."""
         if self.best_x is None:
-            raise RuntimeError(f"{method}: the budget of {self.budget} simulations allowed no call")
+            raise RuntimeError(
+                f"{method}: the budget of {self.budget} simulations is smaller than its first "
+                "batch; raise --budget"
+            )
         verified = float(
             self.problem.cost(
                 self.best_x[None, :], threads=self.threads, repair=False, verified=True
@@ -273,7 +277,12 @@ def main(argv: list[str] | None = None) -> int:
     """Run the chosen optimizers on one scenario and print (and optionally write) their best."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     here = Path(__file__).resolve().parent
-    p.add_argument("scenario", nargs="?", default=str(here / "fig4.toml"))
+    p.add_argument(
+        "scenario",
+        nargs="?",
+        default=os.path.relpath(here / "fig4.toml"),
+        help="scenario file (default: examples/fig4.toml)",
+    )
     p.add_argument("--budget", type=int, default=300, help="simulations per method")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--tol", type=float, default=1e-4, help="stop at this cost, m")
@@ -290,14 +299,18 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{args.scenario}: {problem.names}, bounds {problem.bounds}, budget {args.budget}")
     results = {}
     for m in methods:
-        r = RUNNERS[m](
-            problem,
-            args.budget,
-            seed=args.seed,
-            tol=args.tol,
-            threads=args.threads,
-            keep_history=bool(args.json),
-        )
+        try:
+            r = RUNNERS[m](
+                problem,
+                args.budget,
+                seed=args.seed,
+                tol=args.tol,
+                threads=args.threads,
+                keep_history=bool(args.json),
+            )
+        except RuntimeError as exc:  # a budget smaller than the method's first batch
+            print(f"plan_with_optimizers: error: {exc}", file=sys.stderr)
+            return 2
         results[m] = r
         x = ", ".join(f"{n} = {v:.5g}" for n, v in zip(problem.names, r.best_x, strict=True))
         print(
