@@ -16,8 +16,12 @@ DEMO_COMMANDS = ("calibrate", "scene", "track", "simulate", "compare")
 
 
 def _env() -> dict[str, str]:
-    bin_dir = str(VENV / "bin")
-    path = [p for p in os.environ.get("PATH", "").split(os.pathsep) if p and p != bin_dir]
+    bin_dir = (VENV / "bin").resolve()
+    path = [
+        p
+        for p in os.environ.get("PATH", "").split(os.pathsep)
+        if p and Path(p).resolve() != bin_dir
+    ]
     env = {k: v for k, v in os.environ.items() if k != "VIRTUAL_ENV"}
     env["PATH"] = os.pathsep.join(path or ["/usr/bin", "/bin"])
     env["MPLBACKEND"] = "Agg"
