@@ -72,6 +72,21 @@ def test_a_symlink_at_the_log_to_the_profile_is_refused_before_the_drive(
     assert emulator.commands() == []
 
 
+def test_the_serial_port_as_the_log_is_refused_before_the_drive(
+    emulator: DriveEmulator, tmp_path: Path
+) -> None:
+    """`--log` naming the drive's own device (directly or through a link) would write the CSV
+    rows into the serial line, where the drive reads them as commands."""
+    link = tmp_path / "port.csv"
+    link.symlink_to(emulator.device)
+    for log in (emulator.device, str(link)):
+        child = drive_cli(emulator.device, "--duration", "0.2", "--log", log)
+        _, err = _finish(child)
+        assert child.returncode == 2, err
+        assert "same file as the --port" in err and "Traceback" not in err
+    assert emulator.commands() == []
+
+
 def test_the_log_of_an_interrupted_run_is_kept_at_its_name(
     emulator: DriveEmulator, tmp_path: Path
 ) -> None:

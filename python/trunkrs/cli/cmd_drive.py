@@ -149,9 +149,9 @@ def _validate(args: argparse.Namespace) -> tuple[object, object, float, float, f
             peak_nm = abs(profile.value_nm)
     duration = _positive("--duration", duration)
     if args.log is not None:
-        check_writable(
-            args.log, "--log", [("--profile", args.profile), ("--motor file", args.motor)]
-        )
+        # --port too: a log written into the serial device would reach the drive as commands
+        inputs = [("--profile", args.profile), ("--motor file", args.motor), ("--port", args.port)]
+        check_writable(args.log, "--log", inputs)
     return motor, profile, duration, peak_nm, watchdog
 
 
