@@ -56,6 +56,12 @@ CASES = [
         "max_runs=",
     ),
     ("validate(sc, max_halvings=10**6)", "`max_halvings`: 1000000", "cap of 20", None),
+    (
+        "animate_trajectory([0.0, 1.0], [[[0, 0], [1, 0]]] * 2, [], OUT + '.gif', dpi=10**4)",
+        "`dpi`: 10000",
+        "cap of 1000",
+        None,
+    ),
     ("TwinConfig(fps=1e9)", "`fps`: 1000000000.0", "cap of 10000", None),
     ("PickupOptions(out=OUT, fps=1e7).validate()", "`--fps`: 10000000.0", "cap of 10000", None),
 ]
@@ -74,6 +80,7 @@ from trunkrs.pipeline.pickup import PickupOptions
 from trunkrs.analysis.mujoco_ensemble import validate_ensemble
 from trunkrs.analysis.mujoco_validate import validate
 from trunkrs.pipeline.twin import TwinConfig
+from trunkrs.plots import animate_trajectory
 sc = trunkrs.load_scenario(sys.argv[1])
 OUT = sys.argv[2]
 for line in sys.stdin.read().splitlines():

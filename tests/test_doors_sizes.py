@@ -52,6 +52,7 @@ def _caps(tmp: Path) -> list[tuple[list[str], str]]:
             "--max-halvings",
         ),
         (trunkrs_cmd("pickup", "--twin", "--out", tmp / "p", "--fps", "1e9"), "--fps"),
+        (trunkrs_cmd("animate", tmp / "t.csv", "--out", tmp / "a.gif", "--dpi", "20000"), "--dpi"),
         ([binary, "plan", str(sc), "--threads", "3000"], "--threads"),
         ([binary, "map", str(sc), "--threads", "3000"], "--threads"),
     ]

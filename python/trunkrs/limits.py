@@ -52,6 +52,10 @@ MAX_HALVINGS = 20
 #: one frame per 1/fps of the motion.
 MAX_FPS = 10_000
 
+#: Highest resolution of an animation frame, dots per inch (``animate --dpi``, ``dpi=``; hard):
+#: a 6-inch frame at 1000 dpi is 6000 × 6000 pixels, 144 MB.
+MAX_DPI = 1000
+
 #: Most chain snapshots in one figure (``--snapshots``; hard): more are unreadable and slow.
 MAX_SNAPSHOTS = 200
 
@@ -121,6 +125,7 @@ __all__ = [
     "MAX_BOARD_CORNERS",
     "MAX_CELLS",
     "MAX_DEMO_FRAMES",
+    "MAX_DPI",
     "MAX_ENVELOPE_POINTS",
     "MAX_FPS",
     "MAX_HALVINGS",

@@ -232,6 +232,7 @@ def animate_trajectory(
         raise ScenarioError(f"invalid value for `fps`: {fps!r} (must be > 0)")
     if not (np.isfinite(speed) and speed > 0):
         raise ScenarioError(f"invalid value for `speed`: {speed!r} (must be > 0)")
+    dpi = limits.check_count("dpi", dpi, 10, limits.MAX_DPI, ScenarioError)
     frames = int(np.floor((t[-1] - t[0]) / speed * fps)) + 1
     if frames > MAX_FRAMES:
         raise ScenarioError(

@@ -40,6 +40,7 @@ def _trunkrs(*args: str, timeout: float = 120) -> subprocess.CompletedProcess[st
         (["--baud", str(2**40)], "`--baud`: 1099511627776"),
         (["--twin-damping", "nan"], "damping_nm_s_per_rad"),
         (["--fps", "1e7"], "`--fps`: 10000000.0 (exceeds the cap of 10000"),
+        (["--twin-fault-after", "-1"], "argument --twin-fault-after: -1 is out of range"),
     ],
 )
 def test_pickup_refuses_bad_settings_before_any_work(tmp_path: Path, args, text) -> None:

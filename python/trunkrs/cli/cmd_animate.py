@@ -51,6 +51,9 @@ def run(args: argparse.Namespace) -> int:
     animation_writer(args.out, args.fps if args.fps > 0 else 1.0)  # suffix, ffmpeg: before work
     if not (args.dpi >= 10):
         raise ScenarioError(f"invalid value for `--dpi`: {args.dpi} (must be >= 10)")
+    from trunkrs.limits import MAX_DPI, check_cap
+
+    check_cap("--dpi", args.dpi, MAX_DPI, ScenarioError)
     traj = str(require_file(args.traj, "trajectory file", ScenarioError))
     t, tip = read_simulated_tip(traj)
     theta = read_simulated_theta(traj)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from trunkrs._args import seed_int
+from trunkrs._args import cli_int, seed_int
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -87,7 +87,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--twin-fault-after",
-        type=int,
+        type=cli_int(0, 10**9),
         default=20,
         metavar="N",
         help="... after N torque commands (default 20)",
