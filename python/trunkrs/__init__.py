@@ -20,7 +20,14 @@ from trunkrs.errors import (
     TrunkrsError,
     VisionError,
 )
-from trunkrs.simulation import Scenario, load_scenario, simulate, simulate_batch
+from trunkrs.simulation import (
+    Scenario,
+    closest_approach,
+    joint_positions,
+    load_scenario,
+    simulate,
+    simulate_batch,
+)
 from trunkrs.trajectory import ContactEvent, Trajectory
 
 __version__ = "0.1.0"
@@ -49,6 +56,8 @@ __all__ = [
     "TrunkrsError",
     "VisionError",
     "__version__",
+    "closest_approach",
+    "joint_positions",
     "load_scenario",
     "simulate",
     "simulate_batch",

@@ -17,6 +17,9 @@ __all__ = [
     "plan_obstacles",
     "cost_map",
     "PlanProblem",
+    "joint_positions",
+    "toml_dumps",
+    "closest_approach",
 ]
 
 @final
@@ -28,6 +31,9 @@ class Scenario:
     @staticmethod
     def from_path(path: str | Any) -> Scenario: ...
     def to_toml(self) -> str: ...
+    def to_dict(self) -> dict[str, Any]: ...
+    @staticmethod
+    def from_dict(doc: dict[str, Any], source_name: str = "<dict>") -> Scenario: ...
     def to_json(self) -> str: ...
     def replace(
         self,
@@ -45,6 +51,7 @@ class Scenario:
         window: tuple[float, float] | None = None,
         direction_weight: float | None = None,
         contact_model: str | None = None,
+        **keys: Any,
     ) -> Scenario: ...
     @property
     def n_links(self) -> int: ...
@@ -197,3 +204,14 @@ class PlanProblem:
     def ga_scores(
         self, x: npt.NDArray[np.float64], threads: int | None = None
     ) -> tuple[list[float], list[float], list[str | None]]: ...
+
+def joint_positions(
+    lengths: npt.NDArray[np.float64], theta: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]: ...
+def closest_approach(
+    t: npt.NDArray[np.float64],
+    tip: npt.NDArray[np.float64],
+    target: tuple[float, float],
+    window: tuple[float, float] | None = None,
+) -> dict[str, Any] | None: ...
+def toml_dumps(doc: dict[str, Any]) -> str: ...

@@ -8,8 +8,9 @@ item). Ctrl-C stops a run within a fraction of a second and raises
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -22,6 +23,43 @@ from trunkrs.trajectory import Trajectory
 Scenario = _core.Scenario
 
 ScenarioLike = Scenario | str | Path
+
+
+def toml_text(doc: Mapping[str, Any], header: str = "") -> str:
+    """TOML text of a scenario document (a dict laid out as the file, docs/scenario.md), written
+    by the same TOML library that reads scenario files; ``header`` becomes leading ``#`` lines.
+    Only the keys given are written (a template stays short); it is not validated here, so
+    validate with ``Scenario.from_dict(doc)`` where the file must load."""
+    lines = [f"# {c}" if c else "#" for c in header.splitlines()]
+    body = _core.toml_dumps(dict(doc))
+    return ("\n".join(lines) + "\n\n" if lines else "") + body
+
+
+def joint_positions(lengths: Sequence[float] | np.ndarray, theta: np.ndarray) -> np.ndarray:
+    """Joint positions ``(..., N+1, 2)`` in m (joint 0 the base at the origin) of absolute link
+    angles ``theta`` ``(..., N)`` in rad for link ``lengths`` ``(N,)`` in m: the simulator's own
+    kinematics, so ``joint_positions(sc.link_lengths, traj.theta)[:, -1]`` is ``traj.tip``."""
+    return _core.joint_positions(
+        np.ascontiguousarray(lengths, dtype=float), np.ascontiguousarray(theta, dtype=float)
+    )
+
+
+def closest_approach(
+    t: Sequence[float] | np.ndarray,
+    tip: np.ndarray,
+    target: tuple[float, float],
+    window: tuple[float, float] | None = None,
+) -> dict[str, Any] | None:
+    """The closest approach of a tip path (``tip`` ``(T, 2)`` m at times ``t`` ``(T,)`` s) to
+    ``target`` (m): the planner's cost (paper Eq. 7), exact on the straight segments between
+    samples, only within ``window`` = (t0, t1) s if given. A dict ``t`` (s), ``tip`` (m),
+    ``distance`` (m), or ``None`` when no part of the path lies in the window."""
+    return _core.closest_approach(
+        np.ascontiguousarray(t, dtype=float),
+        np.ascontiguousarray(tip, dtype=float).reshape(-1, 2) if np.size(tip) else np.zeros((0, 2)),
+        (float(target[0]), float(target[1])),
+        None if window is None else (float(window[0]), float(window[1])),
+    )
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -96,12 +96,14 @@ class Trajectory:
 
     @property
     def joints(self) -> np.ndarray:
-        """Joint positions ``(T, N+1, 2)`` in metres; joint 0 is the base at the origin."""
-        steps = np.stack([np.cos(self.theta), np.sin(self.theta)], axis=-1)
-        steps = steps * self.link_lengths[None, :, None]
-        out = np.zeros((self.theta.shape[0], self.n_links + 1, 2))
-        out[:, 1:, :] = np.cumsum(steps, axis=1)
-        return out
+        """Joint positions ``(T, N+1, 2)`` in metres; joint 0 is the base at the origin (the
+        simulator's own kinematics, :func:`trunkrs._core.joint_positions`)."""
+        from trunkrs import _core
+
+        return _core.joint_positions(
+            np.ascontiguousarray(self.link_lengths, dtype=float),
+            np.ascontiguousarray(self.theta, dtype=float),
+        )
 
     def to_csv(self, path: str | Path | None = None) -> str:
         """The trajectory CSV (``t,theta_1..,omega_1..,tip_x,tip_y,n_contacts``; docs/model.md);

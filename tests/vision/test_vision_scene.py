@@ -9,12 +9,12 @@ import pytest
 import tomllib
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from trunkrs.simulation import toml_text
 from trunkrs.vision import (
     Calibration,
     SceneError,
     extract_scene,
     scenario_toml,
-    toml_writer,
 )
 
 SCHEMA = {
@@ -129,7 +129,9 @@ keys = st.text(min_size=1, max_size=10)
     )
 )
 def test_toml_writer_round_trips(doc):
-    assert tomllib.loads(toml_writer.dumps(doc, "a comment\nover two lines")) == doc
+    text = toml_text(doc, "a comment\nover two lines")
+    assert text.startswith("# a comment\n# over two lines\n")
+    assert tomllib.loads(text) == doc
 
 
 def test_origin_marker_absent_uses_calibrated_origin(synth, cal, tmp_path):

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import json
-from typing import Any
-
 import numpy as np
 
 from trunkrs.errors import TrunkrsError
@@ -15,15 +12,9 @@ class AnalysisError(TrunkrsError, ValueError):
     """Input to an analysis is invalid; the message names the argument and the value."""
 
 
-def scenario_doc(scenario: Scenario) -> dict[str, Any]:
-    """The scenario as the core's JSON document (every default filled in)."""
-    return json.loads(scenario.to_json())
-
-
 def obstacles_of(scenario: Scenario) -> np.ndarray:
     """The scenario's obstacles, ``(K, 3)``: x, y, radius in m."""
-    obs = scenario_doc(scenario)["obstacles"]
-    return np.array([(o["x"], o["y"], o["radius"]) for o in obs], dtype=float).reshape(-1, 3)
+    return np.asarray(scenario.obstacles, dtype=float).reshape(-1, 3)
 
 
 def nominal_inputs(scenario: ScenarioLike) -> tuple[Scenario, float, float]:
@@ -32,24 +23,23 @@ def nominal_inputs(scenario: ScenarioLike) -> tuple[Scenario, float, float]:
     The noise studies perturb these two numbers, so a piecewise torque or a bent start is an error.
     """
     sc = as_scenario(scenario)
-    doc = scenario_doc(sc)
-    torque = doc["torque"]
-    if not (isinstance(torque, dict) and "Constant" in torque):
+    torque = sc.torque
+    if torque["kind"] != "constant":
         raise AnalysisError(
-            f"invalid value for `torque.kind`: {next(iter(torque), torque)!r} "
+            f"invalid value for `torque.kind`: {torque['kind']!r} "
             "(the noise study perturbs a constant torque)"
         )
-    angles = doc["start"]["angles"]
+    angles = [float(a) for a in sc.start_angles]
     if any(a != angles[0] for a in angles):
         raise AnalysisError(
             f"invalid value for `start.angles`: {angles} (the noise study needs a straight start)"
         )
-    return sc, float(torque["Constant"]), float(angles[0])
+    return sc, float(torque["value"]), angles[0]
 
 
 def total_length(scenario: Scenario) -> float:
     """Total chain length L, m."""
-    return float(sum(scenario_doc(scenario)["chain"]["lengths"]))
+    return float(np.sum(scenario.link_lengths))
 
 
 def check_positive(name: str, value: float, *, allow_zero: bool = False) -> float:

@@ -38,10 +38,10 @@ from typing import Any
 
 import numpy as np
 
-from trunkrs.analysis._common import AnalysisError, scenario_doc
+from trunkrs.analysis._common import AnalysisError
 from trunkrs.analysis.ensemble import first_onset
 from trunkrs.limits import MAX_HALVINGS, check_count
-from trunkrs.simulation import ScenarioLike, as_scenario, simulate
+from trunkrs.simulation import Scenario, ScenarioLike, as_scenario, simulate
 from trunkrs.trajectory import Trajectory
 
 TINY_INERTIA = 1e-12
@@ -156,13 +156,13 @@ def build_mjcf(
     FILE``); its keyframe ``start`` holds the start pose and the torque at t = 0 (load it to run
     the motion). ``visual_links`` draws the links of a scene without obstacles too, as capsules
     that collide with nothing (contact scenes always have them)."""
-    doc = scenario_doc(as_scenario(scenario))
-    ch = doc["chain"]
+    sc = as_scenario(scenario)
+    ch = sc.chain
     L, m, c, inertia = ch["lengths"], ch["masses"], ch["com_fractions"], ch["inertias"]
     b, k, rest = ch["damping"], ch["stiffness"], ch["rest_angles"]
-    gx, gy = doc["sim"]["gravity"]
-    obstacles = doc["obstacles"]
-    mu = doc["contact"]["friction"] if contact.friction is None else contact.friction
+    gx, gy = sc.sim["gravity"]
+    obstacles = [tuple(float(v) for v in row) for row in sc.obstacles]
+    mu = friction_of(sc) if contact.friction is None else contact.friction
     mu = 1e6 if not math.isfinite(mu) else mu
     tc, zeta = contact.solref(timestep)
     # Soft contact on both geoms: MuJoCo mixes the two geoms' settings, so both carry the same.
@@ -180,7 +180,7 @@ def build_mjcf(
         "  <worldbody>",
     ]
     h = OBSTACLE_HALF_HEIGHT
-    for x_, y_, r_ in ((o["x"], o["y"], o["radius"]) for o in obstacles):
+    for x_, y_, r_ in obstacles:
         radius = r_ + ch["thickness"] - CAPSULE_RADIUS
         lines.append(
             f'    <geom type="capsule" fromto="{x_!r} {y_!r} {-h!r} {x_!r} {y_!r} {h!r}" '
@@ -216,9 +216,9 @@ def build_mjcf(
         lines.append(f"{indent}</body>")
     # The start pose and the torque at t = 0 as a keyframe, so that the viewer can load the scene
     # ready to run (constant torque: the whole motion).
-    theta0 = np.asarray(doc["start"]["angles"], dtype=float)
-    rates0 = np.asarray(doc["start"]["rates"], dtype=float)
-    tau0 = _torque_fn(doc)(0.0)
+    theta0 = np.asarray(sc.start_angles, dtype=float)
+    rates0 = np.asarray(sc.start_rates, dtype=float)
+    tau0 = _torque_fn(sc)(0.0)
     lines += [
         "  </worldbody>",
         "  <actuator>",
@@ -233,14 +233,14 @@ def build_mjcf(
     return "\n".join(lines) + "\n"
 
 
-def _torque_fn(doc: dict[str, Any]) -> Any:
-    tq = doc["torque"]
-    if "Constant" in tq:
-        value = float(tq["Constant"])
+def _torque_fn(sc: Scenario) -> Any:
+    tq = sc.torque
+    if tq["kind"] == "constant":
+        value = float(tq["value"])
         return lambda t: value
-    if "Piecewise" in tq:
-        times = np.asarray(tq["Piecewise"]["times"], dtype=float)
-        values = np.asarray(tq["Piecewise"]["values"], dtype=float)
+    if tq["kind"] == "piecewise":
+        times = np.asarray(tq["times"], dtype=float)
+        values = np.asarray(tq["values"], dtype=float)
         return lambda t: float(np.interp(t, times, values))
     raise AnalysisError(
         f"invalid value for `torque`: {tq!r} (MuJoCo validation: constant or piecewise)"
@@ -254,15 +254,14 @@ def run_mujoco(
     return the output times ``(T,)`` s, the tip ``(T, 2)`` m and the wall time, s."""
     mujoco = _mujoco()
     sc = as_scenario(scenario)
-    doc = scenario_doc(sc)
     model = mujoco.MjModel.from_xml_string(build_mjcf(sc, timestep, contact))
     data = mujoco.MjData(model)
-    theta0 = np.asarray(doc["start"]["angles"], dtype=float)
-    rates0 = np.asarray(doc["start"]["rates"], dtype=float)
+    theta0 = np.asarray(sc.start_angles, dtype=float)
+    rates0 = np.asarray(sc.start_rates, dtype=float)
     data.qpos[:] = np.diff(theta0, prepend=0.0)
     data.qvel[:] = np.diff(rates0, prepend=0.0)
-    torque = _torque_fn(doc)
-    duration, out_dt = doc["sim"]["duration"], doc["sim"]["output_dt"]
+    torque = _torque_fn(sc)
+    duration, out_dt = sc.sim["duration"], sc.sim["output_dt"]
     samples = int(math.floor(duration / out_dt + 1e-9)) + 1
     per = out_dt / timestep
     if abs(per - round(per)) > 1e-6:
@@ -381,7 +380,7 @@ def validate(
         max_tip_deviation_extrapolated_m=float(dev_x.max()),
         mujoco_wall_time_s=wall,
         trunkrs_wall_time_s=ours_wall,
-        contact_scene=bool(scenario_doc(sc)["obstacles"]),
+        contact_scene=len(sc.obstacles) > 0,
         friction=friction_of(sc),
         mujoco_contact=contact.to_dict(),
     )

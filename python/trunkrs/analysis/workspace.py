@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from trunkrs._args import MAX_INT
-from trunkrs.analysis._common import AnalysisError, obstacles_of, scenario_doc, total_length
+from trunkrs.analysis._common import AnalysisError, obstacles_of, total_length
 from trunkrs.analysis.rigid_arm import in_shadow, rigid_area, rigid_mask
 from trunkrs.analysis.scaleout import run_sweep
 from trunkrs.limits import DEFAULT_MAX_SAMPLES, MAX_CELLS, check_count, check_threads
@@ -102,7 +102,7 @@ def workspace_inputs(
     angle_range: tuple[float, float] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, tuple[float, float], tuple[float, float]]:
     """The random (torques N·m, start angles rad) of the motion family, and the ranges used."""
-    plan = scenario_doc(scenario)["plan"]
+    plan = scenario.plan
     if torque_range is None:
         tb = plan["torque_bounds"]
         torque_range = (float(plan["min_abs_torque"]), float(max(abs(tb[0]), abs(tb[1]))))
@@ -215,7 +215,7 @@ def workspace(
     # A straight start that meets an obstacle (radius grown by the link thickness) is not a pose
     # the chain can be in: skip it rather than simulate a chain inside the obstacle.
     thick = obs.copy()
-    thick[:, 2] += float(scenario_doc(sc)["chain"]["thickness"])
+    thick[:, 2] += float(sc.thickness)
     free = ~in_shadow(angles, thick, length)
     blocked = int((~free).sum())
     start = time.perf_counter()

@@ -70,7 +70,6 @@ def check_inputs(calib: Path, scenario: Path, plan: Path, motor: MotorModel) -> 
     """Validate everything the motor step depends on; raise before any hardware is touched."""
     Calibration.load(calib)
     sc = load_scenario(scenario)
-    doc = json.loads(sc.to_json())
     p = read_plan(plan)
     if p.get("kind") != "torque_angle" or not p.get("feasible"):
         raise PipelineError(f"plan {str(plan)!r} is not a feasible torque plan")
@@ -84,7 +83,7 @@ def check_inputs(calib: Path, scenario: Path, plan: Path, motor: MotorModel) -> 
             f"plan torque {torque:.4g} N·m exceeds what the motor's current limit allows "
             f"({motor.max_output_torque_nm:.4g} N·m); the clamp would change the plan"
         )
-    duration = float(doc["sim"]["duration"])
+    duration = float(sc.sim["duration"])
     distance = (p.get("closest") or {}).get("distance")
     return PlannedRun(float(torque), float(angle), duration, float(distance or math.nan))
 

@@ -9,7 +9,6 @@ duration."""
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 
@@ -50,7 +49,7 @@ def write_report(run: RunFolder, steps: tuple[str, ...]) -> Report:
     tip = TipTrajectory.from_csv(run.path("track.csv"))
     target = tuple(plan["target"][k] for k in ("x", "y"))
     cmp = compare_trajectories(tip.time_s, tip.xy_m, sim.t, sim.tip, target_xy_m=target)
-    obstacles = [tuple(o) for o in np.asarray(_obstacles(sc)).reshape(-1, 3)]
+    obstacles = [tuple(float(v) for v in o) for o in sc.obstacles]
     te = tip.time_s + cmp.time_offset_s
     window = (te >= sim.t[0]) & (te <= sim.t[-1])
     with atomic_path(run.path(FIGURE)) as tmp:
@@ -134,11 +133,6 @@ def _check_plan(plan: object, path: object) -> None:
         raise PipelineError(
             f"{str(path)!r} is not a plan of a pick-up (needs finite torque, angle and target x, y)"
         )
-
-
-def _obstacles(sc: object) -> np.ndarray:
-    obs = json.loads(sc.to_json()).get("obstacles") or []  # type: ignore[attr-defined]
-    return np.array([[o["x"], o["y"], o["radius"]] for o in obs], float)
 
 
 __all__ = ["FIGURE", "REPORT", "Report", "write_report"]

@@ -1,10 +1,10 @@
 """Scenarios as plain dicts: read, change and re-validate them.
 
-The compiled ``Scenario`` can override only the torque, the straight start angle and the
-obstacles; the pipeline also changes the start state (per-link angles and rates), the torque
-profile and physical parameters (damping, mass, friction). It does so on the TOML document — the
-normalised one from ``Scenario.to_toml()`` — and validates the result through
-``Scenario.from_toml`` again, so every change meets the same checks as a hand-written file."""
+The pipeline changes the start state (per-link angles and rates), the torque profile and physical
+parameters (damping, mass, friction) of a scenario. It does so on the scenario's document — the
+normalised one from ``Scenario.to_dict()`` — and validates the result through
+``Scenario.from_dict``, the file reader of the core, so every change meets the same checks as a
+hand-written file."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ import numpy as np
 
 from trunkrs import _core
 from trunkrs.pipeline.errors import PipelineError
-from trunkrs.vision import toml_writer
+from trunkrs.simulation import toml_text
 
 Doc = dict[str, Any]
 
@@ -43,18 +43,18 @@ def read_doc(path: str | Path) -> Doc:
 
 
 def doc_of(scenario: _core.Scenario) -> Doc:
-    """The normalised document of a validated scenario."""
-    return loads_toml(scenario.to_toml(), "scenario")
+    """The normalised document of a validated scenario (every default written out)."""
+    return scenario.to_dict()
 
 
 def to_scenario(doc: Mapping[str, Any], source: str = "<pipeline>") -> _core.Scenario:
     """Validate a document as a scenario (raises ``ScenarioError`` naming the key)."""
-    return _core.Scenario.from_toml(dumps(doc), source)
+    return _core.Scenario.from_dict(dict(doc), source)
 
 
 def dumps(doc: Mapping[str, Any], header: str = "") -> str:
-    """TOML text of a document."""
-    return toml_writer.dumps(doc, header)
+    """TOML text of a document, ``header`` as leading comment lines."""
+    return toml_text(doc, header)
 
 
 def n_links(doc: Mapping[str, Any]) -> int:

@@ -217,11 +217,10 @@ class SimulatorPlant:
 
 def joints_xy(theta: np.ndarray, lengths: np.ndarray) -> np.ndarray:
     """Joint positions ``(..., N+1, 2)`` (m, base at the origin) of absolute link angles
-    ``(..., N)`` (rad)."""
-    th = np.asarray(theta, float)
-    steps = np.stack([np.cos(th), np.sin(th)], axis=-1) * np.asarray(lengths)[:, None]
-    zero = np.zeros((*th.shape[:-1], 1, 2))
-    return np.concatenate([zero, np.cumsum(steps, axis=-2)], axis=-2)
+    ``(..., N)`` (rad): the simulator's own kinematics."""
+    return _core.joint_positions(
+        np.ascontiguousarray(lengths, dtype=float), np.ascontiguousarray(theta, dtype=float)
+    )
 
 
 __all__ = ["SimulatorPlant", "joints_xy"]

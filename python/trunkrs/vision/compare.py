@@ -133,27 +133,26 @@ class ClosestApproach:
 def closest_approach(
     t_s: np.ndarray, xy_m: np.ndarray, target_xy_m: tuple[float, float]
 ) -> ClosestApproach:
-    """Closest approach of the path to ``target_xy_m``, exact on the polyline between samples."""
+    """Closest approach of the path to ``target_xy_m``, exact on the polyline between samples
+    (the planner's own Eq. 7 cost, :func:`trunkrs._core.closest_approach`); ``s_norm`` is the
+    arc length up to that point over the whole path's."""
+    from trunkrs import _core
+
     t, xy = _clean(t_s, xy_m)
     assert t is not None
     if len(xy) == 0:
         raise VisionError("no valid samples")
-    p = np.asarray(target_xy_m, np.float64)
-    if len(xy) == 1:
-        d = float(np.hypot(*(xy[0] - p)))
-        return ClosestApproach(d, float(t[0]), (float(xy[0, 0]), float(xy[0, 1])), 0.0)
-    a, b = xy[:-1], xy[1:]
-    ab = b - a
-    L2 = np.sum(ab * ab, axis=1)
-    f = np.clip(np.sum((p - a) * ab, axis=1) / np.where(L2 > 0, L2, 1.0), 0.0, 1.0)
-    q = a + f[:, None] * ab
-    d = np.hypot(*(q - p).T)
-    k = int(np.argmin(d))
-    seg = np.sqrt(L2)
-    total = float(seg.sum())
-    s = (float(seg[:k].sum()) + f[k] * seg[k]) / total if total > 0 else 0.0
-    time = float(t[k] + f[k] * (t[k + 1] - t[k]))
-    return ClosestApproach(float(d[k]), time, (float(q[k, 0]), float(q[k, 1])), float(s))
+    order = np.argsort(t, kind="stable")
+    t, xy = np.ascontiguousarray(t[order]), np.ascontiguousarray(xy[order])
+    target = (float(target_xy_m[0]), float(target_xy_m[1]))
+    c = _core.closest_approach(t, xy, target)
+    assert c is not None  # no window: every path has a closest point
+    seg = np.hypot(*np.diff(xy, axis=0).T)
+    arc = np.concatenate([[0.0], np.cumsum(seg)])
+    total = float(arc[-1])
+    s = float(np.interp(c["t"], t, arc)) / total if total > 0 else 0.0
+    tip = (float(c["tip"][0]), float(c["tip"][1]))
+    return ClosestApproach(float(c["distance"]), float(c["t"]), tip, s)
 
 
 def _cut(t: np.ndarray, xy: np.ndarray, lo: float, hi: float) -> np.ndarray:

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from trunkrs.vision import toml_writer
+from trunkrs.simulation import toml_text
 from trunkrs.vision.calibration import Calibration, ImageLike, read_image
 from trunkrs.vision.errors import SceneError
 from trunkrs.vision.markers import MarkerConfig, as_config, blob_components, marker_mask
@@ -244,7 +244,7 @@ def scenario_toml(scene: Scene, defaults: Mapping[str, object] | None = None) ->
             f"{scene.origin_shift_m[0]:+.4f}, {scene.origin_shift_m[1]:+.4f} m)."
         )
     notes += [f"Warning: {w}" for w in scene.warnings]
-    return toml_writer.dumps(scenario_dict(scene, defaults), "\n".join(notes))
+    return toml_text(scenario_dict(scene, defaults), "\n".join(notes))
 
 
 def write_scenario(

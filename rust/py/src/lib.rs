@@ -5,7 +5,9 @@
 mod errors;
 mod plan;
 mod plan_problem;
+mod py_geometry;
 mod py_scenario;
+mod py_toml;
 mod py_trajectory;
 mod run;
 
@@ -242,6 +244,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(core_version, m)?)?;
     m.add_function(wrap_pyfunction!(batch_wall_time, m)?)?;
     m.add_function(wrap_pyfunction!(py_trajectory::trajectory_csv, m)?)?;
+    m.add_function(wrap_pyfunction!(py_geometry::joint_positions, m)?)?;
+    m.add_function(wrap_pyfunction!(py_toml::toml_dumps, m)?)?;
+    m.add_function(wrap_pyfunction!(py_geometry::closest_approach, m)?)?;
     plan::register(m)?;
     Ok(())
 }
