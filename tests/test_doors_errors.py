@@ -237,3 +237,14 @@ def test_non_utf8_input_files_are_typed_errors_naming_the_file(tmp_path: Path) -
         _clean(r)
         assert str(culprit) in r.stderr and "not UTF-8" in r.stderr, f"{shown}: {r.stderr}"
     assert not no_port.exists() and not (tmp_path / "m.png").exists()
+
+
+def test_a_huge_frame_count_is_printed_short(tmp_path: Path) -> None:
+    """`animate --speed 1e-300` printed the frame count with 300 digits."""
+    sc = scenario(tmp_path)
+    traj = tmp_path / "traj.csv"
+    assert run(trunkrs_cmd("simulate", sc, "--out", traj)).returncode == 0
+    r = run(trunkrs_cmd("animate", traj, "--out", tmp_path / "a.gif", "--speed", "1e-300"))
+    _clean(r)
+    assert "frames (more than 2000)" in r.stderr and "000000000000" not in r.stderr, r.stderr
+    assert not (tmp_path / "a.gif").exists()

@@ -233,12 +233,13 @@ def animate_trajectory(
     if not (np.isfinite(speed) and speed > 0):
         raise ScenarioError(f"invalid value for `speed`: {speed!r} (must be > 0)")
     dpi = limits.check_count("dpi", dpi, 10, limits.MAX_DPI, ScenarioError)
-    frames = int(np.floor((t[-1] - t[0]) / speed * fps)) + 1
-    if frames > MAX_FRAMES:
+    count = float(np.floor((t[-1] - t[0]) / speed * fps)) + 1.0  # a float: may be 1e300
+    if not count <= MAX_FRAMES:
         raise ScenarioError(
-            f"invalid values for `fps` and `speed`: {frames} frames (more than {MAX_FRAMES}); "
+            f"invalid values for `fps` and `speed`: {count:.4g} frames (more than {MAX_FRAMES}); "
             "lower fps or raise speed"
         )
+    frames = int(count)
     writer = animation_writer(path, fps)
     obstacles = np.asarray(obstacles, dtype=float).reshape(-1, 3)
     when = t[0] + np.arange(frames) * speed / fps
