@@ -48,8 +48,10 @@ def _run(sc, torques, angles, model: str, rtol: float, atol: float):
     return out, time.process_time() - c0, time.perf_counter() - t0
 
 
-def _closest(traj, target: np.ndarray) -> float:
-    return float(np.hypot(*(traj.tip - target).T).min())
+def _closest(traj, target: np.ndarray, window=None) -> float:
+    # The planner's own cost (Eq. 7 on the continuous path), not a minimum over the samples.
+    c = trunkrs.closest_approach(traj.t, traj.tip, (float(target[0]), float(target[1])), window)
+    return float("nan") if c is None else float(c["distance"])
 
 
 def _pct(v: np.ndarray, q: float) -> float:
@@ -71,6 +73,7 @@ def main(argv=None) -> int:
     if sc.target is None:
         p.error("the scenario needs a [target] (the planner's cost is measured to it)")
     target = np.array([sc.target["x"], sc.target["y"]])
+    window = sc.target.get("window")
     rng = np.random.default_rng(args.seed)
     m = args.motions
     torques = (rng.uniform(0.02, 0.1, m) * rng.choice([-1.0, 1.0], m)).tolist()
@@ -82,14 +85,14 @@ def main(argv=None) -> int:
         print(
             f"reference: {len(ok)} of {m} motions, {ref_cpu / m * 1e3:.1f} ms CPU each", flush=True
         )
-        ref_cost = {i: _closest(ref[i], target) for i in ok}
+        ref_cost = {i: _closest(ref[i], target, window) for i in ok}
         rows = []
         for model in ("penalty", "rigid"):
             for rtol in RTOLS:
                 out, cpu, wall = _run(sc, torques, angles, model, rtol, rtol * 1e-2)
                 failed = sum(isinstance(out[i], Exception) for i in ok)
                 good = [i for i in ok if not isinstance(out[i], Exception)]
-                ce = np.array([abs(_closest(out[i], target) - ref_cost[i]) for i in good])
+                ce = np.array([abs(_closest(out[i], target, window) - ref_cost[i]) for i in good])
                 pe = np.array([np.hypot(*(out[i].tip - ref[i].tip).T).max() for i in good])
                 row = (model, rtol, cpu / m, wall / m, ce, pe, failed)
                 rows.append(row)
