@@ -142,8 +142,8 @@ pub struct PlanSettings {
     #[serde(default)]
     pub contact_model: Option<ContactModel>,
     /// Screen by default: with `rtol` / `contact_model` absent, the GA's simulations run at
-    /// [`DEFAULT_SCREEN_RTOL`] (or `sim.rtol`, if looser) with the rigid contact model (the
-    /// scenario's model in a scene with gates). `false`: the GA simulates exactly as `[sim]`
+    /// [`DEFAULT_SCREEN_RTOL`] (or `sim.rtol`, if looser) with the rigid contact model (in a
+    /// scene with gates: the scenario's model and tolerances). `false`: the GA simulates exactly as `[sim]`
     /// and `[contact]` say (the paper's setting). The reported plan is verified either way.
     #[serde(default = "default_true")]
     pub screen: bool,
@@ -202,9 +202,13 @@ impl PlanSettings {
 
     /// The integrator settings of the GA's (screening) simulations: `solver` (the scenario's
     /// `[sim]` settings) with `plan.rtol` / `plan.atol` in place of its tolerances when given;
-    /// absent, with `screen` on, the rtol is [`DEFAULT_SCREEN_RTOL`] unless `[sim]`'s is looser.
-    pub fn screening_solver(&self, solver: &SolverSettings) -> SolverSettings {
-        let default_rtol = if self.screen {
+    /// absent, with `screen` on, the rtol is [`DEFAULT_SCREEN_RTOL`] unless `[sim]`'s is looser,
+    /// except in a scene with gates (`has_gates`), which keeps `[sim]`'s: there the screening
+    /// keeps the penalty law too, and on `examples/movable_c.toml` rtol 1e-4 alone cost more CPU
+    /// (33 s against 28 s) and led the GA to a plan whose verified cost is 8.1 mm (1.2 mm at the
+    /// screening tolerance) against 1.15 mm without screening.
+    pub fn screening_solver(&self, solver: &SolverSettings, has_gates: bool) -> SolverSettings {
+        let default_rtol = if self.screen && !has_gates {
             solver.rtol.max(DEFAULT_SCREEN_RTOL)
         } else {
             solver.rtol
@@ -219,7 +223,7 @@ impl PlanSettings {
     /// True when the GA's simulations differ from the scenario's (other tolerances or another
     /// contact model).
     pub fn screens(&self, solver: &SolverSettings, contact: &ContactLaw, has_gates: bool) -> bool {
-        self.screening_solver(solver) != *solver
+        self.screening_solver(solver, has_gates) != *solver
             || self.screening_contact(contact, has_gates) != *contact
     }
 

@@ -410,8 +410,9 @@ pub fn screening_scenarios(scenario: &Scenario, settings: &PlanSettings) -> (Sce
     let mut sc = scenario.clone();
     sc.plan = settings.clone();
     let mut screen = sc.clone();
-    screen.sim.solver = settings.screening_solver(&sc.sim.solver);
-    screen.contact = settings.screening_contact(&sc.contact, has_gates(&sc));
+    let gates = has_gates(&sc);
+    screen.sim.solver = settings.screening_solver(&sc.sim.solver, gates);
+    screen.contact = settings.screening_contact(&sc.contact, gates);
     (sc, screen)
 }
 

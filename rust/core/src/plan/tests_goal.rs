@@ -30,7 +30,8 @@ fn screening_is_on_by_default_rigid_and_loose_and_off_on_request() {
     assert_eq!(screen.sim.solver, sc.sim.solver);
     assert_eq!(screen.contact, sc.contact);
     // A scene with a gate keeps its own contact model (a rigid chain does not penetrate a
-    // gate, so the touch would not be seen) but still screens the tolerance.
+    // gate, so the touch would not be seen) and its own tolerances (rtol 1e-4 alone misled
+    // the GA on examples/movable_c.toml): no default screening.
     let mut gated = sc.clone();
     gated.roles = vec![crate::scenario::ObstacleRole {
         movable: false,
@@ -38,7 +39,10 @@ fn screening_is_on_by_default_rigid_and_loose_and_off_on_request() {
     }];
     let (_, screen) = screening_scenarios(&gated, &gated.plan);
     assert_eq!(screen.contact.model, ContactModel::Penalty);
-    assert_eq!(screen.sim.solver.rtol, crate::scenario::DEFAULT_SCREEN_RTOL);
+    assert_eq!(screen.sim.solver, gated.sim.solver);
+    assert!(!gated
+        .plan
+        .screens(&gated.sim.solver, &gated.contact, has_gates(&gated)));
 }
 
 #[test]

@@ -1021,20 +1021,25 @@ fn screening_tolerances_default_to_sim() {
     ));
     assert_eq!((s.plan.rtol, s.plan.atol), (None, None));
     assert!(!s.plan.screens(&s.sim.solver, &s.contact, false));
-    assert_eq!(s.plan.screening_solver(&s.sim.solver), s.sim.solver);
+    assert_eq!(s.plan.screening_solver(&s.sim.solver, false), s.sim.solver);
     // On (the default): rtol 1e-4 unless [sim]'s is looser; atol stays [sim]'s.
     let s = ok(&with("[sim]\nrtol = 1e-5\natol = 1e-8\n"));
-    let screen = s.plan.screening_solver(&s.sim.solver);
+    let screen = s.plan.screening_solver(&s.sim.solver, false);
     assert_eq!((screen.rtol, screen.atol), (1e-4, 1e-8));
     let s = ok(&with("[sim]\nrtol = 1e-3\n"));
-    assert_eq!(s.plan.screening_solver(&s.sim.solver).rtol, 1e-3);
+    assert_eq!(s.plan.screening_solver(&s.sim.solver, false).rtol, 1e-3);
     let s = ok(&with(
         "[sim]\nrtol = 1e-5\natol = 1e-8\n[plan]\nrtol = 1e-3\n",
     ));
-    let screen = s.plan.screening_solver(&s.sim.solver);
+    let screen = s.plan.screening_solver(&s.sim.solver, false);
     assert_eq!((screen.rtol, screen.atol), (1e-3, 1e-8));
     assert_eq!(screen.max_steps, s.sim.solver.max_steps);
     assert!(s.plan.screens(&s.sim.solver, &s.contact, false));
+    // A scene with gates keeps [sim]'s tolerances by default; an explicit plan.rtol still wins.
+    assert_eq!(s.plan.screening_solver(&s.sim.solver, true).rtol, 1e-3);
+    let d = ok(&with("[sim]\nrtol = 1e-5\n"));
+    assert_eq!(d.plan.screening_solver(&d.sim.solver, true), d.sim.solver);
+    assert!(!d.plan.screens(&d.sim.solver, &d.contact, true));
     // Absent stays absent in the canonical form, so it keeps following [sim].
     let out = ok(CHAIN).to_toml_string();
     let plan_table = out.split("[plan]").nth(1).unwrap_or_default();
