@@ -12,7 +12,7 @@ the simulations a generation runs, times the measured wall time of one simulatio
 - **the stall rule** (``plan.stall_generations`` = S): the run ends S generations after its last
   significant improvement. That improvement is at least ``generation - stall_count`` and, until
   the run has shown otherwise, expected at generation S (:data:`IMPROVING_PRIOR`; measured: 14,
-  21 and 56 on ``examples/fig4.toml``, the fresh two-obstacle scene and
+  21 and 50 on ``examples/fig4.toml``, the fresh two-obstacle scene and
   ``examples/movable_c.toml``), so the stall rule's end is ``max(generation - stall_count, S) +
   S``.
 - **the goal rule** (``plan.goal`` = g): once the best cost is within :data:`GOAL_REACH` × g
