@@ -21,6 +21,9 @@ use crate::stepper::DenseOutput;
 pub const MAX_ORDER: usize = 5;
 const NEWTON_MAXITER: usize = 4;
 const MIN_FACTOR: f64 = 0.2;
+/// Solves in a row accepted after one Newton iteration on a carried rate before one more
+/// iteration re-measures the rate.
+const RATE_REUSE: usize = 4;
 const MAX_FACTOR: f64 = 10.0;
 /// Klopfenstein–Shampine NDF coefficients κ (SciPy's, order 1..5; index 0 unused).
 const KAPPA: [f64; MAX_ORDER + 1] = [0.0, -0.1850, -1.0 / 9.0, -0.0823, -0.0415, 0.0];
@@ -163,6 +166,11 @@ pub struct Bdf {
     jac: Jacobian,
     /// Whether `jac` has been taken during the current step (SciPy's `current_jac`).
     have_jac: bool,
+    /// The last measured Newton contraction rate with the current Jacobian (NaN: none), the `c`
+    /// it was measured at, and how many solves since accepted after one iteration on it.
+    rate: f64,
+    rate_c: f64,
+    rate_uses: usize,
     /// The shift the factor is for (NaN: none).
     fac_lambda: f64,
     fac: AbaFactor<f64>,
@@ -228,6 +236,9 @@ impl Bdf {
             d,
             jac,
             have_jac: true,
+            rate: f64::NAN,
+            rate_c: f64::NAN,
+            rate_uses: 0,
             fac_lambda: f64::NAN,
             fac: AbaFactor::new(),
             scratch: Scratch::default(),
@@ -321,7 +332,25 @@ impl Bdf {
                 return (false, k + 1);
             }
             let rate = dy_norm_old.map(|old| dy_norm / old);
+            if k == 0 && !self.fixed && self.rate.is_finite() && self.rate_uses < RATE_REUSE {
+                // One iteration suffices when the rate last measured with this Jacobian
+                // (scaled up with c: the contraction grows with c ‖J − J̃‖) bounds the
+                // remaining error below the tolerance.
+                let r = self.rate * (c / self.rate_c).max(1.0);
+                if r < 1.0 && r / (1.0 - r) * dy_norm < self.newton_tol {
+                    for i in n..dim {
+                        self.ycur[i] += self.dy[i];
+                        self.dcur[i] += self.dy[i];
+                    }
+                    self.angle_rows(n, c);
+                    self.rate_uses += 1;
+                    return (true, 1);
+                }
+            }
             if let Some(r) = rate {
+                self.rate = r;
+                self.rate_c = c;
+                self.rate_uses = 0;
                 if r >= 1.0 || r.powi((maxiter - k) as i32) / (1.0 - r) * dy_norm > self.newton_tol
                 {
                     return (false, k + 1);
@@ -419,6 +448,7 @@ impl Bdf {
                 sys.stats.jacobian_evaluations += 1;
                 self.fac_lambda = f64::NAN;
                 self.have_jac = true;
+                self.rate = f64::NAN;
             };
             if !converged {
                 sys.stats.newton_failures += 1;
