@@ -412,26 +412,32 @@ impl Model {
     /// Kinetic energy ½ Σ m |v|² + ½ Σ I ω², J (leaves the kinematics of `theta` in `ws`).
     pub fn kinetic_energy(&self, theta: &[f64], omega: &[f64], ws: &mut Workspace) -> f64 {
         self.kinematics(theta, ws);
-        let mut jv = std::mem::take(&mut ws.joint_vel);
-        self.joint_velocities(omega, ws, &mut jv);
+        // One pass: the joint velocity (prefix sum) and the mass point's velocity on it, with
+        // the same operations as `joint_velocities` and `point_velocity`.
+        let mut jv = [0.0f64, 0.0];
         let mut e = 0.0;
         for i in 0..self.n {
-            let v = self.point_velocity(i, self.com[i], omega, &jv, ws);
+            let (s, c) = (ws.sin[i], ws.cos[i]);
+            let f = omega[i] * (self.com[i] * self.lengths[i]);
+            let v = [jv[0] - f * s, jv[1] + f * c];
             e += 0.5 * self.masses[i] * (v[0] * v[0] + v[1] * v[1])
                 + 0.5 * self.inertias[i] * omega[i] * omega[i];
+            let fj = omega[i] * self.lengths[i];
+            jv = [jv[0] - fj * s, jv[1] + fj * c];
         }
-        ws.joint_vel = jv;
         e
     }
 
     /// Joint spring energy ½ Σ k (θ_i − θ_{i−1} − φ_i)², J.
     pub fn joint_spring_energy(&self, theta: &[f64]) -> f64 {
-        (0..self.n)
-            .map(|j| {
-                let prev = if j == 0 { 0.0 } else { theta[j - 1] };
-                0.5 * self.stiffness[j] * (theta[j] - prev - self.rest[j]).powi(2)
-            })
-            .sum()
+        let mut e = 0.0;
+        let mut prev = 0.0;
+        for j in 0..self.n {
+            let d = theta[j] - prev - self.rest[j];
+            e += 0.5 * self.stiffness[j] * (d * d);
+            prev = theta[j];
+        }
+        e
     }
 
     /// Dissipation function D = ½ Σ b (ω_i − ω_{i−1})² (paper Eq. 3), W/2.

@@ -66,6 +66,9 @@ fn check_start(model: &Model, start: &Start) -> Result<()> {
 
 /// The event function of every (link, obstacle) pair at angles `theta`, written into `g`.
 fn event_values(model: &Model, theta: &[f64], ws: &mut Workspace, g: &mut [f64]) {
+    if model.obstacles.is_empty() {
+        return; // no pairs (and no kinematics needed by the callers)
+    }
     model.kinematics(theta, ws);
     let k = model.obstacles.len();
     for link in 0..model.n {
