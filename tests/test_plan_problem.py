@@ -28,7 +28,7 @@ def test_cost_is_the_ga_screening_cost_and_verified_the_reported_one(scene):
     p = trunkrs.PlanProblem(scene)
     assert p.names == ["torque", "angle"] and p.dim == 2
     assert p.bounds == [(-0.05, 0.05), (-1.0, 2.0)]
-    assert p.screening == {"rtol": 1e-4, "atol": 1e-7, "contact_model": "rigid"}
+    assert p.screening == {"rtol": 1e-4, "atol": 1e-6, "contact_model": "rigid"}
     x = np.array([[r.torque, r.angle]])
     assert p.cost(x)[0] == r.screen_cost
     assert p.cost(x, verified=True)[0] == r.cost

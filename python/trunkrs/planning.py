@@ -15,7 +15,8 @@ generations.
 
 Screening (docs/planner.md, "Screening"): by default (``[plan] screen = true``) the GA's
 simulations, which only rank candidates, use the rigid contact model (the penalty law's fast
-exact limit) at rtol 1e-4; a scene with gates keeps its own model and tolerances. ``[plan] rtol`` /
+exact limit) at rtol 1e-4 and atol 1e-6; a scene with gates keeps its own model and
+tolerances. ``[plan] rtol`` /
 ``atol`` (or the ``plan_rtol=`` / ``plan_atol=`` arguments) set their integrator tolerances and
 ``[plan] contact_model`` (or ``plan_contact_model=``) their contact model (``"rigid"`` or
 ``"penalty"``) explicitly; ``screen=False`` simulates as ``[sim]`` and ``[contact]`` say. The run
@@ -578,8 +579,9 @@ def plan(
     ``"rigid"``) overrides ``[plan] contact_model``, their contact model; the best point is
     re-simulated at ``[sim]``'s tolerances with ``[contact]``'s model, which give ``cost`` and
     ``distance``, and the GA's own cost is ``screen_cost``. ``screen`` overrides ``[plan]
-    screen`` (the default screening: rtol 1e-4 and the rigid contact model, none in a scene
-    with gates; ``False``: the GA simulates as ``[sim]`` and ``[contact]`` say). ``goal`` (m)
+    screen`` (the default screening: rtol 1e-4, atol 1e-6 and the rigid contact model, none
+    in a scene with gates; ``False``: the GA simulates as ``[sim]`` and ``[contact]`` say).
+    ``goal`` (m)
     overrides ``[plan] goal``, the good-enough stop (default 1e-4): the run stops once its best
     plan, verified with the scenario's own model and tolerances, has a cost within it; 0 keeps
     only the stall rule.

@@ -72,7 +72,7 @@ def add_common(p: argparse.ArgumentParser) -> None:
         "--no-screen",
         action="store_true",
         help="plan.screen = false: the GA simulates as [sim] and [contact] say, without the "
-        "default screening (rtol 1e-4, rigid contact; none in a scene with gates)",
+        "default screening (rtol 1e-4, atol 1e-6, rigid contact; none in a scene with gates)",
     )
     p.add_argument(
         "--dask",

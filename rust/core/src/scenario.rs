@@ -164,6 +164,8 @@ fn default_goal() -> f64 {
 
 /// Default screening relative tolerance of the GA's simulations (docs/planner.md, "Screening").
 pub const DEFAULT_SCREEN_RTOL: f64 = 1e-4;
+/// Default screening absolute tolerance of the GA's simulations (docs/planner.md, "Screening").
+pub const DEFAULT_SCREEN_ATOL: f64 = 1e-6;
 /// Default good-enough stop `plan.goal`, m (0.1 mm; docs/planner.md, "Good-enough stop").
 pub const DEFAULT_GOAL: f64 = 1e-4;
 
@@ -207,15 +209,24 @@ impl PlanSettings {
     /// keeps the penalty law too, and on `examples/movable_c.toml` rtol 1e-4 alone cost more CPU
     /// (33 s against 28 s) and led the GA to a plan whose verified cost is 8.1 mm (1.2 mm at the
     /// screening tolerance) against 1.15 mm without screening.
+    ///
+    /// The atol, absent, is [`DEFAULT_SCREEN_ATOL`] under the same rule (`[sim]`'s if looser):
+    /// on the fresh two-obstacle scene it took 15 % less CPU over five GA seeds than `[sim]`'s
+    /// 1e-7, with the screening error unchanged (90th percentile 0.014 mm against 0.017 mm, on
+    /// 150 random motions; on the Fig. 4 scene 0.014 mm against 0.021 mm).
     pub fn screening_solver(&self, solver: &SolverSettings, has_gates: bool) -> SolverSettings {
-        let default_rtol = if self.screen && !has_gates {
-            solver.rtol.max(DEFAULT_SCREEN_RTOL)
+        let on = self.screen && !has_gates;
+        let (default_rtol, default_atol) = if on {
+            (
+                solver.rtol.max(DEFAULT_SCREEN_RTOL),
+                solver.atol.max(DEFAULT_SCREEN_ATOL),
+            )
         } else {
-            solver.rtol
+            (solver.rtol, solver.atol)
         };
         SolverSettings {
             rtol: self.rtol.unwrap_or(default_rtol),
-            atol: self.atol.unwrap_or(solver.atol),
+            atol: self.atol.unwrap_or(default_atol),
             ..*solver
         }
     }

@@ -177,7 +177,10 @@ pub fn toml_dumps(doc: &Bound<'_, PyAny>) -> PyResult<String> {
     if !doc.is_instance_of::<PyDict>() {
         return Err(crate::to_py_err(TrunkError::invalid(
             "doc",
-            doc.get_type().name().map(|n| n.to_string()).unwrap_or_default(),
+            doc.get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default(),
             "must be a dict",
         )));
     }

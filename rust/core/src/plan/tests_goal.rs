@@ -19,7 +19,10 @@ fn screening_is_on_by_default_rigid_and_loose_and_off_on_request() {
     let (own, screen) = screening_scenarios(&sc, &sc.plan);
     assert_eq!(own.sim.solver, sc.sim.solver);
     assert_eq!(screen.sim.solver.rtol, crate::scenario::DEFAULT_SCREEN_RTOL);
-    assert_eq!(screen.sim.solver.atol, sc.sim.solver.atol);
+    assert_eq!(
+        screen.sim.solver.atol,
+        sc.sim.solver.atol.max(crate::scenario::DEFAULT_SCREEN_ATOL)
+    );
     assert_eq!(screen.contact.model, ContactModel::Rigid);
     let off = PlanOptions {
         screen: Some(false),

@@ -1022,17 +1022,22 @@ fn screening_tolerances_default_to_sim() {
     assert_eq!((s.plan.rtol, s.plan.atol), (None, None));
     assert!(!s.plan.screens(&s.sim.solver, &s.contact, false));
     assert_eq!(s.plan.screening_solver(&s.sim.solver, false), s.sim.solver);
-    // On (the default): rtol 1e-4 unless [sim]'s is looser; atol stays [sim]'s.
+    // On (the default): rtol 1e-4 and atol 1e-6 unless [sim]'s are looser.
     let s = ok(&with("[sim]\nrtol = 1e-5\natol = 1e-8\n"));
     let screen = s.plan.screening_solver(&s.sim.solver, false);
-    assert_eq!((screen.rtol, screen.atol), (1e-4, 1e-8));
+    assert_eq!((screen.rtol, screen.atol), (1e-4, 1e-6));
+    let loose = ok(&with("[sim]\natol = 1e-5\n"));
+    assert_eq!(
+        loose.plan.screening_solver(&loose.sim.solver, false).atol,
+        1e-5
+    );
     let s = ok(&with("[sim]\nrtol = 1e-3\n"));
     assert_eq!(s.plan.screening_solver(&s.sim.solver, false).rtol, 1e-3);
     let s = ok(&with(
         "[sim]\nrtol = 1e-5\natol = 1e-8\n[plan]\nrtol = 1e-3\n",
     ));
     let screen = s.plan.screening_solver(&s.sim.solver, false);
-    assert_eq!((screen.rtol, screen.atol), (1e-3, 1e-8));
+    assert_eq!((screen.rtol, screen.atol), (1e-3, 1e-6));
     assert_eq!(screen.max_steps, s.sim.solver.max_steps);
     assert!(s.plan.screens(&s.sim.solver, &s.contact, false));
     // A scene with gates keeps [sim]'s tolerances by default; an explicit plan.rtol still wins.
