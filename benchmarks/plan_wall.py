@@ -294,6 +294,10 @@ def main(argv=None) -> int:
     lines = [
         "Produced by `python benchmarks/plan_wall.py"
         + (f" --generations {args.generations}" if args.generations else "")
+        + (f" --threads {args.threads}" if args.threads != "1,2" else "")
+        + (f" --repeat {args.repeat}" if args.repeat != 1 else "")
+        + (f" --ga-seeds {args.ga_seeds}" if args.ga_seeds else "")
+        + (" --no-fresh" if args.no_fresh else "")
         + (f" --contact-model {args.contact_model}" if args.contact_model else "")
         + f"{screen}` on {Path(args.scenario).name} (contact model: {model}; GA simulations "
         f"at rtol {ref['screen_rtol']:g}, atol {ref['screen_atol']:g} with the "
