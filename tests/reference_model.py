@@ -52,8 +52,10 @@ __all__ = [
     "spring_energy",
 ]
 
-#: Chattering guard: more than this many state changes of one pair ...
-CHATTER_MAX_CHANGES = 100
+#: Chattering guard: more than this many state changes of one pair ... (trunkrs' CHATTER_EVENTS:
+#: at mu = 10 a link rolling off a stuck contact touches it for about 1 us every 10-40 us, up to
+#: 127 changes per ms on the Fig. 12 motions, and the guard must let that train through)
+CHATTER_MAX_CHANGES = 300
 #: ... within this much simulated time raises ChatteringError.
 CHATTER_WINDOW_S = 1e-3
 #: Default cap on the solver step (s): see simulate_ref.

@@ -3,6 +3,8 @@ and slides without friction; penetration stays near F/k."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 import trunkrs
@@ -86,3 +88,69 @@ def test_the_contact_point_slides_without_friction() -> None:
     assert vn.size > 20
     assert np.median(np.abs(vn)) < 2e-3, "no penetration rate: the normal law holds"
     assert np.median(np.abs(vt)) > 2e-2, "frictionless contact must slide"
+
+
+# Two of the Fig. 12 workspace motions (examples/fig1.toml under a constant base torque, N·m,
+# from a straight start at rest, rad) on which link 7 lifts off its stuck contact and rolls over
+# the obstacle as a train of touches of about 1 us every 10-40 us, up to 127 contact changes per
+# ms. The independent model shows the same train; the chattering guard (100 changes per ms until
+# December 2026) stopped both with a ChatteringError.
+ROLLING_MOTIONS = [
+    (-0.0931373927988821, -2.989908467336926),
+    (0.09102995324342632, -0.19020963873267904),
+]
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+@pytest.mark.parametrize(("torque", "angle"), ROLLING_MOTIONS)
+def test_a_link_rolling_off_a_stuck_contact_is_not_chattering(torque: float, angle: float) -> None:
+    sc = trunkrs.load_scenario(EXAMPLES / "fig1.toml").replace(torque=torque, angle=angle)
+    assert sc.contact["friction"] == 10.0  # the default
+    traj = trunkrs.simulate(sc)
+    assert traj.t[-1] == pytest.approx(0.5)
+    touches = [e for e in traj.events if e.kind == "onset" and e.link == 7]
+    assert touches, "link 7 must touch the obstacle"
+
+
+TWO_OBSTACLES = """
+[chain]
+links = 8
+length = 0.32
+mass = 0.024
+damping = 5e-3
+[start]
+angles = [0, 0, 0, 0, 0, 0, 0, 0]
+rates = [6, 6, 6, 6, 6, 6, 6, 6]
+[torque]
+kind = "constant"
+value = 0.05
+[sim]
+duration = 0.5
+output_dt = 0.01
+rtol = RTOL
+atol = ATOL
+[[obstacle]]
+x = 0.07
+y = 0.07
+radius = 0.02
+[[obstacle]]
+x = 0.15
+y = 0.2
+radius = 0.03
+"""
+
+
+def test_a_bouncing_contact_between_two_obstacles_converges_with_the_tolerance() -> None:
+    # The 8-link chain of rust/core/tests/physics.rs (chain_wraps_two_obstacles_at_once) at the
+    # default mu = 10: link 2 touches obstacle 0 for about 40 us every 200 us from 0.151 s on
+    # (about 600 touches), the law's own bouncing. Each tenfold tighter rtol must move the final
+    # tip less (measured 4.0e-6 m from rtol 1e-6 to 1e-7, 2.8e-7 m from 1e-7 to 1e-8).
+    tips = []
+    for rtol in (1e-6, 1e-7, 1e-8):
+        text = TWO_OBSTACLES.replace("RTOL", repr(rtol)).replace("ATOL", repr(rtol * 1e-2))
+        traj = trunkrs.simulate(trunkrs.Scenario.from_toml(text, f"rtol {rtol}"))
+        assert sum(e.kind == "onset" and e.link == 2 for e in traj.events) > 100
+        tips.append(traj.tip[-1])
+    coarse = float(np.linalg.norm(tips[0] - tips[1]))
+    fine = float(np.linalg.norm(tips[1] - tips[2]))
+    assert coarse < 2e-5 and fine < coarse / 3, (coarse, fine)

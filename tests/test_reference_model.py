@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 from reference_model import (
+    CHATTER_MAX_CHANGES,
     ChatteringError,
     RefChain,
     RefContact,
@@ -437,13 +438,14 @@ def test_output_grid_includes_t_end():
 
 
 def test_chattering_guard():
+    limit = CHATTER_MAX_CHANGES
     guard = _ChatterGuard()
-    for k in range(100):
+    for k in range(limit):
         guard.record((0, 0), k * 1e-6)
     with pytest.raises(ChatteringError):
-        guard.record((0, 0), 101e-6)
+        guard.record((0, 0), (limit + 1) * 1e-6)
     spaced = _ChatterGuard()
-    for k in range(1000):  # just under 100 changes per 1e-3 s: fine
-        spaced.record((1, 0), k * 1.01e-5)
-    for k in range(100):  # another pair counts separately
+    for k in range(3 * limit):  # just under `limit` changes per 1e-3 s: fine
+        spaced.record((1, 0), k * 1.01e-3 / limit)
+    for k in range(limit):  # another pair counts separately
         spaced.record((2, 0), 1e-2 + k * 1e-7)

@@ -22,7 +22,15 @@ use crate::trajectory::{ContactEvent, EventKind, Trajectory};
 use std::collections::{HashMap, VecDeque};
 
 /// More state changes than this for one pair within `CHATTER_WINDOW` is reported as chattering.
-pub const CHATTER_EVENTS: usize = 100;
+/// At the default μ = 10 a link that lifts off a stuck contact can roll over the obstacle as a
+/// train of touches of about 1 µs, 10–40 µs apart (docs/integrator.md, "Bouncing at μ = 10").
+/// The train is the law's own and resolved: the independent model shows it too, and trunkrs'
+/// final tip on it moves by 2–4 µm from the default tolerances to rtol 1e-10. Two Fig. 12
+/// motions reach 115 and 127 changes per ms there, and 552 random layouts of
+/// examples/movable_b.toml at most 253, so the guard (100 until December 2026) stands at 300.
+/// A link touching at the joint beside a contact of its neighbour reached 658 per ms in that
+/// sample and, allowed, ran out of steps (150,000 steps for 0.04 s): it stays an error.
+pub const CHATTER_EVENTS: usize = 300;
 /// Window of the chattering test, s.
 pub const CHATTER_WINDOW: f64 = 1e-3;
 /// More regime switches than this for one contact within `FLIP_WINDOW` switch that contact to
