@@ -5,9 +5,9 @@
 //! `cargo bench -p trunkrs-core --bench kernels`
 
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
-use trunkrs_core::contact::{Active, Pair, Regime};
-use trunkrs_core::model::{Model, Workspace};
-use trunkrs_core::newton::{Jacobian, Scratch};
+use trunkrs_core::dynamics::contact::{Active, Pair, Regime};
+use trunkrs_core::dynamics::model::{Model, Workspace};
+use trunkrs_core::integrator::newton::{Jacobian, Scratch};
 use trunkrs_core::params::{Chain, ContactLaw, ContactModel, MassModel, Obstacle, Torque};
 
 /// A straight chain along +x, swinging at 2 rad/s, whose link `n/2` presses 1 µm into an
@@ -100,7 +100,7 @@ fn newton(c: &mut Criterion) {
         let mut f = vec![0.0; y.len()];
         model.rhs(0.1, &y, &active, &mut f, &mut ws);
         let mut jac = Jacobian::at_with_rhs(&model, &y, f.clone(), &active, &mut ws);
-        let mut fac = trunkrs_core::aba::AbaFactor::new();
+        let mut fac = trunkrs_core::dynamics::aba::AbaFactor::new();
         let mut sc = Scratch::default();
         let mut r = vec![0.0; y.len()];
         g.bench_function(&name, |b| {

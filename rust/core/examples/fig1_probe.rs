@@ -1,10 +1,10 @@
 //! Quick probe of the Fig. 1 scene: prints timing, solver counters and the tip path summary.
 //! `cargo run --release -p trunkrs-core --example fig1_probe -- [rtol] [atol]`
-use trunkrs_core::model::Model;
+use trunkrs_core::dynamics::model::Model;
+use trunkrs_core::integrator::simulate::simulate;
 use trunkrs_core::params::{
     Chain, ContactLaw, MassModel, Obstacle, Sim, SolverSettings, Start, Torque,
 };
-use trunkrs_core::simulate::simulate;
 
 fn main() {
     let args: Vec<f64> = std::env::args()

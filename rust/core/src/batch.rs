@@ -13,11 +13,11 @@
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 
+use crate::dynamics::model::Model;
 use crate::error::{Result, TrunkError};
-use crate::model::Model;
+use crate::integrator::simulate::simulate_cancellable;
 use crate::params::{Obstacle, Start, Torque};
 use crate::scenario::Scenario;
-use crate::simulate::simulate_cancellable;
 use crate::trajectory::Trajectory;
 use rayon::prelude::*;
 

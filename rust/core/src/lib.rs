@@ -20,7 +20,3 @@ pub mod plan;
 pub mod scalar;
 pub mod scenario;
 pub mod trajectory;
-
-// The short paths used throughout the crate and by its users.
-pub use dynamics::{aba, contact, geometry, model};
-pub use integrator::{newton, radau, sdirk, simulate, stepper};

@@ -3,11 +3,11 @@
 
 #![allow(clippy::needless_range_loop)]
 
-use trunkrs_core::model::Model;
+use trunkrs_core::dynamics::model::Model;
+use trunkrs_core::integrator::simulate::simulate;
 use trunkrs_core::params::{
     Chain, ContactLaw, MassModel, Obstacle, Sim, SolverSettings, Start, Torque,
 };
-use trunkrs_core::simulate::simulate;
 use trunkrs_core::trajectory::EventKind;
 
 fn sim(duration: f64, dt: f64, rtol: f64, atol: f64) -> Sim {
@@ -602,7 +602,7 @@ fn a_cancel_is_seen_between_steps_even_with_a_coarse_output_grid() {
         asked.set(asked.get() + 1);
         asked.get() > 10
     };
-    let traj = trunkrs_core::simulate::simulate_cancellable(
+    let traj = trunkrs_core::integrator::simulate::simulate_cancellable(
         &model,
         &start,
         &coarse,

@@ -2,14 +2,14 @@
 //! differences, its convergence to the penalty law as the penalty spring and damper grow, energy
 //! conservation of frictionless sliding, and resting contact in long steps.
 
-use trunkrs_core::contact::{Active, Pair, Regime};
+use trunkrs_core::dynamics::contact::{Active, Pair, Regime};
+use trunkrs_core::dynamics::model::Model;
 use trunkrs_core::dynamics::rigid;
-use trunkrs_core::model::Model;
+use trunkrs_core::integrator::simulate::simulate;
 use trunkrs_core::params::{
     Chain, ContactLaw, ContactModel, MassModel, Obstacle, Sim, SolverSettings, Start, Torque,
     DEFAULT_FRICTION,
 };
-use trunkrs_core::simulate::simulate;
 use trunkrs_core::trajectory::{EventKind, Trajectory};
 
 fn sim(duration: f64, dt: f64, rtol: f64) -> Sim {
@@ -205,7 +205,7 @@ fn constraint_accelerations_meet_their_targets() {
         let target = rigid::target(&p0);
         // Central differences along the flow (error O(eps²)).
         let eps = 1e-6;
-        let at = |sign: f64, ws: &mut trunkrs_core::model::Workspace| {
+        let at = |sign: f64, ws: &mut trunkrs_core::dynamics::model::Workspace| {
             let ys: Vec<f64> = y.iter().zip(&f).map(|(a, b)| a + sign * eps * b).collect();
             model.kinematics(&ys[..6], ws);
             rigid::point(&model, pair, &ys[6..12], ws)

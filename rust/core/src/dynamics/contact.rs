@@ -3,7 +3,7 @@
 //! and the force law (normal spring-damper plus a tangential spring-damper on the material slip,
 //! Coulomb-capped).
 
-use crate::geometry::segment_closest;
+use crate::dynamics::geometry::segment_closest;
 use crate::params::ContactLaw;
 
 /// A (link, obstacle) pair; the identity of a contact.

@@ -8,8 +8,8 @@
 //! Generalised forces are gathered as forces at points of links and converted to joint space as
 //! `τ_j = Σ_{i≥j} (x × F + torque)_i − p_j × Σ_{i≥j} F_i` — the Eq. 6 Jacobian transpose, in O(N).
 
-use crate::aba::{joint_axis, AbaFactor, Sym3};
-use crate::contact::{self, Active, ContactGeometry, Pair};
+use crate::dynamics::aba::{joint_axis, AbaFactor, Sym3};
+use crate::dynamics::contact::{self, Active, ContactGeometry, Pair};
 use crate::dynamics::rigid;
 use crate::error::{Result, TrunkError};
 use crate::params::{Chain, ContactLaw, Obstacle, Torque};

@@ -19,8 +19,8 @@
 //! [`select`], which tries every combination of modes of the (few) contacts involved and takes
 //! the first consistent one.
 
-use crate::contact::{Pair, Regime};
-use crate::model::{Model, Workspace};
+use crate::dynamics::contact::{Pair, Regime};
+use crate::dynamics::model::{Model, Workspace};
 use crate::scalar::Scalar;
 
 /// Baumgarte rate of the gap, 1/s (`g̈ + 2α ġ + α² g = 0`). The integrator's Newton matrix

@@ -13,9 +13,9 @@
 //! finite-difference θ-derivative.
 
 use super::system::{initial_step, record_dominant, rms, ErrorWeights, StepFailure, System};
-use crate::aba::AbaFactor;
-use crate::newton::{Jacobian, Scratch};
-use crate::stepper::DenseOutput;
+use crate::dynamics::aba::AbaFactor;
+use crate::integrator::newton::{Jacobian, Scratch};
+use crate::integrator::stepper::DenseOutput;
 
 /// Highest order.
 pub const MAX_ORDER: usize = 5;
@@ -550,10 +550,10 @@ impl Bdf {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::Model;
+    use crate::dynamics::model::Model;
+    use crate::integrator::sdirk::{esdirk4, Sdirk};
+    use crate::integrator::system::SolverStats;
     use crate::params::{Chain, ContactLaw, MassModel, Torque};
-    use crate::radau::SolverStats;
-    use crate::sdirk::{esdirk4, Sdirk};
 
     fn chain_model() -> Model {
         let chain = Chain::uniform(4, 0.16, 0.012, MassModel::Rod, 2e-3, 0.01).unwrap();

@@ -4,9 +4,9 @@
 //! tolerance, and the motion after it may differ by millimetres between tolerances. No tolerance
 //! settles a graze of a few nanometres, so it is reported (`SolverStats::grazes`), not hidden.
 
-use crate::contact::{Active, Pair};
-use crate::model::{Model, Workspace};
-use crate::stepper::DenseOutput;
+use crate::dynamics::contact::{Active, Pair};
+use crate::dynamics::model::{Model, Workspace};
+use crate::integrator::stepper::DenseOutput;
 
 /// Clearances below `RESOLUTION_FACTOR · (rtol + atol) · (chain length)` are not resolved: that is
 /// the size of a position error the error control lets through over a run (4.4 µm for the 40 cm
@@ -58,7 +58,7 @@ impl GrazeWatch {
     }
 
     /// Write the counts into `stats`.
-    pub fn report(&self, stats: &mut crate::radau::SolverStats) {
+    pub fn report(&self, stats: &mut crate::integrator::system::SolverStats) {
         stats.grazes = self.count;
         if self.count > 0 {
             (

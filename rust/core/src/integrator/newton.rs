@@ -14,9 +14,9 @@
 //! simplified Newton iteration converges to the exact collocation solution regardless, only the
 //! iteration count depends on this approximation.
 
-use crate::aba::{joint_axis, AbaFactor, Sym3};
-use crate::contact::Active;
-use crate::model::{Model, Workspace};
+use crate::dynamics::aba::{joint_axis, AbaFactor, Sym3};
+use crate::dynamics::contact::Active;
+use crate::dynamics::model::{Model, Workspace};
 use crate::scalar::Scalar;
 
 /// What the Newton matrix needs about one active contact, frozen at the Jacobian state.
@@ -164,7 +164,7 @@ impl Jacobian {
             let vt = v[0] * tt[0] + v[1] * tt[1];
             let trial_t = model.law.stiffness * xi + model.law.damping * vt;
             let regime = if a.live {
-                crate::contact::regime_of(&model.law, g.depth, g.normal, v, xi)
+                crate::dynamics::contact::regime_of(&model.law, g.depth, g.normal, v, xi)
             } else {
                 a.regime
             };
@@ -629,7 +629,7 @@ fn copy_into<T: Copy>(dst: &mut Vec<T>, src: &[T]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::contact::Pair;
+    use crate::dynamics::contact::Pair;
     use crate::params::{Chain, ContactLaw, MassModel, Obstacle, Torque};
 
     /// Finite-difference Jacobian of the right-hand side (dense, for checks).
@@ -745,7 +745,8 @@ mod tests {
             let mut ws = model.workspace();
             model.kinematics(&y[..5], &mut ws);
             let (g, _, _, v) = model.switching(pair, &y, y[10], &ws);
-            let regime = crate::contact::regime_of(&model.law, g.depth, g.normal, v, y[10]);
+            let regime =
+                crate::dynamics::contact::regime_of(&model.law, g.depth, g.normal, v, y[10]);
             let active = [Active {
                 pair,
                 regime,

@@ -7,8 +7,8 @@
 
 use super::bdf::{Bdf, BdfDense};
 use super::system::{StepFailure, System};
-use crate::sdirk::{esdirk4, Hermite, Sdirk};
-use crate::stepper::{DenseOutput, Stepper};
+use crate::integrator::sdirk::{esdirk4, Hermite, Sdirk};
+use crate::integrator::stepper::{DenseOutput, Stepper};
 
 /// The stepper of one segment.
 pub enum ByPhase {
@@ -126,11 +126,11 @@ impl Stepper for ByPhase {
 
 #[cfg(test)]
 mod tests {
-    use crate::model::Model;
+    use crate::dynamics::model::Model;
+    use crate::integrator::simulate::simulate;
     use crate::params::{
         Chain, ContactLaw, MassModel, Method, Obstacle, Sim, SolverSettings, Start, Torque,
     };
-    use crate::simulate::simulate;
     use crate::trajectory::{EventKind, Trajectory};
 
     /// The Fig. 1 scene (10 links, one obstacle, 0.5 s) with the given method and rtol.

@@ -8,8 +8,8 @@
 //! matrix; the chain's Newton matrix is dense in absolute angles, so a generic crate would cost
 //! O(N³) per factorisation, while the articulated-body recursion costs O(N). See docs/integrator.md.
 
-use crate::aba::AbaFactor;
-use crate::newton::Jacobian;
+use crate::dynamics::aba::AbaFactor;
+use crate::integrator::newton::Jacobian;
 use num_complex::Complex64;
 
 /// Collocation nodes.
@@ -74,7 +74,7 @@ const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 10.0;
 
 use super::system::{initial_step, rms};
-pub use super::system::{SolverStats, StepFailure, System};
+use super::system::{StepFailure, System};
 
 /// Dense output of the last step: y(t) for t in [t_old, t].
 #[derive(Debug, Clone)]

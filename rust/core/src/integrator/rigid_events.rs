@@ -2,12 +2,12 @@
 //! simulation loop evaluates on the dense output, and the restart at a located event — plastic
 //! impact of new contacts, then the choice of every contact's mode.
 
-use crate::contact::{Active, Pair};
+use crate::dynamics::contact::{Active, Pair};
+use crate::dynamics::model::{Model, Workspace};
 use crate::dynamics::rigid::{
     self, solve_modes, Mode, Problem, FORCE_SLACK, MAX_SELECT, ONSET_DEPTH, STICK_SPEED,
 };
 use crate::error::{Result, TrunkError};
-use crate::model::{Model, Workspace};
 
 /// Tolerance of the sign tests on contact-point velocities (m/s) and accelerations (m/s²) in a
 /// mode selection: roundoff of the Delassus solve.

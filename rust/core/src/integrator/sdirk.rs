@@ -9,8 +9,8 @@
 //! Dense output is the cubic Hermite interpolant through (y, f) at both ends of the step.
 
 use super::system::{initial_step, record_dominant, rms, ErrorWeights, StepFailure, System};
-use crate::aba::AbaFactor;
-use crate::newton::{Jacobian, Scratch};
+use crate::dynamics::aba::AbaFactor;
+use crate::integrator::newton::{Jacobian, Scratch};
 
 /// A diagonally implicit Runge–Kutta tableau with diagonal γ, stiffly accurate (b = last row of
 /// A), optionally with an explicit first stage (ESDIRK: K₁ = f(t, y), free by FSAL).
@@ -555,9 +555,9 @@ fn copy_into(dst: &mut Vec<f64>, src: &[f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::Model;
+    use crate::dynamics::model::Model;
+    use crate::integrator::system::SolverStats;
     use crate::params::{Chain, ContactLaw, MassModel, Torque};
-    use crate::radau::SolverStats;
 
     /// Order conditions up to order `p` for b (= last row of A) and `p_hat` for b̂, and the stage
     /// order `q`: Σ_j a_ij c_j^(k−1) = c_i^k / k for k ≤ q.

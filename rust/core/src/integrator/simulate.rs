@@ -4,20 +4,20 @@
 //! step budget, step-size underflow, divergence (non-finite or runaway state, an obstacle passed
 //! through) and contact chattering.
 
-use crate::contact::{regime_of, Active, Pair, Regime};
+use crate::dynamics::contact::{regime_of, Active, Pair, Regime};
+use crate::dynamics::model::{Model, Workspace};
 use crate::error::{Result, TrunkError};
 use crate::integrator::bdf::Bdf;
 use crate::integrator::graze::GrazeWatch;
 use crate::integrator::phases::ByPhase;
+use crate::integrator::radau::Radau;
 use crate::integrator::rigid_events;
+use crate::integrator::sdirk::Sdirk;
+use crate::integrator::stepper::{DenseOutput, Stepper};
 use crate::integrator::sweep_bound::sweep_bound;
-use crate::model::{Model, Workspace};
+use crate::integrator::system::{SolverStats, StepFailure, System};
 use crate::params::Method;
 use crate::params::{Sim, Start};
-use crate::radau::Radau;
-use crate::radau::{SolverStats, StepFailure, System};
-use crate::sdirk::Sdirk;
-use crate::stepper::{DenseOutput, Stepper};
 use crate::trajectory::{ContactEvent, EventKind, Trajectory};
 use std::collections::{HashMap, VecDeque};
 
@@ -119,7 +119,7 @@ pub fn simulate_cancellable(
             observer,
             cancelled,
             |s, t, y, r, a, m, h| {
-                Sdirk::new(s, t, y, r, a, m, h).with_tableau(crate::sdirk::esdirk4())
+                Sdirk::new(s, t, y, r, a, m, h).with_tableau(crate::integrator::sdirk::esdirk4())
             },
         ),
     }

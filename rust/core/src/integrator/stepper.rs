@@ -1,7 +1,7 @@
 //! The interface the event-driven simulation loop needs from an integrator, so that the SDIRK and
 //! Radau IIA steppers can be swapped (and compared) without touching the loop.
 
-use crate::radau::{StepFailure, System};
+use crate::integrator::system::{StepFailure, System};
 
 /// Continuous output over the last accepted step.
 pub trait DenseOutput {
@@ -28,21 +28,21 @@ pub trait Stepper {
     fn next_step(&self) -> f64;
 }
 
-impl DenseOutput for crate::sdirk::Hermite {
+impl DenseOutput for crate::integrator::sdirk::Hermite {
     fn t_old(&self) -> f64 {
         self.t_old
     }
     fn eval(&self, t: f64, out: &mut [f64]) {
-        crate::sdirk::Hermite::eval(self, t, out)
+        crate::integrator::sdirk::Hermite::eval(self, t, out)
     }
 }
 
-impl DenseOutput for crate::radau::Dense {
+impl DenseOutput for crate::integrator::radau::Dense {
     fn t_old(&self) -> f64 {
         self.t_old
     }
     fn eval(&self, t: f64, out: &mut [f64]) {
-        crate::radau::Dense::eval(self, t, out)
+        crate::integrator::radau::Dense::eval(self, t, out)
     }
 }
 
@@ -73,8 +73,14 @@ macro_rules! impl_stepper {
     };
 }
 
-impl_stepper!(crate::sdirk::Sdirk, crate::sdirk::Hermite);
-impl_stepper!(crate::radau::Radau, crate::radau::Dense);
+impl_stepper!(
+    crate::integrator::sdirk::Sdirk,
+    crate::integrator::sdirk::Hermite
+);
+impl_stepper!(
+    crate::integrator::radau::Radau,
+    crate::integrator::radau::Dense
+);
 impl_stepper!(
     crate::integrator::bdf::Bdf,
     crate::integrator::bdf::BdfDense

@@ -11,8 +11,8 @@
 //! 0.57 m) from the converged motion before this bound, none after it
 //! (`tests/rigid_contact.rs::loose_tolerances_do_not_step_through_obstacles`).
 
-use crate::contact::Active;
-use crate::model::{Model, Workspace};
+use crate::dynamics::contact::Active;
+use crate::dynamics::model::{Model, Workspace};
 
 /// What the links' speeds and gaps at a state allow the next step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -55,7 +55,7 @@ pub fn sweep_bound(model: &Model, y: &[f64], active: &[Active], ws: &Workspace) 
             continue;
         }
         for (obstacle, o) in model.obstacles.iter().enumerate() {
-            let pair = crate::contact::Pair { link, obstacle };
+            let pair = crate::dynamics::contact::Pair { link, obstacle };
             if active.iter().any(|a| a.pair == pair) {
                 continue;
             }

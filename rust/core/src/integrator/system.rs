@@ -1,8 +1,8 @@
 //! What every stepper shares: the ODE with a frozen contact set (`System`), the counters reported
 //! with each trajectory (`SolverStats`), the weighted error norm, and the step failure type.
 
-use crate::contact::Active;
-use crate::model::{Model, Workspace};
+use crate::dynamics::contact::Active;
+use crate::dynamics::model::{Model, Workspace};
 use serde::Serialize;
 
 /// Counters reported with every trajectory. The `_free` / `_contact` pairs split accepted steps,

@@ -36,7 +36,7 @@
 
 use serde::Serialize;
 
-use crate::geometry::segment_closest;
+use crate::dynamics::geometry::segment_closest;
 use crate::scenario::Target;
 use crate::trajectory::Trajectory;
 

@@ -24,12 +24,12 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Mutex;
 
 use crate::batch::{prepare, Control, Variant};
+use crate::dynamics::geometry::{joint_positions, segment_closest};
 use crate::error::TrunkError;
 use crate::ga::Problem;
-use crate::geometry::{joint_positions, segment_closest};
+use crate::integrator::simulate::simulate_cancellable;
 use crate::params::Obstacle;
 use crate::scenario::{PlanSettings, Scenario};
-use crate::simulate::simulate_cancellable;
 
 use super::cost::{ClosestApproach, Objective};
 use super::scene::Roles;

@@ -14,8 +14,8 @@
 //! Deb's rules compare the two violations directly; a layout overlap (never simulated) is a
 //! different unit from a gate touch, which only matters among infeasible points.
 
+use crate::dynamics::geometry::{joint_positions, segment_closest};
 use crate::error::{Result, TrunkError};
-use crate::geometry::{joint_positions, segment_closest};
 use crate::params::Obstacle;
 use crate::scenario::Scenario;
 use crate::trajectory::Trajectory;

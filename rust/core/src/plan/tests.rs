@@ -8,7 +8,7 @@ use super::problems::{repair_torque, score_variant, start_penetration};
 use super::*;
 use crate::batch::{simulate_variant, Variant};
 use crate::ga::{Problem, StopReason};
-use crate::radau::SolverStats;
+use crate::integrator::system::SolverStats;
 use crate::trajectory::Trajectory;
 
 /// A one-link "trajectory" whose tip visits `tips` at `ts` (angles/rates consistent with a unit

@@ -6,8 +6,8 @@ use std::ops::ControlFlow;
 use super::scene::Roles;
 use super::*;
 use crate::ga::Problem;
+use crate::integrator::system::SolverStats;
 use crate::params::Obstacle;
-use crate::radau::SolverStats;
 use crate::trajectory::Trajectory;
 
 /// SMALL of tests.rs with a movable obstacle and a gate.

@@ -3,8 +3,8 @@
 //! whatever built them — the TOML parser, `Scenario::replace`, a batch variant, a CLI flag, the
 //! scene extractor. Errors are [`TrunkError::InvalidInput`] naming the scenario key and value.
 
+use crate::dynamics::geometry::{joint_positions, segment_closest};
 use crate::error::{Result, TrunkError};
-use crate::geometry::{joint_positions, segment_closest};
 use crate::params::{
     Chain, ContactLaw, ContactModel, MassModel, Obstacle, Sim, SolverSettings, Torque,
 };
