@@ -148,15 +148,18 @@ impl Model {
 
     /// Fill sines, cosines and joint positions for angles `theta`.
     pub fn kinematics(&self, theta: &[f64], ws: &mut Workspace) {
+        let n = self.n;
+        let (theta, len) = (&theta[..n], &self.lengths[..n]);
+        let (sin, cos, joints) = (&mut ws.sin[..n], &mut ws.cos[..n], &mut ws.joints[..=n]);
         let mut p = [0.0, 0.0];
-        ws.joints[0] = p;
-        for i in 0..self.n {
+        joints[0] = p;
+        for i in 0..n {
             // libm: about 1.6x faster than glibc's sincos here, within 1 ulp (Cargo.toml).
             let (s, c) = libm::sincos(theta[i]);
-            ws.sin[i] = s;
-            ws.cos[i] = c;
-            p = [p[0] + self.lengths[i] * c, p[1] + self.lengths[i] * s];
-            ws.joints[i + 1] = p;
+            sin[i] = s;
+            cos[i] = c;
+            p = [p[0] + len[i] * c, p[1] + len[i] * s];
+            joints[i + 1] = p;
         }
     }
 
@@ -185,6 +188,7 @@ impl Model {
     }
 
     /// Position of link i's centre of mass (after `kinematics`).
+    #[inline]
     #[inline]
     pub fn mass_point(&self, i: usize, ws: &Workspace) -> [f64; 2] {
         let f = self.com[i] * self.lengths[i];
@@ -243,9 +247,11 @@ impl Model {
         joints: &[[f64; 2]],
         tau: &mut [T],
     ) {
+        let n = self.n;
+        let (force, moment, joints, tau) = (&force[..n], &moment[..n], &joints[..n], &mut tau[..n]);
         let mut fs = [T::zero(), T::zero()];
         let mut ms = T::zero();
-        for j in (0..self.n).rev() {
+        for j in (0..n).rev() {
             fs[0] += force[j][0];
             fs[1] += force[j][1];
             ms += moment[j];
@@ -261,28 +267,28 @@ impl Model {
         let (theta, rest) = y.split_at(n);
         let (omega, xi) = rest.split_at(n);
         self.kinematics(theta, ws);
-        for i in 0..n {
-            ws.link_force[i] = [0.0, 0.0];
-            ws.link_moment[i] = 0.0;
-        }
+        ws.link_force[..n].fill([0.0, 0.0]);
         // Bias (Eq. 5) as pure torques on each absolute angle: prefix sums from the base,
-        // suffix sums from the tip.
+        // suffix sums from the tip. (Slices of length n first, so the loops run unchecked.)
         {
+            let (sin, cos) = (&ws.sin[..n], &ws.cos[..n]);
+            let (len, g) = (&self.lengths[..n], &self.g_coef[..n]);
+            let lm = &mut ws.link_moment[..n];
             let mut cl = 0.0; // Σ_{k<j} L_k cos θ_k ω_k²
             let mut sl = 0.0;
             for j in 0..n {
                 let w2 = omega[j] * omega[j];
-                ws.link_moment[j] -= self.g_coef[j] * (ws.sin[j] * cl - ws.cos[j] * sl);
-                cl += self.lengths[j] * ws.cos[j] * w2;
-                sl += self.lengths[j] * ws.sin[j] * w2;
+                lm[j] = 0.0 - g[j] * (sin[j] * cl - cos[j] * sl);
+                cl += len[j] * cos[j] * w2;
+                sl += len[j] * sin[j] * w2;
             }
             let mut cg = 0.0; // Σ_{k>j} g_k cos θ_k ω_k²
             let mut sg = 0.0;
             for j in (0..n).rev() {
-                ws.link_moment[j] -= self.lengths[j] * (ws.sin[j] * cg - ws.cos[j] * sg);
+                lm[j] -= len[j] * (sin[j] * cg - cos[j] * sg);
                 let w2 = omega[j] * omega[j];
-                cg += self.g_coef[j] * ws.cos[j] * w2;
-                sg += self.g_coef[j] * ws.sin[j] * w2;
+                cg += g[j] * cos[j] * w2;
+                sg += g[j] * sin[j] * w2;
             }
         }
         if self.gravity != [0.0, 0.0] {
@@ -324,27 +330,37 @@ impl Model {
         }
         // Joint-space forces: base torque, damping (Eq. 3) and joint springs act per joint.
         let tau_base = self.torque.at(t);
-        for j in 0..n {
-            let (w_prev, th_prev) = if j == 0 {
-                (0.0, 0.0)
-            } else {
-                (omega[j - 1], theta[j - 1])
-            };
-            ws.tau[j] = -self.damping[j] * (omega[j] - w_prev)
-                - self.stiffness[j] * (theta[j] - th_prev - self.rest[j]);
+        {
+            let (b, k, rest) = (&self.damping[..n], &self.stiffness[..n], &self.rest[..n]);
+            let tau = &mut ws.tau[..n];
+            let (mut w_prev, mut th_prev) = (0.0, 0.0);
+            for j in 0..n {
+                tau[j] = -b[j] * (omega[j] - w_prev) - k[j] * (theta[j] - th_prev - rest[j]);
+                w_prev = omega[j];
+                th_prev = theta[j];
+            }
         }
         ws.tau[0] += tau_base;
         let mut tau = std::mem::take(&mut ws.tau);
         self.to_joint_space(&ws.link_force, &ws.link_moment, &ws.joints, &mut tau);
         // Mass matrix in joint space, factored by the articulated-body recursion.
-        for i in 0..n {
-            ws.axes[i] = joint_axis(ws.joints[i]);
-            let mut b = Sym3::zero();
-            let m = self.masses[i];
-            b.add_point(self.mass_point(i, ws), m, 0.0, m);
-            b.add_rotational(self.inertias[i]);
-            ws.bodies[i] = b;
-            ws.armature[i] = 0.0;
+        {
+            let (joints, sin, cos) = (&ws.joints[..n], &ws.sin[..n], &ws.cos[..n]);
+            let (axes, bodies) = (&mut ws.axes[..n], &mut ws.bodies[..n]);
+            let (len, com) = (&self.lengths[..n], &self.com[..n]);
+            let (mass, inertia) = (&self.masses[..n], &self.inertias[..n]);
+            for i in 0..n {
+                axes[i] = joint_axis(joints[i]);
+                let mut b = Sym3::zero();
+                let m = mass[i];
+                // The mass point as `mass_point(i)` computes it.
+                let f = com[i] * len[i];
+                let x = [joints[i][0] + f * cos[i], joints[i][1] + f * sin[i]];
+                b.add_point(x, m, 0.0, m);
+                b.add_rotational(inertia[i]);
+                bodies[i] = b;
+            }
+            ws.armature[..n].fill(0.0);
         }
         ws.factor.factor(&ws.bodies, &ws.armature, &ws.axes);
         out[..n].copy_from_slice(omega);

@@ -296,13 +296,16 @@ impl Jacobian {
     }
 
     fn joint_rates_into<T: Scalar>(&self, model: &Model, rates: &[T], out: &mut Vec<[T; 2]>) {
+        let n = self.n;
         out.clear();
+        out.resize(n + 1, [T::zero(), T::zero()]);
+        let (rates, len) = (&rates[..n], &model.lengths[..n]);
+        let (sin, cos) = (&self.sin[..n], &self.cos[..n]);
         let mut v = [T::zero(), T::zero()];
-        out.push(v);
-        for i in 0..self.n {
-            let f = rates[i] * model.lengths[i];
-            v = [v[0] - f * self.sin[i], v[1] + f * self.cos[i]];
-            out.push(v);
+        for i in 0..n {
+            let f = rates[i] * len[i];
+            v = [v[0] - f * sin[i], v[1] + f * cos[i]];
+            out[i + 1] = v;
         }
     }
 
