@@ -189,7 +189,6 @@ impl Model {
 
     /// Position of link i's centre of mass (after `kinematics`).
     #[inline]
-    #[inline]
     pub fn mass_point(&self, i: usize, ws: &Workspace) -> [f64; 2] {
         let f = self.com[i] * self.lengths[i];
         [
