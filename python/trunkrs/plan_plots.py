@@ -39,13 +39,6 @@ def simulate_plan(scenario: Any, result: PlanResult) -> dict[str, Any]:
     return _core.simulate(sc, torque=result.torque, angle=result.angle, obstacles=obstacles)
 
 
-def _joints(theta: np.ndarray, lengths: np.ndarray) -> np.ndarray:
-    """(T, N+1, 2) joint positions from absolute angles (T, N)."""
-    steps = np.stack([np.cos(theta), np.sin(theta)], axis=-1) * lengths[None, :, None]
-    zeros = np.zeros((theta.shape[0], 1, 2))
-    return np.concatenate([zeros, np.cumsum(steps, axis=1)], axis=1)
-
-
 def _draw_scene(
     ax, obstacles: np.ndarray, target: dict[str, Any], plt, roles: list[dict[str, bool]]
 ) -> None:
@@ -140,7 +133,10 @@ def plot_plan(
     traj = simulate_plan(sc, result)
     t = np.asarray(traj["t"])
     tip = np.asarray(traj["tip"])
-    joints = _joints(np.asarray(traj["theta"]), lengths)
+    joints = _core.joint_positions(
+        np.ascontiguousarray(lengths, dtype=float),
+        np.ascontiguousarray(traj["theta"], dtype=float),
+    )
     if result.obstacles is not None:
         obstacles = np.asarray(result.obstacles).reshape(-1, 3)
         roles = result.obstacle_roles or []
