@@ -148,7 +148,14 @@ impl Model {
 
     /// Fill sines, cosines and joint positions for angles `theta`.
     pub fn kinematics(&self, theta: &[f64], ws: &mut Workspace) {
-        let n = self.n;
+        self.kinematics_to(theta, self.n, ws);
+    }
+
+    /// [`Model::kinematics`] of links `0..m` only: the sines, cosines and joints `0..=m` (what
+    /// the geometry of a pair on link `m − 1` reads), bit for bit as the full one.
+    #[inline]
+    pub fn kinematics_to(&self, theta: &[f64], m: usize, ws: &mut Workspace) {
+        let n = m.min(self.n);
         let (theta, len) = (&theta[..n], &self.lengths[..n]);
         let (sin, cos, joints) = (&mut ws.sin[..n], &mut ws.cos[..n], &mut ws.joints[..=n]);
         let mut p = [0.0, 0.0];

@@ -184,7 +184,7 @@ fn pair_event(
     y: &mut [f64],
 ) -> f64 {
     dense.eval(t, y);
-    model.kinematics(&y[..model.n], ws);
+    model.kinematics_to(&y[..model.n], pair.link + 1, ws); // the links up to the pair's
     model.pair_geometry(pair, ws).event
 }
 
