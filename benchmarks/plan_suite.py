@@ -46,7 +46,7 @@ from pathlib import Path
 import numpy as np
 import trunkrs
 from trunkrs import _core
-from trunkrs.planning import plan
+from trunkrs.planner.api import plan
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "examples"))
 from plan_with_optimizers import RUNNERS, OptimizerResult  # noqa: E402

@@ -56,7 +56,7 @@ import numpy as np
 import trunkrs
 from bench_common import check_writable, write_atomic
 from trunkrs import _core
-from trunkrs.planning import cost_map, plan
+from trunkrs.planner.api import cost_map, plan
 
 HERE = Path(__file__).resolve().parent
 FIG4 = HERE.parent / "examples" / "fig4.toml"

@@ -35,8 +35,8 @@ import trunkrs
 from trunkrs.analysis import DEFAULT_NOISE, noise_study, run_ensemble
 from trunkrs.analysis.noise import noise_inputs
 from trunkrs.analysis.outputs import ensure_writable_dir, write_text
+from trunkrs.analysis.plots.robustness import plot_sd
 from trunkrs.errors import TrunkrsError
-from trunkrs.plots_robustness import plot_sd
 
 matplotlib.use("Agg")
 

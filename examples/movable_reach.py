@@ -33,7 +33,7 @@ from pathlib import Path
 import numpy as np
 from trunkrs import _core
 from trunkrs.outputs import check_writable, write_text
-from trunkrs.planning import plan, plan_obstacles
+from trunkrs.planner.api import plan, plan_obstacles
 
 # Default 10-link, 40 cm chain with a sticking contact (mu = 10, as examples/movable_*.toml); one
 # movable obstacle (used only by obstacle planning).

@@ -46,12 +46,17 @@ from trunkrs.analysis import (
     workspace,
 )
 from trunkrs.analysis.outputs import ensure_writable_dir, write_text
+from trunkrs.analysis.plots.robustness import (
+    plot_cartesian,
+    plot_radius_envelope,
+    plot_sd,
+    sd_title,
+)
+from trunkrs.analysis.plots.workspace import plot_workspace
 from trunkrs.errors import EXIT_INTERRUPTED, InterruptedRun, TrunkrsError
-from trunkrs.plan_plots import plot_cost_map, plot_plan
-from trunkrs.planning import cost_map, plan, plan_obstacles
+from trunkrs.planner.api import cost_map, plan, plan_obstacles
+from trunkrs.planner.plots import plot_cost_map, plot_plan
 from trunkrs.plots import plot_trajectory
-from trunkrs.plots_robustness import plot_cartesian, plot_radius_envelope, plot_sd, sd_title
-from trunkrs.plots_workspace import plot_workspace
 
 matplotlib.use("Agg")
 

@@ -126,8 +126,8 @@ def fig1(threads: int | None) -> dict[str, Any]:
 def map_fig4(threads: int | None) -> dict[str, Any]:
     """The Fig. 4a cost landscape with its blocked start angles."""
     import trunkrs
-    from trunkrs.plan_plots import plot_cost_map
-    from trunkrs.planning import cost_map
+    from trunkrs.planner.api import cost_map
+    from trunkrs.planner.plots import plot_cost_map
 
     path = ROOT / "examples" / "fig4.toml"
     m = cost_map(path, 41, 41, threads=threads)
@@ -150,8 +150,8 @@ def movable_c(threads: int | None) -> dict[str, Any]:
     import math
 
     import numpy as np
-    from trunkrs.plan_plots import plot_plan
-    from trunkrs.planning import plan_obstacles
+    from trunkrs.planner.api import plan_obstacles
+    from trunkrs.planner.plots import plot_plan
 
     path = ROOT / "examples" / "movable_c.toml"
     t0 = time.perf_counter()

@@ -8,7 +8,7 @@ import pytest
 import trunkrs
 import trunkrs.progress
 from plan_scenes import small_plan_toml
-from trunkrs.planning import cost_map, plan, plan_obstacles
+from trunkrs.planner.api import cost_map, plan, plan_obstacles
 
 
 @pytest.fixture

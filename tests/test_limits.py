@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 import trunkrs
 from trunkrs.errors import PlanError, ScenarioError
-from trunkrs.planning import cost_map, plan
+from trunkrs.planner.api import cost_map, plan
 from trust_helpers import SMALL, build_binary, env, scenario, trunkrs_cmd
 
 MAX_RSS_MB = 400

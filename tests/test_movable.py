@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from trunkrs import _core
 from trunkrs.errors import PlanError, ScenarioError
-from trunkrs.planning import plan, plan_obstacles
+from trunkrs.planner.api import plan, plan_obstacles
 
 SCENE = """
 [chain]

@@ -14,7 +14,7 @@ import pytest
 import trunkrs
 from trunkrs.cli import main
 from trunkrs.errors import PlanError, ScenarioError
-from trunkrs.planning import cost_map, plan
+from trunkrs.planner.api import cost_map, plan
 from trust_helpers import SMALL, build_binary, env, scenario, trunkrs_cmd
 
 
@@ -201,7 +201,7 @@ def test_plan_result_simulate_returns_the_best_plans_trajectory() -> None:
     assert np.array_equal(traj.theta, direct.theta)
     d = float(np.min(np.hypot(*(traj.tip - [r.target["x"], r.target["y"]]).T)))
     assert d == pytest.approx(r.distance, rel=0.02, abs=1e-4)
-    from trunkrs.planning import PlanResult
+    from trunkrs.planner.api import PlanResult
 
     again = PlanResult.from_core(json.loads(r.to_json()))
     with pytest.raises(PlanError, match="pass simulate\\(scenario\\)"):

@@ -9,7 +9,7 @@ import types
 import pytest
 import trunkrs.progress as progress
 from plan_scenes import small_plan_toml
-from trunkrs.planning import connect_dask, plan, plan_obstacles
+from trunkrs.planner.api import connect_dask, plan, plan_obstacles
 
 
 @pytest.fixture

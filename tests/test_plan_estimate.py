@@ -1,4 +1,4 @@
-"""The plan's run-time forecast (trunkrs.plan_estimate): fed generation reports built from given
+"""The plan's run-time forecast (trunkrs.planner.estimate): fed generation reports built from given
 per-simulation costs and cost histories, it must predict the figures its rules say. No timing is
 measured here: the elapsed times are made up."""
 
@@ -9,8 +9,8 @@ import math
 import pytest
 from plan_scenes import small_plan_toml
 from trunkrs.cli import cmd_plan
-from trunkrs.plan_estimate import GOAL_REACH, GOAL_SLOWDOWN, PlanEstimator, PlanForecast
-from trunkrs.planning import plan
+from trunkrs.planner.api import plan
+from trunkrs.planner.estimate import GOAL_REACH, GOAL_SLOWDOWN, PlanEstimator, PlanForecast
 
 
 def reports(costs_s, sims, bests, stalls):

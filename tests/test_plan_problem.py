@@ -13,7 +13,7 @@ import trunkrs
 from plan_scenes import small_plan_toml
 from trunkrs import _core
 from trunkrs.errors import PlanError
-from trunkrs.planning import connect_dask, plan
+from trunkrs.planner.api import connect_dask, plan
 
 
 @pytest.fixture

@@ -17,7 +17,7 @@ import pytest
 from plan_scenes import small_plan_toml
 from trunkrs import _core
 from trunkrs.errors import InterruptedRun, PlanError, ScenarioError
-from trunkrs.planning import PlanResult, cost_map, plan, plan_obstacles
+from trunkrs.planner.api import PlanResult, cost_map, plan, plan_obstacles
 
 
 def write_scene(tmp_path, name="small.toml", tx=0.0, ty=0.2, pop=10, gens=3):

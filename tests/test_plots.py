@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import trunkrs
 from trunkrs.cli.cmd_compare import read_simulated_theta, read_simulated_tip, simulated_joints
-from trunkrs.plan_plots import _gate_box
+from trunkrs.planner.plots import _gate_box
 from trunkrs.plots import _contact_points, _onset_label, animate_trajectory, plot_trajectory
 from trunkrs.vision.plots import _at_times, plot_comparison
 

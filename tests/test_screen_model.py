@@ -16,7 +16,7 @@ import pytest
 from test_screening import scene, write
 from trunkrs import _core
 from trunkrs.errors import PlanError, ScenarioError
-from trunkrs.planning import cost_map, plan, plan_obstacles
+from trunkrs.planner.api import cost_map, plan, plan_obstacles
 from trust_helpers import build_binary, run, trunkrs_cmd
 
 #: Contact model names that ``contact.model`` refuses, so ``plan.contact_model`` must too.

@@ -14,7 +14,7 @@ import pytest
 from plan_scenes import small_plan_toml
 from trunkrs import _core
 from trunkrs.errors import PlanError, ScenarioError
-from trunkrs.planning import cost_map, plan, plan_obstacles
+from trunkrs.planner.api import cost_map, plan, plan_obstacles
 from trust_helpers import build_binary, run, trunkrs_cmd
 
 #: Far from sim.rtol = 1e-6, so the screening cost visibly differs from the verified one.

@@ -36,7 +36,7 @@ __version__ = "0.1.0"
 def __getattr__(name: str) -> Any:
     # The planner is imported on first use: it pulls in tqdm and the GA bindings.
     if name in ("plan", "plan_obstacles", "PlanResult", "PlanProblem", "cost_map"):
-        from trunkrs import planning
+        from trunkrs.planner import api as planning
 
         return getattr(planning, name)
     raise AttributeError(f"module 'trunkrs' has no attribute {name!r}")

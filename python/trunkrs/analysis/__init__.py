@@ -2,7 +2,7 @@
 noise study of Table 1 and Fig. 2, obstacle-position noise (Fig. 3), the interaction split
 (Fig. 11), the workspace against a rigid arm (Fig. 12), validation against MuJoCo (§4.2) and
 running any sweep on a Dask cluster. One module per job; the figures are in
-``trunkrs.plots_robustness``, ``trunkrs.plots_workspace`` and ``trunkrs.plots_validation``."""
+:mod:`trunkrs.analysis.plots` (``robustness``, ``workspace`` and ``validation``)."""
 
 from __future__ import annotations
 

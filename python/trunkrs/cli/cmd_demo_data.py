@@ -33,7 +33,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def demo_file_names() -> list[str]:
     """The names ``demo-data`` writes into its folder."""
-    from trunkrs.pipeline import render as vr
+    from trunkrs.vision import render as vr
 
     boards = [f"board_{k}.png" for k in range(len(vr.TILTED_POSES))]
     return [*boards, "board_plane.png", "snapshot.png", "tip.avi", "truth.json", "README.txt"]

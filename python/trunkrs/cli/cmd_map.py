@@ -65,9 +65,15 @@ def run(args: argparse.Namespace) -> int:
 
     from trunkrs.errors import PlanError
     from trunkrs.outputs import atomic_path, check_all, check_not_input
-    from trunkrs.plan_plots import plot_cost_map
-    from trunkrs.planning import PlanResult, _as_scenario, _plan_table, cost_map, estimate_seconds
-    from trunkrs.planning import plan as plan_fn
+    from trunkrs.planner.api import (
+        PlanResult,
+        _as_scenario,
+        _plan_table,
+        cost_map,
+        estimate_seconds,
+    )
+    from trunkrs.planner.api import plan as plan_fn
+    from trunkrs.planner.plots import plot_cost_map
     from trunkrs.progress import format_duration
 
     check_all(plot=args.plot, npz=args.npz)

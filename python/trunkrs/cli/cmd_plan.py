@@ -123,9 +123,9 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
 
     from trunkrs.errors import EXIT_INTERRUPTED, InterruptedRun, PlanError
     from trunkrs.outputs import check_all, check_not_input
-    from trunkrs.planning import DEFAULT_MAX_EVALUATIONS, _as_scenario, connect_dask
-    from trunkrs.planning import plan as plan_fn
-    from trunkrs.planning import plan_obstacles as plan_obstacles_fn
+    from trunkrs.planner.api import DEFAULT_MAX_EVALUATIONS, _as_scenario, connect_dask
+    from trunkrs.planner.api import plan as plan_fn
+    from trunkrs.planner.api import plan_obstacles as plan_obstacles_fn
 
     check_all(json=args.json, plot=args.plot)
     check_not_input(args.json, "--json", [("scenario", args.scenario), ("--plot file", args.plot)])
@@ -154,7 +154,7 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
 
     def announce(report: dict) -> None:
         # Once: after the first generations, from the measured cost of their simulations and
-        # the stall and goal rules (trunkrs.plan_estimate).
+        # the stall and goal rules (trunkrs.planner.estimate).
         nonlocal announced
         if args.quiet or announced or not should_announce(report, goal):
             return
@@ -200,7 +200,7 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
         result.to_json(args.json)
         print(f"wrote {args.json}")
     if args.plot:
-        from trunkrs.plan_plots import plot_plan
+        from trunkrs.planner.plots import plot_plan
 
         plot_plan(result.scenario or sc, result, args.plot)
         print(f"wrote {args.plot}")
@@ -220,7 +220,7 @@ def should_announce(report: dict, goal: float) -> bool:
 
 
 def describe_forecast(forecast: Any, goal: float) -> str:
-    """The forecast of :class:`trunkrs.plan_estimate.PlanEstimator` in words."""
+    """The forecast of :class:`trunkrs.planner.estimate.PlanEstimator` in words."""
     from trunkrs.progress import format_duration
 
     f = forecast

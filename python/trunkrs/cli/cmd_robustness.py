@@ -138,7 +138,7 @@ def _inputs(
     from trunkrs.analysis.interaction import interaction_split
     from trunkrs.analysis.noise import level_rng, noise_study, perturb
     from trunkrs.analysis.outputs import write_text
-    from trunkrs.plots_robustness import (
+    from trunkrs.analysis.plots.robustness import (
         plot_cartesian,
         plot_interaction,
         plot_radius_envelope,
@@ -226,7 +226,7 @@ def _obstacle(
 ) -> int:
     from trunkrs.analysis.obstacle_noise import obstacle_noise_study
     from trunkrs.analysis.outputs import write_text
-    from trunkrs.plots_robustness import plot_cartesian, plot_sd, sd_title
+    from trunkrs.analysis.plots.robustness import plot_cartesian, plot_sd, sd_title
     from trunkrs.simulation import simulate
 
     res = obstacle_noise_study(

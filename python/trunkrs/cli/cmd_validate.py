@@ -131,7 +131,7 @@ def run(args: argparse.Namespace) -> int:
         return _run_ensemble(args, sc, step, contact, out, plot, mjcf)
 
     from trunkrs.analysis.mujoco_validate import validate
-    from trunkrs.plots_validation import plot_validation
+    from trunkrs.analysis.plots.validation import plot_validation
 
     v = validate(
         sc,
@@ -172,7 +172,7 @@ def _run_ensemble(args, sc, step, contact, out, plot, mjcf) -> int:  # type: ign
     from trunkrs.analysis.mujoco_ensemble import validate_ensemble
     from trunkrs.analysis.mujoco_validate import build_mjcf
     from trunkrs.analysis.outputs import write_text
-    from trunkrs.plots_validation import plot_ensemble_validation
+    from trunkrs.analysis.plots.validation import plot_ensemble_validation
 
     v = validate_ensemble(
         sc,

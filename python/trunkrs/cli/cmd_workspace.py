@@ -49,8 +49,8 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     from trunkrs.analysis.outputs import ensure_writable_dir, write_text
+    from trunkrs.analysis.plots.workspace import plot_workspace
     from trunkrs.analysis.workspace import workspace
-    from trunkrs.plots_workspace import plot_workspace
     from trunkrs.simulation import load_scenario
 
     check_cap("--samples", args.samples, args.max_samples, "--max-samples")

@@ -3,15 +3,12 @@
 from __future__ import annotations
 
 from trunkrs.errors import TrunkrsError
+from trunkrs.vision.errors import CameraError  # the camera is vision's; named here as before
 
 
 class PipelineError(TrunkrsError):
     """A pipeline step cannot run: a missing or invalid input, artefact or setting. The message
     names the file or setting and the value."""
-
-
-class CameraError(PipelineError):
-    """The camera (a device index or a video file) cannot be opened or read."""
 
 
 class IdentificationError(PipelineError):

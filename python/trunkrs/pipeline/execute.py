@@ -37,12 +37,12 @@ from trunkrs.hardware import (
 from trunkrs.hardware.clock import WALL_CLOCK, Clock
 from trunkrs.hardware.emulator import DriveEmulator
 from trunkrs.hardware.execute import RunSummary
-from trunkrs.pipeline.camera import Recorder, open_camera
 from trunkrs.pipeline.errors import PipelineError
 from trunkrs.pipeline.rundir import atomic_path
 from trunkrs.pipeline.twin import TwinRig
 from trunkrs.simulation import load_scenario
 from trunkrs.vision.calibration import Calibration
+from trunkrs.vision.camera import Recorder, open_camera
 
 
 @dataclass(frozen=True)

@@ -39,7 +39,6 @@ from trunkrs.hardware.execute import check_loop_timing
 from trunkrs.hardware.motor import load_motor
 from trunkrs.limits import MAX_FPS, MAX_THREADS, check_cap
 from trunkrs.pipeline import scenario_doc as sd
-from trunkrs.pipeline.camera import open_camera
 from trunkrs.pipeline.errors import PipelineError
 from trunkrs.pipeline.execute import (
     HARDWARE_WATCHDOG_S,
@@ -53,8 +52,9 @@ from trunkrs.pipeline.executed import EXECUTED, executed_doc
 from trunkrs.pipeline.report import write_report
 from trunkrs.pipeline.rundir import RunFolder, atomic_path, atomic_write_text
 from trunkrs.pipeline.twin import BOARD, SQUARE_M, TwinConfig, TwinRig, twin_template
-from trunkrs.planning import plan as run_plan
+from trunkrs.planner.api import plan as run_plan
 from trunkrs.vision.calibration import Calibration, calibrate
+from trunkrs.vision.camera import open_camera
 from trunkrs.vision.markers import MarkerConfig
 from trunkrs.vision.scene import DEFAULT_SCENARIO, extract_scene, scenario_dict
 from trunkrs.vision.tracking import track_video
@@ -139,7 +139,7 @@ class PickupOptions:
     def check_plan_size(self, template: dict[str, Any]) -> None:
         """The GA's simulations, population × (generations + 1), within the planner's cap, with
         the template's values for what is not given (else the plan step would fail late)."""
-        from trunkrs.planning import DEFAULT_MAX_EVALUATIONS
+        from trunkrs.planner.api import DEFAULT_MAX_EVALUATIONS
 
         plan = template.get("plan", {}) if isinstance(template, dict) else {}
         pop = self.population if self.population is not None else plan.get("population")

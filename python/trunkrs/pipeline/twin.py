@@ -4,7 +4,7 @@
   (with all their safety rules) run unchanged; its motor model's output torque drives a
   :class:`~trunkrs.pipeline.sim_plant.SimulatorPlant` — the trunkrs simulator with the twin's
   *own* physical parameters.
-- **Camera**: :mod:`trunkrs.pipeline.render` draws the checkerboard views for the calibration,
+- **Camera**: :mod:`trunkrs.vision.render` draws the checkerboard views for the calibration,
   the snapshot and, after the run, one frame per 1/120 s of the simulated chain (links, markers,
   obstacles) through a camera with intrinsics, lens distortion, an oblique pose, a lighting
   gradient, blur and noise, into a real MJPG video that the tracker reads.
@@ -33,11 +33,11 @@ from trunkrs.hardware.emulator_model import DriveModelConfig
 from trunkrs.hardware.motor import MotorModel
 from trunkrs.limits import MAX_FPS, check_cap
 from trunkrs.outputs import atomic_path
-from trunkrs.pipeline import render
 from trunkrs.pipeline import scenario_doc as sd
-from trunkrs.pipeline.camera import VideoFileWriter
 from trunkrs.pipeline.errors import PipelineError
 from trunkrs.pipeline.sim_plant import SimulatorPlant, joints_xy
+from trunkrs.vision import render
+from trunkrs.vision.camera import VideoFileWriter
 
 BOARD = render.BOARD
 SQUARE_M = render.SQUARE

@@ -1,5 +1,5 @@
 """Sample data for the vision workflow: a calibration set, a workspace snapshot and a short tip
-video rendered by :mod:`trunkrs.pipeline.render` (a known camera with lens distortion, an
+video rendered by :mod:`trunkrs.vision.render` (a known camera with lens distortion, an
 oblique view, noise and blur), so that ``calibrate``, ``scene``, ``track`` and ``compare`` can
 be tried in a minute without a camera. The ground truth is written next to the images."""
 
@@ -91,7 +91,7 @@ def write_demo_data(
     import cv2
 
     from trunkrs.outputs import atomic_path, write_text
-    from trunkrs.pipeline import render as vr
+    from trunkrs.vision import render as vr
 
     n = vr.N_FRAMES
     if frames is not None:

@@ -17,8 +17,19 @@ class TrackingError(VisionError):
     """A video could not be opened or read."""
 
 
+class CameraError(VisionError):
+    """The camera (a device index or a video file) cannot be opened, read or recorded."""
+
+
 class SceneError(VisionError):
     """A scene could not be extracted from a snapshot (e.g. the target marker is missing)."""
 
 
-__all__ = ["CalibrationError", "MarkerError", "SceneError", "TrackingError", "VisionError"]
+__all__ = [
+    "CalibrationError",
+    "CameraError",
+    "MarkerError",
+    "SceneError",
+    "TrackingError",
+    "VisionError",
+]

@@ -15,7 +15,7 @@ from typing import Protocol
 import cv2
 import numpy as np
 
-from trunkrs.pipeline.errors import CameraError
+from trunkrs.vision.errors import CameraError
 
 FOURCC = "MJPG"
 """Codec of recorded videos (Motion JPEG in AVI: written and read by every OpenCV build)."""

@@ -16,7 +16,7 @@ import numpy as np
 
 from trunkrs import _core
 from trunkrs.outputs import atomic_path
-from trunkrs.planning import CostMap, PlanResult, _as_scenario
+from trunkrs.planner.api import CostMap, PlanResult, _as_scenario
 
 __all__ = ["draw_convergence", "plot_cost_map", "plot_plan", "simulate_plan"]
 

@@ -47,10 +47,10 @@ from trunkrs import _core
 from trunkrs._args import float_arg, int_arg, str_arg
 from trunkrs.errors import InterruptedRun, PlanError
 from trunkrs.outputs import write_text
-from trunkrs.plan_estimate import PlanEstimator
+from trunkrs.planner.estimate import PlanEstimator
 from trunkrs.progress import Progress
 
-_log = logging.getLogger("trunkrs.planning")
+_log = logging.getLogger("trunkrs.planner")
 
 __all__ = [
     "CostMap",
@@ -365,7 +365,7 @@ def _run(
 
     def observe(report: dict[str, Any]) -> Any:
         # The expected end and time left by the stall and goal rules, from the measured cost
-        # of the recent simulations (trunkrs.plan_estimate); never past the cap.
+        # of the recent simulations (trunkrs.planner.estimate); never past the cap.
         nonlocal estimator
         if estimator is None:
             estimator = PlanEstimator(
@@ -563,11 +563,11 @@ def plan(
     ``scenario`` is a path or a ``trunkrs._core.Scenario``. ``threads``: rayon threads (default:
     all cores; the result does not depend on it). ``progress``: show progress on stderr (a tqdm
     bar on a terminal, a line every few seconds otherwise); off by default, the library does not
-    print (each generation is logged at DEBUG level on the ``trunkrs.planning`` logger).
+    print (each generation is logged at DEBUG level on the ``trunkrs.planner`` logger).
     ``callback(report)`` is called after every generation with a dict
     (generation, max_generations, best_cost, mean_cost, best_x, evaluations, failed_evaluations,
     feasible_count, stall_count, verified_cost, elapsed_s, evaluations_per_s, and ``forecast``:
-    a :class:`trunkrs.plan_estimate.PlanForecast` of the run's end and time left, from the
+    a :class:`trunkrs.planner.estimate.PlanForecast` of the run's end and time left, from the
     measured cost of the recent simulations and the stall and goal rules); returning ``False``
     stops the run.
     ``seed``, ``generations``, ``population``, ``stall_generations`` override ``[plan]``;
