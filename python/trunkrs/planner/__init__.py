@@ -6,26 +6,8 @@ plots (:mod:`~trunkrs.planner.plots`, which need matplotlib). ``trunkrs.plan``,
 
 from __future__ import annotations
 
-from trunkrs.planner.api import (
-    DEFAULT_MAX_EVALUATIONS,
-    CostMap,
-    PlanProblem,
-    PlanResult,
-    connect_dask,
-    cost_map,
-    estimate_seconds,
-    plan,
-    plan_obstacles,
-)
+from trunkrs.planner import api
+from trunkrs.planner.api import *  # noqa: F403  (the API's names, listed once in api.__all__)
+from trunkrs.planner.api import DEFAULT_MAX_EVALUATIONS
 
-__all__ = [
-    "DEFAULT_MAX_EVALUATIONS",
-    "CostMap",
-    "PlanProblem",
-    "PlanResult",
-    "connect_dask",
-    "cost_map",
-    "estimate_seconds",
-    "plan",
-    "plan_obstacles",
-]
+__all__ = [*api.__all__, "DEFAULT_MAX_EVALUATIONS"]
