@@ -53,3 +53,13 @@ def process_state(pid: int) -> str:
     """The one-letter state of a process from /proc (``T`` = stopped, ``S``/``R`` running)."""
     text = Path(f"/proc/{pid}/stat").read_text()
     return text[text.rindex(")") + 2]
+
+
+def finish(child: subprocess.Popen[str], timeout: float = 60) -> tuple[str, str]:
+    """Wait for ``child`` and return its (stdout, stderr); kill it if it outlives ``timeout`` s."""
+    try:
+        return child.communicate(timeout=timeout)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.communicate()

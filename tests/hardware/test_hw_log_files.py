@@ -18,7 +18,7 @@ import threading
 from pathlib import Path
 
 import pytest
-from hw_helpers import TRUNKRS, drive_cli, python_env
+from hw_helpers import TRUNKRS, drive_cli, finish, python_env
 from trunkrs.hardware import read_drive_log
 from trunkrs.hardware.emulator import DriveEmulator
 
@@ -29,15 +29,6 @@ def _new_file_mode() -> int:
     return 0o666 & ~mask
 
 
-def _finish(child: subprocess.Popen[str], timeout: float = 60) -> tuple[str, str]:
-    try:
-        return child.communicate(timeout=timeout)
-    finally:
-        if child.poll() is None:
-            child.kill()
-            child.communicate()
-
-
 def test_a_symlink_at_the_log_is_replaced_never_written_through(
     emulator: DriveEmulator, tmp_path: Path
 ) -> None:
@@ -46,7 +37,7 @@ def test_a_symlink_at_the_log_is_replaced_never_written_through(
     log = tmp_path / "run.csv"
     log.symlink_to(victim)
     child = drive_cli(emulator.device, "--duration", "0.3", "--watchdog", "3", "--log", str(log))
-    _, err = _finish(child)
+    _, err = finish(child)
     assert child.returncode == 0, err
     assert victim.read_text() == "precious\n", "the log was written through the symlink"
     assert not log.is_symlink() and log.is_file()
@@ -81,7 +72,7 @@ def test_the_serial_port_as_the_log_is_refused_before_the_drive(
     link.symlink_to(emulator.device)
     for log in (emulator.device, str(link)):
         child = drive_cli(emulator.device, "--duration", "0.2", "--log", log)
-        _, err = _finish(child)
+        _, err = finish(child)
         assert child.returncode == 2, err
         assert "same file as the --port" in err and "Traceback" not in err
     assert emulator.commands() == []
@@ -96,10 +87,10 @@ def test_the_log_of_an_interrupted_run_is_kept_at_its_name(
     ok = emulator.wait_for(
         lambda e: sum(1 for r in e.received if r.text.startswith("TC=")) >= 10, timeout_s=60
     )
-    assert ok, _finish(child)
+    assert ok, finish(child)
     assert log.read_text() == "an older log\n", "the older log changed during the run"
     child.send_signal(signal.SIGUSR1)
-    _, err = _finish(child)
+    _, err = finish(child)
     assert child.returncode == 130, err
     assert "motor off (confirmed by the drive)" in err
     assert len(read_drive_log(log)["t_s"]) >= 5
@@ -118,7 +109,7 @@ def test_a_fifo_log_is_written_in_place(emulator: DriveEmulator, tmp_path: Path)
     t = threading.Thread(target=reader, daemon=True)
     t.start()
     child = drive_cli(emulator.device, "--duration", "0.3", "--watchdog", "3", "--log", str(fifo))
-    _, err = _finish(child)
+    _, err = finish(child)
     t.join(10)
     assert child.returncode == 0, err
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode), "the FIFO was replaced by a regular file"
@@ -131,7 +122,7 @@ def test_a_fifo_log_without_a_reader_is_refused_with_the_motor_off(
     fifo = tmp_path / "run.csv"
     os.mkfifo(fifo)
     child = drive_cli(emulator.device, "--duration", "5", "--watchdog", "3", "--log", str(fifo))
-    _, err = _finish(child)  # never blocks on the FIFO
+    _, err = finish(child)  # never blocks on the FIFO
     assert child.returncode == 2, err
     assert "run.csv" in err and "no reader" in err and "Traceback" not in err
     assert "motor off (confirmed by the drive)" in err and not emulator.motor_on
@@ -145,7 +136,7 @@ def test_a_full_disk_during_the_log_is_exit_2_with_the_motor_off(
     full = tmp_path / "run.csv"
     full.symlink_to("/dev/full")  # a link in the test's folder: the device itself is never named
     child = drive_cli(emulator.device, "--duration", "5", "--watchdog", "3", "--log", str(full))
-    _, err = _finish(child)
+    _, err = finish(child)
     assert child.returncode == 2, err
     assert "run.csv" in err and "No space left" in err and "Traceback" not in err
     assert "motor off (confirmed by the drive)" in err
@@ -175,10 +166,10 @@ def test_a_signal_followed_by_sigcont_keeps_the_log_and_names_the_first(
         ok = emulator.wait_for(
             lambda e: sum(1 for r in e.received if r.text.startswith("TC=")) >= 10, timeout_s=60
         )
-        assert ok, _finish(child)
+        assert ok, finish(child)
         for s in (sig, signal.SIGCONT, sig, signal.SIGCONT):  # what `timeout` does, at once
             child.send_signal(s)
-        _, err = _finish(child)
+        _, err = finish(child)
         assert child.returncode == 130, err
         assert "motor off (confirmed by the drive)" in err and "Traceback" not in err
         assert len(read_drive_log(log)["t_s"]) >= 5

@@ -18,7 +18,14 @@ import time
 from pathlib import Path
 
 import pytest
-from hw_helpers import SLOW_OK_SESSION, TRUNKRS, drive_cli, process_state, python_env
+from hw_helpers import (
+    SLOW_OK_SESSION,
+    TRUNKRS,
+    drive_cli,
+    finish,
+    process_state,
+    python_env,
+)
 from trunkrs.hardware import DriveSession, ElmoDrive, SessionTerminated, load_motor
 from trunkrs.hardware.emulator import DriveEmulator
 from trunkrs.hardware.signals import ENDING_SIGNALS, signal_name
@@ -33,15 +40,6 @@ def _after_last_motor_on(emu: DriveEmulator) -> list[str]:
     texts = emu.commands()
     last_on = max((i for i, t in enumerate(texts) if t == "MO=1"), default=-1)
     return texts[last_on + 1 :]
-
-
-def _finish(child: subprocess.Popen[str], timeout: float = 60) -> tuple[str, str]:
-    try:
-        return child.communicate(timeout=timeout)
-    finally:
-        if child.poll() is None:
-            child.kill()
-            child.communicate()
 
 
 def _wait_running(emu: DriveEmulator, child: subprocess.Popen[str]) -> None:
@@ -60,7 +58,7 @@ def test_cli_ending_signal_stops_the_motor_first(emulator: DriveEmulator, sig: i
     child = drive_cli(emulator.device, "--duration", "60", "--watchdog", "3")
     _wait_running(emulator, child)
     child.send_signal(sig)
-    _, err = _finish(child)
+    _, err = finish(child)
     assert child.returncode == 130, err
     assert signal.Signals(sig).name in err and "motor off (confirmed by the drive)" in err
     assert "Traceback" not in err
@@ -103,7 +101,7 @@ def test_ctrl_z_stops_the_motor_before_the_process_stops_and_never_resumes(
     time.sleep(0.5)
     assert len(emulator.commands()) == sent  # a stopped process sends nothing
     child.send_signal(signal.SIGCONT)
-    _, err = _finish(child)
+    _, err = finish(child)
     assert child.returncode == 130, err
     assert "SIGTSTP" in err and "not resumed" in err and "Traceback" not in err
     assert emulator.commands().count("MO=1") == 1  # never switched on again
@@ -128,7 +126,7 @@ def test_sigstop_the_guardian_stops_the_motor_and_sigcont_does_not_resume(
         assert emulator.safe_stop_received()
     finally:
         child.send_signal(signal.SIGCONT)
-    _, err = _finish(child)
+    _, err = finish(child)
     assert child.returncode in (4, 130), err
     assert "no sign of life from the host" in err  # the guardian says what it did
     assert "not resumed" in err or "watchdog" in err
@@ -141,7 +139,7 @@ def test_sigkill_the_guardian_stops_the_motor(emulator: DriveEmulator) -> None:
     child = drive_cli(emulator.device, "--duration", "60", "--watchdog", "3")
     _wait_running(emulator, child)
     child.kill()
-    _, err = _finish(child)
+    _, err = finish(child)
     assert emulator.wait_for(lambda e: not e.motor_on, timeout_s=20)
     assert emulator.safe_stop_received()
     assert "the host process ended with the motor on" in err
@@ -169,7 +167,7 @@ def test_lost_line_tries_the_stop_warns_and_exits_4(tmp_path: Path) -> None:
             assert child.poll() is None and time.monotonic() < deadline, child.communicate()
             time.sleep(0.05)
         emu.kill()  # the line is gone: the pty's master closes
-        _, err = _finish(child)
+        _, err = finish(child)
     finally:
         if emu.poll() is None:
             emu.kill()
