@@ -56,7 +56,7 @@ def closest_approach(
     ``distance`` (m), or ``None`` when no part of the path lies in the window."""
     return _core.closest_approach(
         np.ascontiguousarray(t, dtype=float),
-        np.ascontiguousarray(tip, dtype=float).reshape(-1, 2) if np.size(tip) else np.zeros((0, 2)),
+        np.ascontiguousarray(tip, dtype=float).reshape(-1, 2),
         (float(target[0]), float(target[1])),
         None if window is None else (float(window[0]), float(window[1])),
     )

@@ -8,6 +8,8 @@ from typing import Any
 
 import numpy as np
 
+from trunkrs import _core
+
 
 @dataclass(frozen=True)
 class ContactEvent:
@@ -98,8 +100,6 @@ class Trajectory:
     def joints(self) -> np.ndarray:
         """Joint positions ``(T, N+1, 2)`` in metres; joint 0 is the base at the origin (the
         simulator's own kinematics, :func:`trunkrs._core.joint_positions`)."""
-        from trunkrs import _core
-
         return _core.joint_positions(
             np.ascontiguousarray(self.link_lengths, dtype=float),
             np.ascontiguousarray(self.theta, dtype=float),

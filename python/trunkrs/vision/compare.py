@@ -134,9 +134,9 @@ def closest_approach(
     t_s: np.ndarray, xy_m: np.ndarray, target_xy_m: tuple[float, float]
 ) -> ClosestApproach:
     """Closest approach of the path to ``target_xy_m``, exact on the polyline between samples
-    (the planner's own Eq. 7 cost, :func:`trunkrs._core.closest_approach`); ``s_norm`` is the
+    (the planner's own Eq. 7 cost, :func:`trunkrs.closest_approach`); ``s_norm`` is the
     arc length up to that point over the whole path's."""
-    from trunkrs import _core
+    from trunkrs.simulation import closest_approach as core_closest
 
     t, xy = _clean(t_s, xy_m)
     assert t is not None
@@ -144,8 +144,7 @@ def closest_approach(
         raise VisionError("no valid samples")
     order = np.argsort(t, kind="stable")
     t, xy = np.ascontiguousarray(t[order]), np.ascontiguousarray(xy[order])
-    target = (float(target_xy_m[0]), float(target_xy_m[1]))
-    c = _core.closest_approach(t, xy, target)
+    c = core_closest(t, xy, (float(target_xy_m[0]), float(target_xy_m[1])))
     assert c is not None  # no window: every path has a closest point
     seg = np.hypot(*np.diff(xy, axis=0).T)
     arc = np.concatenate([[0.0], np.cumsum(seg)])
