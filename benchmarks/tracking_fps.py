@@ -1,6 +1,6 @@
 """Tip-tracking speed (frames per second) on 1024×768 video, pinned to one CPU core.
 
-Renders a synthetic workspace video with the test renderer (tests/vision/vision_render.py: known
+Renders a synthetic workspace video with the test renderer (``trunkrs.vision.render``: known
 camera with distortion and an oblique pose, board, markers, arm, noise, blur, lighting gradient,
 occluded frames), calibrates from rendered board views, and then measures in the same run:
 
@@ -32,11 +32,10 @@ import cv2
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "tests" / "vision"))
 sys.path.insert(0, str(ROOT / "python"))
 
-import vision_render as vr  # noqa: E402
 from trunkrs.vision import DEFAULT_MARKERS, calibrate, track_video  # noqa: E402
+from trunkrs.vision import render as vr  # noqa: E402
 from trunkrs.vision.markers import marker_mask  # noqa: E402
 from trunkrs.vision.tracker import TipTracker  # noqa: E402
 

@@ -9,7 +9,7 @@ the docs quote sits between two (invisible) markers, ``<!--fig:KEY:FORMAT-->1.14
 (KEY a path into figures.json, FORMAT a Python format spec); after the figures are made, the
 script rewrites every marked number from the JSON, so re-running it after a change of defaults
 updates the docs.
-``tests/test_docs_figures.py`` checks that every marked number matches the JSON, recomputes the
+``tests/docs/test_figures.py`` checks that every marked number matches the JSON, recomputes the
 cheap ones (Fig. 1) and asks that the numbers below stay quoted.
 
 Figures: ``fig1`` (``trunkrs simulate --plot`` and ``trunkrs animate`` on examples/fig1.toml),

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from trust_helpers import build_binary, run_and_interrupt, scenario, trunkrs_cmd
+from cli_process import build_binary, run_and_interrupt, scenario, trunkrs_cmd
 
 LIMIT_S = 1.0
 

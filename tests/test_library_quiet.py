@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 import trunkrs
 import trunkrs.progress
-from plan_scenes import small_plan_toml
+from plan.scenes import small_plan_toml
 from trunkrs.planner.api import cost_map, plan, plan_obstacles
 
 

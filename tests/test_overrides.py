@@ -12,9 +12,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trunkrs
+from cli_process import SMALL, build_binary, scenario
 from trunkrs.cli import main
 from trunkrs.errors import ScenarioError
-from trust_helpers import SMALL, build_binary, scenario
 
 UP = math.pi / 2  # straight up: through the obstacle at (0, 0.08)
 INSIDE = "the start pose puts link"

@@ -9,9 +9,10 @@ import time
 from collections.abc import Callable, Iterator
 
 import pytest
-from hw_helpers import SLOW_OK_DRIVE
 from trunkrs.hardware import ElmoDrive, load_motor
 from trunkrs.hardware.emulator import DriveEmulator, EmulatorConfig
+
+from hardware.child_process import SLOW_OK_DRIVE
 
 
 @pytest.fixture

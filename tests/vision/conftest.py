@@ -1,5 +1,5 @@
 """Session fixtures: synthetic calibration images, a workspace snapshot and a tip video, rendered
-once per test session (see ``vision_render.py``) and written as real image/video files."""
+once per test session (see ``trunkrs.vision.render``) and written as real image/video files."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 import pytest
-import vision_render as vr
+from trunkrs.vision import render as vr
 
 N_FRAMES, FPS, HIDDEN = vr.N_FRAMES, vr.FPS, vr.HIDDEN
 

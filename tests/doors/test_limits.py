@@ -3,43 +3,15 @@ small), name the setting and say how to raise the cap; raised explicitly, they l
 
 from __future__ import annotations
 
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 import pytest
 import trunkrs
+from cli_process import MAX_RSS_MB, SMALL, build_binary, run_child, scenario, trunkrs_cmd
 from trunkrs.errors import PlanError, ScenarioError
 from trunkrs.planner.api import cost_map, plan
-from trust_helpers import SMALL, build_binary, env, scenario, trunkrs_cmd
-
-MAX_RSS_MB = 400
-
-
-# Runs the command in a fresh wrapper process, so that the peak RSS it reports is the command's
-# own (RUSAGE_CHILDREN of the test process would include every earlier child of the session).
-_WRAPPER = (
-    "import resource, subprocess, sys\n"
-    "r = subprocess.run(sys.argv[1:])\n"
-    "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, file=sys.stderr)\n"
-    "sys.exit(r.returncode)\n"
-)
-
-
-def run_child(cmd: list[str]) -> tuple[subprocess.CompletedProcess[str], float, float]:
-    """Run ``cmd``; return the result, its wall time (s) and its peak RSS (MB)."""
-    t0 = time.monotonic()
-    r = subprocess.run(
-        [sys.executable, "-c", _WRAPPER, *map(str, cmd)],
-        capture_output=True,
-        text=True,
-        env=env(),
-        timeout=120,
-    )
-    wall = time.monotonic() - t0
-    rss_mb = int(r.stderr.strip().splitlines()[-1]) / 1024
-    return r, wall, rss_mb
 
 
 def small() -> trunkrs.Scenario:
@@ -115,7 +87,7 @@ def test_the_plan_command_estimates_its_run_time(tmp_path: Path) -> None:
     sc = scenario(tmp_path)
     r, _, _ = run_child(trunkrs_cmd("plan", sc, "--generations", "1", "--population", "4"))
     assert r.returncode == 0, r.stderr
-    # The forecast itself follows a few generations (tests/test_plan_estimate.py).
+    # The forecast itself follows a few generations (tests/plan/test_estimate.py).
     assert "up to 8 simulations" in r.stderr and "estimates its time" in r.stderr
 
 

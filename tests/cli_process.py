@@ -116,3 +116,31 @@ def run_and_interrupt(cmd: list[str], wait_s: float, ready: str | None = None) -
         if child.poll() is None:
             child.kill()
             child.communicate()
+
+
+MAX_RSS_MB = 400
+
+
+# Runs the command in a fresh wrapper process, so that the peak RSS it reports is the command's
+# own (RUSAGE_CHILDREN of the test process would include every earlier child of the session).
+_WRAPPER = (
+    "import resource, subprocess, sys\n"
+    "r = subprocess.run(sys.argv[1:])\n"
+    "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss, file=sys.stderr)\n"
+    "sys.exit(r.returncode)\n"
+)
+
+
+def run_child(cmd: list[str]) -> tuple[subprocess.CompletedProcess[str], float, float]:
+    """Run ``cmd``; return the result, its wall time (s) and its peak RSS (MB)."""
+    t0 = time.monotonic()
+    r = subprocess.run(
+        [sys.executable, "-c", _WRAPPER, *map(str, cmd)],
+        capture_output=True,
+        text=True,
+        env=env(),
+        timeout=120,
+    )
+    wall = time.monotonic() - t0
+    rss_mb = int(r.stderr.strip().splitlines()[-1]) / 1024
+    return r, wall, rss_mb

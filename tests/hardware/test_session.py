@@ -9,7 +9,6 @@ import time
 from pathlib import Path
 
 import pytest
-from hw_helpers import SLOW_OK_SESSION
 from trunkrs.hardware import (
     ConstantTorque,
     DriveConfig,
@@ -25,6 +24,8 @@ from trunkrs.hardware import (
     run_profile,
 )
 from trunkrs.hardware.emulator import DriveEmulator
+
+from hardware.child_process import SLOW_OK_SESSION
 
 FAST_FAIL_DRIVE = DriveConfig(command_timeout_s=0.05, retries=1)
 FAST_FAIL_SESSION = SessionConfig(watchdog_s=0.3, motor_on_timeout_s=0.3, stop_timeout_s=0.05)

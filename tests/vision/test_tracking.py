@@ -5,8 +5,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import pytest
-import vision_render as vr
 from trunkrs.vision import Calibration, TipTrajectory, TrackingError, plot_track, track_video
+from trunkrs.vision import render as vr
 
 
 @pytest.fixture(scope="module")

@@ -8,8 +8,9 @@ import types
 
 import pytest
 import trunkrs.progress as progress
-from plan_scenes import small_plan_toml
 from trunkrs.planner.api import connect_dask, plan, plan_obstacles
+
+from plan.scenes import small_plan_toml
 
 
 @pytest.fixture

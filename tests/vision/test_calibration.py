@@ -7,8 +7,8 @@ import json
 import cv2
 import numpy as np
 import pytest
-import vision_render as vr
 from trunkrs.vision import Calibration, CalibrationError, calibrate, find_board_corners
+from trunkrs.vision import render as vr
 from trunkrs.vision.calibration import _canonical_order
 
 

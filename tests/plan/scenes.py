@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
+from trunkrs import _core
+
 _SMALL = """
 [chain]
 links = 3
@@ -42,3 +46,15 @@ def small_plan_toml(
         f"{k} = {v}\n" for k, v in (("screen", "false"), ("goal", "0.0")) if f"{k} =" not in extra
     )
     return _SMALL.format(tx=tx, ty=ty, pop=pop, gens=gens, extra=extra, defaults=defaults)
+
+
+def small_plan_scenario(extra: str = "") -> _core.Scenario:
+    """The scene as a core scenario, with extra ``[plan]`` lines."""
+    return _core.Scenario.from_toml(small_plan_toml(extra=extra), "small.toml")
+
+
+def write_small_plan(tmp_path: Path, extra: str = "", name: str = "small.toml") -> Path:
+    """Write the scene's TOML (with extra ``[plan]`` lines) to ``tmp_path / name``."""
+    path = tmp_path / name
+    path.write_text(small_plan_toml(extra=extra))
+    return path

@@ -2,7 +2,7 @@
 every door (TOML, Python API, both CLIs), the TOML round trip, verification of the reported
 distance at the scenario's ``[sim]`` tolerances, and reproducibility across thread counts.
 
-The scene is the small one of test_planning.py (3 links, 0.2 s, a dozen individuals).
+The scene is the small one of ``plan/scenes.py`` (3 links, 0.2 s, a dozen individuals).
 """
 
 from __future__ import annotations
@@ -11,11 +11,13 @@ import json
 
 import numpy as np
 import pytest
-from plan_scenes import small_plan_toml
+from cli_process import build_binary, run, trunkrs_cmd
 from trunkrs import _core
 from trunkrs.errors import PlanError, ScenarioError
 from trunkrs.planner.api import cost_map, plan, plan_obstacles
-from trust_helpers import build_binary, run, trunkrs_cmd
+
+from plan.scenes import small_plan_scenario as scene
+from plan.scenes import write_small_plan as write
 
 #: Far from sim.rtol = 1e-6, so the screening cost visibly differs from the verified one.
 LOOSE = 1e-3
@@ -30,16 +32,6 @@ BAD = [
     ("atol = -1.0", "plan.atol", "-1"),
     ("atol = inf", "plan.atol", "inf"),
 ]
-
-
-def scene(extra: str = "") -> _core.Scenario:
-    return _core.Scenario.from_toml(small_plan_toml(extra=extra), "small.toml")
-
-
-def write(tmp_path, extra: str = "", name: str = "small.toml"):
-    path = tmp_path / name
-    path.write_text(small_plan_toml(extra=extra))
-    return path
 
 
 def kwargs_of(line: str) -> dict[str, float]:

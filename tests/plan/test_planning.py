@@ -14,10 +14,11 @@ import time
 
 import numpy as np
 import pytest
-from plan_scenes import small_plan_toml
 from trunkrs import _core
 from trunkrs.errors import InterruptedRun, PlanError, ScenarioError
 from trunkrs.planner.api import PlanResult, cost_map, plan, plan_obstacles
+
+from plan.scenes import small_plan_toml
 
 
 def write_scene(tmp_path, name="small.toml", tx=0.0, ty=0.2, pop=10, gens=3):

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from trust_helpers import ROOT, build_binary, env, run, scenario, trunkrs_cmd
+from cli_process import ROOT, build_binary, env, run, scenario, trunkrs_cmd
 
 BIG = str(2**70)
 

@@ -3,7 +3,7 @@ every door (TOML, Python API, both CLIs), the TOML round trip, verification of t
 distance with the scenario's ``[contact]`` model at its ``[sim]`` tolerances, and
 reproducibility across thread counts.
 
-The scene is the small one of test_screening.py (3 links, 0.2 s, ten individuals); its best
+The scene is the small one of ``plan/scenes.py`` (3 links, 0.2 s, ten individuals); its best
 motions touch the obstacle, so the rigid and the penalty model give different costs.
 """
 
@@ -13,11 +13,13 @@ import json
 
 import numpy as np
 import pytest
-from test_screening import scene, write
+from cli_process import build_binary, run, trunkrs_cmd
 from trunkrs import _core
 from trunkrs.errors import PlanError, ScenarioError
 from trunkrs.planner.api import cost_map, plan, plan_obstacles
-from trust_helpers import build_binary, run, trunkrs_cmd
+
+from plan.scenes import small_plan_scenario as scene
+from plan.scenes import write_small_plan as write
 
 #: Contact model names that ``contact.model`` refuses, so ``plan.contact_model`` must too.
 BAD = ["soft", "Rigid", ""]

@@ -14,8 +14,7 @@ from pathlib import Path
 
 import pytest
 import trunkrs
-from test_limits import MAX_RSS_MB, run_child
-from trust_helpers import SMALL, scenario
+from cli_process import MAX_RSS_MB, SMALL, run_child, scenario
 
 # One call per line of CASES: (the call, the keyword the error must name, the cap's text, how
 # to raise it or None for a hard cap).

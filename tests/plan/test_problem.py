@@ -10,10 +10,11 @@ import time
 import numpy as np
 import pytest
 import trunkrs
-from plan_scenes import small_plan_toml
 from trunkrs import _core
 from trunkrs.errors import PlanError
 from trunkrs.planner.api import connect_dask, plan
+
+from plan.scenes import small_plan_toml
 
 
 @pytest.fixture

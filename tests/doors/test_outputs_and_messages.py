@@ -12,10 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trunkrs
+from cli_process import SMALL, build_binary, env, scenario, trunkrs_cmd
 from trunkrs.cli import main
 from trunkrs.errors import PlanError, ScenarioError
 from trunkrs.planner.api import cost_map, plan
-from trust_helpers import SMALL, build_binary, env, scenario, trunkrs_cmd
 
 
 def small(extra: str = "") -> trunkrs.Scenario:

@@ -16,7 +16,7 @@ import threading
 from pathlib import Path
 
 import pytest
-from trust_helpers import build_binary, env, run, scenario, trunkrs_cmd
+from cli_process import build_binary, env, run, scenario, trunkrs_cmd
 
 
 def _new_file_mode() -> int:

@@ -9,9 +9,10 @@ import sys
 from pathlib import Path
 
 import pytest
-from hw_helpers import python_env, spawn_python
 from trunkrs.hardware import read_drive_log
 from trunkrs.hardware.emulator import DriveEmulator
+
+from hardware.child_process import python_env, spawn_python
 
 CHILD_SESSION = """
 import sys, time

@@ -8,9 +8,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from plan_scenes import small_plan_toml  # noqa: E402
 from trunkrs.planner.api import plan  # noqa: E402
 from trunkrs.planner.plots import draw_convergence, plot_plan  # noqa: E402
+
+from plan.scenes import small_plan_toml  # noqa: E402
 
 
 def test_the_convergence_plot_says_screening_and_verified(tmp_path):

@@ -18,7 +18,11 @@ import time
 from pathlib import Path
 
 import pytest
-from hw_helpers import (
+from trunkrs.hardware import DriveSession, ElmoDrive, SessionTerminated, load_motor
+from trunkrs.hardware.emulator import DriveEmulator
+from trunkrs.hardware.signals import ENDING_SIGNALS, signal_name
+
+from hardware.child_process import (
     SLOW_OK_SESSION,
     TRUNKRS,
     drive_cli,
@@ -26,9 +30,6 @@ from hw_helpers import (
     process_state,
     python_env,
 )
-from trunkrs.hardware import DriveSession, ElmoDrive, SessionTerminated, load_motor
-from trunkrs.hardware.emulator import DriveEmulator
-from trunkrs.hardware.signals import ENDING_SIGNALS, signal_name
 
 
 def _torques_with_motor_on(emu: DriveEmulator) -> int:

@@ -12,9 +12,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trunkrs
-from plan_scenes import small_plan_toml
 
-ROOT = Path(__file__).resolve().parents[1]
+from plan.scenes import small_plan_toml
+
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "plan_with_optimizers.py"
 BUDGET = 40
 

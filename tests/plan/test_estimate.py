@@ -7,10 +7,11 @@ from __future__ import annotations
 import math
 
 import pytest
-from plan_scenes import small_plan_toml
 from trunkrs.cli import cmd_plan
 from trunkrs.planner.api import plan
 from trunkrs.planner.estimate import GOAL_REACH, GOAL_SLOWDOWN, PlanEstimator, PlanForecast
+
+from plan.scenes import small_plan_toml
 
 
 def reports(costs_s, sims, bests, stalls):

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 import tomllib
-import vision_render as vr
 from trunkrs.cli import main
 from trunkrs.vision import Calibration, TipTrajectory
+from trunkrs.vision import render as vr
 
 
 @pytest.fixture(scope="module")

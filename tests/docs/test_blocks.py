@@ -24,8 +24,8 @@ Comment lines directly above a block's fence change how it is run, one directive
 Even a skipped shell block must name the checkout's tools (``.venv/bin/trunkrs``,
 ``.venv/bin/python``), never bare ``trunkrs``/``python``/``pip``.
 
-Run ``python tests/test_docs_blocks.py`` to list the blocks with their directives and
-``python tests/test_docs_blocks.py --run [FILTER]`` to run them and print each one's wall time.
+Run ``python tests/docs/test_blocks.py`` to list the blocks with their directives and
+``python tests/docs/test_blocks.py --run [FILTER]`` to run them and print each one's wall time.
 """
 
 from __future__ import annotations
@@ -45,7 +45,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SHELL_LANGS = {"bash", "sh", "shell", "console"}
 PYTHON_LANGS = {"python", "py"}
 # Entries of the checkout a block's folder does not link to: docs (copied instead, so that a

@@ -18,9 +18,10 @@ import threading
 from pathlib import Path
 
 import pytest
-from hw_helpers import TRUNKRS, drive_cli, finish, python_env
 from trunkrs.hardware import read_drive_log
 from trunkrs.hardware.emulator import DriveEmulator
+
+from hardware.child_process import TRUNKRS, drive_cli, finish, python_env
 
 
 def _new_file_mode() -> int:

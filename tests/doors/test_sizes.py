@@ -13,8 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_limits import MAX_RSS_MB, run_child
-from trust_helpers import ROOT, build_binary, env, scenario, trunkrs_cmd
+from cli_process import MAX_RSS_MB, ROOT, build_binary, env, run_child, scenario, trunkrs_cmd
 
 LIMIT_S = 1.0
 
