@@ -7,6 +7,10 @@ from __future__ import annotations
 class TrunkrsError(Exception):
     """Base class of every error trunkrs raises on purpose."""
 
+    exit_status: int | None = None
+    """The exit status of a command this error ends, when the class fixes it (otherwise
+    :func:`exit_code` derives it from the class)."""
+
 
 class ScenarioError(TrunkrsError, ValueError):
     """A scenario file or argument is invalid; the message names the key and the value."""
@@ -59,9 +63,9 @@ def exit_code(exc: BaseException) -> int:
         return EXIT_INTERRUPTED
     if isinstance(exc, SolverError):
         return EXIT_SOLVER_FAILURE
+    if isinstance(exc, TrunkrsError) and exc.exit_status is not None:
+        return exc.exit_status
     if isinstance(exc, HardwareError):
-        if type(exc).__name__ == "SessionTerminated":  # SIGTERM/SIGHUP during a drive run
-            return EXIT_INTERRUPTED
         # Bad motor files and profiles are input (ValueError); faults and time-outs are not.
         return EXIT_INVALID_INPUT if isinstance(exc, ValueError) else EXIT_HARDWARE_FAILURE
     if isinstance(exc, TrunkrsError):

@@ -248,3 +248,29 @@ def test_a_huge_frame_count_is_printed_short(tmp_path: Path) -> None:
     _clean(r)
     assert "frames (more than 2000)" in r.stderr and "000000000000" not in r.stderr, r.stderr
     assert not (tmp_path / "a.gif").exists()
+
+
+def test_exit_statuses_follow_the_error_class_not_its_name() -> None:
+    from trunkrs.errors import (
+        EXIT_HARDWARE_FAILURE,
+        EXIT_INTERRUPTED,
+        EXIT_INVALID_INPUT,
+        EXIT_SOLVER_FAILURE,
+        HardwareError,
+        PlanError,
+        SolverError,
+        exit_code,
+    )
+    from trunkrs.hardware.errors import MotorConfigError, SessionTerminated
+
+    assert exit_code(SessionTerminated("SIGTERM")) == EXIT_INTERRUPTED
+    assert exit_code(MotorConfigError("bad")) == EXIT_INVALID_INPUT
+    assert exit_code(HardwareError("fault")) == EXIT_HARDWARE_FAILURE
+    assert exit_code(SolverError("budget")) == EXIT_SOLVER_FAILURE
+    assert exit_code(PlanError("bad")) == EXIT_INVALID_INPUT
+
+    class Renamed(HardwareError):  # a class named like it but not it keeps the hardware status
+        pass
+
+    Renamed.__name__ = "SessionTerminated"
+    assert exit_code(Renamed("x")) == EXIT_HARDWARE_FAILURE

@@ -4,7 +4,7 @@ for a bad motor file or profile (input) and 4 for a drive fault or time-out."""
 
 from __future__ import annotations
 
-from trunkrs.errors import HardwareError
+from trunkrs.errors import EXIT_INTERRUPTED, HardwareError
 
 
 class MotorConfigError(HardwareError, ValueError):
@@ -67,6 +67,8 @@ class SessionTerminated(HardwareError):  # noqa: N818
     """A signal (SIGTERM, SIGHUP, SIGQUIT, SIGUSR1, SIGTSTP, ...; see
     :mod:`trunkrs.hardware.signals`) arrived during a drive session; the stop sequence ran.
     ``signal_name`` names it."""
+
+    exit_status = EXIT_INTERRUPTED
 
     def __init__(self, signal_name: str) -> None:
         self.signal_name = signal_name

@@ -27,56 +27,12 @@ use trunkrs_core::scenario::limits::DEFAULT_MAX_GRID_POINTS;
 use trunkrs_core::scenario::{contact_model_named, Scenario};
 use trunkrs_core::TrunkError;
 
+use crate::errors::plan_err;
 use crate::py_scenario::PyScenario;
 use crate::run::{check_callable, count_arg, run_interruptible, stop_error};
-use crate::to_py_err;
-
-/// Keys whose invalid values are planner settings (raised as `PlanError`, not `ScenarioError`).
-fn is_plan_key(key: &str) -> bool {
-    key.starts_with("plan.")
-        || matches!(
-            key,
-            "threads"
-                | "direction_weight"
-                | "target_cost"
-                | "target"
-                | "obstacle"
-                | "angles"
-                | "torques"
-                | "X"
-        )
-        || key.starts_with("angles[")
-        || key.starts_with("torques[")
-        || matches!(
-            key,
-            "seed"
-                | "generations"
-                | "population"
-                | "stall_generations"
-                | "max_evaluations"
-                | "max_points"
-                | "grid"
-        )
-}
 
 fn errors_class<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
     py.import("trunkrs.errors")?.getattr(name)
-}
-
-/// Core error → Python: invalid planner settings become `trunkrs.errors.PlanError`, everything
-/// else goes through the common mapping.
-pub(crate) fn plan_err(py: Python<'_>, e: TrunkError) -> PyErr {
-    if let TrunkError::InvalidInput { key, .. } = &e {
-        if is_plan_key(key) {
-            if let Ok(cls) = errors_class(py, "PlanError") {
-                return match cls.call1((e.to_string(),)) {
-                    Ok(inst) => PyErr::from_value(inst),
-                    Err(err) => err,
-                };
-            }
-        }
-    }
-    to_py_err(e)
 }
 
 fn result_dict<'py>(py: Python<'py>, r: &PlanResult) -> PyResult<Bound<'py, PyAny>> {
@@ -175,13 +131,9 @@ fn run<'py>(
     evaluator: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     // Validate the settings up front: clear errors before any thread starts.
-    let settings =
-        core_plan::effective_settings(&scenario.plan, &options).map_err(|e| plan_err(py, e))?;
+    let settings = core_plan::effective_settings(&scenario.plan, &options).map_err(plan_err)?;
     if threads == Some(0) {
-        return Err(plan_err(
-            py,
-            TrunkError::invalid("threads", 0, "must be >= 1"),
-        ));
+        return Err(plan_err(TrunkError::invalid("threads", 0, "must be >= 1")));
     }
     check_callable("progress", progress.as_ref())?;
     check_callable("evaluator", evaluator.as_ref())?;
@@ -321,7 +273,7 @@ fn run<'py>(
 
     let result = match outcome {
         Ok(Ok(r)) => r,
-        Ok(Err(e)) => return Err(plan_err(py, e)),
+        Ok(Err(e)) => return Err(plan_err(e)),
         Err(_) => return Err(PyRuntimeError::new_err("the planner thread panicked")),
     };
     match stop {
@@ -344,7 +296,6 @@ fn run<'py>(
 /// argument, not PyO3's bare `OverflowError`.
 #[allow(clippy::too_many_arguments)]
 fn options(
-    py: Python<'_>,
     seed: Option<i64>,
     generations: Option<i64>,
     population: Option<i64>,
@@ -359,14 +310,11 @@ fn options(
 ) -> PyResult<PlanOptions> {
     let plan_count = |name: &str, v: Option<i64>, min: i64| -> PyResult<Option<usize>> {
         count_arg(name, v, min).map_err(|_| {
-            plan_err(
-                py,
-                TrunkError::invalid(
-                    name,
-                    v.map_or_else(String::new, |k| k.to_string()),
-                    format!("must be an integer >= {min}"),
-                ),
-            )
+            plan_err(TrunkError::invalid(
+                name,
+                v.map_or_else(String::new, |k| k.to_string()),
+                format!("must be an integer >= {min}"),
+            ))
         })
     };
     Ok(PlanOptions {
@@ -384,19 +332,20 @@ fn options(
         contact_model: contact_model
             .map(|m| contact_model_named("plan.contact_model", m))
             .transpose()
-            .map_err(|e| plan_err(py, e))?,
+            .map_err(plan_err)?,
         screen,
         // Checked by the core (`effective_settings`), errors naming plan.goal.
         goal,
     })
 }
 
-fn threads_arg(py: Python<'_>, threads: Option<i64>) -> PyResult<Option<usize>> {
+fn threads_arg(threads: Option<i64>) -> PyResult<Option<usize>> {
     count_arg("threads", threads, 1).map_err(|_| {
-        plan_err(
-            py,
-            TrunkError::invalid("threads", threads.unwrap_or(0), "must be an integer >= 1"),
-        )
+        plan_err(TrunkError::invalid(
+            "threads",
+            threads.unwrap_or(0),
+            "must be an integer >= 1",
+        ))
     })
 }
 
@@ -439,7 +388,6 @@ fn plan<'py>(
     evaluator: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let o = options(
-        py,
         seed,
         generations,
         population,
@@ -452,7 +400,7 @@ fn plan<'py>(
         screen,
         goal,
     )?;
-    let threads = threads_arg(py, threads)?;
+    let threads = threads_arg(threads)?;
     run(py, &scenario.inner, false, o, threads, progress, evaluator)
 }
 
@@ -482,7 +430,6 @@ fn plan_obstacles<'py>(
     evaluator: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let o = options(
-        py,
         seed,
         generations,
         population,
@@ -495,7 +442,7 @@ fn plan_obstacles<'py>(
         screen,
         goal,
     )?;
-    let threads = threads_arg(py, threads)?;
+    let threads = threads_arg(threads)?;
     run(py, &scenario.inner, true, o, threads, progress, evaluator)
 }
 
@@ -517,17 +464,14 @@ fn cost_map<'py>(
     progress: Option<Bound<'py, PyAny>>,
     max_points: Option<i64>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let threads = threads_arg(py, threads)?;
+    let threads = threads_arg(threads)?;
     let max_points = count_arg("max_points", max_points, 1)
         .map_err(|_| {
-            plan_err(
-                py,
-                TrunkError::invalid(
-                    "max_points",
-                    max_points.unwrap_or(0),
-                    "must be an integer >= 1",
-                ),
-            )
+            plan_err(TrunkError::invalid(
+                "max_points",
+                max_points.unwrap_or(0),
+                "must be an integer >= 1",
+            ))
         })?
         .unwrap_or(DEFAULT_MAX_GRID_POINTS);
     check_callable("progress", progress.as_ref())?;
@@ -538,7 +482,7 @@ fn cost_map<'py>(
             core_plan::cost_map_with(sc, &angles, &torques, max_points, &control)
         })
     })?;
-    let map = done.value.and_then(|r| r).map_err(|e| plan_err(py, e))?;
+    let map = done.value.and_then(|r| r).map_err(plan_err)?;
     let (rows, cols) = map.shape();
     let d = PyDict::new(py);
     d.set_item("angles", PyArray1::from_slice(py, &map.angles))?;

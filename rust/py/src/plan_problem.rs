@@ -10,7 +10,7 @@ use trunkrs_core::plan::{Control, CostFunction, PlanKind, PlanOptions, PointScor
 use trunkrs_core::scenario::contact_model_named;
 use trunkrs_core::TrunkError;
 
-use crate::plan::plan_err;
+use crate::errors::plan_err;
 use crate::py_scenario::PyScenario;
 use crate::run::run_interruptible;
 use crate::with_threads;
@@ -30,35 +30,29 @@ pub struct PyPlanProblem {
     inner: CostFunction,
 }
 
-fn kind_named(py: Python<'_>, name: &str) -> PyResult<PlanKind> {
+fn kind_named(name: &str) -> PyResult<PlanKind> {
     match name {
         "torque_angle" => Ok(PlanKind::TorqueAngle),
         "obstacles" => Ok(PlanKind::Obstacles),
-        other => Err(plan_err(
-            py,
-            TrunkError::invalid(
-                "plan.kind",
-                format!("\"{other}\""),
-                "must be \"torque_angle\" or \"obstacles\"",
-            ),
-        )),
+        other => Err(plan_err(TrunkError::invalid(
+            "plan.kind",
+            format!("\"{other}\""),
+            "must be \"torque_angle\" or \"obstacles\"",
+        ))),
     }
 }
 
 impl PyPlanProblem {
     /// The rows of `x`, each of length `dim`; an error naming `X` otherwise.
-    fn rows(&self, py: Python<'_>, x: &PyReadonlyArray2<f64>) -> PyResult<Vec<Vec<f64>>> {
+    fn rows(&self, x: &PyReadonlyArray2<f64>) -> PyResult<Vec<Vec<f64>>> {
         let a = x.as_array();
         let dim = self.inner.bounds().0.len();
         if a.ncols() != dim {
-            return Err(plan_err(
-                py,
-                TrunkError::invalid(
-                    "X",
-                    format!("an array of shape {:?}", a.shape()),
-                    format!("must have shape (n, {dim}): one row per point"),
-                ),
-            ));
+            return Err(plan_err(TrunkError::invalid(
+                "X",
+                format!("an array of shape {:?}", a.shape()),
+                format!("must have shape (n, {dim}): one row per point"),
+            )));
         }
         Ok(a.rows().into_iter().map(|r| r.to_vec()).collect())
     }
@@ -72,7 +66,7 @@ impl PyPlanProblem {
         verified: bool,
         threads: Option<usize>,
     ) -> PyResult<(Vec<Vec<f64>>, Vec<PointScore>)> {
-        let mut rows = self.rows(py, x)?;
+        let mut rows = self.rows(x)?;
         if repair {
             for r in &mut rows {
                 self.inner.repair(r);
@@ -98,7 +92,6 @@ impl PyPlanProblem {
     #[allow(clippy::too_many_arguments)]
     #[pyo3(signature = (scenario, kind="torque_angle", direction_weight=None, plan_rtol=None, plan_atol=None, plan_contact_model=None, screen=None))]
     fn new(
-        py: Python<'_>,
         scenario: &PyScenario,
         kind: &str,
         direction_weight: Option<f64>,
@@ -107,7 +100,7 @@ impl PyPlanProblem {
         plan_contact_model: Option<&str>,
         screen: Option<bool>,
     ) -> PyResult<Self> {
-        let kind = kind_named(py, kind)?;
+        let kind = kind_named(kind)?;
         let options = PlanOptions {
             direction_weight,
             rtol: plan_rtol,
@@ -115,12 +108,11 @@ impl PyPlanProblem {
             contact_model: plan_contact_model
                 .map(|m| contact_model_named("plan.contact_model", m))
                 .transpose()
-                .map_err(|e| plan_err(py, e))?,
+                .map_err(plan_err)?,
             screen,
             ..PlanOptions::default()
         };
-        let inner =
-            CostFunction::new(&scenario.inner, kind, &options).map_err(|e| plan_err(py, e))?;
+        let inner = CostFunction::new(&scenario.inner, kind, &options).map_err(plan_err)?;
         Ok(PyPlanProblem { inner })
     }
 
@@ -185,12 +177,12 @@ impl PyPlanProblem {
         py: Python<'py>,
         x: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let mut rows = self.rows(py, &x)?;
+        let mut rows = self.rows(&x)?;
         for r in &mut rows {
             self.inner.repair(r);
         }
         PyArray2::from_vec2(py, &rows)
-            .map_err(|e| plan_err(py, TrunkError::invalid("X", "", e.to_string())))
+            .map_err(|e| plan_err(TrunkError::invalid("X", "", e.to_string())))
     }
 
     /// Constraint violation of each row before simulation (0: the start pose and layout are
@@ -200,7 +192,7 @@ impl PyPlanProblem {
         py: Python<'py>,
         x: PyReadonlyArray2<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let rows = self.rows(py, &x)?;
+        let rows = self.rows(&x)?;
         let v: Vec<f64> = rows.iter().map(|r| self.inner.violation(r)).collect();
         Ok(PyArray1::from_vec(py, v))
     }
