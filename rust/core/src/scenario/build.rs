@@ -3,7 +3,10 @@
 //! ([`Scenario::validate`]); and toml errors as [`TrunkError::Parse`] with the key path.
 
 use super::locate;
-use super::raw::{Num, RawScenario, TorqueKind};
+use super::raw::{
+    Num, RawChain, RawContact, RawObstacle, RawPlan, RawScenario, RawSim, RawStart, RawTarget,
+    RawTorque, TorqueKind,
+};
 use super::validate::{
     check_finite, check_non_negative, check_positive, count, fmt_list, invalid, list_of,
 };
@@ -75,9 +78,52 @@ pub(super) fn parse_error(text: &str, source_name: &str, e: &toml::de::Error) ->
     }
 }
 
-/// Apply the defaults and the checks that need the file's own form (scalar vs list, XOR keys).
+/// Apply the defaults and the checks that need the file's own form (scalar vs list, XOR keys),
+/// table by table in the file's order, then validate the whole.
 pub(super) fn build(raw: RawScenario) -> Result<Scenario> {
-    let c = raw.chain;
+    let model = raw.chain.mass_model.unwrap_or_default();
+    let chain = chain(raw.chain)?;
+    let n = chain.n();
+    let start = start(raw.start, n)?;
+    let torque = torque(raw.torque)?;
+    let contact = contact(raw.contact);
+    let (obstacles, roles) = obstacles(&raw.obstacle);
+    let sim = sim(raw.sim)?;
+    let target = target(raw.target);
+    let plan = plan(raw.plan)?;
+    let scenario = Scenario {
+        chain,
+        start,
+        torque,
+        contact,
+        obstacles,
+        roles,
+        sim,
+        target,
+        plan,
+        mass_model: model,
+    };
+    scenario.validate()?;
+    Ok(scenario)
+}
+
+/// `[chain]`: the link count, lengths, masses and per-link joint values.
+fn chain(c: RawChain) -> Result<Chain> {
+    let n = link_count(&c)?;
+    let lengths = link_lengths(c.length, c.link_lengths, n)?;
+    let masses = link_masses(c.mass, c.link_masses, n)?;
+    let model = c.mass_model.unwrap_or_default();
+    let damping = per_link("chain.damping", c.damping, DEFAULT_DAMPING, n, true)?;
+    let stiffness = per_link("chain.stiffness", c.stiffness, 0.0, n, true)?;
+    let rest_angles = per_link("chain.rest_angles", c.rest_angles, 0.0, n, false)?;
+    let thickness = c.thickness.unwrap_or(0.0);
+    let mut chain = Chain::from_links(lengths, masses, model, damping, stiffness, thickness)?;
+    chain.rest_angles = rest_angles;
+    Ok(chain)
+}
+
+/// The number of links: `chain.links`, or the length of `chain.link_lengths` (both must agree).
+fn link_count(c: &RawChain) -> Result<usize> {
     let n = match (c.links, &c.link_lengths) {
         (Some(k), Some(ll)) if k >= 1 && ll.len() as i64 != k => {
             return invalid(
@@ -105,7 +151,12 @@ pub(super) fn build(raw: RawScenario) -> Result<Scenario> {
             )
         }
     };
-    let lengths = match (c.length, c.link_lengths) {
+    Ok(n)
+}
+
+/// Link lengths (m): `chain.length` split evenly, or `chain.link_lengths`.
+fn link_lengths(length: Option<f64>, link_lengths: Option<Vec<f64>>, n: usize) -> Result<Vec<f64>> {
+    let lengths = match (length, link_lengths) {
         (Some(l), Some(_)) => {
             return invalid(
                 "chain.length",
@@ -126,7 +177,12 @@ pub(super) fn build(raw: RawScenario) -> Result<Scenario> {
             )
         }
     };
-    let masses = match (c.mass, c.link_masses) {
+    Ok(lengths)
+}
+
+/// Link masses (kg): `chain.mass` (default [`DEFAULT_MASS`]) split evenly, or `chain.link_masses`.
+fn link_masses(mass: Option<f64>, link_masses: Option<Vec<f64>>, n: usize) -> Result<Vec<f64>> {
+    let masses = match (mass, link_masses) {
         (Some(m), Some(_)) => {
             return invalid(
                 "chain.mass",
@@ -150,15 +206,12 @@ pub(super) fn build(raw: RawScenario) -> Result<Scenario> {
             v
         }
     };
-    let model = c.mass_model.unwrap_or_default();
-    let damping = per_link("chain.damping", c.damping, DEFAULT_DAMPING, n, true)?;
-    let stiffness = per_link("chain.stiffness", c.stiffness, 0.0, n, true)?;
-    let rest_angles = per_link("chain.rest_angles", c.rest_angles, 0.0, n, false)?;
-    let thickness = c.thickness.unwrap_or(0.0);
-    let mut chain = Chain::from_links(lengths, masses, model, damping, stiffness, thickness)?;
-    chain.rest_angles = rest_angles;
+    Ok(masses)
+}
 
-    let s = raw.start.unwrap_or_default();
+/// `[start]`: one angle for every joint or one per joint (rad), and the rates (rad/s).
+fn start(raw: Option<RawStart>, n: usize) -> Result<Start> {
+    let s = raw.unwrap_or_default();
     let angles = match (s.angle, s.angles) {
         (Some(_), Some(v)) => {
             return invalid(
@@ -175,9 +228,13 @@ pub(super) fn build(raw: RawScenario) -> Result<Scenario> {
         (None, None) => vec![DEFAULT_START_ANGLE; n],
     };
     let rates = s.rates.unwrap_or_else(|| vec![0.0; n]);
-    let start = Start { angles, rates };
+    Ok(Start { angles, rates })
+}
 
-    let t = raw.torque.unwrap_or_default();
+/// `[torque]`: constant (default [`DEFAULT_TORQUE`]) or piecewise, with the keys of the other kind
+/// refused.
+fn torque(raw: Option<RawTorque>) -> Result<Torque> {
+    let t = raw.unwrap_or_default();
     let torque = match t.kind.unwrap_or(TorqueKind::Constant) {
         TorqueKind::Constant => {
             for (key, v) in [("torque.times", &t.times), ("torque.values", &t.values)] {
@@ -206,18 +263,24 @@ pub(super) fn build(raw: RawScenario) -> Result<Scenario> {
             Torque::Piecewise { times, values }
         }
     };
+    Ok(torque)
+}
 
-    let k = raw.contact.unwrap_or_default();
+/// `[contact]`: the contact law with its defaults.
+fn contact(raw: Option<RawContact>) -> ContactLaw {
+    let k = raw.unwrap_or_default();
     let d = ContactLaw::default();
-    let contact = ContactLaw {
+    ContactLaw {
         stiffness: k.stiffness.unwrap_or(d.stiffness),
         damping: k.damping.unwrap_or(d.damping),
         friction: k.friction.map_or(d.friction, |f| f.0),
         model: k.model.unwrap_or(d.model),
-    };
+    }
+}
 
+/// `[[obstacle]]`: the circles and their roles in planning.
+fn obstacles(raw: &[RawObstacle]) -> (Vec<Obstacle>, Vec<ObstacleRole>) {
     let obstacles = raw
-        .obstacle
         .iter()
         .map(|o| Obstacle {
             x: o.x,
@@ -226,17 +289,20 @@ pub(super) fn build(raw: RawScenario) -> Result<Scenario> {
         })
         .collect();
     let roles = raw
-        .obstacle
         .iter()
         .map(|o| ObstacleRole {
             movable: o.movable.unwrap_or(false),
             avoid: o.avoid.unwrap_or(false),
         })
         .collect();
+    (obstacles, roles)
+}
 
-    let r = raw.sim.unwrap_or_default();
+/// `[sim]`: duration, output step, gravity and the solver settings.
+fn sim(raw: Option<RawSim>) -> Result<Sim> {
+    let r = raw.unwrap_or_default();
     let (ds, dv) = (Sim::default(), SolverSettings::default());
-    let sim = Sim {
+    Ok(Sim {
         duration: r.duration.unwrap_or(ds.duration),
         output_dt: r.output_dt.unwrap_or(ds.output_dt),
         gravity: r.gravity.map_or(ds.gravity, |g| g.0),
@@ -250,23 +316,29 @@ pub(super) fn build(raw: RawScenario) -> Result<Scenario> {
                 None => dv.max_steps,
             },
         },
-    };
+    })
+}
 
-    let target = raw.target.map(|t| Target {
+/// `[target]`, if any.
+fn target(raw: Option<RawTarget>) -> Option<Target> {
+    raw.map(|t| Target {
         x: t.x,
         y: t.y,
         velocity: t.velocity.map(|v| v.0),
         orientation: t.orientation.map(|v| v.0),
         window: t.window.map(|v| v.0),
         direction_weight: t.direction_weight,
-    });
+    })
+}
 
-    let p = raw.plan.unwrap_or_default();
+/// `[plan]`: the planner's settings with their defaults.
+fn plan(raw: Option<RawPlan>) -> Result<PlanSettings> {
+    let p = raw.unwrap_or_default();
     let dp = PlanSettings::default();
     let opt_count = |key: &str, v: Option<i64>, min: i64, default: usize| -> Result<usize> {
         v.map_or(Ok(default), |v| count(key, v, min))
     };
-    let plan = PlanSettings {
+    Ok(PlanSettings {
         population: opt_count("plan.population", p.population, 2, dp.population)?,
         generations: opt_count("plan.generations", p.generations, 1, dp.generations)?,
         stall_generations: opt_count(
@@ -297,20 +369,5 @@ pub(super) fn build(raw: RawScenario) -> Result<Scenario> {
         contact_model: p.contact_model,
         screen: p.screen.unwrap_or(dp.screen),
         goal: p.goal.unwrap_or(dp.goal),
-    };
-
-    let scenario = Scenario {
-        chain,
-        start,
-        torque,
-        contact,
-        obstacles,
-        roles,
-        sim,
-        target,
-        plan,
-        mass_model: model,
-    };
-    scenario.validate()?;
-    Ok(scenario)
+    })
 }
