@@ -315,6 +315,170 @@ def check_identifiable(names: list[str], J: np.ndarray, scale: np.ndarray, where
     return cond
 
 
+def _least_squares() -> Callable[..., Any]:
+    """SciPy's ``least_squares``, or a typed error saying how to install it."""
+    try:
+        from scipy.optimize import least_squares
+    except ImportError:  # pragma: no cover - declared in the `identify` extra
+        raise IdentificationError(
+            "identification needs SciPy: install it from the trunkrs checkout with "
+            "`.venv/bin/pip install -e '.[identify]'`"
+        ) from None
+    return least_squares
+
+
+def _starting_values(
+    doc: Mapping[str, Any], params: Sequence[str]
+) -> tuple[list[str], list[float]]:
+    """The parameter names and their values in ``doc``, each finite and > 0."""
+    names = parse_params(list(params))
+    p0 = [get_param(doc, n) for n in names]
+    for n, v in zip(names, p0, strict=True):
+        if not (v > 0 and math.isfinite(v)):
+            raise IdentificationError(f"cannot fit {n}: its starting value is {v!r} (need > 0)")
+    return names, p0
+
+
+def _accepted_frames(track: TipTrajectory) -> tuple[np.ndarray, np.ndarray]:
+    """Times (s) and tip positions (m) of the track's accepted, finite frames (at least 10)."""
+    ok = track.valid & np.isfinite(track.x_m) & np.isfinite(track.y_m)
+    t_e, xy_e = track.time_s[ok], track.xy_m[ok]
+    if t_e.size < 10:
+        raise IdentificationError(f"the track has only {t_e.size} accepted frames (need >= 10)")
+    return t_e, xy_e
+
+
+def _rms(r: np.ndarray) -> float:
+    """RMS tip distance (m) of a flattened ``(x, y)`` residual."""
+    return float(np.sqrt(np.mean(np.sum(r.reshape(-1, 2) ** 2, axis=1))))
+
+
+@dataclass
+class _Objective:
+    """The residual of the tracked frames ``t_fit``, ``xy_fit`` against the model's tip path,
+    and its Jacobian; ``x`` is the parameter values followed by the time offset (s)."""
+
+    model: _Model
+    names: list[str]
+    t_fit: np.ndarray
+    xy_fit: np.ndarray
+    say: Callable[[str], None]
+
+    def residual(self, x: np.ndarray) -> np.ndarray:
+        """Simulated minus tracked tip (m), x and y of every frame."""
+        path = self.model.paths([tuple(x[:-1])])[0]
+        return (_interp(path, self.t_fit + x[-1]) - self.xy_fit).ravel()
+
+    def jacobian(self, x: np.ndarray) -> np.ndarray:
+        """Central differences in the parameters (all perturbed runs at once); the tip velocity
+        for the time offset."""
+        t_fit = self.t_fit
+        p = tuple(x[:-1])
+        steps = [_REL_STEP * abs(v) for v in p]
+        pts = []
+        for i, h in enumerate(steps):
+            for sgn in (1.0, -1.0):
+                q = list(p)
+                q[i] += sgn * h
+                pts.append(tuple(q))
+        paths = self.model.paths(pts)
+        cols = []
+        for i, h in enumerate(steps):
+            plus, minus = paths[2 * i], paths[2 * i + 1]
+            cols.append(
+                ((_interp(plus, t_fit + x[-1]) - _interp(minus, t_fit + x[-1])) / (2 * h)).ravel()
+            )
+        base = self.model.paths([p])[0]
+        dt = 1e-3
+        vel = (_interp(base, t_fit + x[-1] + dt) - _interp(base, t_fit + x[-1] - dt)) / (2 * dt)
+        cols.append(vel.ravel())
+        r = self.residual(x)
+        self.say(
+            f"  {', '.join(f'{n}={v:.5g}' for n, v in zip(self.names, p, strict=True))}: "
+            f"RMS {math.sqrt(np.mean(r.reshape(-1, 2) ** 2) * 2) * 1e3:.3f} mm"
+        )
+        return np.column_stack(cols)
+
+
+@dataclass
+class _Uncertainty:
+    """σ of the unknowns (the larger of the bootstrap's and the independent one), the
+    independent σ, their correlation, the bootstrap's block (frames), the residual's lag-1
+    autocorrelation and the tracking noise (m)."""
+
+    sig: np.ndarray
+    sig_iid: np.ndarray
+    corr: np.ndarray
+    block: int
+    lag1: float
+    noise: float
+
+
+def _uncertainty(J: np.ndarray, fun: np.ndarray) -> _Uncertainty:
+    """σ and correlation of the unknowns at the optimum (Jacobian ``J``, residual ``fun``)."""
+    m, n = J.shape
+    s2 = float(np.sum(fun**2)) / max(m - n, 1)
+    cov_iid = s2 * np.linalg.pinv(J.T @ J)
+    sig_iid = np.sqrt(np.clip(np.diag(cov_iid), 0, None))
+    res2 = fun.reshape(-1, 2)
+    block, lag1 = block_length(res2)
+    cov_boot = block_bootstrap_cov(J, res2, block)
+    sig = np.maximum(np.sqrt(np.clip(np.diag(cov_boot), 0, None)), sig_iid)
+    cov = cov_boot if np.all(np.diag(cov_boot) > 0) else cov_iid
+    d = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
+    noise = float(np.sqrt(np.mean(np.diff(res2, axis=0) ** 2) / 2.0)) if len(res2) > 2 else 0.0
+    return _Uncertainty(sig, sig_iid, cov / np.outer(d, d), block, lag1, noise)
+
+
+def _fit_warnings(
+    names: list[str],
+    p0: list[float],
+    x: np.ndarray,
+    bounds: tuple[np.ndarray, np.ndarray],
+    rms_fit: float,
+    u: _Uncertainty,
+) -> list[str]:
+    """What makes the fit at ``x`` (parameters, then the offset) doubtful."""
+    warnings = []
+    noise, sig, sig_iid, corr = u.noise, u.sig, u.sig_iid, u.corr
+    if rms_fit > max(RESIDUAL_NOISE_RATIO * noise, 1e-3):
+        warnings.append(
+            f"the RMS residual ({rms_fit * 1e3:.2f} mm) is {rms_fit / max(noise, 1e-12):.0f}x the "
+            f"tracking noise ({noise * 1e3:.2f} mm): the model misses part of the motion (a "
+            "wrong torque record, unmodelled physics or a bad track); the values and σ are not "
+            "to be trusted"
+        )
+    if u.lag1 > 0.9:
+        ratio = float(np.max(sig[:-1] / np.maximum(sig_iid[:-1], 1e-300)))
+        warnings.append(
+            f"the residuals are strongly correlated from frame to frame (lag-1 {u.lag1:.2f}): σ "
+            f"from independent residuals would be {ratio:.1f}x too small; the block "
+            "bootstrap's σ is reported"
+        )
+    for i in range(len(names)):
+        for j in range(i + 1, len(names)):
+            if abs(corr[i, j]) > WARN_CORRELATION:
+                warnings.append(
+                    f"{names[i]} and {names[j]} are hard to separate (correlation "
+                    f"{corr[i, j]:+.3f}): their ratio is better determined than either"
+                )
+    if "damping" in names and "mass" in names:
+        # M q'' + B q' = tau: scaling mass and damping together by s is the motion of the torque
+        # scaled by 1/s, the signature of a scenario whose torque is not the one that ran.
+        ratios = [x[names.index(n)] / p0[names.index(n)] for n in ("damping", "mass")]
+        if abs(ratios[0] / ratios[1] - 1) < 0.1 and abs(ratios[0] - 1) > 0.1:
+            warnings.append(
+                f"damping and mass both moved by a factor of about {ratios[0]:.2f}: that is the "
+                f"motion of a torque {1 / ratios[0]:.2f}x the scenario's; check that the "
+                "scenario's torque is the one the motor ran (a run folder's executed.toml)"
+            )
+    lower, upper = bounds
+    for k, name in enumerate(names):
+        if x[k] <= lower[k] * 1.001 or x[k] >= upper[k] * 0.999:
+            warnings.append(f"{name} stopped at its bound {x[k]:.4g}: the fit is not trusted")
+    return warnings
+
+
 def identify(
     doc: Mapping[str, Any],
     track: TipTrajectory,
@@ -331,22 +495,9 @@ def identify(
     ``record_warnings``: what is known to be wrong with the record (carried into the result's
     warnings). Returns the result and, for plotting, the tracked, initial and fitted paths.
     Raises :class:`IdentificationError` when the unknowns are not separately identifiable."""
-    try:
-        from scipy.optimize import least_squares
-    except ImportError:  # pragma: no cover - declared in the `identify` extra
-        raise IdentificationError(
-            "identification needs SciPy: install it from the trunkrs checkout with "
-            "`.venv/bin/pip install -e '.[identify]'`"
-        ) from None
-    names = parse_params(list(params))
-    p0 = [get_param(doc, n) for n in names]
-    for n, v in zip(names, p0, strict=True):
-        if not (v > 0 and math.isfinite(v)):
-            raise IdentificationError(f"cannot fit {n}: its starting value is {v!r} (need > 0)")
-    ok = track.valid & np.isfinite(track.x_m) & np.isfinite(track.y_m)
-    t_e, xy_e = track.time_s[ok], track.xy_m[ok]
-    if t_e.size < 10:
-        raise IdentificationError(f"the track has only {t_e.size} accepted frames (need >= 10)")
+    least_squares = _least_squares()
+    names, p0 = _starting_values(doc, params)
+    t_e, xy_e = _accepted_frames(track)
     lo, hi = window_s if window_s is not None else (0.0, float(doc["sim"]["duration"]))
     model = _Model(doc, names, hi + _MARGIN_S, threads or os.cpu_count() or 1)
     first = model.paths([tuple(p0)])[0]
@@ -357,38 +508,7 @@ def identify(
             f"only {int(sel.sum())} tracked frames fall in the fit window {lo:g}-{hi:g} s"
         )
     t_fit, xy_fit = t_e[sel], xy_e[sel]
-    say = say or (lambda _msg: None)
-
-    def residual(x: np.ndarray) -> np.ndarray:
-        path = model.paths([tuple(x[:-1])])[0]
-        return (_interp(path, t_fit + x[-1]) - xy_fit).ravel()
-
-    def jacobian(x: np.ndarray) -> np.ndarray:
-        p = tuple(x[:-1])
-        steps = [_REL_STEP * abs(v) for v in p]
-        pts = []
-        for i, h in enumerate(steps):
-            for sgn in (1.0, -1.0):
-                q = list(p)
-                q[i] += sgn * h
-                pts.append(tuple(q))
-        paths = model.paths(pts)
-        cols = []
-        for i, h in enumerate(steps):
-            plus, minus = paths[2 * i], paths[2 * i + 1]
-            cols.append(
-                ((_interp(plus, t_fit + x[-1]) - _interp(minus, t_fit + x[-1])) / (2 * h)).ravel()
-            )
-        base = model.paths([p])[0]
-        dt = 1e-3
-        vel = (_interp(base, t_fit + x[-1] + dt) - _interp(base, t_fit + x[-1] - dt)) / (2 * dt)
-        cols.append(vel.ravel())
-        r = residual(x)
-        say(
-            f"  {', '.join(f'{n}={v:.5g}' for n, v in zip(names, p, strict=True))}: "
-            f"RMS {math.sqrt(np.mean(r.reshape(-1, 2) ** 2) * 2) * 1e3:.3f} mm"
-        )
-        return np.column_stack(cols)
+    objective = _Objective(model, names, t_fit, xy_fit, say or (lambda _msg: None))
 
     x0 = np.array([*p0, off0])
     scale = np.array([*p0, 0.01])
@@ -396,12 +516,12 @@ def identify(
     upper = np.array([*(50.0 * v for v in p0), np.inf])
     unknowns = [*names, "time offset"]
     if len(names) > 1:
-        check_identifiable(unknowns, jacobian(x0), scale, "(at the starting values)")
-    r0 = residual(x0)
+        check_identifiable(unknowns, objective.jacobian(x0), scale, "(at the starting values)")
+    r0 = objective.residual(x0)
     sol = least_squares(
-        residual,
+        objective.residual,
         x0,
-        jac=jacobian,
+        jac=objective.jacobian,
         bounds=(lower, upper),
         x_scale=scale,
         method="trf",
@@ -410,76 +530,31 @@ def identify(
         gtol=1e-10,
         max_nfev=60,
     )
-    J = jacobian(sol.x)
+    J = objective.jacobian(sol.x)
     cond = check_identifiable(unknowns, J, np.abs(sol.x[:-1]).tolist() + [0.01], "at the optimum")
-    m, n = J.shape
-    s2 = float(np.sum(sol.fun**2)) / max(m - n, 1)
-    cov_iid = s2 * np.linalg.pinv(J.T @ J)
-    sig_iid = np.sqrt(np.clip(np.diag(cov_iid), 0, None))
-    res2 = sol.fun.reshape(-1, 2)
-    block, lag1 = block_length(res2)
-    cov_boot = block_bootstrap_cov(J, res2, block)
-    sig = np.maximum(np.sqrt(np.clip(np.diag(cov_boot), 0, None)), sig_iid)
-    cov = cov_boot if np.all(np.diag(cov_boot) > 0) else cov_iid
-    d = np.sqrt(np.clip(np.diag(cov), 1e-300, None))
-    corr = cov / np.outer(d, d)
-    rms = lambda r: float(np.sqrt(np.mean(np.sum(r.reshape(-1, 2) ** 2, axis=1))))  # noqa: E731
-    noise = float(np.sqrt(np.mean(np.diff(res2, axis=0) ** 2) / 2.0)) if len(res2) > 2 else 0.0
+    u = _uncertainty(J, sol.fun)
+    rms_fit = _rms(sol.fun)
     warnings = list(record_warnings)
-    rms_fit = rms(sol.fun)
-    if rms_fit > max(RESIDUAL_NOISE_RATIO * noise, 1e-3):
-        warnings.append(
-            f"the RMS residual ({rms_fit * 1e3:.2f} mm) is {rms_fit / max(noise, 1e-12):.0f}x the "
-            f"tracking noise ({noise * 1e3:.2f} mm): the model misses part of the motion (a "
-            "wrong torque record, unmodelled physics or a bad track); the values and σ are not "
-            "to be trusted"
-        )
-    if lag1 > 0.9:
-        ratio = float(np.max(sig[:-1] / np.maximum(sig_iid[:-1], 1e-300)))
-        warnings.append(
-            f"the residuals are strongly correlated from frame to frame (lag-1 {lag1:.2f}): σ "
-            f"from independent residuals would be {ratio:.1f}x too small; the block "
-            "bootstrap's σ is reported"
-        )
-    for i in range(len(names)):
-        for j in range(i + 1, len(names)):
-            if abs(corr[i, j]) > WARN_CORRELATION:
-                warnings.append(
-                    f"{names[i]} and {names[j]} are hard to separate (correlation "
-                    f"{corr[i, j]:+.3f}): their ratio is better determined than either"
-                )
-    if "damping" in names and "mass" in names:
-        # M q'' + B q' = tau: scaling mass and damping together by s is the motion of the torque
-        # scaled by 1/s, the signature of a scenario whose torque is not the one that ran.
-        ratios = [sol.x[names.index(n)] / p0[names.index(n)] for n in ("damping", "mass")]
-        if abs(ratios[0] / ratios[1] - 1) < 0.1 and abs(ratios[0] - 1) > 0.1:
-            warnings.append(
-                f"damping and mass both moved by a factor of about {ratios[0]:.2f}: that is the "
-                f"motion of a torque {1 / ratios[0]:.2f}x the scenario's; check that the "
-                "scenario's torque is the one the motor ran (a run folder's executed.toml)"
-            )
-    for k, name in enumerate(names):
-        if sol.x[k] <= lower[k] * 1.001 or sol.x[k] >= upper[k] * 0.999:
-            warnings.append(f"{name} stopped at its bound {sol.x[k]:.4g}: the fit is not trusted")
+    warnings += _fit_warnings(names, p0, sol.x, (lower, upper), rms_fit, u)
     result = FitResult(
         names=names,
         values=[float(v) for v in sol.x[:-1]],
-        sigmas=[float(v) for v in sig[:-1]],
+        sigmas=[float(v) for v in u.sig[:-1]],
         initial=[float(v) for v in p0],
         time_offset_s=float(sol.x[-1]),
-        time_offset_sigma_s=float(sig[-1]),
-        rms_initial_m=rms(r0),
+        time_offset_sigma_s=float(u.sig[-1]),
+        rms_initial_m=_rms(r0),
         rms_m=rms_fit,
         samples=int(t_fit.size),
         window_s=(float(lo), float(hi)),
         evaluations=model.evaluations,
         success=bool(sol.success),
         message=str(sol.message),
-        correlation=[[round(float(c), 4) for c in row] for row in corr[:-1, :-1]],
-        sigmas_independent=[float(v) for v in sig_iid[:-1]],
-        block_frames=block,
-        residual_lag1=float(lag1),
-        noise_m=noise,
+        correlation=[[round(float(c), 4) for c in row] for row in u.corr[:-1, :-1]],
+        sigmas_independent=[float(v) for v in u.sig_iid[:-1]],
+        block_frames=u.block,
+        residual_lag1=float(u.lag1),
+        noise_m=u.noise,
         condition=cond,
         warnings=warnings,
     )

@@ -330,6 +330,169 @@ def _rms(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.sum((a.reshape(-1, 2) - b.reshape(-1, 2)) ** 2, axis=1))))
 
 
+def _views_and_names(
+    images: Sequence[ImageLike], names: Sequence[str] | None, plane_image: ImageLike | None
+) -> tuple[list[ImageLike], list[str]]:
+    """The views in order, the plane image last (default: the last board view), and their names."""
+    views = list(images)
+    if names is None:
+        names = [
+            str(x) if not isinstance(x, np.ndarray) else f"image{i}" for i, x in enumerate(views)
+        ]
+    names = list(names)
+    if plane_image is not None:
+        views = [*views, plane_image]
+        names = [*names, "plane" if isinstance(plane_image, np.ndarray) else str(plane_image)]
+    if not views:
+        raise CalibrationError("no images given")
+    return views, names
+
+
+@dataclass
+class _BoardViews:
+    """Board corners found in the views: object and image points of each view that shows the
+    board, the names of those views, the common image size (px), and the plane image with its
+    corners."""
+
+    obj_pts: list[np.ndarray]
+    img_pts: list[np.ndarray]
+    used: list[str]
+    size: tuple[int, int]
+    plane_img: np.ndarray
+    plane_corners: np.ndarray
+
+
+def _find_board_views(
+    views: list[ImageLike],
+    names: list[str],
+    board: tuple[int, int],
+    objp: np.ndarray,
+    progress: bool | None,
+) -> _BoardViews:
+    """Find the board in every view (all of one size); the plane view (the last) must show it,
+    and at least 3 views in all."""
+    obj_pts, img_pts, used = [], [], []
+    size: tuple[int, int] | None = None
+    plane_corners: np.ndarray | None = None
+    plane_img: np.ndarray | None = None
+    items = list(enumerate(zip(views, names, strict=True)))
+    if progress or (progress is None and sys.stderr.isatty() and len(items) > 3):
+        from tqdm import tqdm
+
+        items = tqdm(items, desc="finding board corners", unit="image", leave=False)
+    for idx, (view, name) in items:
+        img = read_image(view)
+        s = (img.shape[1], img.shape[0])
+        if size is None:
+            size = s
+        elif s != size:
+            raise CalibrationError(f"image {name} is {s[0]}x{s[1]}, others are {size[0]}x{size[1]}")
+        corners = find_board_corners(img, board)
+        if idx == len(views) - 1:
+            plane_img, plane_corners = img, corners
+        if corners is None:
+            continue
+        obj_pts.append(objp)
+        img_pts.append(corners.astype(np.float32).reshape(-1, 1, 2))
+        used.append(name)
+    assert size is not None and plane_img is not None
+    if plane_corners is None:
+        raise CalibrationError(
+            f"the {board[0]}x{board[1]} board was not found in the plane image {names[-1]}"
+        )
+    if len(obj_pts) < 3:
+        raise CalibrationError(
+            f"the {board[0]}x{board[1]} board was found in only {len(obj_pts)} image(s); "
+            "at least 3 views (varied tilts) are needed for the intrinsics"
+        )
+    return _BoardViews(obj_pts, img_pts, used, size, plane_img, plane_corners)
+
+
+def _intrinsics(
+    found: _BoardViews, fix_k3: bool
+) -> tuple[float, np.ndarray, np.ndarray, list[float]]:
+    """OpenCV's camera calibration of the views: RMS (px), camera matrix, the first 5
+    distortion coefficients and each view's reprojection RMS (px)."""
+    flags = cv2.CALIB_FIX_K3 if fix_k3 else 0
+    rms, k, d, rvecs, tvecs = cv2.calibrateCamera(
+        found.obj_pts, found.img_pts, found.size, None, None, flags=flags
+    )
+    d = np.asarray(d, np.float64).ravel()[:5]
+    per_image = []
+    for op, ip, rv, tv in zip(found.obj_pts, found.img_pts, rvecs, tvecs, strict=True):
+        proj, _ = cv2.projectPoints(op, rv, tv, k, d)
+        per_image.append(_rms(proj, ip))
+    return rms, k, d, per_image
+
+
+@dataclass
+class _PlanePose:
+    """The board's pose in the plane image (Rodrigues vector, translation in m), its
+    reprojection RMS (px), the board-to-undistorted-pixel homography and the y flip (±1) that
+    makes the frame right-handed."""
+
+    rvec: np.ndarray
+    tvec: np.ndarray
+    rms_px: float
+    h_board: np.ndarray
+    flip: float
+
+
+def _plane_pose(
+    objp: np.ndarray, plane_corners: np.ndarray, k: np.ndarray, d: np.ndarray
+) -> _PlanePose:
+    """Plane pose from the plane image alone (planar PnP, then Levenberg–Marquardt refinement)."""
+    ok, rvec, tvec = cv2.solvePnP(
+        objp, plane_corners.astype(np.float32), k, d, flags=cv2.SOLVEPNP_IPPE
+    )
+    if not ok:
+        raise CalibrationError("could not compute the pose of the board in the plane image")
+    rvec, tvec = cv2.solvePnPRefineLM(objp, plane_corners.astype(np.float32), k, d, rvec, tvec)
+    proj, _ = cv2.projectPoints(objp, rvec, tvec, k, d)
+    plane_rms = _rms(proj, plane_corners)
+    rot, _ = cv2.Rodrigues(rvec)
+    h_board = k @ np.column_stack([rot[:, 0], rot[:, 1], tvec.ravel()])
+    h_board /= h_board[2, 2]
+    # Board z axis pointing away from the camera => flip y for a right-handed, z-to-camera frame.
+    flip = -1.0 if float(rot[:, 2] @ tvec.ravel()) > 0 else 1.0
+    return _PlanePose(rvec, tvec, plane_rms, h_board, flip)
+
+
+def _world_from_board(
+    pose: _PlanePose,
+    origin_offset_m: tuple[float, float] | None,
+    found: _BoardViews,
+    plane_name: str,
+    markers: MarkerConfig | None,
+    k: np.ndarray,
+    d: np.ndarray,
+) -> tuple[np.ndarray, str]:
+    """The board-to-world transform (3×3) and where its origin came from: the given world
+    coordinates (m) of board corner 0, or the green origin marker in the plane image."""
+    if origin_offset_m is not None:
+        offset = np.asarray(origin_offset_m, np.float64)
+        source = "board_offset"
+    else:
+        blob = detect_one(found.plane_img, as_config(markers)["origin"])
+        if blob is None:
+            raise CalibrationError(
+                f"no green origin marker found in the plane image {plane_name}; put it in view "
+                "or give the world coordinates of board corner 0 "
+                "(origin_offset_m / --origin-offset)"
+            )
+        und = cv2.undistortPoints(
+            np.array([[[blob.u_px, blob.v_px]]]), k, d, P=k, criteria=_UNDISTORT_CRITERIA
+        ).reshape(2)
+        g = np.linalg.solve(pose.h_board, np.array([und[0], und[1], 1.0]))
+        g = g[:2] / g[2]
+        offset = -np.array([g[0], pose.flip * g[1]])
+        source = "origin_marker"
+    world_from_board = np.array(
+        [[1.0, 0.0, offset[0]], [0.0, pose.flip, offset[1]], [0.0, 0.0, 1.0]]
+    )
+    return world_from_board, source
+
+
 def calibrate(
     images: Sequence[ImageLike],
     board: tuple[int, int],
@@ -368,113 +531,32 @@ def calibrate(
     if square_m <= 0 or not math.isfinite(square_m):
         raise CalibrationError(f"square size must be a positive length in metres, got {square_m}")
     board = check_board(board)
-    views = list(images)
-    if names is None:
-        names = [
-            str(x) if not isinstance(x, np.ndarray) else f"image{i}" for i, x in enumerate(views)
-        ]
-    names = list(names)
-    if plane_image is not None:
-        views = [*views, plane_image]
-        names = [*names, "plane" if isinstance(plane_image, np.ndarray) else str(plane_image)]
-    if not views:
-        raise CalibrationError("no images given")
+    views, names = _views_and_names(images, names, plane_image)
     plane_name = names[-1]  # the plane image is always the last view
-
     objp = board_points(board, square_m).astype(np.float32)
-    obj_pts, img_pts, used = [], [], []
-    size: tuple[int, int] | None = None
-    plane_corners: np.ndarray | None = None
-    plane_img: np.ndarray | None = None
-    items = list(enumerate(zip(views, names, strict=True)))
-    if progress or (progress is None and sys.stderr.isatty() and len(items) > 3):
-        from tqdm import tqdm
-
-        items = tqdm(items, desc="finding board corners", unit="image", leave=False)
-    for idx, (view, name) in items:
-        img = read_image(view)
-        s = (img.shape[1], img.shape[0])
-        if size is None:
-            size = s
-        elif s != size:
-            raise CalibrationError(f"image {name} is {s[0]}x{s[1]}, others are {size[0]}x{size[1]}")
-        corners = find_board_corners(img, board)
-        if idx == len(views) - 1:
-            plane_img, plane_corners = img, corners
-        if corners is None:
-            continue
-        obj_pts.append(objp)
-        img_pts.append(corners.astype(np.float32).reshape(-1, 1, 2))
-        used.append(name)
-    assert size is not None and plane_img is not None
-    if plane_corners is None:
-        raise CalibrationError(
-            f"the {board[0]}x{board[1]} board was not found in the plane image {plane_name}"
-        )
-    if len(obj_pts) < 3:
-        raise CalibrationError(
-            f"the {board[0]}x{board[1]} board was found in only {len(obj_pts)} image(s); "
-            "at least 3 views (varied tilts) are needed for the intrinsics"
-        )
-    flags = cv2.CALIB_FIX_K3 if fix_k3 else 0
-    rms, k, d, rvecs, tvecs = cv2.calibrateCamera(obj_pts, img_pts, size, None, None, flags=flags)
-    d = np.asarray(d, np.float64).ravel()[:5]
-    per_image = []
-    for op, ip, rv, tv in zip(obj_pts, img_pts, rvecs, tvecs, strict=True):
-        proj, _ = cv2.projectPoints(op, rv, tv, k, d)
-        per_image.append(_rms(proj, ip))
-
-    # Plane pose from the plane image alone (planar PnP, then Levenberg–Marquardt refinement).
-    ok, rvec, tvec = cv2.solvePnP(
-        objp, plane_corners.astype(np.float32), k, d, flags=cv2.SOLVEPNP_IPPE
+    found = _find_board_views(views, names, board, objp, progress)
+    rms, k, d, per_image = _intrinsics(found, fix_k3)
+    pose = _plane_pose(objp, found.plane_corners, k, d)
+    world_from_board, source = _world_from_board(
+        pose, origin_offset_m, found, plane_name, markers, k, d
     )
-    if not ok:
-        raise CalibrationError("could not compute the pose of the board in the plane image")
-    rvec, tvec = cv2.solvePnPRefineLM(objp, plane_corners.astype(np.float32), k, d, rvec, tvec)
-    proj, _ = cv2.projectPoints(objp, rvec, tvec, k, d)
-    plane_rms = _rms(proj, plane_corners)
-    rot, _ = cv2.Rodrigues(rvec)
-    h_board = k @ np.column_stack([rot[:, 0], rot[:, 1], tvec.ravel()])
-    h_board /= h_board[2, 2]
-    # Board z axis pointing away from the camera => flip y for a right-handed, z-to-camera frame.
-    flip = -1.0 if float(rot[:, 2] @ tvec.ravel()) > 0 else 1.0
-
-    if origin_offset_m is not None:
-        offset = np.asarray(origin_offset_m, np.float64)
-        source = "board_offset"
-    else:
-        blob = detect_one(plane_img, as_config(markers)["origin"])
-        if blob is None:
-            raise CalibrationError(
-                f"no green origin marker found in the plane image {plane_name}; put it in view "
-                "or give the world coordinates of board corner 0 "
-                "(origin_offset_m / --origin-offset)"
-            )
-        und = cv2.undistortPoints(
-            np.array([[[blob.u_px, blob.v_px]]]), k, d, P=k, criteria=_UNDISTORT_CRITERIA
-        ).reshape(2)
-        g = np.linalg.solve(h_board, np.array([und[0], und[1], 1.0]))
-        g = g[:2] / g[2]
-        offset = -np.array([g[0], flip * g[1]])
-        source = "origin_marker"
-    world_from_board = np.array([[1.0, 0.0, offset[0]], [0.0, flip, offset[1]], [0.0, 0.0, 1.0]])
-    homography = h_board @ np.linalg.inv(world_from_board)
+    homography = pose.h_board @ np.linalg.inv(world_from_board)
     homography /= homography[2, 2]
     cal = Calibration(
         camera_matrix=np.asarray(k, np.float64),
         dist_coeffs=d,
-        image_size=size,
+        image_size=found.size,
         homography=homography,
         rms_px=float(rms),
-        plane_rms_px=plane_rms,
+        plane_rms_px=pose.rms_px,
         world_from_board=world_from_board,
         board=(int(board[0]), int(board[1])),
         square_m=float(square_m),
         origin_source=source,
-        plane_rvec=rvec.ravel(),
-        plane_tvec_m=tvec.ravel(),
+        plane_rvec=pose.rvec.ravel(),
+        plane_tvec_m=pose.tvec.ravel(),
         per_image_rms_px=per_image,
-        images=used,
+        images=found.used,
     )
     worst = max(cal.rms_px, cal.plane_rms_px)
     if worst > max_rms_px and not force:

@@ -12,6 +12,7 @@ from typing import Literal
 import cv2
 import numpy as np
 
+from trunkrs.progress import Progress
 from trunkrs.vision.calibration import Calibration
 from trunkrs.vision.errors import TrackingError
 from trunkrs.vision.markers import MarkerConfig, as_config
@@ -137,6 +138,103 @@ def _open(path: str | Path) -> cv2.VideoCapture:
     return cap
 
 
+def _frame_rate(
+    cap: cv2.VideoCapture, path: str | Path, fps: float | None, time_source: str
+) -> float:
+    """The frame rate used (Hz): ``fps`` if given, else the container's (needed when the times
+    come from the frame rate)."""
+    fps_used = float(fps) if fps is not None else float(cap.get(cv2.CAP_PROP_FPS) or 0.0)
+    if time_source == "fps" and not (fps_used > 0 and math.isfinite(fps_used)):
+        raise TrackingError(f"video {path} has no frame rate in its container; pass fps (--fps)")
+    return fps_used
+
+
+@dataclass
+class _JumpGate:
+    """Refuses a detection farther (m) from the last accepted one than
+    ``max_speed_m_s · Δt + slack_m``."""
+
+    calib: Calibration
+    max_speed_m_s: float
+    slack_m: float
+    last_ok: tuple[float, float, float] | None = None  # (t, x, y) of the last accepted one
+
+    def passes(self, t: float, u_px: float, v_px: float) -> bool:
+        """Whether the detection at pixel ``(u_px, v_px)`` at time ``t`` (s) is accepted."""
+        x, y = self.calib.pixel_to_world(np.array([[u_px, v_px]]))[0]
+        if self.last_ok is not None:
+            limit = self.max_speed_m_s * abs(t - self.last_ok[0]) + self.slack_m
+            if math.hypot(x - self.last_ok[1], y - self.last_ok[2]) > limit:
+                return False
+        self.last_ok = (t, x, y)
+        return True
+
+
+@dataclass
+class _Frames:
+    """Per-frame columns of a tracked video: index, time (s), pixel position, blob area (px)
+    and status; and the first frame."""
+
+    frames: list[int] = field(default_factory=list)
+    times: list[float] = field(default_factory=list)
+    us: list[float] = field(default_factory=list)
+    vs: list[float] = field(default_factory=list)
+    areas: list[float] = field(default_factory=list)
+    status: list[str] = field(default_factory=list)
+    first: np.ndarray | None = None
+
+
+def _read_frames(
+    cap: cv2.VideoCapture,
+    path: str | Path,
+    calib: Calibration,
+    tracker: TipTracker,
+    fps_used: float,
+    time_source: str,
+    gate: _JumpGate | None,
+    max_frames: int | None,
+    bar: Progress,
+) -> _Frames:
+    """Decode and track every frame (up to ``max_frames``); the first must have the
+    calibration's size."""
+    out = _Frames()
+    i = 0
+    buf = None  # decoding into the same buffer avoids a fresh 2.4 MB allocation per frame
+    while max_frames is None or i < max_frames:
+        ok, frame = cap.read(buf) if buf is not None else cap.read()
+        if not ok:
+            break
+        buf = frame
+        if out.first is None:
+            out.first = frame.copy()
+            if (frame.shape[1], frame.shape[0]) != tuple(calib.image_size):
+                raise TrackingError(
+                    f"video {path} is {frame.shape[1]}x{frame.shape[0]} but the calibration "
+                    f"is for {calib.image_size[0]}x{calib.image_size[1]} images"
+                )
+        t = i / fps_used if time_source == "fps" else cap.get(cv2.CAP_PROP_POS_MSEC) / 1e3
+        blob = tracker.locate(frame)
+        out.frames.append(i)
+        out.times.append(t)
+        if blob is None:
+            out.us.append(math.nan)
+            out.vs.append(math.nan)
+            out.areas.append(0.0)
+            out.status.append("missing")
+        else:
+            out.us.append(blob.u_px)
+            out.vs.append(blob.v_px)
+            out.areas.append(blob.area_px)
+            if gate is None or gate.passes(t, blob.u_px, blob.v_px):
+                out.status.append("ok")
+            else:
+                out.status.append("gated")
+                tracker.reject()
+        i += 1
+        bar.update(i)
+    return out
+
+
 def track_video(
     path: str | Path,
     calib: Calibration,
@@ -183,79 +281,33 @@ def track_video(
         raise TrackingError(f"invalid value for `fps`: {fps} (must be a frame rate > 0, in Hz)")
     cap = _open(path)
     try:
-        fps_used = float(fps) if fps is not None else float(cap.get(cv2.CAP_PROP_FPS) or 0.0)
-        if time_source == "fps" and not (fps_used > 0 and math.isfinite(fps_used)):
-            raise TrackingError(
-                f"video {path} has no frame rate in its container; pass fps (--fps)"
-            )
+        fps_used = _frame_rate(cap, path, fps, time_source)
         n_hint = int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0)
         if max_frames is not None:
             n_hint = min(n_hint, max_frames) if n_hint > 0 else max_frames
         spec = as_config(markers)[role]
         tracker = TipTracker(spec, search_scale=search_scale)
-        from trunkrs.progress import Progress
-
+        gate = None if max_speed_m_s is None else _JumpGate(calib, max_speed_m_s, gate_slack_m)
         bar = Progress("tracking", n_hint or None, "frame", quiet=progress is False)
-        frames, times, us, vs, areas, status = [], [], [], [], [], []
-        first = None
-        last_ok: tuple[float, float, float] | None = None  # (t, x, y) of last accepted
-        i = 0
-        buf = None  # decoding into the same buffer avoids a fresh 2.4 MB allocation per frame
-        while max_frames is None or i < max_frames:
-            ok, frame = cap.read(buf) if buf is not None else cap.read()
-            if not ok:
-                break
-            buf = frame
-            if first is None:
-                first = frame.copy()
-                if (frame.shape[1], frame.shape[0]) != tuple(calib.image_size):
-                    raise TrackingError(
-                        f"video {path} is {frame.shape[1]}x{frame.shape[0]} but the calibration "
-                        f"is for {calib.image_size[0]}x{calib.image_size[1]} images"
-                    )
-            t = i / fps_used if time_source == "fps" else cap.get(cv2.CAP_PROP_POS_MSEC) / 1e3
-            blob = tracker.locate(frame)
-            frames.append(i)
-            times.append(t)
-            if blob is None:
-                us.append(math.nan)
-                vs.append(math.nan)
-                areas.append(0.0)
-                status.append("missing")
-            else:
-                us.append(blob.u_px)
-                vs.append(blob.v_px)
-                areas.append(blob.area_px)
-                status.append("ok")
-                if max_speed_m_s is not None:
-                    x, y = calib.pixel_to_world(np.array([[blob.u_px, blob.v_px]]))[0]
-                    if last_ok is not None:
-                        limit = max_speed_m_s * abs(t - last_ok[0]) + gate_slack_m
-                        if math.hypot(x - last_ok[1], y - last_ok[2]) > limit:
-                            status[-1] = "gated"
-                            tracker.reject()
-                    if status[-1] == "ok":
-                        last_ok = (t, x, y)
-            i += 1
-            bar.update(i)
+        got = _read_frames(cap, path, calib, tracker, fps_used, time_source, gate, max_frames, bar)
         bar.close()
     finally:
         cap.release()
-    if first is None:
+    if got.first is None:
         raise TrackingError(f"video {path} contains no decodable frames")
-    uv = np.column_stack([us, vs])
+    uv = np.column_stack([got.us, got.vs])
     xy = calib.pixel_to_world(uv)  # one vectorised undistortion for the whole video
-    st = np.array(status, dtype=object)
+    st = np.array(got.status, dtype=object)
     xy[st != "ok"] = np.nan
     return TipTrajectory(
-        frame=np.array(frames, dtype=np.int64),
-        time_s=np.array(times, dtype=np.float64),
+        frame=np.array(got.frames, dtype=np.int64),
+        time_s=np.array(got.times, dtype=np.float64),
         x_m=xy[:, 0],
         y_m=xy[:, 1],
         u_px=uv[:, 0],
         v_px=uv[:, 1],
-        area_px=np.array(areas),
+        area_px=np.array(got.areas),
         status=st,
         fps=fps_used,
-        first_frame=first,
+        first_frame=got.first,
     )
