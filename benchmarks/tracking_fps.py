@@ -36,8 +36,8 @@ sys.path.insert(0, str(ROOT / "python"))
 
 from trunkrs.vision import DEFAULT_MARKERS, calibrate, track_video  # noqa: E402
 from trunkrs.vision import render as vr  # noqa: E402
+from trunkrs.vision.frame_search import TipTracker  # noqa: E402
 from trunkrs.vision.markers import marker_mask  # noqa: E402
-from trunkrs.vision.tracker import TipTracker  # noqa: E402
 
 
 def naive_locate(frame: np.ndarray, spec) -> tuple[float, float] | None:

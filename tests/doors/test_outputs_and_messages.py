@@ -152,7 +152,7 @@ def test_an_obstacle_over_the_base_blames_the_obstacle() -> None:
 def test_track_fps_zero_says_so() -> None:
     from trunkrs.vision import Calibration  # noqa: F401 (import check)
     from trunkrs.vision.errors import TrackingError
-    from trunkrs.vision.tracking import track_video
+    from trunkrs.vision.video_track import track_video
 
     with pytest.raises(TrackingError, match="invalid value for `fps`: 0.0 \\(must be a frame"):
         track_video("missing.avi", None, fps=0.0)  # type: ignore[arg-type]
@@ -210,7 +210,7 @@ def test_plan_result_simulate_returns_the_best_plans_trajectory() -> None:
 
 
 def test_compare_command_reports_and_plots(tmp_path: Path, capsys) -> None:
-    from trunkrs.vision.tracking import TipTrajectory
+    from trunkrs.vision.video_track import TipTrajectory
 
     sc_path = scenario(tmp_path, duration=0.2)
     sim = tmp_path / "sim.csv"

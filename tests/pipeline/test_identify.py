@@ -12,7 +12,7 @@ from trunkrs.pipeline import scenario_doc as sd
 from trunkrs.pipeline.errors import IdentificationError
 from trunkrs.pipeline.identify import apply_params, identify, parse_params
 from trunkrs.simulation import simulate
-from trunkrs.vision.tracking import TipTrajectory
+from trunkrs.vision.video_track import TipTrajectory
 
 pytest.importorskip("scipy")
 

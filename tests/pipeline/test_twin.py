@@ -15,7 +15,7 @@ from trunkrs.pipeline.pickup import STEPS, PickupOptions, run_pickup
 from trunkrs.pipeline.rundir import RunFolder
 from trunkrs.pipeline.twin import TwinConfig
 from trunkrs.vision.compare import closest_approach
-from trunkrs.vision.tracking import TipTrajectory
+from trunkrs.vision.video_track import TipTrajectory
 
 ARTEFACTS = [
     "calib.json",

@@ -114,7 +114,7 @@ def test_window_search_equals_full_frame_detection(synth):
     """The fast path (prediction window, coarse search) measures exactly what a full-frame
     detection measures."""
     from trunkrs.vision import DEFAULT_MARKERS, detect_one
-    from trunkrs.vision.tracker import TipTracker
+    from trunkrs.vision.frame_search import TipTracker
 
     cap = cv2.VideoCapture(str(synth.video))
     tracker = TipTracker(DEFAULT_MARKERS["tip"])

@@ -101,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
     from trunkrs.outputs import check_plot, check_writable
     from trunkrs.vision.compare import compare_trajectories
     from trunkrs.vision.errors import VisionError
-    from trunkrs.vision.tracking import TipTrajectory
+    from trunkrs.vision.video_track import TipTrajectory
 
     check_plot(args.plot, "--plot")
     check_writable(

@@ -63,7 +63,7 @@ def run(args: argparse.Namespace) -> int:
     from trunkrs.pipeline.errors import IdentificationError
     from trunkrs.pipeline.identify import identify, parse_params, run_scenario_doc, write_result
     from trunkrs.vision.cli_args import parse_pair
-    from trunkrs.vision.tracking import TipTrajectory
+    from trunkrs.vision.video_track import TipTrajectory
 
     args.inputs = [args.source] + ([args.track] if args.track is not None else [])
     names = parse_params(args.params)

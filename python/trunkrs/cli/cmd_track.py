@@ -57,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     from trunkrs.outputs import check_plot, check_writable
     from trunkrs.vision.calibration import Calibration
     from trunkrs.vision.markers import MarkerConfig
-    from trunkrs.vision.tracking import track_video
+    from trunkrs.vision.video_track import track_video
 
     png = None
     if args.plot is not None:

@@ -49,7 +49,7 @@ from trunkrs.pipeline import scenario_doc as sd
 from trunkrs.pipeline.errors import IdentificationError
 from trunkrs.pipeline.rundir import atomic_path, atomic_write_text
 from trunkrs.vision.compare import align_start
-from trunkrs.vision.tracking import TipTrajectory
+from trunkrs.vision.video_track import TipTrajectory
 
 PARAMS = ("damping", "mass", "friction")
 UNITS = {"damping": "N·m·s/rad", "mass": "kg", "friction": "1"}

@@ -57,7 +57,7 @@ from trunkrs.vision.calibration import Calibration, calibrate
 from trunkrs.vision.camera import open_camera
 from trunkrs.vision.markers import MarkerConfig
 from trunkrs.vision.scene import DEFAULT_SCENARIO, extract_scene, scenario_dict
-from trunkrs.vision.tracking import track_video
+from trunkrs.vision.video_track import track_video
 
 STEPS = ("calibration", "snapshot", "scene", "plan", "execute", "track", "report")
 ANGLE_PIN_RAD = 1e-4

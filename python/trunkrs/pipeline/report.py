@@ -19,7 +19,7 @@ from trunkrs.pipeline.rundir import RunFolder, atomic_path, atomic_write_text
 from trunkrs.simulation import load_scenario, simulate
 from trunkrs.vision.compare import Comparison, compare_trajectories
 from trunkrs.vision.plots import plot_comparison
-from trunkrs.vision.tracking import TipTrajectory
+from trunkrs.vision.video_track import TipTrajectory
 
 REPORT = "report.md"
 FIGURE = "fig13.png"

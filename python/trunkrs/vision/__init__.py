@@ -51,7 +51,7 @@ from trunkrs.vision.scene import (
     scenario_toml,
     write_scenario,
 )
-from trunkrs.vision.tracking import TipTrajectory, track_video
+from trunkrs.vision.video_track import TipTrajectory, track_video
 
 __all__ = [
     "DEFAULT_MARKERS",

@@ -8,7 +8,7 @@ import numpy as np
 
 from trunkrs.outputs import atomic_path
 from trunkrs.vision.calibration import Calibration
-from trunkrs.vision.tracking import TipTrajectory
+from trunkrs.vision.video_track import TipTrajectory
 
 
 def _figure(**kw):

@@ -15,8 +15,8 @@ import numpy as np
 from trunkrs.progress import Progress
 from trunkrs.vision.calibration import Calibration
 from trunkrs.vision.errors import TrackingError
+from trunkrs.vision.frame_search import TipTracker
 from trunkrs.vision.markers import MarkerConfig, as_config
-from trunkrs.vision.tracker import TipTracker
 
 CSV_COLUMNS = ("frame", "time_s", "x_m", "y_m", "u_px", "v_px", "area_px", "status")
 STATUSES = ("ok", "missing", "gated")
