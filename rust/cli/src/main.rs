@@ -30,7 +30,7 @@ use exit::Failure;
 use trunkrs_core::batch::{simulate_scenario, Control, Variant};
 use trunkrs_core::ga::{GenerationReport, StopReason};
 use trunkrs_core::params::ContactModel;
-use trunkrs_core::plan::{self, PlanOptions, PlanResult};
+use trunkrs_core::plan::{self, PlanKind, PlanOptions};
 use trunkrs_core::scenario::limits::{DEFAULT_MAX_EVALUATIONS, DEFAULT_MAX_GRID_POINTS};
 use trunkrs_core::scenario::{contact_model_named, Scenario, TargetOverrides};
 
@@ -156,14 +156,6 @@ struct PlanArgs {
 /// `--plan-contact-model`: the values of `contact.model`, refused with the core's message.
 fn parse_contact_model(s: &str) -> Result<ContactModel, String> {
     contact_model_named("plan.contact_model", s).map_err(|e| e.to_string())
-}
-
-/// A contact model as the scenario file spells it.
-fn model_name(m: ContactModel) -> &'static str {
-    match m {
-        ContactModel::Penalty => "penalty",
-        ContactModel::Rigid => "rigid",
-    }
 }
 
 /// `A,B` as two numbers.
@@ -311,8 +303,8 @@ fn run(command: Command, control: &Control) -> Result<(), Failure> {
             );
             Ok(())
         }
-        Command::Plan(args) => run_plan(args, false, control),
-        Command::PlanObstacles(args) => run_plan(args, true, control),
+        Command::Plan(args) => run_plan(args, PlanKind::TorqueAngle, control),
+        Command::PlanObstacles(args) => run_plan(args, PlanKind::Obstacles, control),
         Command::Map {
             scenario,
             grid,
@@ -395,7 +387,7 @@ fn progress_line(r: &GenerationReport, evals_per_s: f64) -> String {
 /// Seconds between plan progress lines when stderr is not a terminal.
 const LOG_INTERVAL: Duration = Duration::from_secs(5);
 
-fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Failure> {
+fn run_plan(args: PlanArgs, kind: PlanKind, control: &Control) -> Result<(), Failure> {
     check_threads(args.threads)?;
     let sc = Scenario::from_path(&args.scenario)?;
     signals::input_read();
@@ -407,6 +399,7 @@ fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Fa
         direction_weight: args.direction_weight,
     })?;
     let options = PlanOptions {
+        kind,
         seed: args.seed,
         generations: args.generations,
         population: args.population,
@@ -429,7 +422,7 @@ fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Fa
         LOG_INTERVAL
     };
     let mut last_line: Option<Instant> = None;
-    let mut observer = |r: &GenerationReport| {
+    let observer = |r: &GenerationReport| {
         let due = last_line.is_none_or(|t| t.elapsed() >= every);
         if !quiet && due {
             last_line = Some(Instant::now());
@@ -440,11 +433,8 @@ fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Fa
         ControlFlow::Continue(())
     };
     let result = plan::in_pool(args.threads, || {
-        if obstacles {
-            plan::plan_obstacles_with(&sc, &options, &mut observer, control)
-        } else {
-            plan::plan_with(&sc, &options, &mut observer, control)
-        }
+        let hooks = plan::Hooks::default().observer(observer).control(control);
+        plan::plan(&sc, &options, hooks)
     })??;
     let was_interrupted = result.stop_reason == StopReason::Interrupted;
     if was_interrupted {
@@ -470,7 +460,7 @@ fn run_plan(args: PlanArgs, obstacles: bool, control: &Control) -> Result<(), Fa
         let text = format!("{head},\n  \"wall_time_s\": {wall},\n  \"threads\": {threads}\n}}");
         print_stdout(&format!("{text}\n"))?;
     } else {
-        print_stdout(&summary(&result, &sc, wall))?;
+        print_stdout(&format!("{}\n", result.summary(Some(&sc), wall)))?;
     }
     if was_interrupted {
         return Err(interrupted("printed the best plan so far"));
@@ -498,81 +488,4 @@ fn print_stdout(text: &str) -> Result<(), Failure> {
                 format!("cannot write to stdout: {e}")
             })
         })
-}
-
-/// The human-readable result; `sc` is the scenario planned for (its model and tolerances are
-/// the verification's).
-fn summary(r: &PlanResult, sc: &Scenario, wall: f64) -> String {
-    use std::fmt::Write as _;
-    let model = sc.contact.model;
-    let mut s = String::new();
-    _ = writeln!(s, "stop reason: {}", r.stop_explanation());
-    for v in &r.variables {
-        _ = writeln!(
-            s,
-            "{:<20} = {:.6}   (bounds [{}, {}])",
-            v.name, v.value, v.lower, v.upper
-        );
-    }
-    for (i, o) in r.obstacles.iter().flatten().enumerate() {
-        let role = if o.movable {
-            "placed"
-        } else if o.avoid {
-            "gate"
-        } else {
-            "fixed"
-        };
-        _ = writeln!(
-            s,
-            "obstacle[{i}] ({role}): x {:.4} m, y {:.4} m, radius {:.4} m",
-            o.x, o.y, o.radius
-        );
-    }
-    match r.closest {
-        Some(c) => {
-            _ = writeln!(
-                s,
-                "closest approach: {:.3} mm at t = {:.4} s, tip ({:.4}, {:.4}) m; cost {:.6} m",
-                c.distance * 1e3,
-                c.t,
-                c.tip[0],
-                c.tip[1],
-                c.cost
-            );
-            if let Some(a) = c.velocity_angle {
-                _ = writeln!(s, "velocity direction error: {:.2} deg", a.to_degrees());
-            }
-            if let Some(a) = c.orientation_angle {
-                _ = writeln!(s, "orientation error: {:.2} deg", a.to_degrees());
-            }
-        }
-        None => _ = writeln!(s, "no feasible plan found (violation {:.3e})", r.violation),
-    }
-    if let Some(kind) = &r.verify_failure {
-        _ = writeln!(
-            s,
-            "the best screened point failed its re-simulation at the scenario's tolerances \
-             ({kind})"
-        );
-    }
-    let screened = r.screen_rtol != sc.sim.solver.rtol
-        || r.screen_atol != sc.sim.solver.atol
-        || r.screen_contact_model != model;
-    if let (true, Some(c)) = (screened, r.screen_cost) {
-        _ = writeln!(
-            s,
-            "screening cost {c:.6} m (GA simulations at rtol {:e}, atol {:e}, {} contact; the \
-             closest approach above is re-simulated at [sim]'s tolerances, {} contact)",
-            r.screen_rtol,
-            r.screen_atol,
-            model_name(r.screen_contact_model),
-            model_name(model)
-        );
-    }
-    _ = writeln!(
-        s,
-        "{} generations, {} simulations ({} failed), seed {}, {:.2} s wall",
-        r.generations, r.evaluations, r.failed_evaluations, r.seed, wall
-    );
-    s
 }

@@ -124,7 +124,6 @@ fn scores_from_py(value: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<Result<(f6
 fn run<'py>(
     py: Python<'py>,
     scenario: &Scenario,
-    obstacles: bool,
     options: PlanOptions,
     threads: Option<usize>,
     progress: Option<Bound<'py, PyAny>>,
@@ -146,11 +145,6 @@ fn run<'py>(
     let (answer_tx, answer_rx) = mpsc::channel::<Answer>();
     let started = Instant::now();
     let mut stop = Stop::Normal;
-    let kind = if obstacles {
-        PlanKind::Obstacles
-    } else {
-        PlanKind::TorqueAngle
-    };
     let remote = evaluator.is_some();
 
     let outcome = std::thread::scope(|s| {
@@ -177,14 +171,11 @@ fn run<'py>(
             let external: Option<&core_plan::BatchEvaluator<'_>> =
                 if remote { Some(&external) } else { None };
             core_plan::in_pool(threads, || {
-                core_plan::run_kind(
-                    kind,
-                    scenario,
-                    &options,
-                    &mut observer,
-                    &worker_control,
-                    external,
-                )
+                let hooks = core_plan::Hooks::default()
+                    .observer(&mut observer)
+                    .control(&worker_control)
+                    .external(external);
+                core_plan::plan(scenario, &options, hooks)
             })
             .and_then(|r| r)
         });
@@ -336,6 +327,7 @@ fn options(
         screen,
         // Checked by the core (`effective_settings`), errors naming plan.goal.
         goal,
+        ..PlanOptions::default()
     })
 }
 
@@ -401,7 +393,7 @@ fn plan<'py>(
         goal,
     )?;
     let threads = threads_arg(threads)?;
-    run(py, &scenario.inner, false, o, threads, progress, evaluator)
+    run(py, &scenario.inner, o, threads, progress, evaluator)
 }
 
 /// Plan the positions and radii of the scenario's obstacles (their number is the scenario's
@@ -443,7 +435,11 @@ fn plan_obstacles<'py>(
         goal,
     )?;
     let threads = threads_arg(threads)?;
-    run(py, &scenario.inner, true, o, threads, progress, evaluator)
+    let o = PlanOptions {
+        kind: PlanKind::Obstacles,
+        ..o
+    };
+    run(py, &scenario.inner, o, threads, progress, evaluator)
 }
 
 /// The cost landscape (paper Fig. 4a): closest approach for every (torque, angle) of the grid,

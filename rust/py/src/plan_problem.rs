@@ -102,6 +102,7 @@ impl PyPlanProblem {
     ) -> PyResult<Self> {
         let kind = kind_named(kind)?;
         let options = PlanOptions {
+            kind,
             direction_weight,
             rtol: plan_rtol,
             atol: plan_atol,
@@ -112,7 +113,7 @@ impl PyPlanProblem {
             screen,
             ..PlanOptions::default()
         };
-        let inner = CostFunction::new(&scenario.inner, kind, &options).map_err(plan_err)?;
+        let inner = CostFunction::new(&scenario.inner, &options).map_err(plan_err)?;
         Ok(PyPlanProblem { inner })
     }
 

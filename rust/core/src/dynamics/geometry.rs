@@ -1,5 +1,8 @@
-//! Planar geometry used by contact detection and validation: chain joint positions (docs/model.md) and
-//! the closest point of a link segment to an obstacle centre.
+//! Planar geometry used by contact detection, validation and the planner: chain joint positions
+//! (docs/model.md), the closest point of a link segment to an obstacle centre, and how deep a
+//! pose reaches into obstacles.
+
+use crate::params::Obstacle;
 
 /// Joint positions `p_0 = 0, p_i = p_{i-1} + L_i (cos θ_i, sin θ_i)` (docs/model.md), written into
 /// `out` (length N+1). Angles are absolute, from +x, CCW.
@@ -50,6 +53,32 @@ pub fn segment_closest(a: [f64; 2], b: [f64; 2], o: [f64; 2]) -> SegmentClosest 
     SegmentClosest { s, sigma, q, dist }
 }
 
+/// `(link i, obstacle j, closest distance between them)` for every link of the chain through
+/// `joints` and every obstacle, links outer, obstacles inner, m.
+pub fn link_obstacle_distances<'a>(
+    joints: &'a [[f64; 2]],
+    obstacles: &'a [Obstacle],
+) -> impl Iterator<Item = (usize, usize, f64)> + 'a {
+    joints.windows(2).enumerate().flat_map(move |(i, seg)| {
+        obstacles
+            .iter()
+            .enumerate()
+            .map(move |(j, o)| (i, j, segment_closest(seg[0], seg[1], [o.x, o.y]).dist))
+    })
+}
+
+/// Summed penetration of the chain pose `angles` into `obstacles`,
+/// `Σ max(0, r + thickness − dist(link, centre))` over links and obstacles (0 when free), m.
+pub fn penetration(lengths: &[f64], angles: &[f64], thickness: f64, obstacles: &[Obstacle]) -> f64 {
+    if obstacles.is_empty() {
+        return 0.0;
+    }
+    let joints = joint_positions(lengths, angles);
+    link_obstacle_distances(&joints, obstacles)
+        .map(|(_, j, d)| (obstacles[j].radius + thickness - d).max(0.0))
+        .fold(0.0, |total, depth| total + depth)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -67,5 +96,22 @@ mod tests {
         let c = segment_closest([0.0, 0.0], [1.0, 0.0], [2.0, 0.0]);
         assert_eq!(c.s, 1.0);
         assert!((c.sigma - 2.0).abs() < 1e-15 && (c.dist - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn penetration_sums_the_overlap_of_each_link() {
+        // A straight chain of two 0.1 m links along +x, an obstacle of radius 0.02 m centred
+        // 0.01 m above the joint between them: both links pass 0.01 m from its centre.
+        let o = [Obstacle {
+            x: 0.1,
+            y: 0.01,
+            radius: 0.02,
+        }];
+        let p = penetration(&[0.1, 0.1], &[0.0, 0.0], 0.005, &o);
+        assert!((p - 2.0 * (0.02 + 0.005 - 0.01)).abs() < 1e-15, "{p}");
+        assert_eq!(penetration(&[0.1, 0.1], &[0.0, 0.0], 0.005, &[]), 0.0);
+        // Pointing away (along -x), nothing touches.
+        let away = std::f64::consts::PI;
+        assert_eq!(penetration(&[0.1, 0.1], &[away, away], 0.005, &o), 0.0);
     }
 }

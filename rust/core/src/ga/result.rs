@@ -1,6 +1,6 @@
 //! What a run reports: per generation to the observer, and at the end.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::settings::GaSettings;
 
@@ -30,7 +30,7 @@ pub struct GenerationReport {
 }
 
 /// Why a run stopped.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StopReason {
     /// `max_generations` reached.
@@ -49,7 +49,7 @@ pub enum StopReason {
 }
 
 /// One generation of the convergence history.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct HistoryEntry {
     /// Best feasible cost so far.
     pub best_cost: Option<f64>,

@@ -34,7 +34,7 @@
 //! matters, never their length (as in the paper). Without direction terms `c(t)` is the distance
 //! and the cost is exactly Eq. 7.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::dynamics::geometry::segment_closest;
 use crate::scenario::Target;
@@ -44,7 +44,7 @@ use crate::trajectory::Trajectory;
 pub const DEFAULT_DIRECTION_WEIGHT: f64 = 0.05;
 
 /// Where and how close the tip came to the target.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ClosestApproach {
     /// Time of the best point, s.
     pub t: f64,

@@ -13,7 +13,7 @@ use crate::error::Result;
 use crate::ga::Problem;
 use crate::scenario::{PlanSettings, Scenario};
 
-use super::problems::{ObstacleProblem, TorqueAngleProblem};
+use super::problems::{Obstacles, PlanningProblem, TorqueAngle, Variables};
 use super::{effective_settings, objective, screening_scenarios, Objective, PlanKind, PlanOptions};
 
 /// How one point scored.
@@ -51,11 +51,13 @@ pub struct CostFunction {
 }
 
 impl CostFunction {
-    /// The problem `kind` of `scenario` with `options` applied and validated as [`super::plan`]
-    /// validates them.
-    pub fn new(scenario: &Scenario, kind: PlanKind, options: &PlanOptions) -> Result<Self> {
-        if kind == PlanKind::Obstacles {
-            super::Roles::of(scenario, true).require_movable()?;
+    /// The problem `options.kind` of `scenario` with `options` applied and validated as
+    /// [`super::plan`] validates them.
+    pub fn new(scenario: &Scenario, options: &PlanOptions) -> Result<Self> {
+        let kind = options.kind;
+        match kind {
+            PlanKind::TorqueAngle => TorqueAngle::check(&super::Roles::of(scenario, false))?,
+            PlanKind::Obstacles => Obstacles::check(&super::Roles::of(scenario, true))?,
         }
         // No run here, so no budget to cap.
         let options = PlanOptions {
@@ -83,8 +85,14 @@ impl CostFunction {
             &self.screen
         };
         match self.kind {
-            PlanKind::TorqueAngle => f(&TorqueAngleProblem::new(sc, self.objective.clone())),
-            PlanKind::Obstacles => f(&ObstacleProblem::new(sc, self.objective.clone())),
+            PlanKind::TorqueAngle => f(&PlanningProblem::<TorqueAngle>::new(
+                sc,
+                self.objective.clone(),
+            )),
+            PlanKind::Obstacles => f(&PlanningProblem::<Obstacles>::new(
+                sc,
+                self.objective.clone(),
+            )),
         }
     }
 
@@ -130,23 +138,9 @@ trait ScoredProblem: Problem {
         -> std::result::Result<(f64, f64), &'static str>;
 }
 
-impl ScoredProblem for TorqueAngleProblem<'_> {
+impl<V: Variables> ScoredProblem for PlanningProblem<'_, V> {
     fn names(&self) -> Vec<String> {
-        self.variable_names()
-    }
-    fn scored(
-        &self,
-        x: &[f64],
-        control: &Control,
-    ) -> std::result::Result<(f64, f64), &'static str> {
-        self.score_in(self.scenario, x, control)
-            .map(|(c, g)| (c.cost, g))
-    }
-}
-
-impl ScoredProblem for ObstacleProblem<'_> {
-    fn names(&self) -> Vec<String> {
-        ObstacleProblem::names(self)
+        PlanningProblem::names(self)
     }
     fn scored(
         &self,

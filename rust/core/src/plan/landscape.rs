@@ -9,7 +9,8 @@ use crate::error::{Result, TrunkError};
 use crate::scenario::Scenario;
 
 use super::cost::Objective;
-use super::problems::{start_penetration, TorqueAngleProblem};
+use super::problems::TorqueAngleProblem;
+use crate::dynamics::geometry::penetration;
 
 /// One grid cell: `None` = start pose blocked, `Err(true)` = not computed (cancelled),
 /// `Err(false)` = simulation failed, else (distance, cost, time).
@@ -76,7 +77,7 @@ pub fn cost_map(
         .par_iter()
         .map(|&(t, a)| {
             let pose = vec![a; ch.n()];
-            if start_penetration(&ch.lengths, &pose, ch.thickness, &scenario.obstacles) > 0.0 {
+            if penetration(&ch.lengths, &pose, ch.thickness, &scenario.obstacles) > 0.0 {
                 control.tick();
                 return None;
             }

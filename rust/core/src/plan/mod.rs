@@ -1,15 +1,21 @@
 //! The planner (paper §4.1 and §4.3): the GA of [`crate::ga`] applied to the simulator.
 //!
-//! - [`plan`]: find the constant base torque and the straight start angle that bring the tip
-//!   closest to the scenario's `[target]` (obstacles fixed).
-//! - [`plan_obstacles`]: find positions and radii of the scenario's movable obstacles
-//!   (`movable = true`; when none is marked, every obstacle that is not a gate) for the
-//!   scenario's fixed torque and start. [`plan`] also places movable obstacles, jointly with
-//!   the torque and angle. Gates (`avoid = true`) are constraints of both ([`scene`]).
+//! - [`plan`] solves the problem [`PlanOptions::kind`] names, one [`problems::PlanningProblem`]
+//!   generic over its [`problems::Variables`]:
+//!   - [`PlanKind::TorqueAngle`] (the default): find the constant base torque and the straight
+//!     start angle that bring the tip closest to the scenario's `[target]`; obstacles marked
+//!     `movable = true` are placed jointly with them.
+//!   - [`PlanKind::Obstacles`]: find positions and radii of the scenario's movable obstacles
+//!     (`movable = true`; when none is marked, every obstacle that is not a gate) for the
+//!     scenario's fixed torque and start.
+//!
+//!   Gates (`avoid = true`) are constraints of both ([`scene`]). [`Hooks`] carry a run's
+//!   observer, cancellation and external evaluator.
 //! - [`cost_map`]: the (angle, torque) landscape of Fig. 4a in one parallel batch.
 //!
 //! The cost is in [`cost`] (Eq. 7 on the continuous path, window, direction terms), the problems
-//! and their constraints in [`problems`], the result in [`result`].
+//! and their constraints in [`problems`], the result in [`result`] (and its summary text,
+//! [`PlanResult::summary`]).
 //!
 //! # Settings
 //! `[plan]` maps onto [`GaSettings`]: `population`, `generations` → `max_generations`,
@@ -64,13 +70,18 @@ use crate::scenario::{PlanSettings, Scenario, Target};
 pub use cost::{ClosestApproach, Objective, DEFAULT_DIRECTION_WEIGHT};
 pub use external::{CostFunction, PointScore};
 pub use landscape::CostMap;
-pub use problems::{BatchEvaluator, Evaluation, ObstacleProblem, TorqueAngleProblem};
+pub use problems::{
+    BatchEvaluator, Evaluation, ObstacleProblem, Obstacles, PlanningProblem, TorqueAngle,
+    TorqueAngleProblem, Variables,
+};
 pub use result::{PlanKind, PlanResult, Variable};
 pub use scene::{PlacedObstacle, Roles};
 
 /// Per-run overrides of the scenario's `[plan]` settings (and a few planner-only options).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PlanOptions {
+    /// Which problem to solve (default: torque and angle).
+    pub kind: PlanKind,
     pub seed: Option<u64>,
     pub generations: Option<usize>,
     pub population: Option<usize>,
@@ -209,42 +220,120 @@ pub fn in_pool<T: Send>(threads: Option<usize>, f: impl FnOnce() -> T + Send) ->
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn finish(
-    kind: PlanKind,
-    roles: &Roles,
-    names: Vec<String>,
-    bounds: (Vec<f64>, Vec<f64>),
+/// How a run of [`plan`] is watched and stopped, and where its simulations run; the default
+/// runs quietly to its end on the current rayon pool.
+#[derive(Default)]
+pub struct Hooks<'a> {
+    observer: Option<Box<Observer<'a>>>,
+    control: Control,
+    external: Option<&'a BatchEvaluator<'a>>,
+}
+
+impl<'a> Hooks<'a> {
+    /// Call `observer` once per generation on the calling thread; `ControlFlow::Break(())`
+    /// stops the run with the best so far (`stop_reason = observer`).
+    pub fn observer(
+        mut self,
+        observer: impl FnMut(&GenerationReport) -> ControlFlow<()> + 'a,
+    ) -> Self {
+        self.observer = Some(Box::new(observer));
+        self
+    }
+
+    /// Stop with the best of the completed generations (`stop_reason = interrupted`) as soon
+    /// as `control` is cancelled; `control` also counts the simulations run.
+    pub fn control(mut self, control: &Control) -> Self {
+        self.control = control.clone();
+        self
+    }
+
+    /// Compute the GA's simulations with `external` (e.g. on a cluster; it must return what
+    /// local evaluation returns, and then so does the plan). The good-enough stop and the
+    /// final verification run here.
+    pub fn external(mut self, external: Option<&'a BatchEvaluator<'a>>) -> Self {
+        self.external = external;
+        self
+    }
+}
+
+/// Plan for `scenario` (paper §4.1 and §4.3): the problem [`PlanOptions::kind`] names, with the
+/// scenario's `[plan]` settings and the options' overrides.
+///
+/// Torque and angle: variables `[torque, angle]` (then a triple per movable obstacle), bounds
+/// `plan.torque_bounds`, `plan.angle_bounds`, constraint `|torque| ≥ plan.min_abs_torque`
+/// (repaired) and a start pose free of obstacles. Obstacles: the positions and radii of the
+/// movable obstacles (the file's values of those are ignored) for the scenario's torque and
+/// start; the others stay fixed. Bounds `plan.position_bounds`, `plan.radius_bounds`; a layout
+/// that overlaps the start pose, the base or another obstacle is infeasible and never simulated,
+/// and so is a path that touches a gate ([`scene`]).
+pub fn plan(scenario: &Scenario, options: &PlanOptions, hooks: Hooks<'_>) -> Result<PlanResult> {
+    match options.kind {
+        PlanKind::TorqueAngle => solve::<TorqueAngle>(scenario, options, hooks),
+        PlanKind::Obstacles => solve::<Obstacles>(scenario, options, hooks),
+    }
+}
+
+/// [`plan`] for the problem with variables `V`: the GA at the screening settings, then the
+/// verification of its best point at the scenario's own.
+fn solve<V: Variables>(
+    scenario: &Scenario,
+    options: &PlanOptions,
+    mut hooks: Hooks<'_>,
+) -> Result<PlanResult> {
+    V::check(&Roles::of(scenario, V::ALL_IF_NONE))?;
+    let settings = effective_settings(&scenario.plan, options)?;
+    let obj = objective(scenario, options)?;
+    let (sc, screen) = screening_scenarios(scenario, &settings);
+    let mut problem = PlanningProblem::<V>::new(&screen, obj.clone());
+    problem.control = hooks.control.clone();
+    problem.evaluation = Evaluation {
+        verify: Some(&sc),
+        external: hooks.external,
+    };
+    let mut quiet = |_: &GenerationReport| ControlFlow::Continue(());
+    let observer: &mut Observer<'_> = match hooks.observer.as_deref_mut() {
+        Some(o) => o,
+        None => &mut quiet,
+    };
+    let ga = minimize(&problem, &ga_settings(&settings, options), observer)?;
+    let verified = verify(&ga, &screen, |x| {
+        problem.score_in(&sc, x, &Control::default())
+    });
+    Ok(finish(&problem, ga, verified, &obj, settings))
+}
+
+/// The result of a run: the GA's best point, its verification and the run's settings.
+fn finish<V: Variables>(
+    problem: &PlanningProblem<'_, V>,
     ga: GaResult,
     verified: Verification,
     objective: &Objective,
     settings: PlanSettings,
-    failures: std::collections::BTreeMap<String, usize>,
 ) -> PlanResult {
-    let variables = names
+    let (lower, upper) = problem.bounds();
+    let variables = problem
+        .names()
         .into_iter()
         .enumerate()
         .map(|(i, name)| Variable {
             name,
             value: ga.best_x[i],
-            lower: bounds.0[i],
-            upper: bounds.1[i],
+            lower: lower[i],
+            upper: upper[i],
         })
         .collect();
     // Feasible when the GA's best point is, and its verification at the scenario's tolerances
     // simulated and touched no gate (always so when the GA did not screen).
     let feasible = ga.best_cost.is_some() && verified.ok();
     let violation = ga.best_violation.max(verified.gate_violation);
-    let (torque, angle, triples) = match kind {
-        PlanKind::TorqueAngle => (Some(ga.best_x[0]), Some(ga.best_x[1]), &ga.best_x[2..]),
-        PlanKind::Obstacles => (None, None, &ga.best_x[..]),
-    };
-    // The layout is reported whenever the planner moved something (always for obstacle
-    // planning): every obstacle in file order, flagged `movable` / `avoid`.
-    let obstacles = (kind == PlanKind::Obstacles || !roles.movable.is_empty())
-        .then(|| roles.placed(&roles.layout(triples)));
+    let (torque, angle) = V::torque_angle(&ga.best_x);
+    // The layout is reported whenever the planner moved something: every obstacle in file
+    // order, flagged `movable` / `avoid`.
+    let roles = &problem.roles;
+    let obstacles = (!roles.movable.is_empty())
+        .then(|| roles.placed(&roles.layout(problem.triples(&ga.best_x))));
     let mut result = PlanResult {
-        kind,
+        kind: V::KIND,
         variables,
         torque,
         angle,
@@ -264,144 +353,17 @@ fn finish(
         evaluations: ga.evaluations,
         failed_evaluations: ga.failed_evaluations,
         verifications: ga.verifications,
-        failures,
+        failures: problem.failures.snapshot(),
         stop_reason: ga.stop_reason,
         stop_detail: String::new(),
         seed: ga.seed,
         settings,
         ga_settings: ga.settings,
         history: ga.history,
-        version: ga.version,
+        version: ga.version.to_string(),
     };
     result.stop_detail = result.stop_explanation();
     result
-}
-
-/// Paper §4.1: plan the constant base torque and the straight start angle (obstacles fixed).
-/// Variables `[torque, angle]`, bounds `plan.torque_bounds`, `plan.angle_bounds`, constraint
-/// `|torque| ≥ plan.min_abs_torque` (repaired) and a start pose free of obstacles.
-pub fn plan(
-    scenario: &Scenario,
-    options: &PlanOptions,
-    observer: &mut Observer<'_>,
-) -> Result<PlanResult> {
-    plan_with(scenario, options, observer, &Control::default())
-}
-
-/// [`plan`] that stops with the best of the completed generations
-/// (`stop_reason = interrupted`) as soon as `control` is cancelled; `control` also counts the
-/// simulations run.
-pub fn plan_with(
-    scenario: &Scenario,
-    options: &PlanOptions,
-    observer: &mut Observer<'_>,
-    control: &Control,
-) -> Result<PlanResult> {
-    run_kind(
-        PlanKind::TorqueAngle,
-        scenario,
-        options,
-        observer,
-        control,
-        None,
-    )
-}
-
-/// Paper §4.3: plan the positions and radii of the scenario's movable obstacles (the file's
-/// values of those are ignored) for the scenario's torque and start; the others stay fixed.
-/// Bounds `plan.position_bounds`, `plan.radius_bounds`; a layout that overlaps the start pose,
-/// the base or another obstacle is infeasible and never simulated, and so is a path that
-/// touches a gate ([`scene`]).
-pub fn plan_obstacles(
-    scenario: &Scenario,
-    options: &PlanOptions,
-    observer: &mut Observer<'_>,
-) -> Result<PlanResult> {
-    plan_obstacles_with(scenario, options, observer, &Control::default())
-}
-
-/// [`plan_obstacles`] with cancellation and progress, as [`plan_with`].
-pub fn plan_obstacles_with(
-    scenario: &Scenario,
-    options: &PlanOptions,
-    observer: &mut Observer<'_>,
-    control: &Control,
-) -> Result<PlanResult> {
-    run_kind(
-        PlanKind::Obstacles,
-        scenario,
-        options,
-        observer,
-        control,
-        None,
-    )
-}
-
-/// Either planner, with an optional evaluator that computes the GA's simulations elsewhere
-/// (e.g. on a cluster; it must return what local evaluation returns, and then so does the
-/// plan). The good-enough stop and the final verification run here.
-pub fn run_kind(
-    kind: PlanKind,
-    scenario: &Scenario,
-    options: &PlanOptions,
-    observer: &mut Observer<'_>,
-    control: &Control,
-    external: Option<&BatchEvaluator<'_>>,
-) -> Result<PlanResult> {
-    if kind == PlanKind::Obstacles {
-        Roles::of(scenario, true).require_movable()?;
-    }
-    let settings = effective_settings(&scenario.plan, options)?;
-    let obj = objective(scenario, options)?;
-    let (sc, screen) = screening_scenarios(scenario, &settings);
-    let evaluation = Evaluation {
-        verify: Some(&sc),
-        external,
-    };
-    let ga_set = ga_settings(&settings, options);
-    let (roles, names, bounds, ga, verified, failures) = match kind {
-        PlanKind::TorqueAngle => {
-            let mut problem = TorqueAngleProblem::new(&screen, obj.clone());
-            problem.control = control.clone();
-            problem.evaluation = evaluation;
-            let ga = minimize(&problem, &ga_set, observer)?;
-            let verified = verify(&ga, &screen, |x| {
-                problem.score_in(&sc, x, &Control::default())
-            });
-            let names = problem.variable_names();
-            let failures = problem.failures.snapshot();
-            (
-                problem.roles.clone(),
-                names,
-                problem.bounds(),
-                ga,
-                verified,
-                failures,
-            )
-        }
-        PlanKind::Obstacles => {
-            let mut problem = ObstacleProblem::new(&screen, obj.clone());
-            problem.control = control.clone();
-            problem.evaluation = evaluation;
-            let ga = minimize(&problem, &ga_set, observer)?;
-            let verified = verify(&ga, &screen, |x| {
-                problem.score_in(&sc, x, &Control::default())
-            });
-            let names = problem.names();
-            let failures = problem.failures.snapshot();
-            (
-                problem.roles.clone(),
-                names,
-                problem.bounds(),
-                ga,
-                verified,
-                failures,
-            )
-        }
-    };
-    Ok(finish(
-        kind, &roles, names, bounds, ga, verified, &obj, settings, failures,
-    ))
 }
 
 /// The scenario with the run's `[plan]` settings (its `[sim]` and `[contact]` untouched: the

@@ -1,10 +1,12 @@
-//! The two planning problems as [`Problem`]s for the GA.
+//! The two planning problems as [`Problem`]s for the GA: one [`PlanningProblem`], generic over
+//! its [`Variables`].
 //!
-//! - [`TorqueAngleProblem`] (paper §4.1): variables `[torque (N·m), start angle (rad)]` for a
-//!   constant base torque and a straight chain at rest; obstacles fixed.
-//! - [`ObstacleProblem`] (paper §4.3): variables `[x_0, y_0, r_0, x_1, y_1, r_1, ...]` (m), one
-//!   triple per `[[obstacle]]` of the scenario; torque profile and start pose fixed (the
-//!   scenario's).
+//! - [`TorqueAngle`] (paper §4.1, [`TorqueAngleProblem`]): variables `[torque (N·m), start angle
+//!   (rad)]` for a constant base torque and a straight chain at rest, then a triple per movable
+//!   obstacle (below).
+//! - [`Obstacles`] (paper §4.3, [`ObstacleProblem`]): variables `[x_0, y_0, r_0, x_1, y_1, r_1,
+//!   ...]` (m), one triple per movable `[[obstacle]]` ([`Roles`]); torque profile and start pose
+//!   fixed (the scenario's).
 //!
 //! Constraints are feasibility constraints (Deb's rules in the GA, no penalty weights):
 //! - `|τ| ≥ plan.min_abs_torque` — also *repaired*: a torque inside the forbidden band
@@ -24,36 +26,15 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Mutex;
 
 use crate::batch::{prepare, Control, Variant};
-use crate::dynamics::geometry::{joint_positions, segment_closest};
-use crate::error::TrunkError;
+use crate::error::{Result as CoreResult, TrunkError};
 use crate::ga::Problem;
 use crate::integrator::simulate::simulate_cancellable;
 use crate::params::Obstacle;
 use crate::scenario::{PlanSettings, Scenario};
 
 use super::cost::{ClosestApproach, Objective};
+use super::result::PlanKind;
 use super::scene::Roles;
-
-/// Summed penetration of the chain pose `angles` into `obstacles` (0 when free), m.
-pub fn start_penetration(
-    lengths: &[f64],
-    angles: &[f64],
-    thickness: f64,
-    obstacles: &[Obstacle],
-) -> f64 {
-    if obstacles.is_empty() {
-        return 0.0;
-    }
-    let joints = joint_positions(lengths, angles);
-    let mut total = 0.0;
-    for seg in joints.windows(2) {
-        for o in obstacles {
-            let d = segment_closest(seg[0], seg[1], [o.x, o.y]).dist;
-            total += (o.radius + thickness - d).max(0.0);
-        }
-    }
-    total
-}
 
 /// Short name of a failure kind (keys of the failure tally).
 pub fn failure_kind(e: &TrunkError) -> &'static str {
@@ -253,15 +234,113 @@ fn triple_bounds(plan: &PlanSettings, count: usize) -> (Vec<f64>, Vec<f64>) {
     (lower, upper)
 }
 
-/// Paper §4.1: constant torque and straight start angle; with obstacles marked `movable`,
-/// their positions and radii too (variables `[torque, angle, x_i, y_i, r_i, ...]`).
+/// What tells the two planning problems apart: the variables ahead of the movable obstacles'
+/// triples, which obstacles are movable, and the constraints of those variables.
+pub trait Variables: std::fmt::Debug + Send + Sync + 'static {
+    /// Which problem this is.
+    const KIND: PlanKind;
+    /// The number of variables ahead of the obstacle triples.
+    const LEADING: usize;
+    /// Whether every obstacle that is not a gate is movable when none is marked `movable`.
+    const ALL_IF_NONE: bool;
+    /// Names of the leading variables.
+    fn leading_names() -> Vec<String>;
+    /// Bounds of the leading variables.
+    fn leading_bounds(plan: &PlanSettings) -> (Vec<f64>, Vec<f64>);
+    /// The constant torque (N·m) and straight start angle (rad) a point sets (`None`: the
+    /// scenario's).
+    fn torque_angle(x: &[f64]) -> (Option<f64>, Option<f64>);
+    /// The start pose of a point.
+    fn start_angles(scenario: &Scenario, x: &[f64]) -> Vec<f64>;
+    /// Violation of the leading variables' own constraints (m or N·m; 0 when none).
+    fn own_violation(_plan: &PlanSettings, _x: &[f64]) -> f64 {
+        0.0
+    }
+    /// Repair the leading variables (see the module docs).
+    fn repair(_plan: &PlanSettings, _x: &mut [f64]) {}
+    /// An error when the scenario has nothing for this problem to plan.
+    fn check(_roles: &Roles) -> CoreResult<()> {
+        Ok(())
+    }
+}
+
+/// Paper §4.1: constant torque and straight start angle; with obstacles marked `movable`, their
+/// positions and radii too (variables `[torque, angle, x_i, y_i, r_i, ...]`). Bounds
+/// `plan.torque_bounds`, `plan.angle_bounds`; constraint `|τ| ≥ plan.min_abs_torque`
+/// (repaired).
+#[derive(Debug, Default, Clone, Copy)]
+pub struct TorqueAngle;
+
+impl Variables for TorqueAngle {
+    const KIND: PlanKind = PlanKind::TorqueAngle;
+    const LEADING: usize = 2;
+    const ALL_IF_NONE: bool = false;
+
+    fn leading_names() -> Vec<String> {
+        vec!["torque".into(), "angle".into()]
+    }
+
+    fn leading_bounds(plan: &PlanSettings) -> (Vec<f64>, Vec<f64>) {
+        let (t, a) = (plan.torque_bounds, plan.angle_bounds);
+        (vec![t[0], a[0]], vec![t[1], a[1]])
+    }
+
+    fn torque_angle(x: &[f64]) -> (Option<f64>, Option<f64>) {
+        (Some(x[0]), Some(x[1]))
+    }
+
+    fn start_angles(scenario: &Scenario, x: &[f64]) -> Vec<f64> {
+        vec![x[1]; scenario.chain.n()]
+    }
+
+    fn own_violation(plan: &PlanSettings, x: &[f64]) -> f64 {
+        (plan.min_abs_torque - x[0].abs()).max(0.0)
+    }
+
+    fn repair(plan: &PlanSettings, x: &mut [f64]) {
+        let [lo, hi] = plan.torque_bounds;
+        x[0] = repair_torque(x[0], plan.min_abs_torque, lo, hi);
+    }
+}
+
+/// Paper §4.3: positions and radii of the scenario's movable obstacles (all that are not gates
+/// when none is marked); torque and start fixed. Bounds `plan.position_bounds`,
+/// `plan.radius_bounds`.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct Obstacles;
+
+impl Variables for Obstacles {
+    const KIND: PlanKind = PlanKind::Obstacles;
+    const LEADING: usize = 0;
+    const ALL_IF_NONE: bool = true;
+
+    fn leading_names() -> Vec<String> {
+        Vec::new()
+    }
+
+    fn leading_bounds(_plan: &PlanSettings) -> (Vec<f64>, Vec<f64>) {
+        (Vec::new(), Vec::new())
+    }
+
+    fn torque_angle(_x: &[f64]) -> (Option<f64>, Option<f64>) {
+        (None, None)
+    }
+
+    fn start_angles(scenario: &Scenario, _x: &[f64]) -> Vec<f64> {
+        scenario.start.angles.clone()
+    }
+
+    fn check(roles: &Roles) -> CoreResult<()> {
+        roles.require_movable()
+    }
+}
+
+/// A planning problem of the GA: the scenario, the objective and the obstacles' roles, with
+/// the variables of `V`.
 #[derive(Debug)]
-pub struct TorqueAngleProblem<'a> {
+pub struct PlanningProblem<'a, V: Variables> {
     pub scenario: &'a Scenario,
     pub objective: Objective,
-    pub torque_bounds: [f64; 2],
-    pub angle_bounds: [f64; 2],
-    pub min_abs_torque: f64,
     /// Movable obstacles and gates.
     pub roles: Roles,
     pub failures: FailureTally,
@@ -269,38 +348,16 @@ pub struct TorqueAngleProblem<'a> {
     pub control: Control,
     /// Verification scenario and external evaluator.
     pub evaluation: Evaluation<'a>,
+    variables: std::marker::PhantomData<V>,
 }
 
-impl<'a> TorqueAngleProblem<'a> {
-    /// The problem for `scenario` with bounds and constraint from its `[plan]` table.
-    pub fn new(scenario: &'a Scenario, objective: Objective) -> Self {
-        let p = &scenario.plan;
-        TorqueAngleProblem {
-            scenario,
-            objective,
-            torque_bounds: p.torque_bounds,
-            angle_bounds: p.angle_bounds,
-            min_abs_torque: p.min_abs_torque,
-            roles: Roles::of(scenario, false),
-            failures: FailureTally::default(),
-            control: Control::default(),
-            evaluation: Evaluation::default(),
-        }
-    }
+/// The problem of paper §4.1.
+pub type TorqueAngleProblem<'a> = PlanningProblem<'a, TorqueAngle>;
+/// The problem of paper §4.3.
+pub type ObstacleProblem<'a> = PlanningProblem<'a, Obstacles>;
 
-    /// Variable names of the plain problem (no movable obstacles), in order.
-    pub fn names() -> Vec<String> {
-        vec!["torque".into(), "angle".into()]
-    }
-
-    /// Variable names of this problem, in order.
-    pub fn variable_names(&self) -> Vec<String> {
-        let mut v = Self::names();
-        v.extend(self.roles.names());
-        v
-    }
-
-    /// The simulation variant of a point of the plain problem (`[torque, angle]`).
+impl TorqueAngleProblem<'_> {
+    /// The simulation variant of a point `[torque, angle]` (obstacles as in the file).
     pub fn variant(x: &[f64]) -> Variant {
         Variant {
             torque: Some(x[0]),
@@ -308,19 +365,47 @@ impl<'a> TorqueAngleProblem<'a> {
             obstacles: None,
         }
     }
+}
 
-    /// The simulation variant of a point of this problem (movable obstacles placed).
-    pub fn variant_of(&self, x: &[f64]) -> Variant {
-        let mut v = Self::variant(x);
-        if !self.roles.movable.is_empty() {
-            v.obstacles = Some(self.roles.layout(&x[2..]));
+impl<'a, V: Variables> PlanningProblem<'a, V> {
+    /// The problem for `scenario` with bounds and constraints from its `[plan]` table.
+    pub fn new(scenario: &'a Scenario, objective: Objective) -> Self {
+        PlanningProblem {
+            scenario,
+            objective,
+            roles: Roles::of(scenario, V::ALL_IF_NONE),
+            failures: FailureTally::default(),
+            control: Control::default(),
+            evaluation: Evaluation::default(),
+            variables: std::marker::PhantomData,
         }
+    }
+
+    /// Variable names, in order: the leading ones, then `obstacle[i].x`, `.y`, `.radius`.
+    pub fn names(&self) -> Vec<String> {
+        let mut v = V::leading_names();
+        v.extend(self.roles.names());
         v
     }
 
-    /// The full obstacle layout of a point.
+    /// The obstacle triples of a point.
+    pub fn triples<'x>(&self, x: &'x [f64]) -> &'x [f64] {
+        x.get(V::LEADING..).unwrap_or(&[])
+    }
+
+    /// The full obstacle layout of a point (file order).
     pub fn layout(&self, x: &[f64]) -> Vec<Obstacle> {
-        self.roles.layout(x.get(2..).unwrap_or(&[]))
+        self.roles.layout(self.triples(x))
+    }
+
+    /// The simulation variant of a point (movable obstacles placed, if any).
+    pub fn variant_of(&self, x: &[f64]) -> Variant {
+        let (torque, angle) = V::torque_angle(x);
+        Variant {
+            torque,
+            angle,
+            obstacles: (!self.roles.movable.is_empty()).then(|| self.layout(x)),
+        }
     }
 
     /// Score a point (simulates it), `Err(kind)` when the simulation fails.
@@ -350,15 +435,15 @@ impl<'a> TorqueAngleProblem<'a> {
     }
 }
 
-impl Problem for TorqueAngleProblem<'_> {
+impl<V: Variables> Problem for PlanningProblem<'_, V> {
     fn dim(&self) -> usize {
-        2 + 3 * self.roles.movable.len()
+        V::LEADING + 3 * self.roles.movable.len()
     }
 
     fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
-        let (lo, hi) = triple_bounds(&self.scenario.plan, self.roles.movable.len());
-        let mut lower = vec![self.torque_bounds[0], self.angle_bounds[0]];
-        let mut upper = vec![self.torque_bounds[1], self.angle_bounds[1]];
+        let plan = &self.scenario.plan;
+        let (mut lower, mut upper) = V::leading_bounds(plan);
+        let (lo, hi) = triple_bounds(plan, self.roles.movable.len());
         lower.extend(lo);
         upper.extend(hi);
         (lower, upper)
@@ -385,122 +470,13 @@ impl Problem for TorqueAngleProblem<'_> {
     }
 
     fn constraint_violation(&self, x: &[f64]) -> f64 {
-        let angles = vec![x[1]; self.scenario.chain.n()];
-        (self.min_abs_torque - x[0].abs()).max(0.0)
+        let angles = V::start_angles(self.scenario, x);
+        V::own_violation(&self.scenario.plan, x)
             + self.roles.layout_violation(&self.layout(x), &angles)
     }
 
     fn repair(&self, x: &mut [f64]) {
-        let [lo, hi] = self.torque_bounds;
-        x[0] = repair_torque(x[0], self.min_abs_torque, lo, hi);
-    }
-
-    fn cancelled(&self) -> bool {
-        self.control.is_cancelled()
-    }
-}
-
-/// Paper §4.3: positions and radii of the scenario's movable obstacles; torque and start fixed.
-#[derive(Debug)]
-pub struct ObstacleProblem<'a> {
-    pub scenario: &'a Scenario,
-    pub objective: Objective,
-    /// Movable obstacles (all non-gates when none is marked) and gates.
-    pub roles: Roles,
-    pub failures: FailureTally,
-    /// Cancellation and progress (simulations finished).
-    pub control: Control,
-    /// Verification scenario and external evaluator.
-    pub evaluation: Evaluation<'a>,
-}
-
-impl<'a> ObstacleProblem<'a> {
-    /// The problem for `scenario` with bounds from its `[plan]` table.
-    pub fn new(scenario: &'a Scenario, objective: Objective) -> Self {
-        ObstacleProblem {
-            scenario,
-            objective,
-            roles: Roles::of(scenario, true),
-            failures: FailureTally::default(),
-            control: Control::default(),
-            evaluation: Evaluation::default(),
-        }
-    }
-
-    /// Variable names, in order: `obstacle[i].x`, `obstacle[i].y`, `obstacle[i].radius`.
-    pub fn names(&self) -> Vec<String> {
-        self.roles.names()
-    }
-
-    /// The full obstacle layout of a point (file order).
-    pub fn layout(&self, x: &[f64]) -> Vec<Obstacle> {
-        self.roles.layout(x)
-    }
-
-    /// Score a point (simulates it), `Err(kind)` when the simulation fails.
-    pub fn score(&self, x: &[f64]) -> Result<ClosestApproach, &'static str> {
-        self.score_gated(x).map(|s| s.0)
-    }
-
-    /// Score a point and measure its gate violation (m·s).
-    pub fn score_gated(&self, x: &[f64]) -> Result<(ClosestApproach, f64), &'static str> {
-        self.score_in(self.scenario, x, &self.control)
-    }
-
-    /// [`Self::score_gated`] in `scenario` (this problem's, or its verification scenario).
-    pub fn score_in(
-        &self,
-        scenario: &Scenario,
-        x: &[f64],
-        control: &Control,
-    ) -> Result<(ClosestApproach, f64), &'static str> {
-        let variant = Variant {
-            torque: None,
-            angle: None,
-            obstacles: Some(self.layout(x)),
-        };
-        score_gated(
-            scenario,
-            &variant,
-            &self.objective,
-            control,
-            Some(&self.roles),
-        )
-    }
-}
-
-impl Problem for ObstacleProblem<'_> {
-    fn dim(&self) -> usize {
-        3 * self.roles.movable.len()
-    }
-
-    fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
-        triple_bounds(&self.scenario.plan, self.roles.movable.len())
-    }
-
-    fn evaluate(&self, x: &[f64]) -> Option<f64> {
-        self.evaluate_with_violation(x).map(|s| s.0)
-    }
-
-    fn evaluate_with_violation(&self, x: &[f64]) -> Option<(f64, f64)> {
-        evaluate_point(&self.failures, self.score_gated(x))
-    }
-
-    fn evaluate_batch(&self, xs: &[&[f64]]) -> Vec<Option<(f64, f64)>> {
-        match self.evaluation.external {
-            Some(ext) => evaluate_external(ext, &self.failures, xs),
-            None => local_batch(self, xs),
-        }
-    }
-
-    fn verified_cost(&self, x: &[f64]) -> Option<f64> {
-        let sc = self.evaluation.verify.unwrap_or(self.scenario);
-        verified(self.score_in(sc, x, &Control::default()))
-    }
-
-    fn constraint_violation(&self, x: &[f64]) -> f64 {
-        self.roles
-            .layout_violation(&self.layout(x), &self.scenario.start.angles)
+        V::repair(&self.scenario.plan, x);
     }
 
     fn cancelled(&self) -> bool {

@@ -1,28 +1,30 @@
-//! What a planning run returns (docs/model.md, "Output formats"), serialisable to JSON.
+//! What a planning run returns (docs/model.md, "Output formats"), serialisable to JSON and
+//! back, and its summary in words (the one both command-line tools print).
 
 use std::collections::BTreeMap;
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::ga::{GaSettings, HistoryEntry, StopReason};
 use crate::params::ContactModel;
-use crate::scenario::{PlanSettings, Target};
+use crate::scenario::{PlanSettings, Scenario, Target};
 
 use super::cost::ClosestApproach;
 use super::scene::PlacedObstacle;
 
 /// Which problem was solved.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum PlanKind {
     /// Constant torque and start angle, fixed obstacles (paper §4.1).
+    #[default]
     TorqueAngle,
     /// Obstacle positions and radii, fixed torque and start (paper §4.3).
     Obstacles,
 }
 
 /// One named decision variable of the solution.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Variable {
     pub name: String,
     pub value: f64,
@@ -30,9 +32,9 @@ pub struct Variable {
     pub upper: f64,
 }
 
-/// The outcome of [`super::plan`] or [`super::plan_obstacles`]. Bit-identical for a given
+/// The outcome of [`super::plan`]. Bit-identical for a given
 /// scenario, options and seed whatever the number of threads, so it holds no timings.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanResult {
     pub kind: PlanKind,
     /// The decision variables of the best point, in the GA's order.
@@ -98,7 +100,7 @@ pub struct PlanResult {
     /// Per generation (generation 0 first): best cost so far and mean feasible cost.
     pub history: Vec<HistoryEntry>,
     /// Version of trunkrs-core that produced it.
-    pub version: &'static str,
+    pub version: String,
 }
 
 impl PlanResult {
@@ -150,5 +152,134 @@ impl PlanResult {
     /// Minimum tip–target distance of the plan, m (None when nothing feasible was found).
     pub fn distance(&self) -> Option<f64> {
         self.closest.map(|c| c.distance)
+    }
+
+    /// The result from its JSON text (as [`Self::to_json_pretty`] writes it; other keys, such
+    /// as a run's `wall_time_s`, are ignored).
+    pub fn from_json(text: &str) -> std::result::Result<Self, serde_json::Error> {
+        serde_json::from_str(text)
+    }
+
+    /// The summary in words: stop reason, variables, layout, closest approach, screening and
+    /// counts. `scenario` is the one planned for (its `[sim]` tolerances and `[contact]` model
+    /// are the verification's); without it (a result read from a file), the screening line shows
+    /// when the screening cost differs from the verified one. `wall_s` is the run's wall time, s.
+    pub fn summary(&self, scenario: Option<&Scenario>, wall_s: f64) -> String {
+        let mut lines = vec![format!("stop reason: {}", self.stop_text())];
+        lines.extend(self.variables.iter().map(|v| {
+            format!(
+                "{:<20} = {:.6}   (bounds [{}, {}])",
+                v.name, v.value, v.lower, v.upper
+            )
+        }));
+        lines.extend(self.obstacle_lines());
+        lines.extend(self.closest_lines());
+        if let Some(kind) = &self.verify_failure {
+            lines.push(format!(
+                "the best screened point failed its re-simulation at the scenario's tolerances \
+                 ({kind})"
+            ));
+        }
+        lines.extend(self.screening_line(scenario));
+        lines.push(format!(
+            "{} generations, {} simulations ({} failed), seed {}, {wall_s:.2} s wall",
+            self.generations, self.evaluations, self.failed_evaluations, self.seed
+        ));
+        lines.join("\n")
+    }
+
+    /// The stop detail, or the explanation when it is empty.
+    fn stop_text(&self) -> String {
+        if self.stop_detail.is_empty() {
+            self.stop_explanation()
+        } else {
+            self.stop_detail.clone()
+        }
+    }
+
+    /// One line per obstacle of the layout, with its role.
+    fn obstacle_lines(&self) -> Vec<String> {
+        let role = |o: &PlacedObstacle| match (o.movable, o.avoid) {
+            (true, _) => "placed",
+            (false, true) => "gate",
+            _ => "fixed",
+        };
+        self.obstacles
+            .iter()
+            .flatten()
+            .enumerate()
+            .map(|(i, o)| {
+                format!(
+                    "obstacle[{i}] ({}): x {:.4} m, y {:.4} m, radius {:.4} m",
+                    role(o),
+                    o.x,
+                    o.y,
+                    o.radius
+                )
+            })
+            .collect()
+    }
+
+    /// The closest approach and its direction errors, or that nothing feasible was found.
+    fn closest_lines(&self) -> Vec<String> {
+        let Some(c) = self.closest else {
+            return vec![format!(
+                "no feasible plan found (violation {:.3e})",
+                self.violation
+            )];
+        };
+        let mut lines = vec![format!(
+            "closest approach: {:.3} mm at t = {:.4} s, tip ({:.4}, {:.4}) m; cost {:.6} m",
+            c.distance * 1e3,
+            c.t,
+            c.tip[0],
+            c.tip[1],
+            c.cost
+        )];
+        if let Some(a) = c.velocity_angle {
+            lines.push(format!(
+                "velocity direction error: {:.2} deg",
+                a.to_degrees()
+            ));
+        }
+        if let Some(a) = c.orientation_angle {
+            lines.push(format!("orientation error: {:.2} deg", a.to_degrees()));
+        }
+        lines
+    }
+
+    /// The GA's own cost, when it simulated otherwise than the verification.
+    fn screening_line(&self, scenario: Option<&Scenario>) -> Option<String> {
+        let c = self.screen_cost?;
+        let screened = match scenario {
+            Some(sc) => {
+                (
+                    self.screen_rtol,
+                    self.screen_atol,
+                    self.screen_contact_model,
+                ) != (sc.sim.solver.rtol, sc.sim.solver.atol, sc.contact.model)
+            }
+            None => self.cost != Some(c),
+        };
+        let verified = scenario.map_or_else(String::new, |sc| {
+            format!(", {} contact", model_name(sc.contact.model))
+        });
+        screened.then(|| {
+            format!(
+                "screening cost {c:.6} m (GA simulations at rtol {:e}, atol {:e}, {} contact; \
+                 the closest approach above is re-simulated at [sim]'s tolerances{verified})",
+                self.screen_rtol,
+                self.screen_atol,
+                model_name(self.screen_contact_model)
+            )
+        })
+    }
+}
+
+/// A contact model as the scenario file spells it.
+fn model_name(m: ContactModel) -> &'static str {
+    match m {
+        ContactModel::Penalty => "penalty",
+        ContactModel::Rigid => "rigid",
     }
 }

@@ -4,7 +4,7 @@
 //! - **Layout** (checked before simulating, so such layouts are never simulated): a movable
 //!   obstacle must not overlap the base joint at the origin (`r + thickness` from it), any other
 //!   obstacle (`r_i + r_j` apart), nor the start pose (summed link penetration, as
-//!   [`super::problems::start_penetration`]). The violation is the sum of the overlaps, m.
+//!   [`crate::dynamics::geometry::penetration`]). The violation is the sum of the overlaps, m.
 //! - **Gates** (`avoid = true`, checked after simulating): the violation is the penetration
 //!   depth `max(0, r + thickness − dist(link, centre))` summed over links and gates and
 //!   integrated over time on the output samples (rectangle rule, `Σ depth · Δt`), m·s. A gate
@@ -14,17 +14,15 @@
 //! Deb's rules compare the two violations directly; a layout overlap (never simulated) is a
 //! different unit from a gate touch, which only matters among infeasible points.
 
-use crate::dynamics::geometry::{joint_positions, segment_closest};
+use crate::dynamics::geometry::{joint_positions, penetration, segment_closest};
 use crate::error::{Result, TrunkError};
 use crate::params::Obstacle;
 use crate::scenario::Scenario;
 use crate::trajectory::Trajectory;
-use serde::Serialize;
-
-use super::problems::start_penetration;
+use serde::{Deserialize, Serialize};
 
 /// One obstacle of a planned layout, with its role.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlacedObstacle {
     /// Centre x, m.
     pub x: f64,
@@ -144,7 +142,7 @@ impl Roles {
                 v += (o.radius + p.radius - (o.x - p.x).hypot(o.y - p.y)).max(0.0);
             }
         }
-        v + start_penetration(&self.lengths, start_angles, self.thickness, layout)
+        v + penetration(&self.lengths, start_angles, self.thickness, layout)
     }
 
     /// Gate violation of a trajectory, m·s (0 when no sample touches a gate; gates are fixed).

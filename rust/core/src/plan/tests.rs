@@ -4,9 +4,10 @@ use std::ops::ControlFlow;
 use std::sync::Mutex;
 
 use super::cost::{ClosestApproach, Objective};
-use super::problems::{repair_torque, score_variant, start_penetration};
+use super::problems::{repair_torque, score_variant};
 use super::*;
 use crate::batch::{simulate_variant, Variant};
+use crate::dynamics::geometry::penetration;
 use crate::ga::{Problem, StopReason};
 use crate::integrator::system::SolverStats;
 use crate::trajectory::Trajectory;
@@ -74,16 +75,29 @@ pub(super) fn small() -> Scenario {
     Scenario::from_toml_str(SMALL, "<small>").expect("valid small scene")
 }
 
+/// The options with `kind = obstacles`.
+pub(super) fn obstacles(options: &PlanOptions) -> PlanOptions {
+    PlanOptions {
+        kind: PlanKind::Obstacles,
+        ..options.clone()
+    }
+}
+
+/// Obstacle planning of `sc`, quietly.
+pub(super) fn place(sc: &Scenario, options: &PlanOptions) -> Result<PlanResult> {
+    plan(sc, &obstacles(options), Hooks::default())
+}
+
 pub(super) fn quiet() -> impl FnMut(&GenerationReport) -> ControlFlow<()> {
     |_| ControlFlow::Continue(())
 }
 
 /// The plan of `sc` with `opts` on 1 and on 2 threads, asserted identical (also as JSON).
 pub(super) fn plan_on_one_and_two_threads(sc: &Scenario, opts: &PlanOptions) -> PlanResult {
-    let one = in_pool(Some(1), || plan(sc, opts, &mut quiet()))
+    let one = in_pool(Some(1), || plan(sc, opts, Hooks::default()))
         .unwrap()
         .unwrap();
-    let two = in_pool(Some(2), || plan(sc, opts, &mut quiet()))
+    let two = in_pool(Some(2), || plan(sc, opts, Hooks::default()))
         .unwrap()
         .unwrap();
     assert_eq!(one, two);
@@ -225,7 +239,7 @@ fn every_evaluated_point_respects_bounds_and_the_torque_constraint() {
         assert!(x[1] >= alo && x[1] <= ahi, "{x:?}");
         let pose = vec![x[1]; 3];
         assert_eq!(
-            start_penetration(&sc.chain.lengths, &pose, 0.0, &sc.obstacles),
+            penetration(&sc.chain.lengths, &pose, 0.0, &sc.obstacles),
             0.0
         );
     }
@@ -268,7 +282,7 @@ fn same_seed_same_result_for_1_and_2_threads() {
                 seed: Some(7),
                 ..opts.clone()
             },
-            &mut quiet(),
+            Hooks::default(),
         )
     })
     .unwrap()
@@ -297,7 +311,7 @@ fn finds_a_reachable_target_within_5mm() {
         target_cost: Some(0.002),
         ..PlanOptions::default()
     };
-    let r = plan(&sc, &opts, &mut quiet()).unwrap();
+    let r = plan(&sc, &opts, Hooks::default()).unwrap();
     let d = r.distance().unwrap();
     assert!(
         d <= 0.005,
@@ -339,7 +353,7 @@ fn failed_simulations_are_counted_not_fatal() {
     let mut sc = small();
     sc.sim.solver.max_steps = 3;
     sc.plan.generations = 2;
-    let r = plan(&sc, &PlanOptions::default(), &mut quiet()).unwrap();
+    let r = plan(&sc, &PlanOptions::default(), Hooks::default()).unwrap();
     assert!(!r.feasible && r.cost.is_none() && r.closest.is_none());
     assert!(r.evaluations > 0);
     assert_eq!(r.failed_evaluations, r.evaluations);
@@ -353,7 +367,7 @@ fn plan_obstacles_moves_the_obstacles_within_bounds() {
     sc.plan.generations = 2;
     sc.plan.position_bounds = [[-0.3, 0.3], [-0.3, 0.3]];
     sc.plan.radius_bounds = [0.01, 0.03];
-    let r = plan_obstacles(&sc, &PlanOptions::default(), &mut quiet()).unwrap();
+    let r = place(&sc, &PlanOptions::default()).unwrap();
     assert_eq!(r.kind, PlanKind::Obstacles);
     let names: Vec<&str> = r.variables.iter().map(|v| v.name.as_str()).collect();
     assert_eq!(
@@ -364,11 +378,9 @@ fn plan_obstacles_moves_the_obstacles_within_bounds() {
     assert!(o.radius >= 0.01 && o.radius <= 0.03 && o.x.abs() <= 0.3 && o.y.abs() <= 0.3);
     assert!(r.feasible && r.torque.is_none());
     // Reproducible across thread counts too.
-    let two = in_pool(Some(2), || {
-        plan_obstacles(&sc, &PlanOptions::default(), &mut quiet())
-    })
-    .unwrap()
-    .unwrap();
+    let two = in_pool(Some(2), || place(&sc, &PlanOptions::default()))
+        .unwrap()
+        .unwrap();
     assert_eq!(r, two);
 }
 
@@ -382,7 +394,7 @@ fn key(e: TrunkError) -> String {
 #[test]
 fn bad_settings_give_clear_errors() {
     let sc = small();
-    let err = |o: PlanOptions| key(plan(&sc, &o, &mut quiet()).unwrap_err());
+    let err = |o: PlanOptions| key(plan(&sc, &o, Hooks::default()).unwrap_err());
     assert_eq!(
         err(PlanOptions {
             population: Some(1),
@@ -407,13 +419,13 @@ fn bad_settings_give_clear_errors() {
     let mut no_target = sc.clone();
     no_target.target = None;
     assert_eq!(
-        key(plan(&no_target, &PlanOptions::default(), &mut quiet()).unwrap_err()),
+        key(plan(&no_target, &PlanOptions::default(), Hooks::default()).unwrap_err()),
         "target"
     );
     let mut no_obstacles = sc.clone();
     no_obstacles.obstacles.clear();
     assert_eq!(
-        key(plan_obstacles(&no_obstacles, &PlanOptions::default(), &mut quiet()).unwrap_err()),
+        key(place(&no_obstacles, &PlanOptions::default()).unwrap_err()),
         "obstacle"
     );
     assert_eq!(key(in_pool(Some(0), || ()).unwrap_err()), "threads");
@@ -421,7 +433,7 @@ fn bad_settings_give_clear_errors() {
     let mut band = sc.clone();
     band.plan.torque_bounds = [-0.005, 0.005];
     assert_eq!(
-        key(plan(&band, &PlanOptions::default(), &mut quiet()).unwrap_err()),
+        key(plan(&band, &PlanOptions::default(), Hooks::default()).unwrap_err()),
         "plan.torque_bounds"
     );
 }
@@ -433,14 +445,14 @@ fn observer_break_returns_the_best_so_far() {
     let r = plan(
         &sc,
         &PlanOptions::default(),
-        &mut |_r: &GenerationReport| {
+        Hooks::default().observer(|_r: &GenerationReport| {
             calls += 1;
             if calls == 2 {
                 ControlFlow::Break(())
             } else {
                 ControlFlow::Continue(())
             }
-        },
+        }),
     )
     .unwrap();
     assert_eq!(r.stop_reason, StopReason::Observer);
@@ -476,34 +488,31 @@ fn cancelled_plan_keeps_the_last_complete_generation() {
     };
     let mut seen = 0;
     // Cancel while generation 2 is being computed: its evaluations are cut short and dropped.
-    let r = plan_with(
-        &sc,
-        &opts,
-        &mut |rep| {
+    let hooks = Hooks::default()
+        .observer(|rep| {
             seen = rep.generation;
             if rep.generation == 1 {
                 control.cancel();
             }
             ControlFlow::Continue(())
-        },
-        &control,
-    )
-    .unwrap();
+        })
+        .control(&control);
+    let r = plan(&sc, &opts, hooks).unwrap();
     assert_eq!(r.stop_reason, StopReason::Interrupted);
     assert_eq!(seen, 1);
     assert_eq!(r.generations, 1);
     assert_eq!(r.history.len(), 2);
     // The reported best is the same as an uninterrupted run's after generation 1.
     let mut calls = 0;
-    let full = plan(&sc, &opts, &mut |_| {
+    let hooks = Hooks::default().observer(|_| {
         calls += 1;
         if calls == 2 {
             ControlFlow::Break(())
         } else {
             ControlFlow::Continue(())
         }
-    })
-    .unwrap();
+    });
+    let full = plan(&sc, &opts, hooks).unwrap();
     assert_eq!(r.variables, full.variables);
     assert_eq!(r.cost, full.cost);
     assert!(r.closest.is_some());
@@ -518,7 +527,7 @@ fn planner_budget_cap_refuses_before_running() {
         ..PlanOptions::default()
     };
     let t0 = std::time::Instant::now();
-    let err = plan(&sc, &opts, &mut |_| ControlFlow::Continue(())).unwrap_err();
+    let err = plan(&sc, &opts, Hooks::default()).unwrap_err();
     assert!(t0.elapsed().as_secs_f64() < 0.5);
     let msg = err.to_string();
     assert!(msg.contains("exceeds the cap of 250000"), "{msg}");

@@ -4,7 +4,7 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use super::problems::score_variant;
-use super::tests::{plan_on_one_and_two_threads, quiet, small};
+use super::tests::{obstacles, plan_on_one_and_two_threads, small};
 use super::*;
 use crate::ga::StopReason;
 
@@ -58,7 +58,7 @@ fn goal_stops_on_a_verified_cost_within_it() {
         goal: Some(1e-12),
         ..PlanOptions::default()
     };
-    let long = plan(&sc, &never, &mut quiet()).unwrap();
+    let long = plan(&sc, &never, Hooks::default()).unwrap();
     assert_ne!(long.stop_reason, StopReason::Goal);
     // A goal the run passes on the way (the target is out of reach; take the best of its
     // tenth generation, 1 % up): it stops there, on a verified cost within the goal.
@@ -85,7 +85,7 @@ fn goal_stops_on_a_verified_cost_within_it() {
         goal: Some(0.0),
         ..PlanOptions::default()
     };
-    let r0 = plan(&sc, &off, &mut quiet()).unwrap();
+    let r0 = plan(&sc, &off, Hooks::default()).unwrap();
     assert_eq!(r0.verifications, 0);
     assert_ne!(r0.stop_reason, StopReason::Goal);
     assert_eq!(r0.history.len(), long.history.len());
@@ -95,7 +95,7 @@ fn goal_stops_on_a_verified_cost_within_it() {
             goal: Some(bad),
             ..PlanOptions::default()
         };
-        match plan(&sc, &o, &mut quiet()) {
+        match plan(&sc, &o, Hooks::default()) {
             Err(crate::TrunkError::InvalidInput { key, .. }) => assert_eq!(key, "plan.goal"),
             other => panic!("{other:?}"),
         }
@@ -107,8 +107,8 @@ fn an_external_evaluator_gives_the_local_plan() {
     // The evaluator a Dask run uses: the cost function's scores of each batch.
     let sc = small();
     let opts = PlanOptions::default();
-    let local = plan(&sc, &opts, &mut quiet()).unwrap();
-    let f = CostFunction::new(&sc, PlanKind::TorqueAngle, &opts).unwrap();
+    let local = plan(&sc, &opts, Hooks::default()).unwrap();
+    let f = CostFunction::new(&sc, &opts).unwrap();
     let batches = AtomicUsize::new(0);
     let external = |xs: &[&[f64]]| -> Vec<std::result::Result<(f64, f64), String>> {
         batches.fetch_add(1, Ordering::Relaxed);
@@ -122,15 +122,7 @@ fn an_external_evaluator_gives_the_local_plan() {
             })
             .collect()
     };
-    let remote = run_kind(
-        PlanKind::TorqueAngle,
-        &sc,
-        &opts,
-        &mut quiet(),
-        &Control::default(),
-        Some(&external),
-    )
-    .unwrap();
+    let remote = plan(&sc, &opts, Hooks::default().external(Some(&external))).unwrap();
     assert_eq!(remote, local);
     assert_eq!(batches.load(Ordering::Relaxed), local.generations + 1);
 }
@@ -139,7 +131,7 @@ fn an_external_evaluator_gives_the_local_plan() {
 fn the_cost_function_scores_as_the_ga_does() {
     let sc = small();
     let opts = PlanOptions::default();
-    let f = CostFunction::new(&sc, PlanKind::TorqueAngle, &opts).unwrap();
+    let f = CostFunction::new(&sc, &opts).unwrap();
     assert_eq!(f.names(), vec!["torque", "angle"]);
     let (lo, hi) = f.bounds();
     assert_eq!(lo, vec![sc.plan.torque_bounds[0], sc.plan.angle_bounds[0]]);
@@ -150,7 +142,7 @@ fn the_cost_function_scores_as_the_ga_does() {
     assert_eq!(x, vec![2.0 * sc.plan.min_abs_torque - 0.002, hi[1]]);
     // Its scores are the screening simulation's (the GA's), and the verified ones the
     // scenario's own.
-    let r = plan(&sc, &opts, &mut quiet()).unwrap();
+    let r = plan(&sc, &opts, Hooks::default()).unwrap();
     let best = vec![r.torque.unwrap(), r.angle.unwrap()];
     let scored = f.score(std::slice::from_ref(&best), false, &Control::default());
     assert_eq!(scored[0].cost, r.screen_cost);
@@ -161,7 +153,7 @@ fn the_cost_function_scores_as_the_ga_does() {
     let s = &f.score(&[blocked], false, &Control::default())[0];
     assert!(!s.simulated && !s.feasible() && s.violation > 0.0);
     // The obstacle problem exposes its triples.
-    let g = CostFunction::new(&sc, PlanKind::Obstacles, &opts).unwrap();
+    let g = CostFunction::new(&sc, &obstacles(&opts)).unwrap();
     assert_eq!(
         g.names(),
         vec!["obstacle[0].x", "obstacle[0].y", "obstacle[0].radius"]

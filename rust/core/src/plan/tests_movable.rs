@@ -1,9 +1,8 @@
 //! Tests of obstacle roles (`movable`, `avoid`): parsing and validation, the layout and gate
 //! constraints on hand-computed poses and paths, and tiny planning runs (3 links, 0.2 s).
 
-use std::ops::ControlFlow;
-
 use super::scene::Roles;
+use super::tests::place;
 use super::*;
 use crate::ga::Problem;
 use crate::integrator::system::SolverStats;
@@ -49,10 +48,6 @@ radius_bounds = [0.01, 0.03]
 
 fn scene() -> Scenario {
     Scenario::from_toml_str(SCENE, "<scene>").expect("valid scene")
-}
-
-fn quiet() -> impl FnMut(&GenerationReport) -> ControlFlow<()> {
-    |_| ControlFlow::Continue(())
 }
 
 fn err_key(text: &str) -> String {
@@ -172,8 +167,8 @@ fn plan_with_a_gate_never_returns_a_touching_path() {
     let sc = scene();
     let mut plain = sc.clone();
     plain.roles[0].avoid = false;
-    let free = plan(&plain, &PlanOptions::default(), &mut quiet()).unwrap();
-    let gated = plan(&sc, &PlanOptions::default(), &mut quiet()).unwrap();
+    let free = plan(&plain, &PlanOptions::default(), Hooks::default()).unwrap();
+    let gated = plan(&sc, &PlanOptions::default(), Hooks::default()).unwrap();
     let roles = Roles::of(&sc, false);
     let obj = Objective::new(sc.target.unwrap(), &sc.chain.lengths);
     let touch = |r: &PlanResult| {
@@ -195,7 +190,7 @@ fn plan_with_a_gate_never_returns_a_touching_path() {
 #[test]
 fn movable_obstacles_in_both_planners_respect_bounds_and_threads() {
     let sc = scene();
-    let r = plan_obstacles(&sc, &PlanOptions::default(), &mut quiet()).unwrap();
+    let r = place(&sc, &PlanOptions::default()).unwrap();
     let names: Vec<&str> = r.variables.iter().map(|v| v.name.as_str()).collect();
     assert_eq!(
         names,
@@ -222,24 +217,24 @@ fn movable_obstacles_in_both_planners_respect_bounds_and_threads() {
         .collect();
     assert!(r.feasible);
     assert_eq!(roles.layout_violation(&obs, &sc.start.angles), 0.0);
-    let two = in_pool(Some(2), || {
-        plan_obstacles(&sc, &PlanOptions::default(), &mut quiet())
-    })
-    .unwrap()
-    .unwrap();
+    let two = in_pool(Some(2), || place(&sc, &PlanOptions::default()))
+        .unwrap()
+        .unwrap();
     assert_eq!(r, two);
 
     // Torque/angle planning places the movable obstacle too.
-    let p = plan(&sc, &PlanOptions::default(), &mut quiet()).unwrap();
+    let p = plan(&sc, &PlanOptions::default(), Hooks::default()).unwrap();
     assert_eq!(p.variables.len(), 5);
     assert_eq!(p.variables[2].name, "obstacle[1].x");
     assert!(p.obstacles.as_ref().unwrap()[1].movable);
     let q = TorqueAngleProblem::new(&sc, Objective::new(sc.target.unwrap(), &sc.chain.lengths));
     let x: Vec<f64> = p.variables.iter().map(|v| v.value).collect();
     assert_eq!(q.constraint_violation(&x), 0.0);
-    let p2 = in_pool(Some(1), || plan(&sc, &PlanOptions::default(), &mut quiet()))
-        .unwrap()
-        .unwrap();
+    let p2 = in_pool(Some(1), || {
+        plan(&sc, &PlanOptions::default(), Hooks::default())
+    })
+    .unwrap()
+    .unwrap();
     assert_eq!(p, p2);
     // The scenario's direction weight is used unless the run overrides it.
     assert_eq!(p.direction_weight, 0.02);
@@ -248,7 +243,7 @@ fn movable_obstacles_in_both_planners_respect_bounds_and_threads() {
     let mut gates_only = sc.clone();
     gates_only.obstacles.truncate(1);
     gates_only.roles.truncate(1);
-    match plan_obstacles(&gates_only, &PlanOptions::default(), &mut quiet()) {
+    match place(&gates_only, &PlanOptions::default()) {
         Err(TrunkError::InvalidInput { key, .. }) => assert_eq!(key, "obstacle"),
         other => panic!("expected an error, got {other:?}"),
     }

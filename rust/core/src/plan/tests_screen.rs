@@ -2,7 +2,7 @@
 //! point is verified at the scenario's `[sim]` tolerances.
 
 use super::problems::{score_gated, score_variant, ObstacleProblem, TorqueAngleProblem};
-use super::tests::{plan_on_one_and_two_threads, quiet};
+use super::tests::{place, plan_on_one_and_two_threads};
 use super::*;
 use crate::batch::{simulate_variant, Variant};
 use crate::error::TrunkError;
@@ -41,7 +41,7 @@ fn objective_of(sc: &Scenario) -> Objective {
 #[test]
 fn reported_distance_is_verified_at_the_scenario_tolerance() {
     let sc = small();
-    let r = plan(&sc, &screened(LOOSE), &mut quiet()).unwrap();
+    let r = plan(&sc, &screened(LOOSE), Hooks::default()).unwrap();
     assert!(r.feasible && r.verify_failure.is_none());
     assert_eq!((r.screen_rtol, r.screen_atol), (LOOSE, sc.sim.solver.atol));
     assert_eq!(r.settings.rtol, Some(LOOSE));
@@ -66,7 +66,7 @@ fn reported_distance_is_verified_at_the_scenario_tolerance() {
 #[test]
 fn without_screening_both_costs_agree() {
     let sc = small();
-    let r = plan(&sc, &PlanOptions::default(), &mut quiet()).unwrap();
+    let r = plan(&sc, &PlanOptions::default(), Hooks::default()).unwrap();
     assert_eq!(r.settings.rtol, None);
     assert_eq!(
         (r.screen_rtol, r.screen_atol),
@@ -80,7 +80,7 @@ fn without_screening_both_costs_agree() {
         atol: Some(sc.sim.solver.atol),
         ..PlanOptions::default()
     };
-    let again = plan(&sc, &same, &mut quiet()).unwrap();
+    let again = plan(&sc, &same, Hooks::default()).unwrap();
     assert_eq!(again.variables, r.variables);
     assert_eq!((again.cost, again.screen_cost), (r.cost, r.screen_cost));
 }
@@ -90,8 +90,8 @@ fn screening_changes_the_search_not_just_the_report() {
     // The GA's simulations run at the screening tolerance: its history differs from a run at
     // [sim]'s.
     let sc = small();
-    let tight = plan(&sc, &PlanOptions::default(), &mut quiet()).unwrap();
-    let loose = plan(&sc, &screened(LOOSE), &mut quiet()).unwrap();
+    let tight = plan(&sc, &PlanOptions::default(), Hooks::default()).unwrap();
+    let loose = plan(&sc, &screened(LOOSE), Hooks::default()).unwrap();
     assert_ne!(tight.history, loose.history);
 }
 
@@ -112,10 +112,10 @@ fn scenario_tolerances_and_option_overrides() {
     let mut sc = small();
     sc.plan.rtol = Some(LOOSE);
     sc.validate().unwrap();
-    let from_file = plan(&sc, &PlanOptions::default(), &mut quiet()).unwrap();
+    let from_file = plan(&sc, &PlanOptions::default(), Hooks::default()).unwrap();
     assert_eq!(from_file.screen_rtol, LOOSE);
     // The run's option wins over the file's.
-    let r = plan(&sc, &screened(1e-4), &mut quiet()).unwrap();
+    let r = plan(&sc, &screened(1e-4), Hooks::default()).unwrap();
     assert_eq!((r.screen_rtol, r.settings.rtol), (1e-4, Some(1e-4)));
     // Absent atol follows sim.atol.
     assert_eq!(r.screen_atol, sc.sim.solver.atol);
@@ -128,7 +128,7 @@ fn plan_obstacles_screens_and_verifies() {
     sc.plan.generations = 2;
     sc.plan.position_bounds = [[-0.3, 0.3], [-0.3, 0.3]];
     sc.plan.radius_bounds = [0.01, 0.03];
-    let r = plan_obstacles(&sc, &screened(LOOSE), &mut quiet()).unwrap();
+    let r = place(&sc, &screened(LOOSE)).unwrap();
     assert!(r.feasible);
     let problem = ObstacleProblem::new(&sc, objective_of(&sc));
     let x: Vec<f64> = r.variables.iter().map(|v| v.value).collect();
@@ -169,7 +169,7 @@ fn a_failed_verification_makes_the_plan_infeasible() {
     let (loose, tight) = (steps(0.3), steps(sc.sim.solver.rtol));
     assert!(4 * loose < tight, "loose {loose} tight {tight}");
     sc.sim.solver.max_steps = 2 * loose;
-    let r = plan(&sc, &screened(0.3), &mut quiet()).unwrap();
+    let r = plan(&sc, &screened(0.3), Hooks::default()).unwrap();
     if r.screen_cost.is_some() && r.verify_failure.is_some() {
         assert!(!r.feasible);
         assert!(r.cost.is_none() && r.closest.is_none());
@@ -214,8 +214,8 @@ fn bad_screening_options_name_the_key_and_value() {
         };
         let want = (key.to_string(), value.to_string());
         assert_eq!(invalid(effective_settings(&sc.plan, &o).unwrap_err()), want);
-        assert_eq!(invalid(plan(&sc, &o, &mut quiet()).unwrap_err()), want);
-        let e = plan_obstacles(&sc, &o, &mut quiet()).unwrap_err();
+        assert_eq!(invalid(plan(&sc, &o, Hooks::default()).unwrap_err()), want);
+        let e = place(&sc, &o).unwrap_err();
         assert!(e.to_string().contains(key), "{e}");
     }
     // A scenario edited in code goes through the same rule.
@@ -249,7 +249,7 @@ fn rigid_screening(rtol: Option<f64>) -> PlanOptions {
 fn rigid_screening_is_verified_with_the_scenario_contact_model() {
     let sc = small();
     assert_eq!(sc.contact.model, ContactModel::Penalty);
-    let r = plan(&sc, &rigid_screening(Some(1e-4)), &mut quiet()).unwrap();
+    let r = plan(&sc, &rigid_screening(Some(1e-4)), Hooks::default()).unwrap();
     assert!(r.feasible && r.verify_failure.is_none());
     assert_eq!(r.screen_contact_model, ContactModel::Rigid);
     assert_eq!(r.settings.contact_model, Some(ContactModel::Rigid));
@@ -288,7 +288,7 @@ fn rigid_screening_is_verified_with_the_scenario_contact_model() {
 fn rigid_screening_alone_keeps_the_tolerances() {
     // Only the model is screened: the GA simulates rigid at [sim]'s tolerances.
     let sc = small();
-    let r = plan(&sc, &rigid_screening(None), &mut quiet()).unwrap();
+    let r = plan(&sc, &rigid_screening(None), Hooks::default()).unwrap();
     assert_eq!(
         (r.screen_rtol, r.screen_atol, r.screen_contact_model),
         (sc.sim.solver.rtol, sc.sim.solver.atol, ContactModel::Rigid)
@@ -302,7 +302,7 @@ fn rigid_screening_alone_keeps_the_tolerances() {
     assert_eq!(r.cost, Some(exact.cost));
     assert_ne!(r.screen_cost, r.cost);
     // The search itself ran on the rigid model: its history differs from a penalty run's.
-    let penalty = plan(&sc, &PlanOptions::default(), &mut quiet()).unwrap();
+    let penalty = plan(&sc, &PlanOptions::default(), Hooks::default()).unwrap();
     assert_eq!(penalty.screen_contact_model, ContactModel::Penalty);
     assert_eq!(penalty.settings.contact_model, None);
     assert_ne!(penalty.history, r.history);
@@ -313,7 +313,7 @@ fn penalty_screening_of_a_rigid_scenario_is_verified_rigid() {
     let mut sc = with_model(&small(), ContactModel::Rigid);
     sc.plan.contact_model = Some(ContactModel::Penalty);
     sc.validate().unwrap();
-    let r = plan(&sc, &PlanOptions::default(), &mut quiet()).unwrap();
+    let r = plan(&sc, &PlanOptions::default(), Hooks::default()).unwrap();
     assert_eq!(r.screen_contact_model, ContactModel::Penalty);
     let v = TorqueAngleProblem::variant(&[r.torque.unwrap(), r.angle.unwrap()]);
     let obj = objective_of(&sc);
@@ -323,7 +323,7 @@ fn penalty_screening_of_a_rigid_scenario_is_verified_rigid() {
     let screen = score_variant(&penalty, &v, &obj, &Control::default()).unwrap();
     assert_eq!(r.screen_cost, Some(screen.cost));
     // The run's option wins over the file's; a model equal to [contact]'s is no screening.
-    let r = plan(&sc, &rigid_screening(None), &mut quiet()).unwrap();
+    let r = plan(&sc, &rigid_screening(None), Hooks::default()).unwrap();
     assert_eq!(r.screen_contact_model, ContactModel::Rigid);
     assert_eq!(r.cost, r.screen_cost);
 }
@@ -345,7 +345,7 @@ fn plan_obstacles_screens_rigid_and_verifies_penalty() {
     // layout is touched and the two models differ.
     sc.plan.position_bounds = [[0.17, 0.19], [0.21, 0.23]];
     sc.plan.radius_bounds = [0.015, 0.025];
-    let r = plan_obstacles(&sc, &rigid_screening(None), &mut quiet()).unwrap();
+    let r = place(&sc, &rigid_screening(None)).unwrap();
     assert!(r.feasible);
     assert_eq!(r.screen_contact_model, ContactModel::Rigid);
     let problem = ObstacleProblem::new(&sc, objective_of(&sc));
@@ -373,7 +373,7 @@ fn screening_contact_model_option_is_applied_and_validated() {
         ..PlanOptions::default()
     };
     assert_eq!(
-        invalid(plan(&sc, &bad, &mut quiet()).unwrap_err()).0,
+        invalid(plan(&sc, &bad, Hooks::default()).unwrap_err()).0,
         "plan.rtol"
     );
 }

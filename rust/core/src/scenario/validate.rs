@@ -3,7 +3,7 @@
 //! whatever built them — the TOML parser, `Scenario::replace`, a batch variant, a CLI flag, the
 //! scene extractor. Errors are [`TrunkError::InvalidInput`] naming the scenario key and value.
 
-use crate::dynamics::geometry::{joint_positions, segment_closest};
+use crate::dynamics::geometry::{joint_positions, link_obstacle_distances, segment_closest};
 use crate::error::{Result, TrunkError};
 use crate::params::{
     Chain, ContactLaw, ContactModel, MassModel, Obstacle, Sim, SolverSettings, Torque,
@@ -656,26 +656,22 @@ impl Scenario {
         let angles = &self.start.angles;
         let joints = joint_positions(&self.chain.lengths, angles);
         let straight = angles.iter().all(|&a| a == angles[0]);
-        for (i, seg) in joints.windows(2).enumerate() {
-            for (j, o) in self.obstacles.iter().enumerate() {
-                let r = o.radius + self.chain.thickness;
-                let c = segment_closest(seg[0], seg[1], [o.x, o.y]);
-                if c.dist < r {
-                    let (key, value) = if straight {
-                        ("start.angle", angles[0])
-                    } else {
-                        ("start.angles", angles[i])
-                    };
-                    return invalid(
-                        key,
-                        value,
-                        format!(
-                            "the start pose puts link {i} (0-based) inside obstacle[{j}]: closest \
-                             distance {:.6} m < radius + thickness {r} m",
-                            c.dist
-                        ),
-                    );
-                }
+        for (i, j, dist) in link_obstacle_distances(&joints, &self.obstacles) {
+            let r = self.obstacles[j].radius + self.chain.thickness;
+            if dist < r {
+                let (key, value) = if straight {
+                    ("start.angle", angles[0])
+                } else {
+                    ("start.angles", angles[i])
+                };
+                return invalid(
+                    key,
+                    value,
+                    format!(
+                        "the start pose puts link {i} (0-based) inside obstacle[{j}]: closest \
+                         distance {dist:.6} m < radius + thickness {r} m"
+                    ),
+                );
             }
         }
         Ok(())
