@@ -79,6 +79,8 @@ pub struct Restart {
 
 /// Restart at a located event: `y` holds (θ, ω) at time `t` and gets the post-impact rates;
 /// `events` are the event-function values of all pairs at θ (pair index `link·K + obstacle`).
+/// The phases: the pairs in contact, the removal of their gaps' drift, the plastic impact of the
+/// new ones, and the choice of every contact's mode.
 pub fn restart(
     model: &Model,
     t: f64,
@@ -88,8 +90,43 @@ pub fn restart(
     ws: &mut Workspace,
 ) -> Result<Restart> {
     let n = model.n;
-    let k_obs = model.obstacles.len().max(1);
     model.kinematics(&y[..n], ws);
+    let (pairs, fresh) = pairs_in_contact(model, t, &y[n..2 * n], active, events, ws)?;
+    let previous: Vec<Option<Mode>> = pairs
+        .iter()
+        .map(|p| {
+            active
+                .iter()
+                .find(|a| a.pair == *p)
+                .map(|a| Mode::of(a.regime))
+        })
+        .collect();
+    let mut prob = Problem::default();
+    let mut free = vec![0.0; n];
+    if !pairs.is_empty() {
+        remove_gap_drift(model, t, y, &pairs, &mut prob, ws, &mut free);
+    }
+    // Pairs that took an impulse (an impact is an event even when the contact ends at once).
+    let struck = if fresh.is_empty() {
+        vec![false; pairs.len()]
+    } else {
+        plastic_impact(model, t, y, &pairs, &mut prob, ws, &mut free)
+    };
+    let (modes, jammed) = choose_modes(model, t, y, &pairs, &previous, &mut prob, ws, &mut free)?;
+    Ok(new_active_set(&pairs, &previous, &modes, &struck, jammed))
+}
+
+/// The pairs in contact at a restart, in pair order: the active ones and the onsets among the
+/// inactive ones (returned also on their own). Needs the kinematics of θ in `ws`.
+fn pairs_in_contact(
+    model: &Model,
+    t: f64,
+    omega: &[f64],
+    active: &[Active],
+    events: &[f64],
+    ws: &Workspace,
+) -> Result<(Vec<Pair>, Vec<Pair>)> {
+    let k_obs = model.obstacles.len().max(1);
     let mut pairs: Vec<Pair> = active.iter().map(|a| a.pair).collect();
     let mut fresh = Vec::new();
     for (p, &e) in events.iter().enumerate() {
@@ -97,7 +134,7 @@ pub fn restart(
             link: p / k_obs,
             obstacle: p % k_obs,
         };
-        if !pairs.contains(&pair) && is_onset(model, pair, e, &y[n..2 * n], ws) {
+        if !pairs.contains(&pair) && is_onset(model, pair, e, omega, ws) {
             fresh.push(pair);
         }
     }
@@ -112,170 +149,240 @@ pub fn restart(
             ),
         });
     }
-    let previous: Vec<Option<Mode>> = pairs
-        .iter()
-        .map(|p| {
-            active
-                .iter()
-                .find(|a| a.pair == *p)
-                .map(|a| Mode::of(a.regime))
-        })
-        .collect();
-    let mu = model.law.friction;
-    let mut prob = Problem::default();
-    let mut free = vec![0.0; n];
-    // Pairs that took an impulse (an impact is an event even when the contact ends at once).
-    let mut struck = vec![false; pairs.len()];
-    // The contacts that were on carry the drift of their stabilised constraint, of the order of
-    // the integration tolerance, and a new contact is found a little inside the obstacle: remove
-    // both by one Gauss–Newton step along M⁻¹ Jᵀ. A new contact that the restart releases at
-    // once must leave from the surface: left inside, integration noise in its normal speed
-    // found it again as an onset, and it chattered (Radau at rtol 1e-2 on a chain wrapping
-    // round an obstacle, 100 onset/release pairs in 40 ns).
+    Ok((pairs, fresh))
+}
+
+/// The contacts that were on carry the drift of their stabilised constraint, of the order of
+/// the integration tolerance, and a new contact is found a little inside the obstacle: remove
+/// both by one Gauss–Newton step along M⁻¹ Jᵀ on the angles. A new contact that the restart
+/// releases at once must leave from the surface: left inside, integration noise in its normal
+/// speed found it again as an onset, and it chattered (Radau at rtol 1e-2 on a chain wrapping
+/// round an obstacle, 100 onset/release pairs in 40 ns).
+fn remove_gap_drift(
+    model: &Model,
+    t: f64,
+    y: &mut [f64],
+    pairs: &[Pair],
+    prob: &mut Problem,
+    ws: &mut Workspace,
+    free: &mut [f64],
+) {
+    let n = model.n;
     let zero = vec![[0.0, 0.0]; pairs.len()];
     let (mut dp, mut after) = (Vec::new(), Vec::new());
-    if !pairs.is_empty() {
-        prob.build(model, t, y, &pairs, ws, &mut free);
-        let gaps: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.gap, 0.0]).collect();
-        let normal_rows = vec![Mode::Slip(1); pairs.len()];
-        if solve_modes(
-            &prob.w,
-            &gaps,
-            &zero,
-            &normal_rows,
-            0.0,
-            &mut dp,
-            &mut after,
-        ) {
-            // Normal rows only (solved frictionless): dp[c][1] = 0.
-            prob.add_responses(n, &dp, &mut y[..n]);
-        }
+    prob.build(model, t, y, pairs, ws, free);
+    let gaps: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.gap, 0.0]).collect();
+    let normal_rows = vec![Mode::Slip(1); pairs.len()];
+    if solve_modes(
+        &prob.w,
+        &gaps,
+        &zero,
+        &normal_rows,
+        0.0,
+        &mut dp,
+        &mut after,
+    ) {
+        // Normal rows only (solved frictionless): dp[c][1] = 0.
+        prob.add_responses(n, &dp, &mut y[..n]);
     }
-    if !fresh.is_empty() {
-        // Plastic impact, the limit of the penalty law's (dynamics::impact).
-        prob.build(model, t, y, &pairs, ws, &mut free);
-        let v: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.vn, p.vt]).collect();
-        let (impulse, _, _) = crate::dynamics::impact::impulse(&prob.w, &v, mu);
-        struck = impulse.iter().map(|p| p[0] > 0.0).collect();
-        prob.add_responses(n, &impulse, &mut y[n..2 * n]);
-    }
-    let mut jammed = false;
-    let modes = loop {
-        // Velocities at rest up to drift or roundoff (normal speed, and slip speed, below
-        // STICK_SPEED) are set to exactly zero by a frictionless projection: the mode chosen next
-        // then follows the forces, not the sign of that residue, and is not left again at once.
-        prob.build(model, t, y, &pairs, ws, &mut free);
-        let rows: Vec<Mode> = prob
-            .points
-            .iter()
-            .map(|p| {
-                if p.vn.abs() > STICK_SPEED {
-                    Mode::Off
-                } else if p.vt.abs() <= STICK_SPEED {
-                    Mode::Stick
-                } else {
-                    Mode::Slip(1)
-                }
-            })
-            .collect();
-        if rows.iter().any(|r| *r != Mode::Off) {
-            let v: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.vn, p.vt]).collect();
-            if solve_modes(&prob.w, &v, &zero, &rows, 0.0, &mut dp, &mut after) {
-                prob.add_responses(n, &dp, &mut y[n..2 * n]);
+}
+
+/// Plastic impact of the new contacts, the limit of the penalty law's (dynamics::impact), on
+/// the rates in `y`; returns which pairs took an impulse.
+fn plastic_impact(
+    model: &Model,
+    t: f64,
+    y: &mut [f64],
+    pairs: &[Pair],
+    prob: &mut Problem,
+    ws: &mut Workspace,
+    free: &mut [f64],
+) -> Vec<bool> {
+    let n = model.n;
+    prob.build(model, t, y, pairs, ws, free);
+    let v: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.vn, p.vt]).collect();
+    let (impulse, _, _) = crate::dynamics::impact::impulse(&prob.w, &v, model.law.friction);
+    prob.add_responses(n, &impulse, &mut y[n..2 * n]);
+    impulse.iter().map(|p| p[0] > 0.0).collect()
+}
+
+/// Velocities at rest up to drift or roundoff (normal speed, and slip speed, below
+/// STICK_SPEED) are set to exactly zero by a frictionless projection: the mode chosen next then
+/// follows the forces, not the sign of that residue, and is not left again at once.
+fn zero_rest_velocities(
+    model: &Model,
+    t: f64,
+    y: &mut [f64],
+    pairs: &[Pair],
+    prob: &mut Problem,
+    ws: &mut Workspace,
+    free: &mut [f64],
+) {
+    let n = model.n;
+    prob.build(model, t, y, pairs, ws, free);
+    let rows: Vec<Mode> = prob
+        .points
+        .iter()
+        .map(|p| {
+            if p.vn.abs() > STICK_SPEED {
+                Mode::Off
+            } else if p.vt.abs() <= STICK_SPEED {
+                Mode::Stick
+            } else {
+                Mode::Slip(1)
             }
+        })
+        .collect();
+    if rows.iter().any(|r| *r != Mode::Off) {
+        let zero = vec![[0.0, 0.0]; pairs.len()];
+        let (mut dp, mut after) = (Vec::new(), Vec::new());
+        let v: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.vn, p.vt]).collect();
+        if solve_modes(&prob.w, &v, &zero, &rows, 0.0, &mut dp, &mut after) {
+            prob.add_responses(n, &dp, &mut y[n..2 * n]);
         }
-        // Modes at the acceleration level on the (post-impact) state.
-        prob.build(model, t, y, &pairs, ws, &mut free);
-        let mut a = Vec::new();
-        prob.project(model, &ws.sin, &ws.cos, &free, &mut a);
-        for (c, p) in prob.points.iter().enumerate() {
-            a[c][0] += p.bias[0];
-            a[c][1] += p.bias[1];
-        }
-        let target: Vec<[f64; 2]> = prob.points.iter().map(rigid::target).collect();
-        let allowed: Vec<Vec<Mode>> = prob
-            .points
-            .iter()
-            .map(|p| motion_modes(p.vn, p.vt, mu))
-            .collect();
-        let points = prob.points.clone();
-        let target_n: Vec<f64> = target.iter().map(|t| t[0]).collect();
-        let prefer: Vec<Mode> = previous
-            .iter()
-            .zip(&allowed)
-            .map(|(prev, al)| match prev {
-                Some(m) if al.contains(m) => *m,
-                _ => al[0],
-            })
-            .collect();
-        let chosen = select(
-            &prob.w,
-            &a,
-            &target,
-            &allowed,
-            &prefer,
-            mu,
-            |c, mode, _, value| {
-                let p = &points[c];
-                match mode {
-                    // Leaving at rest needs the free motion to open the gap at least as fast as
-                    // the (stabilised) constraint would: at F_n = 0 both modes agree.
-                    Mode::Off => p.vn > STICK_SPEED || value[0] >= target_n[c] - slack(target_n[c]),
-                    // A slip chosen from rest must accelerate the way it slips, relative to the
-                    // (stabilised) sticking motion: at the cap both modes agree.
-                    Mode::Slip(_) if mu > 0.0 && p.vt.abs() <= STICK_SPEED => {
-                        slips_on(mode, [value[0], value[1] - target[c][1]])
-                    }
-                    _ => true,
+    }
+}
+
+/// The modes at the acceleration level on the (post-impact) state in `y`, or `None` when no
+/// combination is consistent; `previous` modes are tried first where still allowed.
+#[allow(clippy::too_many_arguments)]
+fn modes_at_rest_state(
+    model: &Model,
+    t: f64,
+    y: &[f64],
+    pairs: &[Pair],
+    previous: &[Option<Mode>],
+    prob: &mut Problem,
+    ws: &mut Workspace,
+    free: &mut [f64],
+) -> Option<Vec<Mode>> {
+    let mu = model.law.friction;
+    prob.build(model, t, y, pairs, ws, free);
+    let mut a = Vec::new();
+    prob.project(model, &ws.sin, &ws.cos, free, &mut a);
+    for (c, p) in prob.points.iter().enumerate() {
+        a[c][0] += p.bias[0];
+        a[c][1] += p.bias[1];
+    }
+    let target: Vec<[f64; 2]> = prob.points.iter().map(rigid::target).collect();
+    let allowed: Vec<Vec<Mode>> = prob
+        .points
+        .iter()
+        .map(|p| motion_modes(p.vn, p.vt, mu))
+        .collect();
+    let points = &prob.points;
+    let target_n: Vec<f64> = target.iter().map(|t| t[0]).collect();
+    let prefer: Vec<Mode> = previous
+        .iter()
+        .zip(&allowed)
+        .map(|(prev, al)| match prev {
+            Some(m) if al.contains(m) => *m,
+            _ => al[0],
+        })
+        .collect();
+    select(
+        &prob.w,
+        &a,
+        &target,
+        &allowed,
+        &prefer,
+        mu,
+        |c, mode, _, value| {
+            let p = &points[c];
+            match mode {
+                // Leaving at rest needs the free motion to open the gap at least as fast as
+                // the (stabilised) constraint would: at F_n = 0 both modes agree.
+                Mode::Off => p.vn > STICK_SPEED || value[0] >= target_n[c] - slack(target_n[c]),
+                // A slip chosen from rest must accelerate the way it slips, relative to the
+                // (stabilised) sticking motion: at the cap both modes agree.
+                Mode::Slip(_) if mu > 0.0 && p.vt.abs() <= STICK_SPEED => {
+                    slips_on(mode, [value[0], value[1] - target[c][1]])
                 }
-            },
-        );
-        match chosen {
-            Some((modes, _, _)) => break modes,
+                _ => true,
+            }
+        },
+    )
+    .map(|(modes, _, _)| modes)
+}
+
+/// No mode is consistent: a slip whose friction drives the point into the obstacle or nearly so
+/// (W_nn − μ σ W_nt ≤ JAM · W_nn, Painlevé's case). The penalty law's normal force then grows
+/// until the slip stops ("impact without collision"); its rigid limit is the impulse with
+/// P_t = −μ σ P_n that brings the slip speed of those contacts to zero, added to the rates in
+/// `y`. Uses the problem `prob` of the last mode selection.
+fn jam_impulse(model: &Model, t: f64, y: &mut [f64], prob: &Problem) -> Result<()> {
+    let n = model.n;
+    let mu = model.law.friction;
+    let m = prob.points.len();
+    let dim = 2 * m;
+    let set: Vec<(usize, f64)> = prob
+        .points
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| p.vn.abs() <= STICK_SPEED && p.vt.abs() > 0.0)
+        .map(|(c, p)| (c, p.vt.signum()))
+        .collect();
+    let k = set.len();
+    let mut mat = vec![0.0; k * k];
+    let mut rhs = vec![0.0; k];
+    for (r, &(c, _)) in set.iter().enumerate() {
+        rhs[r] = -prob.points[c].vt;
+        for (col, &(d, sd)) in set.iter().enumerate() {
+            let row = (2 * c + 1) * dim;
+            mat[r * k + col] = prob.w[row + 2 * d] - mu * sd * prob.w[row + 2 * d + 1];
+        }
+    }
+    if k == 0 || !rigid::solve_small(&mut mat, &mut rhs, k) || rhs.iter().any(|p| *p < 0.0) {
+        return Err(no_mode(t, "contact forces"));
+    }
+    let mut impulse = vec![[0.0, 0.0]; m];
+    for (r, &(c, sd)) in set.iter().enumerate() {
+        impulse[c] = [rhs[r], -mu * sd * rhs[r]];
+    }
+    prob.add_responses(n, &impulse, &mut y[n..2 * n]);
+    Ok(())
+}
+
+/// Every contact's mode after the impact: rest velocities zeroed, then the first consistent
+/// selection; if there is none, one jam impulse and a second try. Returns the modes and
+/// whether a jam impulse was applied.
+#[allow(clippy::too_many_arguments)]
+fn choose_modes(
+    model: &Model,
+    t: f64,
+    y: &mut [f64],
+    pairs: &[Pair],
+    previous: &[Option<Mode>],
+    prob: &mut Problem,
+    ws: &mut Workspace,
+    free: &mut [f64],
+) -> Result<(Vec<Mode>, bool)> {
+    let mut jammed = false;
+    loop {
+        zero_rest_velocities(model, t, y, pairs, prob, ws, free);
+        match modes_at_rest_state(model, t, y, pairs, previous, prob, ws, free) {
+            Some(modes) => return Ok((modes, jammed)),
             // With uncapped friction nothing can slip: a stuck contact that would have to pull,
             // and whose release would drive the point in, has no rigid motion at all.
-            None if !mu.is_finite() => return Err(no_mode_uncapped(t)),
+            None if !model.law.friction.is_finite() => return Err(no_mode_uncapped(t)),
             None if !jammed => {
-                // No mode is consistent: a slip whose friction drives the point into the
-                // obstacle or nearly so (W_nn − μ σ W_nt ≤ JAM · W_nn, Painlevé's case). The
-                // penalty law's normal force then grows until the slip stops ("impact without
-                // collision"); its rigid limit is the impulse with P_t = −μ σ P_n that brings
-                // the slip speed of those contacts to zero. Then choose again.
                 jammed = true;
-                let m = pairs.len();
-                let dim = 2 * m;
-                let set: Vec<(usize, f64)> = prob
-                    .points
-                    .iter()
-                    .enumerate()
-                    .filter(|(_, p)| p.vn.abs() <= STICK_SPEED && p.vt.abs() > 0.0)
-                    .map(|(c, p)| (c, p.vt.signum()))
-                    .collect();
-                let k = set.len();
-                let mut mat = vec![0.0; k * k];
-                let mut rhs = vec![0.0; k];
-                for (r, &(c, _)) in set.iter().enumerate() {
-                    rhs[r] = -prob.points[c].vt;
-                    for (col, &(d, sd)) in set.iter().enumerate() {
-                        let row = (2 * c + 1) * dim;
-                        mat[r * k + col] = prob.w[row + 2 * d] - mu * sd * prob.w[row + 2 * d + 1];
-                    }
-                }
-                if k == 0
-                    || !rigid::solve_small(&mut mat, &mut rhs, k)
-                    || rhs.iter().any(|p| *p < 0.0)
-                {
-                    return Err(no_mode(t, "contact forces"));
-                }
-                let mut impulse = vec![[0.0, 0.0]; m];
-                for (r, &(c, sd)) in set.iter().enumerate() {
-                    impulse[c] = [rhs[r], -mu * sd * rhs[r]];
-                }
-                prob.add_responses(n, &impulse, &mut y[n..2 * n]);
+                jam_impulse(model, t, y, prob)?;
             }
             None => return Err(no_mode(t, "contact forces")),
         }
-    };
+    }
+}
+
+/// The restart's outcome from the pairs' previous and chosen modes: onsets, releases, switches
+/// (a jam impulse counts as one) and the new active set.
+fn new_active_set(
+    pairs: &[Pair],
+    previous: &[Option<Mode>],
+    modes: &[Mode],
+    struck: &[bool],
+    jammed: bool,
+) -> Restart {
     let mut out = Restart {
         switches: usize::from(jammed),
         ..Restart::default()
@@ -309,7 +416,7 @@ pub fn restart(
             }
         }
     }
-    Ok(out)
+    out
 }
 
 /// Roundoff allowance of a sign test on a value of size `v`.
