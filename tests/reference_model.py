@@ -165,6 +165,10 @@ class RefContact:
     friction: float = (
         10.0  # mu (trunkrs' default, docs/defaults.md); inf = never slip, 0 = frictionless
     )
+    #: Painlevé cap fraction f (0 = off): the friction coefficient of a contact whose friction
+    #: force would push along -sigma t is min(mu, f W_nn / (sigma W_nt)) where sigma W_nt > 0,
+    #: W = J M^-1 J^T of the contact point in (n, t), so that W_nn - mu_eff sigma W_nt >= (1-f) W_nn.
+    slip_cap: float = 0.0
 
 
 @dataclass
@@ -337,6 +341,7 @@ def _contact_terms(
 
     kc, cc, mu = law.stiffness, law.damping, law.friction
     f_n = np.maximum(0.0, kc * depth - cc * v_n)
+    mu_eff = mu
     if mu == 0.0:  # frictionless
         f_t = np.zeros_like(f_n)
         xi_dot = np.zeros_like(f_n)
@@ -346,7 +351,9 @@ def _contact_terms(
             stick = np.ones(trial.shape, dtype=bool)
             cap = np.zeros_like(trial)
         else:
-            cap = mu * f_n
+            if law.slip_cap > 0.0:
+                mu_eff = _capped_friction(chain, theta, jx, jy, nx, ny, tx, ty, np.sign(trial), law)
+            cap = mu_eff * f_n
             stick = np.abs(trial) <= cap
         # stick: F_t = -trial, xi' = v_t. slip: the spring-damper element sits in series with a
         # Coulomb slider and carries exactly the cap, k xi + c xi' = mu F_n sign(trial), which keeps
@@ -359,6 +366,26 @@ def _contact_terms(
     Q = np.zeros((chain.n, s.size))
     Q[:k] = jx * fx + jy * fy  # paper Eq. 6: tau = J^T F
     return Q, xi_dot
+
+
+def _capped_friction(chain, theta, jx, jy, nx, ny, tx, ty, sigma, law: RefContact) -> np.ndarray:
+    """The Painlevé cap (RefContact.slip_cap): min(mu, f W_nn / (sigma W_nt)) where sigma W_nt > 0,
+    else mu, batched over m states. W_ab = a^T J M^-1 J^T b is the contact point's inverse inertia
+    in the directions a, b (n or t); sigma is the sign of the tangential trial force (the
+    friction force is -mu F_n sigma t)."""
+    n, k = chain.n, jx.shape[0]
+    diff = (theta[:, None, :] - theta[None, :, :]).transpose(2, 0, 1)  # (m, N, N)
+    mass = _big_a_matrix(chain) * np.cos(diff) + np.diag(chain.inertias)
+    jn = np.zeros((theta.shape[1], n))
+    jt = np.zeros((theta.shape[1], n))
+    jn[:, :k] = (jx * nx + jy * ny).T
+    jt[:, :k] = (jx * tx + jy * ty).T
+    z = np.linalg.solve(mass, np.stack([jn, jt], axis=2))  # (m, N, 2)
+    w_nn = np.einsum("mj,mj->m", jn, z[:, :, 0])
+    w_nt = np.einsum("mj,mj->m", jn, z[:, :, 1])
+    sw = sigma * w_nt
+    bound = law.slip_cap * w_nn / np.where(sw > 0.0, sw, 1.0)
+    return np.where(sw > 0.0, np.minimum(law.friction, bound), law.friction)
 
 
 # --------------------------------------------------------------------------------------------

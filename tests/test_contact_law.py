@@ -154,3 +154,30 @@ def test_a_bouncing_contact_between_two_obstacles_converges_with_the_tolerance()
     coarse = float(np.linalg.norm(tips[0] - tips[1]))
     fine = float(np.linalg.norm(tips[1] - tips[2]))
     assert coarse < 2e-5 and fine < coarse / 3, (coarse, fine)
+
+
+@pytest.mark.parametrize(("torque", "angle"), ROLLING_MOTIONS)
+def test_the_slip_cap_keeps_the_rolling_motions_on_one_branch(torque: float, angle: float) -> None:
+    # Without the cap these motions reach Painleve's case (W_nn - mu sigma W_nt < 0) while link 7
+    # slips, and errors at the tolerance's scale choose between holding and a train of ~1 us
+    # touches, 0.21-0.26 mm apart at the end. With contact.slip_cap = 0.99 the slip's friction
+    # stays below 0.99 W_nn / (sigma W_nt): no train, and the final tip moves by 1.4e-5 m (motion
+    # 1) and 1e-7 m (motion 2) from rtol 1e-6 to 1e-10 (measured).
+    sc = trunkrs.load_scenario(EXAMPLES / "fig1.toml").replace(
+        torque=torque, angle=angle, contact_slip_cap=0.99
+    )
+    assert sc.contact["slip_cap"] == 0.99
+    tips = []
+    for rtol in (1e-6, 1e-8):
+        traj = trunkrs.simulate(sc.replace(rtol=rtol, atol=rtol / 10))
+        touches = [e for e in traj.events if e.kind == "onset" and e.link == 7]
+        assert 1 <= len(touches) <= 3, (rtol, len(touches))
+        tips.append(traj.tip[-1])
+    assert float(np.linalg.norm(tips[0] - tips[1])) < 5e-5
+
+
+def test_the_slip_cap_is_validated() -> None:
+    sc = trunkrs.load_scenario(EXAMPLES / "fig1.toml")
+    for bad in (1.0, -0.1, float("nan")):
+        with pytest.raises(trunkrs.ScenarioError, match=r"contact\.slip_cap"):
+            sc.replace(contact_slip_cap=bad)

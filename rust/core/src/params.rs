@@ -159,6 +159,12 @@ pub struct ContactLaw {
     /// Penalty (k, c above) or rigid (k and c unused).
     #[serde(default)]
     pub model: ContactModel,
+    /// Slip cap f, 0 ≤ f < 1 (0 = off): a contact's friction coefficient is lowered to
+    /// `min(μ, f W_nn / (σ W_nt))` where the friction force along −σ t would move the contact
+    /// point into the obstacle (`σ W_nt > 0`, W = J M⁻¹ Jᵀ of the contact point), so that no slip
+    /// reaches Painlevé's case `W_nn − μ σ W_nt < 0` (`dynamics::contact::capped_friction`).
+    #[serde(default)]
+    pub slip_cap: f64,
 }
 
 impl ContactLaw {
@@ -180,6 +186,7 @@ impl Default for ContactLaw {
             damping: 5e4,
             friction: DEFAULT_FRICTION,
             model: ContactModel::Penalty,
+            slip_cap: 0.0,
         }
     }
 }

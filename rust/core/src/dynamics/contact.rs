@@ -104,11 +104,59 @@ pub struct ContactForce {
     pub sticking: bool,
 }
 
+/// The friction coefficients `[μ₊, μ₋]` of a contact with friction `mu` for the two signs
+/// σ = +1, −1 of its slip (the friction force is −μ_σ F_n σ t; σ is the sign of the tangential
+/// trial force in the penalty law, the slip direction in the rigid model), given the contact
+/// point's inverse inertia `W_nn = n·J M⁻¹ Jᵀ n` and `W_nt = n·J M⁻¹ Jᵀ t` (1/kg). With the slip
+/// cap f (`ContactLaw::slip_cap` > 0), `μ_σ = min(μ, f W_nn / (σ W_nt))` where `σ W_nt > 0`, so
+/// that `W_nn − μ_σ σ W_nt ≥ (1 − f) W_nn > 0`: the friction force can never move the contact
+/// point along the normal more than the normal force does (Painlevé's case, docs/integrator.md
+/// "Bouncing at μ = 10"). Otherwise both are μ.
+#[inline]
+pub fn capped_friction(mu: f64, slip_cap: f64, w_nn: f64, w_nt: f64) -> [f64; 2] {
+    if !(slip_cap > 0.0 && mu > 0.0 && mu.is_finite()) {
+        return [mu, mu];
+    }
+    let cap = |sigma: f64| {
+        let sw = sigma * w_nt;
+        if sw > 0.0 {
+            mu.min(slip_cap * w_nn / sw)
+        } else {
+            mu
+        }
+    };
+    [cap(1.0), cap(-1.0)]
+}
+
+/// The coefficient of `mu = [μ₊, μ₋]` for a slip sign read from `x` as `f64::signum` reads it
+/// (the tangential trial force, or the rigid model's slip direction).
+#[inline]
+pub fn mu_for(mu: [f64; 2], x: f64) -> f64 {
+    if x.is_sign_negative() {
+        mu[1]
+    } else {
+        mu[0]
+    }
+}
+
 /// Regime-switching functions: `(k d − c v_n, μ max(F_n, 0) − |k ξ + c v_t|)`; the first is
 /// positive while the normal law pushes, the second non-negative while the contact sticks.
 #[inline]
 pub fn switching_values(
     law: &ContactLaw,
+    depth: f64,
+    n: [f64; 2],
+    v: [f64; 2],
+    xi: f64,
+) -> (f64, f64) {
+    switching_values_mu(law, [law.friction; 2], depth, n, v, xi)
+}
+
+/// [`switching_values`] with the friction coefficients `mu` of [`capped_friction`].
+#[inline]
+pub fn switching_values_mu(
+    law: &ContactLaw,
+    mu: [f64; 2],
     depth: f64,
     n: [f64; 2],
     v: [f64; 2],
@@ -122,7 +170,7 @@ pub fn switching_values(
     let gt = if law.friction.is_infinite() {
         f64::INFINITY
     } else {
-        law.friction * trial_n.max(0.0) - trial_t.abs()
+        mu_for(mu, trial_t) * trial_n.max(0.0) - trial_t.abs()
     };
     (trial_n, gt)
 }
@@ -130,7 +178,20 @@ pub fn switching_values(
 /// The regime the law selects at this state (used at contact onset and after each switch).
 #[inline]
 pub fn regime_of(law: &ContactLaw, depth: f64, n: [f64; 2], v: [f64; 2], xi: f64) -> Regime {
-    let (gn, gt) = switching_values(law, depth, n, v, xi);
+    regime_of_mu(law, [law.friction; 2], depth, n, v, xi)
+}
+
+/// [`regime_of`] with the friction coefficients `mu` of [`capped_friction`].
+#[inline]
+pub fn regime_of_mu(
+    law: &ContactLaw,
+    mu: [f64; 2],
+    depth: f64,
+    n: [f64; 2],
+    v: [f64; 2],
+    xi: f64,
+) -> Regime {
+    let (gn, gt) = switching_values_mu(law, mu, depth, n, v, xi);
     Regime {
         normal: gn > 0.0,
         stick: law.friction > 0.0 && gt >= 0.0,
@@ -142,6 +203,20 @@ pub fn regime_of(law: &ContactLaw, depth: f64, n: [f64; 2], v: [f64; 2], xi: f64
 #[inline]
 pub fn force_in(
     law: &ContactLaw,
+    regime: Regime,
+    depth: f64,
+    n: [f64; 2],
+    v: [f64; 2],
+    xi: f64,
+) -> ContactForce {
+    force_in_mu(law, [law.friction; 2], regime, depth, n, v, xi)
+}
+
+/// [`force_in`] with the friction coefficients `mu` of [`capped_friction`].
+#[inline]
+pub fn force_in_mu(
+    law: &ContactLaw,
+    mu: [f64; 2],
     regime: Regime,
     depth: f64,
     n: [f64; 2],
@@ -161,7 +236,7 @@ pub fn force_in(
             (-trial_t, vt)
         } else {
             // Slip: Kelvin–Voigt element in series with a Coulomb slider (see `force`).
-            let target = law.friction * fn_.max(0.0) * trial_t.signum();
+            let target = mu_for(mu, trial_t) * fn_.max(0.0) * trial_t.signum();
             let rate = if law.damping > 0.0 {
                 (target - law.stiffness * xi) / law.damping
             } else {
@@ -188,7 +263,28 @@ pub fn force_in(
 /// stick/slip boundary. μ = inf never caps (and never forms inf × 0 = NaN when F_n = 0).
 #[inline]
 pub fn force(law: &ContactLaw, depth: f64, n: [f64; 2], v: [f64; 2], xi: f64) -> ContactForce {
-    force_in(law, regime_of(law, depth, n, v, xi), depth, n, v, xi)
+    force_mu(law, [law.friction; 2], depth, n, v, xi)
+}
+
+/// [`force`] with the friction coefficients `mu` of [`capped_friction`].
+#[inline]
+pub fn force_mu(
+    law: &ContactLaw,
+    mu: [f64; 2],
+    depth: f64,
+    n: [f64; 2],
+    v: [f64; 2],
+    xi: f64,
+) -> ContactForce {
+    force_in_mu(
+        law,
+        mu,
+        regime_of_mu(law, mu, depth, n, v, xi),
+        depth,
+        n,
+        v,
+        xi,
+    )
 }
 
 #[cfg(test)]
@@ -241,6 +337,34 @@ mod tests {
             assert_eq!(a.force, b.force);
             assert_eq!(a.xi_rate, b.xi_rate);
         }
+    }
+
+    #[test]
+    fn the_slip_cap_keeps_a_slip_out_of_painleves_case() {
+        // W_nn = 2, W_nt = 0.5 (1/kg): at μ = 10 a slip with σ = +1 has W_nn − μ σ W_nt = −3.
+        let mu = capped_friction(10.0, 0.9, 2.0, 0.5);
+        assert!((mu[0] - 3.6).abs() < 1e-12, "{mu:?}");
+        assert!((2.0 - mu[0] * 0.5 - 0.1 * 2.0).abs() < 1e-12);
+        assert_eq!(
+            mu[1], 10.0,
+            "σ W_nt < 0: the friction pulls the point out, no cap"
+        );
+        assert_eq!(capped_friction(10.0, 0.0, 2.0, 0.5), [10.0, 10.0], "off");
+        assert_eq!(
+            capped_friction(0.5, 0.9, 2.0, 0.5),
+            [0.5, 0.5],
+            "μ below the cap"
+        );
+        let inf = f64::INFINITY;
+        assert_eq!(capped_friction(inf, 0.9, 2.0, 0.5), [inf, inf]);
+        // The capped law slips at μ_eff F_n, and sticks only inside that cap.
+        let law = ContactLaw::default();
+        let (n, v) = ([0.0, 1.0], [-1.0, 0.0]); // v_t = +1: trial force > 0, σ = +1
+        let f = force_mu(&law, mu, 1e-7, n, v, 0.0);
+        assert!(!f.sticking);
+        assert!((f.tangential_force + mu[0] * f.normal_force).abs() < 1e-12);
+        let (_, gt) = switching_values_mu(&law, mu, 1e-7, n, [-1e-5, 0.0], 0.0);
+        assert!((gt - (mu[0] * 0.5 - 0.5)).abs() < 1e-12, "{gt}");
     }
 
     #[test]

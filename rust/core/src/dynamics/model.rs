@@ -58,6 +58,8 @@ pub struct Workspace {
     rigid_target: Vec<[f64; 2]>,
     rigid_values: Vec<[f64; 2]>,
     pub rigid_forces: Vec<[f64; 2]>,
+    /// Slip cap: the unit responses of one contact point (2 columns of N).
+    cap_z: Vec<f64>,
 }
 
 /// What the contact forces were at a state (for output and checks).
@@ -190,8 +192,117 @@ impl Model {
         }
         let f = omega[a.link] * g.s * self.lengths[a.link];
         let vq = [v[0] - f * ws.sin[a.link], v[1] + f * ws.cos[a.link]];
-        let (gn, gt) = contact::switching_values(&self.law, g.depth, g.normal, vq, xi);
+        let mu = self.contact_friction(a, &g, ws);
+        let (gn, gt) = contact::switching_values_mu(&self.law, mu, g.depth, g.normal, vq, xi);
         (g, gn, gt, vq)
+    }
+
+    /// The regime the law selects for pair `pair` with geometry `g`, material-point velocity `v`
+    /// and slip state `xi` (after `kinematics(θ)`), with the slip cap's friction.
+    pub fn regime_at(
+        &self,
+        pair: Pair,
+        g: &ContactGeometry,
+        v: [f64; 2],
+        xi: f64,
+        ws: &Workspace,
+    ) -> contact::Regime {
+        let mu = self.contact_friction(pair, g, ws);
+        contact::regime_of_mu(&self.law, mu, g.depth, g.normal, v, xi)
+    }
+
+    /// The friction coefficients `[μ₊, μ₋]` of pair `pair` with geometry `g` at the kinematics
+    /// in `ws` ([`contact::capped_friction`]); both μ without the slip cap. Factors the mass
+    /// matrix itself (the factor in `ws` may belong to another state).
+    pub fn contact_friction(&self, pair: Pair, g: &ContactGeometry, ws: &Workspace) -> [f64; 2] {
+        let mu = self.law.friction;
+        if !self.slip_capped() {
+            return [mu, mu];
+        }
+        let n = self.n;
+        let mut axes = vec![[0.0; 3]; n];
+        let mut bodies = vec![Sym3::zero(); n];
+        let mut armature = vec![0.0; n];
+        let mut factor = AbaFactor::new();
+        self.factor_mass(
+            (&ws.joints, &ws.sin, &ws.cos),
+            (&mut axes, &mut bodies, &mut armature),
+            &mut factor,
+        );
+        let mut z = Vec::new();
+        let (w_nn, w_nt) = self.point_mobility(&factor, pair.link, g, ws, &mut z);
+        contact::capped_friction(mu, self.law.slip_cap, w_nn, w_nt)
+    }
+
+    /// Does the slip cap act (penalty or rigid, finite μ > 0, `slip_cap` > 0)?
+    #[inline]
+    pub fn slip_capped(&self) -> bool {
+        let mu = self.law.friction;
+        self.law.slip_cap > 0.0 && mu > 0.0 && mu.is_finite()
+    }
+
+    /// `(W_nn, W_nt)`, 1/kg: the inverse inertia `n·J M⁻¹ Jᵀ e` (e = n, t) of the material point
+    /// at the closest point of link `link` (geometry `g`), with the mass factor `factor` of the
+    /// kinematics in `ws`; `z` is scratch.
+    fn point_mobility(
+        &self,
+        factor: &AbaFactor<f64>,
+        link: usize,
+        g: &ContactGeometry,
+        ws: &Workspace,
+        z: &mut Vec<f64>,
+    ) -> (f64, f64) {
+        let n = self.n;
+        let (q, nrm) = (g.q, g.normal);
+        let t = [-nrm[1], nrm[0]];
+        z.clear();
+        z.resize(2 * n, 0.0);
+        for (col, e) in [nrm, t].into_iter().enumerate() {
+            for j in 0..=link {
+                let p = ws.joints[j];
+                z[col * n + j] = (q[0] - p[0]) * e[1] - (q[1] - p[1]) * e[0];
+            }
+        }
+        factor.solve_many(z, n);
+        for col in z.chunks_mut(n) {
+            let mut acc = 0.0;
+            for v in col.iter_mut() {
+                acc += *v;
+                *v = acc;
+            }
+        }
+        let w_nn = rigid::row(self, link, g.s, nrm, &ws.sin, &ws.cos, &z[..n]);
+        let w_nt = rigid::row(self, link, g.s, nrm, &ws.sin, &ws.cos, &z[n..]);
+        (w_nn, w_nt)
+    }
+
+    /// Factor the joint-space mass matrix of the kinematics `(joints, sin, cos)` by the
+    /// articulated-body recursion into `factor`, with the buffers `(axes, bodies, armature)`.
+    #[allow(clippy::type_complexity)]
+    fn factor_mass(
+        &self,
+        (joints, sin, cos): (&[[f64; 2]], &[f64], &[f64]),
+        (axes, bodies, armature): (&mut [[f64; 3]], &mut [Sym3<f64>], &mut [f64]),
+        factor: &mut AbaFactor<f64>,
+    ) {
+        let n = self.n;
+        let (joints, sin, cos) = (&joints[..n], &sin[..n], &cos[..n]);
+        let (axes, bodies) = (&mut axes[..n], &mut bodies[..n]);
+        let (len, com) = (&self.lengths[..n], &self.com[..n]);
+        let (mass, inertia) = (&self.masses[..n], &self.inertias[..n]);
+        for i in 0..n {
+            axes[i] = joint_axis(joints[i]);
+            let mut b = Sym3::zero();
+            let m = mass[i];
+            // The mass point as `mass_point(i)` computes it.
+            let f = com[i] * len[i];
+            let x = [joints[i][0] + f * cos[i], joints[i][1] + f * sin[i]];
+            b.add_point(x, m, 0.0, m);
+            b.add_rotational(inertia[i]);
+            bodies[i] = b;
+        }
+        armature[..n].fill(0.0);
+        factor.factor(bodies, armature, axes);
     }
 
     /// Position of link i's centre of mass (after `kinematics`).
@@ -315,16 +426,35 @@ impl Model {
                 out[2 * n + k] = 0.0; // no slip state: ξ is unused by the rigid model
             }
         }
+        // Mass matrix in joint space, factored by the articulated-body recursion (before the
+        // contact forces: the slip cap reads the contact points' inverse inertia from it).
+        {
+            let mut factor = std::mem::take(&mut ws.factor);
+            self.factor_mass(
+                (&ws.joints, &ws.sin, &ws.cos),
+                (&mut ws.axes, &mut ws.bodies, &mut ws.armature),
+                &mut factor,
+            );
+            ws.factor = factor;
+        }
         if !active.is_empty() && !rigid_contacts {
             let mut jv = std::mem::take(&mut ws.joint_vel);
+            let mut z = std::mem::take(&mut ws.cap_z);
+            let capped = self.slip_capped();
             self.joint_velocities(omega, ws, &mut jv);
             for (k, a) in active.iter().enumerate() {
                 let g = self.pair_geometry(a.pair, ws);
                 let v = self.point_velocity(a.pair.link, g.s, omega, &jv, ws);
-                let cf = if a.live {
-                    contact::force(&self.law, g.depth, g.normal, v, xi[k])
+                let mu = if capped && (a.live || !a.regime.stick) {
+                    let (w_nn, w_nt) = self.point_mobility(&ws.factor, a.pair.link, &g, ws, &mut z);
+                    contact::capped_friction(self.law.friction, self.law.slip_cap, w_nn, w_nt)
                 } else {
-                    contact::force_in(&self.law, a.regime, g.depth, g.normal, v, xi[k])
+                    [self.law.friction; 2]
+                };
+                let cf = if a.live {
+                    contact::force_mu(&self.law, mu, g.depth, g.normal, v, xi[k])
+                } else {
+                    contact::force_in_mu(&self.law, mu, a.regime, g.depth, g.normal, v, xi[k])
                 };
                 let i = a.pair.link;
                 ws.link_force[i][0] += cf.force[0];
@@ -333,6 +463,7 @@ impl Model {
                 out[2 * n + k] = cf.xi_rate;
             }
             ws.joint_vel = jv;
+            ws.cap_z = z;
         }
         // Joint-space forces: base torque, damping (Eq. 3) and joint springs act per joint.
         let tau_base = self.torque.at(t);
@@ -349,26 +480,6 @@ impl Model {
         ws.tau[0] += tau_base;
         let mut tau = std::mem::take(&mut ws.tau);
         self.to_joint_space(&ws.link_force, &ws.link_moment, &ws.joints, &mut tau);
-        // Mass matrix in joint space, factored by the articulated-body recursion.
-        {
-            let (joints, sin, cos) = (&ws.joints[..n], &ws.sin[..n], &ws.cos[..n]);
-            let (axes, bodies) = (&mut ws.axes[..n], &mut ws.bodies[..n]);
-            let (len, com) = (&self.lengths[..n], &self.com[..n]);
-            let (mass, inertia) = (&self.masses[..n], &self.inertias[..n]);
-            for i in 0..n {
-                axes[i] = joint_axis(joints[i]);
-                let mut b = Sym3::zero();
-                let m = mass[i];
-                // The mass point as `mass_point(i)` computes it.
-                let f = com[i] * len[i];
-                let x = [joints[i][0] + f * cos[i], joints[i][1] + f * sin[i]];
-                b.add_point(x, m, 0.0, m);
-                b.add_rotational(inertia[i]);
-                bodies[i] = b;
-            }
-            ws.armature[..n].fill(0.0);
-        }
-        ws.factor.factor(&ws.bodies, &ws.armature, &ws.axes);
         out[..n].copy_from_slice(omega);
         if rigid_contacts {
             // The free accelerations are solved in one pass with the contacts' unit responses.
@@ -419,6 +530,7 @@ impl Model {
             &ws.rigid_target,
             &ws.rigid_modes,
             self.law.friction,
+            self.law.slip_cap,
             &mut ws.rigid_forces,
             &mut ws.rigid_values,
         );

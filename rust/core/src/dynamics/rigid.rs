@@ -19,7 +19,7 @@
 //! [`select`], which tries every combination of modes of the (few) contacts involved and takes
 //! the first consistent one.
 
-use crate::dynamics::contact::{Pair, Regime};
+use crate::dynamics::contact::{capped_friction, mu_for, Pair, Regime};
 use crate::dynamics::model::{Model, Workspace};
 use crate::scalar::Scalar;
 
@@ -344,16 +344,19 @@ impl Mode {
     }
 }
 
-/// Solve the contact problem `W F + a = target` on the modes `modes` (friction `mu`): `a` holds
-/// per contact the free (n, t) value (acceleration or velocity), `target` the wanted one. Returns
-/// the forces (F_n, F_t) per contact (zero for `Off`) and the resulting (n, t) values, or `None`
-/// when the system is singular.
+/// Solve the contact problem `W F + a = target` on the modes `modes` (friction `mu`, slip cap
+/// `slip_cap` as in `contact::capped_friction`, 0 = off): `a` holds per contact the free (n, t)
+/// value (acceleration or velocity), `target` the wanted one. Returns the forces (F_n, F_t) per
+/// contact (zero for `Off`) and the resulting (n, t) values, or `None` when the system is
+/// singular.
+#[allow(clippy::too_many_arguments)]
 pub fn solve_modes(
     w: &[f64],
     a: &[[f64; 2]],
     target: &[[f64; 2]],
     modes: &[Mode],
     mu: f64,
+    slip_cap: f64,
     forces: &mut Vec<[f64; 2]>,
     values: &mut Vec<[f64; 2]>,
 ) -> bool {
@@ -391,6 +394,7 @@ pub fn solve_modes(
                 nr += 2;
             }
             Mode::Slip(d) => {
+                let mu = mu_for(slip_friction(w, dim, c, mu, slip_cap), f64::from(d));
                 let k = if mu > 0.0 { -mu * f64::from(d) } else { 0.0 };
                 cols[nc] = [(2 * c, 1.0), (2 * c + 1, k)];
                 nc += 1;
@@ -442,6 +446,22 @@ pub fn solve_modes(
         values.push(v);
     }
     forces.iter().all(|f| f[0].is_finite() && f[1].is_finite())
+}
+
+/// The friction coefficients `[μ₊, μ₋]` of contact `c` of the contact problem `w` (dimension
+/// `dim` = 2m) with friction `mu` and slip cap `slip_cap` (`contact::capped_friction`).
+#[inline]
+pub fn slip_friction(w: &[f64], dim: usize, c: usize, mu: f64, slip_cap: f64) -> [f64; 2] {
+    if slip_cap > 0.0 {
+        capped_friction(
+            mu,
+            slip_cap,
+            w[2 * c * dim + 2 * c],
+            w[2 * c * dim + 2 * c + 1],
+        )
+    } else {
+        [mu, mu]
+    }
 }
 
 /// Gaussian elimination with partial pivoting, `a` (k × k, row-major) and `b` in place; false

@@ -31,6 +31,8 @@ struct JacContact {
     sticking: bool,
     /// Sign of the tangential trial force k ξ + c v_t (the direction friction opposes).
     slip_sign: f64,
+    /// The friction coefficient for that sign (μ, or the slip cap's, `Model::contact_friction`).
+    friction: f64,
 }
 
 /// Reusable buffers of one factorisation and solve (generic over the number type), so that the
@@ -164,9 +166,20 @@ impl Jacobian {
             let vt = v[0] * tt[0] + v[1] * tt[1];
             let trial_t = model.law.stiffness * xi + model.law.damping * vt;
             let regime = if a.live {
-                crate::dynamics::contact::regime_of(&model.law, g.depth, g.normal, v, xi)
+                model.regime_at(a.pair, &g, v, xi, ws)
             } else {
                 a.regime
+            };
+            let slip_sign = if model.law.rigid() {
+                f64::from(regime.dir)
+            } else {
+                trial_t.signum()
+            };
+            let friction = if model.slip_capped() && !regime.stick {
+                let mu = model.contact_friction(a.pair, &g, ws);
+                crate::dynamics::contact::mu_for(mu, slip_sign)
+            } else {
+                model.law.friction
             };
             self.contacts.push(JacContact {
                 link: a.pair.link,
@@ -176,11 +189,8 @@ impl Jacobian {
                 t: tt,
                 normal_active: regime.normal,
                 sticking: regime.stick && model.law.friction > 0.0,
-                slip_sign: if model.law.rigid() {
-                    f64::from(regime.dir)
-                } else {
-                    trial_t.signum()
-                },
+                slip_sign,
+                friction,
             });
         }
         self.rigid_rows.clear();
@@ -190,7 +200,7 @@ impl Jacobian {
                     self.rigid_rows.push((ci, c.n, c.n, true));
                     self.rigid_rows.push((ci, c.t, c.t, false));
                 } else {
-                    let k = model.law.friction * c.slip_sign;
+                    let k = c.friction * c.slip_sign;
                     let k = if k.is_finite() { k } else { 0.0 };
                     let f = [c.n[0] - k * c.t[0], c.n[1] - k * c.t[1]];
                     self.rigid_rows.push((ci, c.n, f, true));
@@ -251,7 +261,7 @@ impl Jacobian {
                 let (fx, fy) = if c.sticking || model.law.friction == 0.0 {
                     (n[0], n[1])
                 } else {
-                    let m = model.law.friction * c.slip_sign;
+                    let m = c.friction * c.slip_sign;
                     (n[0] - m * t[0], n[1] - m * t[1])
                 };
                 sc.bodies[c.link].add_point_general(
@@ -472,7 +482,7 @@ impl Jacobian {
                     if c.normal_active {
                         let w = self.point_rate(model, c.link, c.s, r_omega, &jv);
                         let wn = w[0] * c.n[0] + w[1] * c.n[1];
-                        rhs -= wn * (model.law.friction * c.slip_sign);
+                        rhs -= wn * (c.friction * c.slip_sign);
                     }
                     r_xi[ci] = rhs / (lambda + T::from(decay));
                 } else {

@@ -2,7 +2,7 @@
 //! simulation loop evaluates on the dense output, and the restart at a located event — plastic
 //! impact of new contacts, then the choice of every contact's mode.
 
-use crate::dynamics::contact::{Active, Pair};
+use crate::dynamics::contact::{mu_for, Active, Pair};
 use crate::dynamics::model::{Model, Workspace};
 use crate::dynamics::rigid::{
     self, solve_modes, Mode, Problem, FORCE_SLACK, MAX_SELECT, ONSET_DEPTH, STICK_SPEED,
@@ -49,17 +49,27 @@ pub fn mode_changed(
     if f.iter().any(|v| !v.is_finite()) {
         return true;
     }
-    let mu = model.law.friction;
+    let (mu, cap) = (model.law.friction, model.law.slip_cap);
+    let m = active.len();
     active.iter().enumerate().any(|(c, a)| {
         let [fn_, ft] = ws.rigid_forces[c];
         let vt = ws.rigid.points[c].vt;
+        let caps = rigid::slip_friction(&ws.rigid.w, 2 * m, c, mu, cap);
         fn_ < -FORCE_SLACK
             || match Mode::of(a.regime) {
-                Mode::Stick => mu.is_finite() && ft.abs() > mu * fn_ + FORCE_SLACK,
+                // The friction force −μ σ F_n t of a slip σ = −sgn F_t.
+                Mode::Stick => mu.is_finite() && ft.abs() > mu_for(caps, -ft) * fn_ + FORCE_SLACK,
                 Mode::Slip(d) => {
                     mu > 0.0
                         && (f64::from(d) * vt < -0.5 * STICK_SPEED
-                            || jams(&ws.rigid.w, c, active.len(), d, mu, 0.5 * JAM))
+                            || jams(
+                                &ws.rigid.w,
+                                c,
+                                m,
+                                d,
+                                mu_for(caps, f64::from(d)),
+                                0.5 * jam_fraction(cap),
+                            ))
                 }
                 Mode::Off => false,
             }
@@ -179,6 +189,7 @@ fn remove_gap_drift(
         &zero,
         &normal_rows,
         0.0,
+        0.0,
         &mut dp,
         &mut after,
     ) {
@@ -237,7 +248,7 @@ fn zero_rest_velocities(
         let zero = vec![[0.0, 0.0]; pairs.len()];
         let (mut dp, mut after) = (Vec::new(), Vec::new());
         let v: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.vn, p.vt]).collect();
-        if solve_modes(&prob.w, &v, &zero, &rows, 0.0, &mut dp, &mut after) {
+        if solve_modes(&prob.w, &v, &zero, &rows, 0.0, 0.0, &mut dp, &mut after) {
             prob.add_responses(n, &dp, &mut y[n..2 * n]);
         }
     }
@@ -286,7 +297,7 @@ fn modes_at_rest_state(
         &target,
         &allowed,
         &prefer,
-        mu,
+        (mu, model.law.slip_cap),
         |c, mode, _, value| {
             let p = &points[c];
             match mode {
@@ -430,6 +441,18 @@ fn slack(v: f64) -> f64 {
 /// bound as the mobility goes to zero, which no step size can follow.
 const JAM: f64 = 0.05;
 
+/// The jam fraction with the slip cap `slip_cap` (`contact::capped_friction`, 0 = off): a capped
+/// slip keeps `W_nn − μ_σ σ W_nt ≥ (1 − f) W_nn`, and is not jammed above half of that (at f =
+/// 0.99 the [`JAM`] fraction alone stopped the Fig. 1 scene at 0.397 s with no consistent mode).
+#[inline]
+fn jam_fraction(slip_cap: f64) -> f64 {
+    if slip_cap > 0.0 {
+        JAM.min(0.5 * (1.0 - slip_cap))
+    } else {
+        JAM
+    }
+}
+
 /// Is slip `d` of contact `c` (of `m`) jammed, by the fraction `frac` of `W_nn`?
 fn jams(w: &[f64], c: usize, m: usize, d: i8, mu: f64, frac: f64) -> bool {
     if !(mu > 0.0 && mu.is_finite()) {
@@ -499,13 +522,14 @@ type Selection = (Vec<Mode>, Vec<[f64; 2]>, Vec<[f64; 2]>);
 /// The first consistent assignment of modes: `prefer` first, then every combination of the
 /// `allowed` modes with fewer contacts off first. Consistent: `F_n ≥ 0` on, `|F_t| ≤ μ F_n`
 /// sticking, and `extra(contact, mode, force, value)` per contact (the off test is the caller's).
+/// `(mu, slip_cap)`: the friction and the slip cap (`contact::capped_friction`; 0 = off).
 fn select(
     w: &[f64],
     a: &[[f64; 2]],
     target: &[[f64; 2]],
     allowed: &[Vec<Mode>],
     prefer: &[Mode],
-    mu: f64,
+    (mu, slip_cap): (f64, f64),
     extra: impl Fn(usize, Mode, [f64; 2], [f64; 2]) -> bool,
 ) -> Option<Selection> {
     let m = allowed.len();
@@ -536,18 +560,23 @@ fn select(
     combos.extend(all);
     let (mut forces, mut values) = (Vec::new(), Vec::new());
     for modes in combos {
-        if !solve_modes(w, a, target, &modes, mu, &mut forces, &mut values) {
+        if !solve_modes(w, a, target, &modes, mu, slip_cap, &mut forces, &mut values) {
             continue;
         }
         let ok = modes.iter().enumerate().all(|(c, &md)| {
             let (f, v) = (forces[c], values[c]);
+            let caps = rigid::slip_friction(w, 2 * m, c, mu, slip_cap);
             let base = match md {
                 Mode::Off => true,
                 Mode::Stick => {
                     f[0] >= -0.5 * FORCE_SLACK
-                        && (!mu.is_finite() || f[1].abs() <= mu * f[0] + 0.5 * FORCE_SLACK)
+                        && (!mu.is_finite()
+                            || f[1].abs() <= mu_for(caps, -f[1]) * f[0] + 0.5 * FORCE_SLACK)
                 }
-                Mode::Slip(d) => f[0] >= -0.5 * FORCE_SLACK && !jams(w, c, m, d, mu, JAM),
+                Mode::Slip(d) => {
+                    let mu_d = mu_for(caps, f64::from(d));
+                    f[0] >= -0.5 * FORCE_SLACK && !jams(w, c, m, d, mu_d, jam_fraction(slip_cap))
+                }
             };
             base && extra(c, md, f, v)
         });

@@ -4,7 +4,7 @@
 //! step budget, step-size underflow, divergence (non-finite or runaway state, an obstacle passed
 //! through) and contact chattering.
 
-use crate::dynamics::contact::{regime_of, Active, Pair, Regime};
+use crate::dynamics::contact::{Active, Pair, Regime};
 use crate::dynamics::model::{Model, Workspace};
 use crate::error::{Result, TrunkError};
 use crate::integrator::bdf::Bdf;
@@ -198,7 +198,7 @@ fn run<S: Stepper>(
             ));
         }
         let (geo, _, _, v) = model.switching(pair, &y, 0.0, &ws);
-        let regime = regime_of(&model.law, geo.depth, geo.normal, v, 0.0);
+        let regime = model.regime_at(pair, &geo, v, 0.0, &ws);
         active.push(Active {
             pair,
             regime,
@@ -464,7 +464,7 @@ fn run<S: Stepper>(
                     if now {
                         let xi = was.map_or(0.0, |w| ystar[2 * n + w]);
                         let (geo, _, _, v) = model.switching(pair, &ystar, xi, &sys.ws);
-                        let regime = regime_of(&model.law, geo.depth, geo.normal, v, xi);
+                        let regime = model.regime_at(pair, &geo, v, xi, &sys.ws);
                         let mut live = was.is_some_and(|w| active[w].live);
                         if was.is_some_and(|w| !active[w].live && active[w].regime != regime) {
                             sys.stats.regime_switches += 1;
@@ -654,7 +654,7 @@ fn all_stuck(model: &Model, active: &[Active], y: &[f64], ws: &mut Workspace) ->
             return a.regime.stick;
         }
         let (geo, _, _, v) = model.switching(a.pair, y, y[2 * n + c], ws);
-        regime_of(&model.law, geo.depth, geo.normal, v, y[2 * n + c]).stick
+        model.regime_at(a.pair, &geo, v, y[2 * n + c], ws).stick
     })
 }
 

@@ -275,6 +275,7 @@ fn contact(raw: Option<RawContact>) -> ContactLaw {
         damping: k.damping.unwrap_or(d.damping),
         friction: k.friction.map_or(d.friction, |f| f.0),
         model: k.model.unwrap_or(d.model),
+        slip_cap: k.slip_cap.unwrap_or(d.slip_cap),
     }
 }
 

@@ -94,6 +94,8 @@ pub(super) struct RawContact {
     pub friction: Option<Friction>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub model: Option<crate::params::ContactModel>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slip_cap: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]

@@ -229,6 +229,7 @@ fn design_example_every_field() {
             damping: 5e4,
             friction: 1.0,
             model: crate::params::ContactModel::Penalty,
+            slip_cap: 0.0,
         }
     );
     assert_eq!(

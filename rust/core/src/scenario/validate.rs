@@ -228,6 +228,14 @@ impl ContactLaw {
                 "must be >= 0 (inf = uncapped)",
             ));
         }
+        if !(self.slip_cap >= 0.0 && self.slip_cap < 1.0) {
+            // f = 1 leaves a capped slip with no normal mobility (W_nn − μ σ W_nt = 0).
+            return Err(TrunkError::invalid(
+                "contact.slip_cap",
+                self.slip_cap,
+                "must be >= 0 and < 1 (0 = off)",
+            ));
+        }
         if self.rigid() && self.friction.is_infinite() {
             // A stuck rigid contact that would have to pull while its release drives the point
             // into the obstacle has no rigid motion at μ = inf (the Fig. 1 scene reaches that

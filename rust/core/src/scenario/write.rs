@@ -105,6 +105,8 @@ impl Scenario {
                 damping: Some(self.contact.damping),
                 friction: Some(Friction(self.contact.friction)),
                 model: self.contact.rigid().then_some(self.contact.model),
+                slip_cap: (self.contact.slip_cap != crate::params::ContactLaw::default().slip_cap)
+                    .then_some(self.contact.slip_cap),
             }),
             obstacle: self
                 .obstacles
