@@ -24,7 +24,8 @@ optional in-plane gravity; contact forces mapped with the transposed Jacobian of
 (paper Eq. 6).
 
 Contact ("plastic", docs/model.md): per (link, obstacle) pair a penalty spring-damper along the
-normal and a tangential spring-damper on the accumulated material slip ``xi`` with a Coulomb cap.
+normal and a tangential spring-damper on the accumulated material slip ``xi`` with a Coulomb cap
+(optionally lowered by the slip cap, ``RefContact.slip_cap``).
 The active set only changes at located events (solve_ivp terminal events); the integration is
 restarted at each event with the new active set.
 """
@@ -165,9 +166,10 @@ class RefContact:
     friction: float = (
         10.0  # mu (trunkrs' default, docs/defaults.md); inf = never slip, 0 = frictionless
     )
-    #: Painlevé cap fraction f (0 = off): the friction coefficient of a contact whose friction
-    #: force would push along -sigma t is min(mu, f W_nn / (sigma W_nt)) where sigma W_nt > 0,
-    #: W = J M^-1 J^T of the contact point in (n, t), so that W_nn - mu_eff sigma W_nt >= (1-f) W_nn.
+    #: Slip cap f (0 = off): the friction coefficient for a slip of sign sigma (that of the
+    #: tangential trial force) is min(mu, f W_nn / (sigma W_nt)) where sigma W_nt > 0, W = J M^-1
+    #: J^T of the contact point in (n, t), so that W_nn - mu_eff sigma W_nt >= (1 - f) W_nn: no
+    #: slip reaches Painleve's case. The stick test uses the same coefficient.
     slip_cap: float = 0.0
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trunkrs
+from reference_model import RefChain, RefContact, simulate_ref
 
 SCENE = """
 [chain]
@@ -174,6 +175,44 @@ def test_the_slip_cap_keeps_the_rolling_motions_on_one_branch(torque: float, ang
         assert 1 <= len(touches) <= 3, (rtol, len(touches))
         tips.append(traj.tip[-1])
     assert float(np.linalg.norm(tips[0] - tips[1])) < 5e-5
+
+
+def test_the_slip_cap_agrees_with_the_independent_model() -> None:
+    # Motion 1 with contact.slip_cap = 0.99 in the independent model (its own W from its dense
+    # mass matrix) at rtol 1e-6 and in trunkrs at 1e-8: measured 5.7e-7 m apart at the end (the
+    # reference at 1e-6 is 7e-8 m from trunkrs at 1e-10). Without the cap the two pick different
+    # branches at these tolerances, 0.21 mm apart.
+    torque, angle = ROLLING_MOTIONS[0]
+    sc = trunkrs.load_scenario(EXAMPLES / "fig1.toml").replace(
+        torque=torque, angle=angle, contact_slip_cap=0.99, rtol=1e-8, atol=1e-9
+    )
+    traj = trunkrs.simulate(sc)
+    ch, c = sc.chain, sc.contact
+    chain = RefChain(
+        lengths=sc.link_lengths,
+        masses=sc.link_masses,
+        com_fractions=ch["com_fractions"],
+        inertias=ch["inertias"],
+        damping=ch["damping"],
+        stiffness=ch["stiffness"],
+        rest_angles=ch["rest_angles"],
+        thickness=sc.thickness,
+    )
+    law = RefContact(c["stiffness"], c["damping"], c["friction"], slip_cap=c["slip_cap"])
+    ref = simulate_ref(
+        chain,
+        sc.start_angles,
+        sc.start_rates,
+        torque,
+        sc.obstacles,
+        law,
+        t_end=0.5,
+        output_dt=sc.sim["output_dt"],
+        rtol=1e-6,
+        atol=1e-7,
+    )
+    assert sum(e[3] == "onset" and e[1] == 7 for e in ref.events) == 1
+    assert float(np.linalg.norm(ref.tip[-1] - traj.tip[-1])) < 1e-5
 
 
 def test_the_slip_cap_is_validated() -> None:
