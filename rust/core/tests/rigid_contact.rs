@@ -201,14 +201,14 @@ fn constraint_accelerations_meet_their_targets() {
         model.rhs(0.0, &y, &active, &mut f, &mut ws);
         let forces = ws.rigid_forces[0];
         model.kinematics(&y[..6], &mut ws);
-        let p0 = rigid::point(&model, pair, &y[6..12], &ws);
+        let p0 = model.contact_point(pair, &y[6..12], &ws);
         let target = rigid::target(&p0);
         // Central differences along the flow (error O(eps²)).
         let eps = 1e-6;
         let at = |sign: f64, ws: &mut trunkrs_core::dynamics::model::Workspace| {
             let ys: Vec<f64> = y.iter().zip(&f).map(|(a, b)| a + sign * eps * b).collect();
             model.kinematics(&ys[..6], ws);
-            rigid::point(&model, pair, &ys[6..12], ws)
+            model.contact_point(pair, &ys[6..12], ws)
         };
         let p1 = at(1.0, &mut ws);
         let pm = at(-1.0, &mut ws);

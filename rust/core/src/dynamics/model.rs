@@ -10,7 +10,7 @@
 
 use crate::dynamics::aba::{joint_axis, AbaFactor, Sym3};
 use crate::dynamics::contact::{self, Active, ContactGeometry, Pair};
-use crate::dynamics::rigid;
+use crate::dynamics::rigid::{self, Point, Problem};
 use crate::error::{Result, TrunkError};
 use crate::params::{Chain, ContactLaw, Obstacle, Torque};
 use crate::scalar::Scalar;
@@ -271,8 +271,8 @@ impl Model {
                 *v = acc;
             }
         }
-        let w_nn = rigid::row(self, link, g.s, nrm, &ws.sin, &ws.cos, &z[..n]);
-        let w_nt = rigid::row(self, link, g.s, nrm, &ws.sin, &ws.cos, &z[n..]);
+        let w_nn = self.contact_row(link, g.s, nrm, &ws.sin, &ws.cos, &z[..n]);
+        let w_nt = self.contact_row(link, g.s, nrm, &ws.sin, &ws.cos, &z[n..]);
         (w_nn, w_nt)
     }
 
@@ -543,6 +543,112 @@ impl Model {
         ws.rigid_pairs = pairs;
     }
 
+    /// The contact point of `pair` at rates `omega` (after `self.kinematics(θ)`).
+    pub fn contact_point(&self, pair: Pair, omega: &[f64], ws: &Workspace) -> Point {
+        let i = pair.link;
+        let g = self.pair_geometry(pair, ws);
+        // Velocity and centripetal acceleration of the link's proximal joint (prefix sums).
+        let (mut va, mut aa) = ([0.0; 2], [0.0; 2]);
+        for j in 0..i {
+            let (l, w) = (self.lengths[j], omega[j]);
+            let (s, c) = (ws.sin[j], ws.cos[j]);
+            va[0] -= l * w * s;
+            va[1] += l * w * c;
+            aa[0] -= l * w * w * c;
+            aa[1] -= l * w * w * s;
+        }
+        let (l, w) = (self.lengths[i], omega[i]);
+        let u = [ws.cos[i], ws.sin[i]];
+        let up = [-u[1], u[0]];
+        let sl = g.s * l;
+        let v = [va[0] + sl * w * up[0], va[1] + sl * w * up[1]];
+        let cent = [aa[0] - sl * w * w * u[0], aa[1] - sl * w * w * u[1]];
+        let o = self.obstacles[pair.obstacle];
+        let a = ws.joints[i];
+        // The closest point moves along the link while it is interior: s = (o − a)·u / L.
+        let sdot = if g.s > 0.0 && g.s < 1.0 {
+            (-(va[0] * u[0] + va[1] * u[1]) + w * ((o[0] - a[0]) * up[0] + (o[1] - a[1]) * up[1]))
+                / l
+        } else {
+            0.0
+        };
+        let qdot = [v[0] + sdot * l * u[0], v[1] + sdot * l * u[1]];
+        let rho = o[2] - g.depth;
+        let n = g.normal;
+        let t = [-n[1], n[0]];
+        let qn = qdot[0] * n[0] + qdot[1] * n[1];
+        let ndot = if rho > 0.0 {
+            [(qdot[0] - qn * n[0]) / rho, (qdot[1] - qn * n[1]) / rho]
+        } else {
+            [0.0, 0.0]
+        };
+        let tdot = [-ndot[1], ndot[0]];
+        // d/dt v(s(t)) = a(s) + ṡ ∂v/∂s, with ∂v/∂s = L ω u⊥; a(s) = J θ̈ + centripetal part.
+        let a0 = [
+            cent[0] + sdot * l * w * up[0],
+            cent[1] + sdot * l * w * up[1],
+        ];
+        Point {
+            pair,
+            s: g.s,
+            q: g.q,
+            n,
+            t,
+            gap: -g.depth,
+            vn: n[0] * v[0] + n[1] * v[1],
+            vt: t[0] * v[0] + t[1] * v[1],
+            bias: [
+                n[0] * a0[0] + n[1] * a0[1] + ndot[0] * v[0] + ndot[1] * v[1],
+                t[0] * a0[0] + t[1] * a0[1] + tdot[0] * v[0] + tdot[1] * v[1],
+            ],
+        }
+    }
+
+    /// Joint-space generalised forces `out` (length N) of a unit force `f` at point `q` of link
+    /// `link` (paper Eq. 6), for the kinematics in `ws`.
+    fn unit_force_torques(
+        &self,
+        link: usize,
+        q: [f64; 2],
+        f: [f64; 2],
+        ws: &Workspace,
+        out: &mut [f64],
+    ) {
+        for (j, o) in out.iter_mut().enumerate().take(self.n) {
+            *o = if j <= link {
+                let p = ws.joints[j];
+                (q[0] - p[0]) * f[1] - (q[1] - p[1]) * f[0]
+            } else {
+                0.0
+            };
+        }
+    }
+
+    /// `e · (J x)` for the material point at arc fraction `s` of link `link`: the point's velocity
+    /// (or acceleration, without its centripetal part) along `e` for absolute rates `x`.
+    #[inline]
+    pub fn contact_row<T: Scalar>(
+        &self,
+        link: usize,
+        s: f64,
+        e: [f64; 2],
+        sin: &[f64],
+        cos: &[f64],
+        x: &[T],
+    ) -> T {
+        let mut acc = T::zero();
+        for j in 0..=link {
+            let l = if j == link {
+                s * self.lengths[j]
+            } else {
+                self.lengths[j]
+            };
+            // u_j⊥ = (−sin, cos)
+            acc += x[j] * (l * (e[1] * cos[j] - e[0] * sin[j]));
+        }
+        acc
+    }
+
     /// Kinetic energy ½ Σ m |v|² + ½ Σ I ω², J (leaves the kinematics of `theta` in `ws`).
     pub fn kinetic_energy(&self, theta: &[f64], omega: &[f64], ws: &mut Workspace) -> f64 {
         self.kinematics(theta, ws);
@@ -622,5 +728,112 @@ impl Model {
             }
         }
         b
+    }
+}
+
+/// The contact problem's assembly from the model's kinematics (the problem itself, and its
+/// solution on modes, are in `rigid.rs`).
+impl Problem {
+    /// Build for `pairs` at state `y` (angles and rates) and time `t`; computes the
+    /// unconstrained accelerations into `free` (length N) as a side product.
+    pub fn build(
+        &mut self,
+        model: &Model,
+        t: f64,
+        y: &[f64],
+        pairs: &[Pair],
+        ws: &mut Workspace,
+        free: &mut [f64],
+    ) {
+        let n = model.n;
+        let mut f = vec![0.0; 2 * n];
+        model.rhs(t, &y[..2 * n], &[], &mut f, ws);
+        free.copy_from_slice(&f[n..2 * n]);
+        self.assemble(model, &y[n..2 * n], pairs, ws, None);
+    }
+
+    /// Points, responses and `W` for `pairs` at rates `omega`; needs the kinematics and the mass
+    /// factor of the current angles in `ws` (as left by `model.rhs`). `free`, if given, holds
+    /// joint-space generalised forces (N) and is replaced by the absolute accelerations they
+    /// cause, solved in the same pass as the unit responses.
+    pub fn assemble(
+        &mut self,
+        model: &Model,
+        omega: &[f64],
+        pairs: &[Pair],
+        ws: &mut Workspace,
+        free: Option<&mut [f64]>,
+    ) {
+        let n = model.n;
+        let m = pairs.len();
+        self.points.clear();
+        self.points
+            .extend(pairs.iter().map(|&p| model.contact_point(p, omega, ws)));
+        // Unit responses M⁻¹ Jᵀ e of every contact direction: joint-space forces, all solved in
+        // one pass with the mass-matrix factor of `ws`, then turned into absolute accelerations.
+        self.z.clear();
+        self.z.resize(2 * m * n, 0.0);
+        for c in 0..m {
+            let p = self.points[c];
+            for (e, dir) in [p.n, p.t].into_iter().enumerate() {
+                let col = 2 * c + e;
+                model.unit_force_torques(
+                    p.pair.link,
+                    p.q,
+                    dir,
+                    ws,
+                    &mut self.z[col * n..(col + 1) * n],
+                );
+            }
+        }
+        if let Some(f) = &free {
+            self.z.extend_from_slice(f);
+        }
+        ws.factor.solve_many(&mut self.z, n);
+        for col in self.z.chunks_mut(n) {
+            let mut acc = 0.0;
+            for v in col.iter_mut() {
+                acc += *v;
+                *v = acc;
+            }
+        }
+        if let Some(f) = free {
+            f.copy_from_slice(&self.z[2 * m * n..]);
+            self.z.truncate(2 * m * n);
+        }
+        self.w.clear();
+        self.w.resize(4 * m * m, 0.0);
+        for r in 0..2 * m {
+            let p = self.points[r / 2];
+            let e = if r % 2 == 0 { p.n } else { p.t };
+            for col in 0..2 * m {
+                self.w[r * 2 * m + col] = model.contact_row(
+                    p.pair.link,
+                    p.s,
+                    e,
+                    &ws.sin,
+                    &ws.cos,
+                    &self.z[col * n..(col + 1) * n],
+                );
+            }
+        }
+    }
+
+    /// Normal and tangential components, at every point, of `J x` for absolute rates `x`.
+    pub fn project(
+        &self,
+        model: &Model,
+        sin: &[f64],
+        cos: &[f64],
+        x: &[f64],
+        out: &mut Vec<[f64; 2]>,
+    ) {
+        out.clear();
+        for p in &self.points {
+            out.push([
+                model.contact_row(p.pair.link, p.s, p.n, sin, cos, x),
+                model.contact_row(p.pair.link, p.s, p.t, sin, cos, x),
+            ]);
+        }
     }
 }

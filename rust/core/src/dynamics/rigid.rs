@@ -18,9 +18,13 @@
 //! when `|P_t| ≤ μ P_n` allows it, the slip. Modes after an event, and impulses, are chosen by
 //! [`select`], which tries every combination of modes of the (few) contacts involved and takes
 //! the first consistent one.
+//!
+//! This module is the contact problem's algebra and needs nothing of the model: the contact
+//! points' kinematics ([`Point`] from `Model::contact_point`, the Jacobian rows
+//! `Model::contact_row`) and the assembly of a [`Problem`] from the model (`Problem::build`,
+//! `Problem::assemble`, `Problem::project`) are in `model.rs`, whose right-hand side uses them.
 
 use crate::dynamics::contact::{capped_friction, mu_for, Pair, Regime};
-use crate::dynamics::model::{Model, Workspace};
 use crate::scalar::Scalar;
 
 /// Baumgarte rate of the gap, 1/s (`g̈ + 2α ġ + α² g = 0`). The integrator's Newton matrix
@@ -62,111 +66,6 @@ pub struct Point {
     pub bias: [f64; 2],
 }
 
-/// The contact point of `pair` at rates `omega` (after `model.kinematics(θ)`).
-pub fn point(model: &Model, pair: Pair, omega: &[f64], ws: &Workspace) -> Point {
-    let i = pair.link;
-    let g = model.pair_geometry(pair, ws);
-    // Velocity and centripetal acceleration of the link's proximal joint (prefix sums).
-    let (mut va, mut aa) = ([0.0; 2], [0.0; 2]);
-    for j in 0..i {
-        let (l, w) = (model.lengths[j], omega[j]);
-        let (s, c) = (ws.sin[j], ws.cos[j]);
-        va[0] -= l * w * s;
-        va[1] += l * w * c;
-        aa[0] -= l * w * w * c;
-        aa[1] -= l * w * w * s;
-    }
-    let (l, w) = (model.lengths[i], omega[i]);
-    let u = [ws.cos[i], ws.sin[i]];
-    let up = [-u[1], u[0]];
-    let sl = g.s * l;
-    let v = [va[0] + sl * w * up[0], va[1] + sl * w * up[1]];
-    let cent = [aa[0] - sl * w * w * u[0], aa[1] - sl * w * w * u[1]];
-    let o = model.obstacles[pair.obstacle];
-    let a = ws.joints[i];
-    // The closest point moves along the link while it is interior: s = (o − a)·u / L.
-    let sdot = if g.s > 0.0 && g.s < 1.0 {
-        (-(va[0] * u[0] + va[1] * u[1]) + w * ((o[0] - a[0]) * up[0] + (o[1] - a[1]) * up[1])) / l
-    } else {
-        0.0
-    };
-    let qdot = [v[0] + sdot * l * u[0], v[1] + sdot * l * u[1]];
-    let rho = o[2] - g.depth;
-    let n = g.normal;
-    let t = [-n[1], n[0]];
-    let qn = qdot[0] * n[0] + qdot[1] * n[1];
-    let ndot = if rho > 0.0 {
-        [(qdot[0] - qn * n[0]) / rho, (qdot[1] - qn * n[1]) / rho]
-    } else {
-        [0.0, 0.0]
-    };
-    let tdot = [-ndot[1], ndot[0]];
-    // d/dt v(s(t)) = a(s) + ṡ ∂v/∂s, with ∂v/∂s = L ω u⊥; a(s) = J θ̈ + centripetal part.
-    let a0 = [
-        cent[0] + sdot * l * w * up[0],
-        cent[1] + sdot * l * w * up[1],
-    ];
-    Point {
-        pair,
-        s: g.s,
-        q: g.q,
-        n,
-        t,
-        gap: -g.depth,
-        vn: n[0] * v[0] + n[1] * v[1],
-        vt: t[0] * v[0] + t[1] * v[1],
-        bias: [
-            n[0] * a0[0] + n[1] * a0[1] + ndot[0] * v[0] + ndot[1] * v[1],
-            t[0] * a0[0] + t[1] * a0[1] + tdot[0] * v[0] + tdot[1] * v[1],
-        ],
-    }
-}
-
-/// Joint-space generalised forces `out` (length N) of a unit force `f` at point `q` of link
-/// `link` (paper Eq. 6), for the kinematics in `ws`.
-fn unit_force_torques(
-    model: &Model,
-    link: usize,
-    q: [f64; 2],
-    f: [f64; 2],
-    ws: &Workspace,
-    out: &mut [f64],
-) {
-    for (j, o) in out.iter_mut().enumerate().take(model.n) {
-        *o = if j <= link {
-            let p = ws.joints[j];
-            (q[0] - p[0]) * f[1] - (q[1] - p[1]) * f[0]
-        } else {
-            0.0
-        };
-    }
-}
-
-/// `e · (J x)` for the material point at arc fraction `s` of link `link`: the point's velocity
-/// (or acceleration, without its centripetal part) along `e` for absolute rates `x`.
-#[inline]
-pub fn row<T: Scalar>(
-    model: &Model,
-    link: usize,
-    s: f64,
-    e: [f64; 2],
-    sin: &[f64],
-    cos: &[f64],
-    x: &[T],
-) -> T {
-    let mut acc = T::zero();
-    for j in 0..=link {
-        let l = if j == link {
-            s * model.lengths[j]
-        } else {
-            model.lengths[j]
-        };
-        // u_j⊥ = (−sin, cos)
-        acc += x[j] * (l * (e[1] * cos[j] - e[0] * sin[j]));
-    }
-    acc
-}
-
 /// The contact problem at one state: the points and the Delassus matrix `W` (2m × 2m, rows and
 /// columns ordered (n, t) per contact; entry ((c, e), (d, f)) = e_c · J_c M⁻¹ J_dᵀ f_d).
 #[derive(Debug, Clone, Default)]
@@ -178,93 +77,6 @@ pub struct Problem {
 }
 
 impl Problem {
-    /// Build for `pairs` at state `y` (angles and rates) and time `t`; computes the
-    /// unconstrained accelerations into `free` (length N) as a side product.
-    pub fn build(
-        &mut self,
-        model: &Model,
-        t: f64,
-        y: &[f64],
-        pairs: &[Pair],
-        ws: &mut Workspace,
-        free: &mut [f64],
-    ) {
-        let n = model.n;
-        let mut f = vec![0.0; 2 * n];
-        model.rhs(t, &y[..2 * n], &[], &mut f, ws);
-        free.copy_from_slice(&f[n..2 * n]);
-        self.assemble(model, &y[n..2 * n], pairs, ws, None);
-    }
-
-    /// Points, responses and `W` for `pairs` at rates `omega`; needs the kinematics and the mass
-    /// factor of the current angles in `ws` (as left by `model.rhs`). `free`, if given, holds
-    /// joint-space generalised forces (N) and is replaced by the absolute accelerations they
-    /// cause, solved in the same pass as the unit responses.
-    pub fn assemble(
-        &mut self,
-        model: &Model,
-        omega: &[f64],
-        pairs: &[Pair],
-        ws: &mut Workspace,
-        free: Option<&mut [f64]>,
-    ) {
-        let n = model.n;
-        let m = pairs.len();
-        self.points.clear();
-        self.points
-            .extend(pairs.iter().map(|&p| point(model, p, omega, ws)));
-        // Unit responses M⁻¹ Jᵀ e of every contact direction: joint-space forces, all solved in
-        // one pass with the mass-matrix factor of `ws`, then turned into absolute accelerations.
-        self.z.clear();
-        self.z.resize(2 * m * n, 0.0);
-        for c in 0..m {
-            let p = self.points[c];
-            for (e, dir) in [p.n, p.t].into_iter().enumerate() {
-                let col = 2 * c + e;
-                unit_force_torques(
-                    model,
-                    p.pair.link,
-                    p.q,
-                    dir,
-                    ws,
-                    &mut self.z[col * n..(col + 1) * n],
-                );
-            }
-        }
-        if let Some(f) = &free {
-            self.z.extend_from_slice(f);
-        }
-        ws.factor.solve_many(&mut self.z, n);
-        for col in self.z.chunks_mut(n) {
-            let mut acc = 0.0;
-            for v in col.iter_mut() {
-                acc += *v;
-                *v = acc;
-            }
-        }
-        if let Some(f) = free {
-            f.copy_from_slice(&self.z[2 * m * n..]);
-            self.z.truncate(2 * m * n);
-        }
-        self.w.clear();
-        self.w.resize(4 * m * m, 0.0);
-        for r in 0..2 * m {
-            let p = self.points[r / 2];
-            let e = if r % 2 == 0 { p.n } else { p.t };
-            for col in 0..2 * m {
-                self.w[r * 2 * m + col] = row(
-                    model,
-                    p.pair.link,
-                    p.s,
-                    e,
-                    &ws.sin,
-                    &ws.cos,
-                    &self.z[col * n..(col + 1) * n],
-                );
-            }
-        }
-    }
-
     /// Add `Σ_c M⁻¹ Jᵀ (F_n n + F_t t)` — the absolute accelerations of contact forces, or the
     /// rate jump of contact impulses — to `out` (length N).
     pub fn add_responses(&self, n: usize, forces: &[[f64; 2]], out: &mut [f64]) {
@@ -278,24 +90,6 @@ impl Problem {
                     *o += fe * zj;
                 }
             }
-        }
-    }
-
-    /// Normal and tangential components, at every point, of `J x` for absolute rates `x`.
-    pub fn project(
-        &self,
-        model: &Model,
-        sin: &[f64],
-        cos: &[f64],
-        x: &[f64],
-        out: &mut Vec<[f64; 2]>,
-    ) {
-        out.clear();
-        for p in &self.points {
-            out.push([
-                row(model, p.pair.link, p.s, p.n, sin, cos, x),
-                row(model, p.pair.link, p.s, p.t, sin, cos, x),
-            ]);
         }
     }
 }

@@ -505,14 +505,14 @@ impl Jacobian {
         r_omega: &[T],
         sc: &mut Scratch<T>,
     ) {
-        use crate::dynamics::rigid::{row, ALPHA, BETA};
+        use crate::dynamics::rigid::{ALPHA, BETA};
         let inv = T::from(1.0) / lambda;
         sc.rg_r.clear();
         for &(ci, e, _, normal) in &self.rigid_rows {
             let c = &self.contacts[ci];
-            let gw = row(model, c.link, c.s, e, &self.sin, &self.cos, r_omega);
+            let gw = model.contact_row(c.link, c.s, e, &self.sin, &self.cos, r_omega);
             let target = if normal {
-                let gt = row(model, c.link, c.s, e, &self.sin, &self.cos, r_theta);
+                let gt = model.contact_row(c.link, c.s, e, &self.sin, &self.cos, r_theta);
                 let a2 = T::from(ALPHA * ALPHA);
                 (gw - a2 * inv * gt) / (lambda + T::from(2.0 * ALPHA) + a2 * inv)
             } else {
@@ -534,7 +534,7 @@ impl Jacobian {
         x_omega: &mut [T],
         sc: &mut Scratch<T>,
     ) {
-        use crate::dynamics::rigid::{row, solve_small};
+        use crate::dynamics::rigid::solve_small;
         let n = self.n;
         let inv = T::from(1.0) / lambda;
         let k = self.rigid_rows.len();
@@ -546,7 +546,7 @@ impl Jacobian {
         sc.rb.clear();
         for (r, &(ci, e, _, _)) in self.rigid_rows.iter().enumerate() {
             let c = &self.contacts[ci];
-            let gx = row(model, c.link, c.s, e, &self.sin, &self.cos, x_omega);
+            let gx = model.contact_row(c.link, c.s, e, &self.sin, &self.cos, x_omega);
             sc.rb.push(sc.rg_r[r] - gx);
         }
         // A row the multipliers cannot move (a base-link contact along the link, which the base
@@ -590,7 +590,6 @@ impl Jacobian {
     /// contacts for factor `fac`, into `sc`. [`Jacobian::factor_into`] does this once per
     /// factorisation; a solve with a scratch that was not filled by it computes them itself.
     fn rigid_responses<T: Scalar>(&self, model: &Model, fac: &AbaFactor<T>, sc: &mut Scratch<T>) {
-        use crate::dynamics::rigid::row;
         let n = self.n;
         let k = self.rigid_rows.len();
         sc.rz.clear();
@@ -618,8 +617,7 @@ impl Jacobian {
         for (r, &(ci, e, _, _)) in self.rigid_rows.iter().enumerate() {
             let c = &self.contacts[ci];
             for col in 0..k {
-                sc.rs[r * k + col] = row(
-                    model,
+                sc.rs[r * k + col] = model.contact_row(
                     c.link,
                     c.s,
                     e,

@@ -22,7 +22,7 @@ pub fn is_onset(model: &Model, pair: Pair, event: f64, omega: &[f64], ws: &Works
     if event <= ONSET_DEPTH {
         return false;
     }
-    let vn = rigid::point(model, pair, omega, ws).vn;
+    let vn = model.contact_point(pair, omega, ws).vn;
     // A pair moving apart is never an onset, however deep (a contact just released can carry
     // the drift of its constraint, about the integration tolerance).
     vn < -STICK_SPEED || (event > CREEP_DEPTH && vn < STICK_SPEED)
