@@ -1,7 +1,7 @@
 //! The hand-written small matrices against nalgebra's stack matrices (`SMatrix`), over `f64` and
 //! `Complex64` (Radau IIA's complex Newton system runs the same code):
 //!
-//! * the articulated-body factorisation's 3×3 spatial inertias (`aba::Sym3` in
+//! * the articulated-body factorisation's 3×3 spatial inertias (`aba::Inertia3` in
 //!   `AbaFactor::factor`) against the same recursion on `SMatrix<T, 3, 3>`, for 10 and 50 links;
 //! * the contact solve (`rigid::solve_small`, Gaussian elimination with partial pivoting on stack
 //!   arrays) against `SMatrix::lu().solve` for k = 2, 4 and 12 (one, two and six contacts).
@@ -13,14 +13,14 @@
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use nalgebra::{ComplexField, SMatrix, SVector, Vector3};
 use num_complex::Complex64;
-use trunkrs_core::dynamics::aba::{joint_axis, AbaFactor, Sym3};
+use trunkrs_core::dynamics::aba::{joint_axis, AbaFactor, Inertia3};
 use trunkrs_core::dynamics::rigid::solve_small;
 use trunkrs_core::scalar::Scalar;
 
 /// A deterministic chain of `n` links with point masses and armature, as 3×3 inertias, joint
 /// axes and armature terms; `scale` makes the entries complex when `T` is (as in Radau's shifted
 /// system, `λ M + ...` with complex λ).
-fn chain<T: Scalar>(n: usize, scale: T) -> (Vec<Sym3<T>>, Vec<T>, Vec<[f64; 3]>) {
+fn chain<T: Scalar>(n: usize, scale: T) -> (Vec<Inertia3<T>>, Vec<T>, Vec<[f64; 3]>) {
     let mut x = 0.37_f64;
     let mut next = || {
         x = (x * 3.7 + 0.11).fract();
@@ -31,7 +31,7 @@ fn chain<T: Scalar>(n: usize, scale: T) -> (Vec<Sym3<T>>, Vec<T>, Vec<[f64; 3]>)
     for _ in 0..n {
         axes.push(joint_axis(p));
         p = [p[0] + 0.05 * next(), p[1] + 0.05 * (next() - 0.5)];
-        let mut b = Sym3::zero();
+        let mut b = Inertia3::zero();
         let (w11, w22) = (scale * (0.01 + next()), scale * (0.01 + next()));
         // A slipping contact's point "mass" is not symmetric: w12 != w21.
         b.add_point_general(p, w11, scale * (0.1 * next()), scale * (0.05 * next()), w22);
@@ -76,7 +76,7 @@ fn factor_nalgebra<T: ComplexField<RealField = f64> + Copy>(
     }
 }
 
-fn to_nalgebra<T: Scalar + ComplexField>(b: &Sym3<T>) -> SMatrix<T, 3, 3> {
+fn to_nalgebra<T: Scalar + ComplexField>(b: &Inertia3<T>) -> SMatrix<T, 3, 3> {
     SMatrix::<T, 3, 3>::from_row_slice(&b.0)
 }
 

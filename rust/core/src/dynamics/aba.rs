@@ -13,11 +13,11 @@ use crate::scalar::Scalar;
 /// A 3×3 spatial inertia, row-major. General (not symmetric): in the Newton matrix a slipping
 /// contact's friction force follows the normal force, which makes its point "mass" non-symmetric.
 #[derive(Debug, Clone, Copy)]
-pub struct Sym3<T: Scalar>(pub [T; 9]);
+pub struct Inertia3<T: Scalar>(pub [T; 9]);
 
-impl<T: Scalar> Sym3<T> {
+impl<T: Scalar> Inertia3<T> {
     pub fn zero() -> Self {
-        Sym3([T::zero(); 9])
+        Inertia3([T::zero(); 9])
     }
     /// `IA s`.
     #[inline]
@@ -78,7 +78,7 @@ impl<T: Scalar> Sym3<T> {
         }
     }
     #[inline]
-    fn add(&mut self, o: &Sym3<T>) {
+    fn add(&mut self, o: &Inertia3<T>) {
         for k in 0..9 {
             self.0[k] += o.0[k];
         }
@@ -113,7 +113,7 @@ impl<T: Scalar> AbaFactor<T> {
 
     /// Factor: `bodies[i]` is the spatial inertia of link i, `armature[i]` the joint-space diagonal
     /// term of joint i, `axes[i]` its motion vector.
-    pub fn factor(&mut self, bodies: &[Sym3<T>], armature: &[T], axes: &[[f64; 3]]) {
+    pub fn factor(&mut self, bodies: &[Inertia3<T>], armature: &[T], axes: &[[f64; 3]]) {
         let n = bodies.len();
         self.axes.clear();
         self.axes.extend_from_slice(axes);
@@ -121,7 +121,7 @@ impl<T: Scalar> AbaFactor<T> {
         self.u.resize(n, [T::zero(); 3]);
         self.v.resize(n, [T::zero(); 3]);
         self.inv_d.resize(n, T::zero());
-        let mut child = Sym3::<T>::zero();
+        let mut child = Inertia3::<T>::zero();
         for i in (0..n).rev() {
             let mut ia = bodies[i];
             ia.add(&child);
@@ -238,7 +238,7 @@ mod tests {
         for _ in 0..n {
             axes.push(joint_axis(p));
             p = [p[0] + 0.05 * next(), p[1] + 0.05 * (next() - 0.5)];
-            let mut b = Sym3::zero();
+            let mut b = Inertia3::zero();
             b.add_point(p, 0.01 + next(), 0.0, 0.01 + next());
             bodies.push(b);
         }

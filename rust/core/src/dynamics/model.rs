@@ -8,7 +8,7 @@
 //! Generalised forces are gathered as forces at points of links and converted to joint space as
 //! `τ_j = Σ_{i≥j} (x × F + torque)_i − p_j × Σ_{i≥j} F_i` — the Eq. 6 Jacobian transpose, in O(N).
 
-use crate::dynamics::aba::{joint_axis, AbaFactor, Sym3};
+use crate::dynamics::aba::{joint_axis, AbaFactor, Inertia3};
 use crate::dynamics::contact::{self, Active, ContactGeometry, Pair};
 use crate::dynamics::rigid::{self, Point, Problem};
 use crate::error::{Result, TrunkError};
@@ -42,7 +42,7 @@ pub struct Workspace {
     pub cos: Vec<f64>,
     pub joints: Vec<[f64; 2]>,
     axes: Vec<[f64; 3]>,
-    bodies: Vec<Sym3<f64>>,
+    bodies: Vec<Inertia3<f64>>,
     armature: Vec<f64>,
     pub(crate) factor: AbaFactor<f64>,
     pub(crate) tau: Vec<f64>,
@@ -137,7 +137,7 @@ impl Model {
             cos: vec![0.0; n],
             joints: vec![[0.0; 2]; n + 1],
             axes: vec![[0.0; 3]; n],
-            bodies: vec![Sym3::zero(); n],
+            bodies: vec![Inertia3::zero(); n],
             armature: vec![0.0; n],
             factor: AbaFactor::new(),
             tau: vec![0.0; n],
@@ -221,7 +221,7 @@ impl Model {
         }
         let n = self.n;
         let mut axes = vec![[0.0; 3]; n];
-        let mut bodies = vec![Sym3::zero(); n];
+        let mut bodies = vec![Inertia3::zero(); n];
         let mut armature = vec![0.0; n];
         let mut factor = AbaFactor::new();
         self.factor_mass(
@@ -282,7 +282,7 @@ impl Model {
     fn factor_mass(
         &self,
         (joints, sin, cos): (&[[f64; 2]], &[f64], &[f64]),
-        (axes, bodies, armature): (&mut [[f64; 3]], &mut [Sym3<f64>], &mut [f64]),
+        (axes, bodies, armature): (&mut [[f64; 3]], &mut [Inertia3<f64>], &mut [f64]),
         factor: &mut AbaFactor<f64>,
     ) {
         let n = self.n;
@@ -292,7 +292,7 @@ impl Model {
         let (mass, inertia) = (&self.masses[..n], &self.inertias[..n]);
         for i in 0..n {
             axes[i] = joint_axis(joints[i]);
-            let mut b = Sym3::zero();
+            let mut b = Inertia3::zero();
             let m = mass[i];
             // The mass point as `mass_point(i)` computes it.
             let f = com[i] * len[i];

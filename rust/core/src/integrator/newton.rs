@@ -14,7 +14,7 @@
 //! simplified Newton iteration converges to the exact collocation solution regardless, only the
 //! iteration count depends on this approximation.
 
-use crate::dynamics::aba::{joint_axis, AbaFactor, Sym3};
+use crate::dynamics::aba::{joint_axis, AbaFactor, Inertia3};
 use crate::dynamics::contact::Active;
 use crate::dynamics::model::{Model, Workspace};
 use crate::scalar::Scalar;
@@ -39,7 +39,7 @@ struct JacContact {
 /// hot loop allocates nothing once they have grown to the problem size.
 #[derive(Debug, Clone)]
 pub struct Scratch<T: Scalar> {
-    bodies: Vec<Sym3<T>>,
+    bodies: Vec<Inertia3<T>>,
     armature: Vec<T>,
     axes: Vec<[f64; 3]>,
     force: Vec<[T; 2]>,
@@ -237,7 +237,7 @@ impl Jacobian {
         sc.armature.clear();
         sc.axes.clear();
         for i in 0..n {
-            let mut b = Sym3::<T>::zero();
+            let mut b = Inertia3::<T>::zero();
             let m = T::from(model.masses[i]);
             b.add_point(self.mass_points[i], m, T::zero(), m);
             b.add_rotational(T::from(model.inertias[i]));
