@@ -220,3 +220,25 @@ def test_the_slip_cap_is_validated() -> None:
     for bad in (1.0, -0.1, float("nan")):
         with pytest.raises(trunkrs.ScenarioError, match=r"contact\.slip_cap"):
             sc.replace(contact_slip_cap=bad)
+
+
+def test_the_slip_cap_lets_a_movable_b_layout_through_the_chattering_guard() -> None:
+    # A random layout of examples/movable_b.toml on which link 7 touches 5 mm beyond the joint
+    # next to link 6's contact, with W_nn / |W_nt| = 1.6 < mu: Painleve's case. Without the cap
+    # both contact models stop at the chattering guard near 0.481 s (at rtol 1e-6 and 1e-8);
+    # with contact.slip_cap = 0.99 it finishes, and rtol 1e-6 and 1e-8 end ~1 um apart.
+    obstacles = np.array(
+        [
+            [-0.11850012978448682, -0.1393469248581243, 0.015769564978720434],
+            [-0.01659944594451579, -0.1414231408968608, 0.006083127142670802],
+        ]
+    )
+    sc = trunkrs.load_scenario(EXAMPLES / "movable_b.toml").replace(obstacles=obstacles)
+    with pytest.raises(trunkrs.ChatteringError):
+        trunkrs.simulate(sc)
+    tips = []
+    for rtol in (1e-6, 1e-8):
+        traj = trunkrs.simulate(sc.replace(contact_slip_cap=0.99, rtol=rtol, atol=rtol / 10))
+        assert traj.t[-1] == pytest.approx(0.5)
+        tips.append(traj.tip[-1])
+    assert float(np.linalg.norm(tips[0] - tips[1])) < 1e-5
