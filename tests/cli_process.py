@@ -52,6 +52,10 @@ def scenario(
     return p
 
 
+TRUNKRS = [sys.executable, "-c", "import sys; from trunkrs.cli import main; sys.exit(main())"]
+"""The ``trunkrs`` command of this checkout, for a child process (append its arguments)."""
+
+
 def env() -> dict[str, str]:
     """Environment for a child that imports trunkrs from this checkout."""
     e = dict(os.environ)

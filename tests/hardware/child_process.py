@@ -3,36 +3,23 @@ live in conftest.py)."""
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 from pathlib import Path
 
+from cli_process import TRUNKRS, env
 from trunkrs.hardware import DriveConfig, SessionConfig
-
-PYTHON_DIR = Path(__file__).resolve().parents[2] / "python"
 
 # Generous settings so that a loaded CI machine cannot make a healthy run fail.
 SLOW_OK_DRIVE = DriveConfig(command_timeout_s=1.0, retries=3)
 SLOW_OK_SESSION = SessionConfig(watchdog_s=3.0, motor_on_timeout_s=3.0, stop_timeout_s=0.5)
 
 
-TRUNKRS = [sys.executable, "-c", "import sys; from trunkrs.cli import main; sys.exit(main())"]
-"""The ``trunkrs`` command of this checkout, for a child process (append its arguments)."""
-
-
-def python_env() -> dict[str, str]:
-    """Environment for a child Python that imports trunkrs from the source tree."""
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(PYTHON_DIR) + os.pathsep + env.get("PYTHONPATH", "")
-    return env
-
-
 def spawn_python(code: str, *args: str) -> subprocess.Popen[str]:
     """Start ``python -c code args...`` with trunkrs importable; stdout/stderr piped."""
     return subprocess.Popen(
         [sys.executable, "-c", code, *args],
-        env=python_env(),
+        env=env(),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -45,7 +32,7 @@ def drive_cli(device: str, *extra: str) -> subprocess.Popen[str]:
     cmd = [*TRUNKRS, "drive", "--port", device, "--torque", "0.03"]
     cmd += ["--timeout", "1"]  # generous: a loaded machine must not fail a healthy run
     return subprocess.Popen(
-        [*cmd, *extra], env=python_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+        [*cmd, *extra], env=env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
 
 

@@ -18,10 +18,11 @@ import threading
 from pathlib import Path
 
 import pytest
+from cli_process import TRUNKRS, env
 from trunkrs.hardware import read_drive_log
 from trunkrs.hardware.emulator import DriveEmulator
 
-from hardware.child_process import TRUNKRS, drive_cli, finish, python_env
+from hardware.child_process import drive_cli, finish
 
 
 def _new_file_mode() -> int:
@@ -57,7 +58,7 @@ def test_a_symlink_at_the_log_to_the_profile_is_refused_before_the_drive(
     log.symlink_to(profile)
     cmd = [*TRUNKRS, "drive", "--port", emulator.device, "--profile", str(profile)]
     cmd += ["--duration", "0.2", "--log", str(log)]
-    r = subprocess.run(cmd, env=python_env(), capture_output=True, text=True, timeout=60)
+    r = subprocess.run(cmd, env=env(), capture_output=True, text=True, timeout=60)
     assert r.returncode == 2, r.stderr
     assert "same file as the --profile" in r.stderr
     assert profile.read_text() == "[torque]\nvalue = 0.01\n"
@@ -191,7 +192,7 @@ def test_the_issue_command_under_timeout_keeps_the_log(
     cmd = ["timeout", "--preserve-status", "-s", "USR1", "3", *TRUNKRS, "drive"]
     cmd += ["--port", emulator.device, "--torque", "0.03", "--duration", "10", "--log", str(log)]
     cmd += ["--timeout", "1", "--watchdog", "3"]
-    r = subprocess.run(cmd, env=python_env(), capture_output=True, text=True, timeout=120)
+    r = subprocess.run(cmd, env=env(), capture_output=True, text=True, timeout=120)
     assert r.returncode == 130, r.stderr
     assert "received SIGUSR1" in r.stderr and "motor off (confirmed by the drive)" in r.stderr
     assert log.is_file() and [p.name for p in tmp_path.iterdir()] == ["run.csv"]

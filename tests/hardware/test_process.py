@@ -9,10 +9,11 @@ import sys
 from pathlib import Path
 
 import pytest
+from cli_process import env
 from trunkrs.hardware import read_drive_log
 from trunkrs.hardware.emulator import DriveEmulator
 
-from hardware.child_process import python_env, spawn_python
+from hardware.child_process import spawn_python
 
 CHILD_SESSION = """
 import sys, time
@@ -47,7 +48,7 @@ def _drive_cli(device: str, *extra: str) -> subprocess.Popen[str]:
     cmd += ["--timeout", "1"]  # generous: a loaded machine must not fail a healthy run
     return subprocess.Popen(
         [*cmd, *extra],
-        env=python_env(),
+        env=env(),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -97,7 +98,7 @@ def test_cli_signal_switches_the_motor_off(
 def test_emulate_drive_command_serves_a_drive(tmp_path: Path) -> None:
     emu = subprocess.Popen(
         [sys.executable, "-m", "trunkrs.cli.cmd_emulate_drive"],
-        env=python_env(),
+        env=env(),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -125,7 +126,7 @@ def test_emulate_drive_fault_option_makes_drive_fail_safely(tmp_path: Path) -> N
     emu = subprocess.Popen(
         [sys.executable, "-m", "trunkrs.cli.cmd_emulate_drive"]
         + ["--fault", "peak-current", "--fault-after", "5", "--no-echo"],
-        env=python_env(),
+        env=env(),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

@@ -18,17 +18,16 @@ import time
 from pathlib import Path
 
 import pytest
+from cli_process import TRUNKRS, env
 from trunkrs.hardware import DriveSession, ElmoDrive, SessionTerminated, load_motor
 from trunkrs.hardware.emulator import DriveEmulator
 from trunkrs.hardware.signals import ENDING_SIGNALS, signal_name
 
 from hardware.child_process import (
     SLOW_OK_SESSION,
-    TRUNKRS,
     drive_cli,
     finish,
     process_state,
-    python_env,
 )
 
 
@@ -149,7 +148,7 @@ def test_sigkill_the_guardian_stops_the_motor(emulator: DriveEmulator) -> None:
 def test_lost_line_tries_the_stop_warns_and_exits_4(tmp_path: Path) -> None:
     emu = subprocess.Popen(
         [*TRUNKRS, "emulate-drive"],
-        env=python_env(),
+        env=env(),
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,

@@ -5,24 +5,18 @@ drive that goes dead during a twin pick-up: the run says so, records it in run.j
 from __future__ import annotations
 
 import json
-import os
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from cli_process import TRUNKRS, env
 from trunkrs.pipeline.pickup import Pickup, PickupOptions
 from trunkrs.pipeline.rundir import MANIFEST, RunFolder
 
-PYTHON_DIR = Path(__file__).resolve().parents[2] / "python"
-TRUNKRS = [sys.executable, "-c", "import sys; from trunkrs.cli import main; sys.exit(main())"]
-
 
 def _trunkrs(*args: str, timeout: float = 120) -> subprocess.CompletedProcess[str]:
-    env = dict(os.environ)
-    env["PYTHONPATH"] = str(PYTHON_DIR) + os.pathsep + env.get("PYTHONPATH", "")
     return subprocess.run(
-        [*TRUNKRS, *args], env=env, capture_output=True, text=True, timeout=timeout
+        [*TRUNKRS, *args], env=env(), capture_output=True, text=True, timeout=timeout
     )
 
 
