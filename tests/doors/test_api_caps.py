@@ -135,8 +135,8 @@ def test_a_raised_cap_lets_the_work_run() -> None:
 def test_the_cli_and_the_api_share_each_cap() -> None:
     """One number per cap: the flags' defaults and hard limits are the API's."""
     from trunkrs import _args, limits, outputs, plots
+    from trunkrs.cli import _vision_args as cli_args
     from trunkrs.cli import cmd_demo_data, cmd_robustness, cmd_workspace
-    from trunkrs.vision import cli_args
 
     assert cmd_workspace.DEFAULT_MAX_SAMPLES is limits.DEFAULT_MAX_SAMPLES
     assert cmd_workspace.MAX_CELLS is limits.MAX_CELLS

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 
 from trunkrs._args import cli_float
-from trunkrs.vision.cli_args import parse_board, parse_pair
+from trunkrs.cli._vision_args import parse_board, parse_pair
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -58,11 +58,11 @@ def run(args: argparse.Namespace) -> int:
     """Fit and write the result; returns the exit code."""
     import sys
 
+    from trunkrs.cli._vision_args import parse_pair
     from trunkrs.outputs import check_writable
     from trunkrs.pipeline import scenario_doc as sd
     from trunkrs.pipeline.errors import IdentificationError
     from trunkrs.pipeline.identify import identify, parse_params, run_scenario_doc, write_result
-    from trunkrs.vision.cli_args import parse_pair
     from trunkrs.vision.video_track import TipTrajectory
 
     args.inputs = [args.source] + ([args.track] if args.track is not None else [])

@@ -6,7 +6,7 @@ import argparse
 import math
 
 from trunkrs._args import cli_float
-from trunkrs.vision.cli_args import parse_pair
+from trunkrs.cli._vision_args import parse_pair
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -55,9 +55,9 @@ def run(args: argparse.Namespace) -> int:
     """Extract the scene and write the scenario; returns the exit code."""
     import sys
 
+    from trunkrs.cli._vision_args import read_template
     from trunkrs.outputs import check_writable
     from trunkrs.vision.calibration import Calibration
-    from trunkrs.vision.cli_args import read_template
     from trunkrs.vision.markers import MarkerConfig
     from trunkrs.vision.scene import DEFAULT_SCENARIO, extract_scene, write_scenario
 

@@ -1,4 +1,5 @@
-"""Argument parsing helpers shared by the vision CLI commands."""
+"""Options shared by the vision sub-commands (calibrate, scene) and identify: board sizes, number
+pairs, scenario templates."""
 
 from __future__ import annotations
 
