@@ -203,7 +203,7 @@ def test_plan_result_simulate_returns_the_best_plans_trajectory() -> None:
     assert d == pytest.approx(r.distance, rel=0.02, abs=1e-4)
     from trunkrs.planner.api import PlanResult
 
-    again = PlanResult.from_core(json.loads(r.to_json()))
+    again = PlanResult.from_dict(json.loads(r.to_json()))
     with pytest.raises(PlanError, match="pass simulate\\(scenario\\)"):
         again.simulate()
     assert np.array_equal(again.simulate(sc).theta, traj.theta)

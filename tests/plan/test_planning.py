@@ -52,13 +52,34 @@ def test_plan_result_fields(scene):
     # JSON round trip.
     d = json.loads(r.to_json())
     assert d["variables"][0]["name"] == "torque" and d["threads"] == 2
-    assert PlanResult.from_core(d).core["cost"] == r.cost
+    assert PlanResult.from_dict(d).core["cost"] == r.cost
     # The closest approach lies on the continuous path: no sample is closer, and one is close.
     traj = _core.simulate(_core.Scenario.from_path(scene), torque=r.torque, angle=r.angle)
     sample_min = np.min(np.hypot(traj["tip"][:, 0] - 0.0, traj["tip"][:, 1] - 0.2))
     assert r.distance <= sample_min + 1e-12
     assert sample_min - r.distance < 1e-3
     assert traj["t"][0] <= r.t_closest <= traj["t"][-1]
+
+
+def test_one_plan_solves_both_problems(scene):
+    with pytest.raises(PlanError, match="plan.kind"):
+        plan(scene, kind="layout", progress=False)
+    r = plan(scene, kind="obstacles", generations=1, progress=False)
+    assert r.kind == "obstacles" and r.torque is None and r.angle is None
+    assert r.obstacles.shape == (1, 3) and r.obstacle_roles == [{"movable": True, "avoid": False}]
+    assert list(r.variables) == ["obstacle[0].x", "obstacle[0].y", "obstacle[0].radius"]
+    # plan_obstacles is that call.
+    assert plan_obstacles(scene, generations=1, progress=False).core == r.core
+    assert repr(r).startswith('PlanResult(kind="obstacles", feasible=')
+    # The dict reads back; the summary is the same text but for the wall time and the
+    # verification's contact model, which only the scenario knows.
+    again = PlanResult.from_dict(r.to_dict())
+    assert again.core == r.core and again.scenario is None and again.threads == r.threads
+    assert again.summary().splitlines()[:4] == r.summary().splitlines()[:4]
+    with pytest.raises(PlanError, match="not a plan result"):
+        PlanResult.from_dict({"kind": "obstacles"})
+    with pytest.raises(PlanError, match="scenario"):
+        again.simulate()
 
 
 def test_same_seed_same_result_for_1_and_2_threads(scene):

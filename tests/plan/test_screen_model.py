@@ -45,9 +45,9 @@ def test_bad_model_through_the_python_api_names_the_key(bad):
     for fn in (plan, plan_obstacles):
         with pytest.raises(PlanError, match=want):
             fn(sc, progress=False, plan_contact_model=bad)
-    for fn in (_core.plan, _core.plan_obstacles):
+    for kind in ("torque_angle", "obstacles"):
         with pytest.raises(PlanError, match=want):
-            fn(sc, plan_contact_model=bad)
+            _core.plan(sc, kind, plan_contact_model=bad)
 
 
 def test_wrong_type_is_a_plan_error():

@@ -96,8 +96,8 @@ def run(args: argparse.Namespace) -> int:
 
         text = read_text_input(args.plan, "--plan", PlanError)
         try:
-            result = PlanResult.from_core(json.loads(text))
-        except (OSError, ValueError, KeyError, TypeError) as exc:
+            result = PlanResult.from_dict(json.loads(text))
+        except (OSError, ValueError, KeyError, TypeError, PlanError) as exc:
             raise PlanError(f"--plan {args.plan!r}: not a plan result JSON ({exc})") from None
     if not args.quiet:
         eta = estimate_seconds(sc, na * nt, args.threads)

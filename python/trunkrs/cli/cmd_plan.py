@@ -1,5 +1,7 @@
-"""``trunkrs plan``: plan the constant base torque and start angle that bring the tip to the
-scenario's target (paper §4.1), with the GA settings of its ``[plan]`` table."""
+"""``trunkrs plan`` and ``trunkrs plan-obstacles``: one planner command (:func:`execute`) for
+both problems of :func:`trunkrs.plan`: the constant base torque and start angle that bring the tip
+to the scenario's target (paper §4.1), or the positions and radii of its movable obstacles for a
+fixed torque and start (paper §4.3), with the GA settings of its ``[plan]`` table."""
 
 from __future__ import annotations
 
@@ -102,37 +104,51 @@ def _pair(text: str) -> tuple[float, float]:
     return a, b
 
 
-def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add the ``plan`` sub-command."""
-    p = subparsers.add_parser(
+#: The sub-commands: name, the problem (``kind`` of :func:`trunkrs.plan`), help, description.
+COMMANDS = (
+    (
         "plan",
-        help="plan torque and initial angle to pass the tip through the target",
-        description=(
-            "Genetic algorithm over (constant torque, straight start angle) minimising the "
-            "closest approach of the tip to [target] (paper Eq. 7). Ctrl-C stops at once and "
-            "reports (and writes) the best plan of the completed generations; exit status 130."
-        ),
-    )
-    add_common(p)
-    p.set_defaults(func=run)
+        "torque_angle",
+        "plan torque and initial angle to pass the tip through the target",
+        "Genetic algorithm over (constant torque, straight start angle) minimising the closest "
+        "approach of the tip to [target] (paper Eq. 7). Ctrl-C stops at once and reports (and "
+        "writes) the best plan of the completed generations; exit status 130.",
+    ),
+    (
+        "plan-obstacles",
+        "obstacles",
+        "plan the positions and radii of the movable obstacles for a fixed torque and start",
+        "Genetic algorithm over the positions and radii of the [[obstacle]] entries marked "
+        "movable = true (their values in the file are ignored), within plan.position_bounds "
+        "and plan.radius_bounds. Obstacles marked avoid = true are gates the chain must not "
+        "touch; the others stay where they are. When none is marked movable, every obstacle "
+        "that is not a gate is placed. The torque and start come from the scenario.",
+    ),
+)
 
 
-def execute(args: argparse.Namespace, obstacles: bool) -> int:
-    """Run the planner for ``plan``/``plan-obstacles``; returns the exit code."""
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``plan`` and ``plan-obstacles`` sub-commands."""
+    for name, kind, help_text, description in COMMANDS:
+        p = subparsers.add_parser(name, help=help_text, description=description)
+        add_common(p)
+        p.set_defaults(func=execute, plan_kind=kind, plan_command=name)
+
+
+def execute(args: argparse.Namespace) -> int:
+    """Entry point of ``trunkrs plan`` and ``trunkrs plan-obstacles`` (``args.plan_kind``);
+    returns the exit code."""
     import sys
 
     from trunkrs.errors import EXIT_INTERRUPTED, InterruptedRun, PlanError
     from trunkrs.outputs import check_all, check_not_input
-    from trunkrs.planner.api import DEFAULT_MAX_EVALUATIONS, _as_scenario, connect_dask
-    from trunkrs.planner.api import plan as plan_fn
-    from trunkrs.planner.api import plan_obstacles as plan_obstacles_fn
+    from trunkrs.planner.api import DEFAULT_MAX_EVALUATIONS, _as_scenario, connect_dask, plan
 
     check_all(json=args.json, plot=args.plot)
     check_not_input(args.json, "--json", [("scenario", args.scenario), ("--plot file", args.plot)])
     check_not_input(args.plot, "--plot", [("scenario", args.scenario)])
     sc = _as_scenario(args.scenario)
-    fn = plan_obstacles_fn if obstacles else plan_fn
-    name = "plan-obstacles" if obstacles else "plan"
+    name = args.plan_command
     settings = sc.plan
     population = args.population if args.population is not None else settings["population"]
     generations = args.generations if args.generations is not None else settings["generations"]
@@ -162,11 +178,11 @@ def execute(args: argparse.Namespace, obstacles: bool) -> int:
         print(f"trunkrs {name}: {describe_forecast(report['forecast'], goal)}", file=sys.stderr)
 
     status = 0
-    status = 0
     client = connect_dask(args.dask) if args.dask else None
     try:
-        result = fn(
+        result = plan(
             sc,
+            kind=args.plan_kind,
             threads=args.threads,
             progress=not args.quiet,
             seed=args.seed,
@@ -239,8 +255,3 @@ def describe_forecast(forecast: Any, goal: float) -> str:
         return text + f"to the generation cap ({f.end_generation})"
     sooner = f"; the goal {goal * 1e3:g} mm (plan.goal) may end it sooner" if goal > 0 else ""
     return text + f"until the stall rule ends it near generation {f.end_generation}{sooner}"
-
-
-def run(args: argparse.Namespace) -> int:
-    """Entry point of ``trunkrs plan``."""
-    return execute(args, obstacles=False)

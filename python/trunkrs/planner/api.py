@@ -1,9 +1,9 @@
 """Planning with the genetic algorithm of the compiled core (paper §4.1 and §4.3).
 
 - :func:`plan` finds the constant base torque and straight start angle that bring the tip closest
-  to the scenario's ``[target]`` (obstacles fixed).
-- :func:`plan_obstacles` finds positions and radii for the scenario's obstacles (as many as it
-  has ``[[obstacle]]`` entries) for its fixed torque and start.
+  to the scenario's ``[target]`` (``kind="torque_angle"``, the default), or positions and radii
+  for the scenario's movable obstacles for its fixed torque and start (``kind="obstacles"``;
+  :func:`plan_obstacles` is that call).
 - :func:`cost_map` evaluates the (start angle, torque) landscape of Fig. 4a in one parallel batch.
 
 The GA runs in Rust with the GIL released. After each generation the progress display (a tqdm
@@ -32,12 +32,11 @@ points (default 10 000); both are checked before anything runs and can be raised
 
 from __future__ import annotations
 
-import json
 import logging
 import os
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -46,7 +45,6 @@ import numpy as np
 from trunkrs import _core
 from trunkrs._args import float_arg, int_arg, str_arg
 from trunkrs.errors import InterruptedRun, PlanError
-from trunkrs.outputs import write_text
 from trunkrs.planner.estimate import PlanEstimator
 from trunkrs.progress import Progress
 
@@ -83,232 +81,19 @@ def _as_scenario(scenario: Any) -> _core.Scenario:
     )
 
 
-def _history(entries: Sequence[dict[str, Any]], key: str) -> np.ndarray:
-    return np.array([np.nan if e.get(key) is None else e[key] for e in entries], dtype=float)
+#: The outcome of :func:`plan` (format: docs/model.md): a ``trunkrs._core.PlanResult`` with
+#: typed getters over the core's result (identical for any thread count with the same seed),
+#: the run's ``wall_time_s`` and ``threads`` and the ``scenario`` planned for; ``to_dict()`` /
+#: ``to_json()`` give its JSON form, ``PlanResult.from_dict(d)`` reads it back, ``summary()`` is
+#: the text both command-line tools print, ``simulate()`` the planned motion.
+PlanResult = _core.PlanResult
 
-
-@dataclass(frozen=True, eq=False)
-class PlanResult:
-    """The outcome of :func:`plan` or :func:`plan_obstacles` (format: docs/model.md).
-
-    ``core`` holds the core's result exactly as the ``trunk-plan --json`` binary prints it; it is
-    identical for any thread count with the same seed. Everything else is derived from it, except
-    ``wall_time_s`` and ``threads``.
-    """
-
-    kind: str
-    """``"torque_angle"`` (:func:`plan`) or ``"obstacles"`` (:func:`plan_obstacles`)."""
-    variables: dict[str, float]
-    """Decision variables of the best point by name, in the GA's order."""
-    torque: float | None
-    """Planned constant base torque, N·m (``plan`` only)."""
-    angle: float | None
-    """Planned straight start angle, rad (``plan`` only)."""
-    obstacles: np.ndarray | None
-    """The planned layout, ``(K, 3)`` of x, y, radius in m, every obstacle in file order
-    (``plan_obstacles``, and ``plan`` with movable obstacles); roles in ``obstacle_roles``."""
-    feasible: bool
-    """The best point satisfies every constraint, and its re-simulation at the scenario's
-    tolerances succeeded and touched no gate."""
-    cost: float | None
-    """Cost of the best point (Eq. 7, plus direction terms if the target has them), m, verified:
-    re-simulated at the scenario's ``[sim]`` tolerances."""
-    distance: float | None
-    """Minimum tip–target distance of the planned motion, m (verified, as ``cost``)."""
-    t_closest: float | None
-    """Time of the closest approach, s."""
-    tip_closest: tuple[float, float] | None
-    """Tip position at the closest approach, m."""
-    velocity_angle: float | None
-    orientation_angle: float | None
-    target: dict[str, Any]
-    generations: int
-    evaluations: int
-    failed_evaluations: int
-    failures: dict[str, int]
-    stop_reason: str
-    """``generations``, ``stall``, ``target_reached``, ``observer`` (the callback returned False)
-    or ``interrupted`` (Ctrl-C: the best of the completed generations)."""
-    seed: int
-    settings: dict[str, Any]
-    """The scenario's ``[plan]`` with this run's overrides."""
-    ga_settings: dict[str, Any]
-    best_history: np.ndarray
-    """Best cost so far after each generation (generation 0 first), m; NaN = none feasible."""
-    mean_history: np.ndarray
-    """Mean feasible cost of each generation, m."""
-    version: str
-    wall_time_s: float
-    threads: int | None
-    core: dict[str, Any] = field(repr=False)
-    scenario: Any = field(default=None, repr=False)
-    """The scenario planned for (``None`` for a result read from JSON)."""
-    obstacle_roles: list[dict[str, bool]] | None = None
-    """Per obstacle of ``obstacles``: ``{"movable": ..., "avoid": ...}`` (placed / gate)."""
-    screen_cost: float | None = None
-    """The GA's own cost of the best point, m, from its simulation at the screening tolerances
-    (equal to ``cost`` when those are the scenario's)."""
-    screen_rtol: float | None = None
-    """Relative tolerance of the GA's simulations (``plan.rtol``, else ``sim.rtol``)."""
-    screen_atol: float | None = None
-    """Absolute tolerance of the GA's simulations (``plan.atol``, else ``sim.atol``)."""
-    screen_contact_model: str | None = None
-    """Contact model of the GA's simulations, ``"penalty"`` or ``"rigid"``
-    (``plan.contact_model``, else ``contact.model``); the verification uses ``contact.model``."""
-    verify_failure: str | None = None
-    """Failure kind (e.g. ``"step_budget"``) when the re-simulation of the best point at the
-    scenario's tolerances failed; the plan is then infeasible."""
-    stop_detail: str = ""
-    """Why the run stopped, in words (e.g. the verified cost within ``plan.goal``)."""
-    verifications: int = 0
-    """Re-simulations of a best point with the scenario's own model by the good-enough stop."""
-    verified_history: np.ndarray | None = None
-    """Per generation, the verified cost of the best point where the good-enough stop checked
-    it (NaN elsewhere), m; ``best_history`` is the GA's (screening) cost."""
-
-    @classmethod
-    def from_core(
-        cls,
-        d: dict[str, Any],
-        *,
-        wall_time_s: float = float("nan"),
-        threads: int | None = None,
-        scenario: Any = None,
-    ) -> PlanResult:
-        """Build from the dict returned by ``trunkrs._core.plan``/``plan_obstacles``."""
-        closest = d.get("closest") or {}
-        obstacles = d.get("obstacles")
-        return cls(
-            kind=d["kind"],
-            variables={v["name"]: float(v["value"]) for v in d["variables"]},
-            torque=d.get("torque"),
-            angle=d.get("angle"),
-            obstacles=None
-            if obstacles is None
-            else np.array([[o["x"], o["y"], o["radius"]] for o in obstacles], dtype=float),
-            obstacle_roles=None
-            if obstacles is None
-            else [
-                {"movable": bool(o.get("movable")), "avoid": bool(o.get("avoid"))}
-                for o in obstacles
-            ],
-            feasible=bool(d["feasible"]),
-            cost=d.get("cost"),
-            distance=closest.get("distance"),
-            t_closest=closest.get("t"),
-            tip_closest=tuple(closest["tip"]) if "tip" in closest else None,
-            velocity_angle=closest.get("velocity_angle"),
-            orientation_angle=closest.get("orientation_angle"),
-            target=dict(d["target"]),
-            generations=int(d["generations"]),
-            evaluations=int(d["evaluations"]),
-            failed_evaluations=int(d["failed_evaluations"]),
-            failures=dict(d.get("failures", {})),
-            stop_reason=d["stop_reason"],
-            seed=int(d["seed"]),
-            settings=dict(d["settings"]),
-            ga_settings=dict(d["ga_settings"]),
-            best_history=_history(d["history"], "best_cost"),
-            mean_history=_history(d["history"], "mean_cost"),
-            version=d["version"],
-            wall_time_s=float(wall_time_s),
-            threads=threads,
-            core=d,
-            scenario=scenario,
-            screen_cost=d.get("screen_cost"),
-            screen_rtol=d.get("screen_rtol"),
-            screen_atol=d.get("screen_atol"),
-            screen_contact_model=d.get("screen_contact_model"),
-            verify_failure=d.get("verify_failure"),
-            stop_detail=d.get("stop_detail", ""),
-            verifications=int(d.get("verifications", 0)),
-            verified_history=_history(d["history"], "verified_cost"),
-        )
-
-    def to_dict(self) -> dict[str, Any]:
-        """The core result plus ``wall_time_s`` and ``threads`` (JSON-ready)."""
-        out = dict(self.core)
-        out["wall_time_s"] = self.wall_time_s
-        out["threads"] = self.threads
-        return out
-
-    def to_json(self, path: str | Path | None = None, *, indent: int = 2) -> str:
-        """JSON text of :meth:`to_dict`; also written (atomically) to ``path`` if given."""
-        text = json.dumps(self.to_dict(), indent=indent)
-        if path is not None:
-            write_text(path, text + "\n")
-        return text
-
-    def simulate(self, scenario: Any = None) -> Any:
-        """The trajectory of the best plan: the scenario with the planned torque and start
-        angle (``plan``) or the planned obstacles (``plan_obstacles``). ``scenario`` defaults to
-        the one planned for; give it for a result read from JSON."""
-        from trunkrs.simulation import simulate
-
-        sc = scenario if scenario is not None else self.scenario
-        if sc is None:
-            raise PlanError("this result does not know its scenario: pass simulate(scenario)")
-        if self.kind == "obstacles":
-            return simulate(sc, obstacles=self.obstacles)
-        return simulate(sc, torque=self.torque, angle=self.angle, obstacles=self.obstacles)
-
-    def summary(self) -> str:
-        """A few human-readable lines."""
-        lines = [f"stop reason: {self.stop_detail or self.stop_reason}"]
-        lines += [f"{k:<20} = {v:.6f}" for k, v in self.variables.items()]
-        if self.obstacles is not None:
-            for i, (o, role) in enumerate(
-                zip(self.obstacles, self.obstacle_roles or [], strict=False)
-            ):
-                kind = "placed" if role["movable"] else "gate" if role["avoid"] else "fixed"
-                lines.append(
-                    f"obstacle[{i}] ({kind}): x {o[0]:.4f} m, y {o[1]:.4f} m, radius {o[2]:.4f} m"
-                )
-        if self.distance is not None:
-            lines.append(
-                f"closest approach: {self.distance * 1e3:.3f} mm at t = {self.t_closest:.4f} s, "
-                f"tip ({self.tip_closest[0]:.4f}, {self.tip_closest[1]:.4f}) m"
-            )
-            if self.velocity_angle is not None:
-                lines.append(f"velocity direction error: {np.degrees(self.velocity_angle):.2f} deg")
-            if self.orientation_angle is not None:
-                lines.append(f"orientation error: {np.degrees(self.orientation_angle):.2f} deg")
-        else:
-            lines.append("no feasible plan found")
-        if self.verify_failure is not None:
-            lines.append(
-                "the best screened point failed its re-simulation at the scenario's tolerances "
-                f"({self.verify_failure})"
-            )
-        screened = self.screen_cost is not None and self.screen_cost != self.cost
-        if self.scenario is not None:
-            solver = self.scenario.sim["solver"]
-            screened = (self.screen_rtol, self.screen_atol, self.screen_contact_model) != (
-                solver["rtol"],
-                solver["atol"],
-                self.scenario.contact["model"],
-            )
-        if screened and self.screen_cost is not None:
-            # The verification's model is the scenario's (unknown for a result read from JSON).
-            verified = (
-                "" if self.scenario is None else f", {self.scenario.contact['model']} contact"
-            )
-            lines.append(
-                f"screening cost {self.screen_cost:.6f} m (GA simulations at rtol "
-                f"{self.screen_rtol:g}, atol {self.screen_atol:g}, {self.screen_contact_model} "
-                f"contact; the closest approach above is re-simulated at [sim]'s tolerances"
-                f"{verified})"
-            )
-        lines.append(
-            f"{self.generations} generations, {self.evaluations} simulations "
-            f"({self.failed_evaluations} failed), seed {self.seed}, {self.wall_time_s:.2f} s wall"
-        )
-        return "\n".join(lines)
+#: The problems :func:`plan` solves (``kind=``).
+PLAN_KINDS = ("torque_angle", "obstacles")
 
 
 def _run(
-    core_fn: Callable[..., dict[str, Any]],
-    label: str,
+    kind: str,
     scenario: Any,
     *,
     threads: int | None,
@@ -353,11 +138,9 @@ def _run(
     }
     if callback is not None and not callable(callback):
         raise PlanError(f"callback must be callable, not {type(callback).__name__}")
+    label = "plan-obstacles" if kind == "obstacles" else "plan"
     bar = Progress(label, None, "gen", quiet=not progress)
-    evaluator = None
-    if client is not None:
-        kind = "obstacles" if core_fn is _core.plan_obstacles else "torque_angle"
-        evaluator = _dask_evaluator(client, sc, kind, overrides)
+    evaluator = None if client is None else _dask_evaluator(client, sc, kind, overrides)
 
     stall = overrides["stall_generations"] or sc.plan["stall_generations"]
     goal = overrides["goal"] if overrides["goal"] is not None else sc.plan["goal"]
@@ -396,21 +179,12 @@ def _run(
             return callback(report)
         return None
 
-    start = time.perf_counter()
     try:
-        d = core_fn(sc, threads=threads, progress=observe, evaluator=evaluator, **overrides)
-    except InterruptedRun as exc:
-        partial = getattr(exc, "result", None)
-        if isinstance(partial, dict):
-            exc.result = PlanResult.from_core(
-                partial, wall_time_s=time.perf_counter() - start, threads=threads, scenario=sc
-            )
-        raise
+        return _core.plan(
+            sc, kind, threads=threads, progress=observe, evaluator=evaluator, **overrides
+        )
     finally:
         bar.close()
-    return PlanResult.from_core(
-        d, wall_time_s=time.perf_counter() - start, threads=threads, scenario=sc
-    )
 
 
 def PlanProblem(  # noqa: N802 - it builds the class of that name
@@ -424,8 +198,8 @@ def PlanProblem(  # noqa: N802 - it builds the class of that name
     screen: bool | None = None,
 ) -> _core.PlanProblem:
     """The planner's cost of ``scenario`` (a path or a ``Scenario``) as a vectorised function
-    for other optimizers: ``kind`` ``"torque_angle"`` (the variables of :func:`plan`) or
-    ``"obstacles"`` (those of :func:`plan_obstacles`); the options are :func:`plan`'s.
+    for other optimizers: ``kind`` ``"torque_angle"`` or ``"obstacles"`` (the variables of
+    :func:`plan` with that ``kind``); the options are :func:`plan`'s.
 
     ``p.cost(X)`` scores an (n, d) array in parallel with the GIL released (rows repaired as
     the GA repairs them, simulated with the GA's screening settings; ``verified=True``: with
@@ -536,6 +310,7 @@ def _with_target(sc: Any, keys: dict[str, Any]) -> Any:
 def plan(
     scenario: Any,
     *,
+    kind: str = "torque_angle",
     threads: int | None = None,
     progress: bool = False,
     callback: Callable[[dict[str, Any]], Any] | None = None,
@@ -557,8 +332,14 @@ def plan(
     orientation: tuple[float, float] | None = None,
     window: tuple[float, float] | None = None,
 ) -> PlanResult:
-    """Plan the constant base torque (N·m) and straight start angle (rad) that bring the tip
-    closest to the scenario's target, with the GA settings of its ``[plan]`` table.
+    """Plan for the scenario's target with the GA settings of its ``[plan]`` table.
+
+    ``kind`` is the problem: ``"torque_angle"`` (paper §4.1, the default) plans the constant
+    base torque (N·m) and straight start angle (rad) that bring the tip closest to the target;
+    ``"obstacles"`` (paper §4.3) plans positions and radii (m) of the scenario's movable
+    obstacles (``movable = true``; when none is marked, every obstacle that is not an ``avoid``
+    gate; the file's values of those are ignored) within ``plan.position_bounds`` and
+    ``plan.radius_bounds``, for the scenario's fixed torque and start.
 
     ``scenario`` is a path or a ``trunkrs._core.Scenario``. ``threads``: rayon threads (default:
     all cores; the result does not depend on it). ``progress``: show progress on stderr (a tqdm
@@ -597,8 +378,7 @@ def plan(
     ``.result``, the best so far) on Ctrl-C.
     """
     return _run(
-        _core.plan,
-        "plan",
+        str_arg("kind", kind, PlanError) or "torque_angle",
         scenario,
         threads=threads,
         progress=progress,
@@ -625,65 +405,11 @@ def plan(
     )
 
 
-def plan_obstacles(
-    scenario: Any,
-    *,
-    threads: int | None = None,
-    progress: bool = False,
-    callback: Callable[[dict[str, Any]], Any] | None = None,
-    seed: int | None = None,
-    generations: int | None = None,
-    population: int | None = None,
-    stall_generations: int | None = None,
-    direction_weight: float | None = None,
-    target_cost: float | None = None,
-    max_evaluations: int | None = None,
-    plan_rtol: float | None = None,
-    plan_atol: float | None = None,
-    plan_contact_model: str | None = None,
-    screen: bool | None = None,
-    goal: float | None = None,
-    client: Any = None,
-    target: tuple[float, float] | None = None,
-    velocity: tuple[float, float] | None = None,
-    orientation: tuple[float, float] | None = None,
-    window: tuple[float, float] | None = None,
-) -> PlanResult:
-    """Plan positions and radii (m) of the scenario's movable obstacles (``movable = true``; when
-    none is marked, every obstacle that is not an ``avoid`` gate; the file's values of those are
-    ignored) within ``plan.position_bounds`` and ``plan.radius_bounds``, for the scenario's fixed
-    torque and start (paper §4.3); the other obstacles stay fixed and gates must not be touched.
-    The target may ask for a tip velocity direction and a last-link orientation;
-    ``direction_weight`` (m per unit of 1 − cos, default 0.05) weighs them against distance.
-    Other arguments as :func:`plan`.
-    """
-    return _run(
-        _core.plan_obstacles,
-        "plan-obstacles",
-        scenario,
-        threads=threads,
-        progress=progress,
-        callback=callback,
-        seed=seed,
-        generations=generations,
-        population=population,
-        stall_generations=stall_generations,
-        direction_weight=direction_weight,
-        target_cost=target_cost,
-        max_evaluations=max_evaluations,
-        plan_rtol=plan_rtol,
-        plan_atol=plan_atol,
-        plan_contact_model=plan_contact_model,
-        screen=screen,
-        goal=goal,
-        client=client,
-        target_keys={
-            "target": target,
-            "velocity": velocity,
-            "orientation": orientation,
-            "window": window,
-        },
-    )
+def plan_obstacles(scenario: Any, **options: Any) -> PlanResult:
+    """``plan(scenario, kind="obstacles", **options)``: positions and radii of the movable
+    obstacles for the scenario's fixed torque and start (paper §4.3). Kept for callers of the
+    name; the options are :func:`plan`'s."""
+    return plan(scenario, kind="obstacles", **options)
 
 
 @dataclass(frozen=True, eq=False)

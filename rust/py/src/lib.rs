@@ -6,6 +6,7 @@ mod errors;
 mod plan;
 mod plan_problem;
 mod py_geometry;
+mod py_plan_result;
 mod py_scenario;
 mod py_toml;
 mod py_trajectory;

@@ -1,4 +1,4 @@
-//! Planner bindings: `plan`, `plan_obstacles` and `cost_map` on `trunkrs._core`.
+//! Planner bindings: `plan` (either problem, `kind=`) and `cost_map` on `trunkrs._core`.
 //!
 //! The GA runs on a worker thread (on a rayon pool of `threads` threads) with the GIL released.
 //! After each generation the worker hands the generation report to the calling thread and waits
@@ -6,12 +6,12 @@
 //! callback (if any) and `check_signals()`, and tells the worker to go on or stop. While a
 //! generation is being computed the calling thread also checks for signals every 50 ms, so a
 //! Ctrl-C stops the run at the end of the current generation. Then
-//! `trunkrs.errors.InterruptedRun` is raised with the partial plan result (a dict, the best so
-//! far) in its `result` attribute. A callback returning `False` stops the run normally
+//! `trunkrs.errors.InterruptedRun` is raised with the partial plan result (a `PlanResult`, the
+//! best so far) in its `result` attribute. A callback returning `False` stops the run normally
 //! (`stop_reason == "observer"`); an exception raised by the callback stops it and is re-raised.
 //!
-//! Results are plain dicts (the JSON form of the core's `PlanResult`) and numpy arrays; the
-//! Python layer (`trunkrs.planning`) wraps them.
+//! A plan comes back as a `trunkrs._core.PlanResult` (typed getters over the core's result); a
+//! cost map as a dict of numpy arrays, which `trunkrs.planner` wraps.
 
 use std::ops::ControlFlow;
 use std::sync::{mpsc, Mutex};
@@ -22,22 +22,19 @@ use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use trunkrs_core::ga::GenerationReport;
-use trunkrs_core::plan::{self as core_plan, Control, PlanKind, PlanOptions, PlanResult};
+use trunkrs_core::plan::{self as core_plan, Control, PlanOptions, PlanResult};
 use trunkrs_core::scenario::limits::DEFAULT_MAX_GRID_POINTS;
 use trunkrs_core::scenario::{contact_model_named, Scenario};
 use trunkrs_core::TrunkError;
 
 use crate::errors::plan_err;
+use crate::plan_problem::kind_named;
+use crate::py_plan_result::PyPlanResult;
 use crate::py_scenario::PyScenario;
 use crate::run::{check_callable, count_arg, run_interruptible, stop_error};
 
 fn errors_class<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyAny>> {
     py.import("trunkrs.errors")?.getattr(name)
-}
-
-fn result_dict<'py>(py: Python<'py>, r: &PlanResult) -> PyResult<Bound<'py, PyAny>> {
-    let text = serde_json::to_string(r).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-    py.import("json")?.call_method1("loads", (text,))
 }
 
 fn report_dict<'py>(
@@ -120,15 +117,159 @@ fn scores_from_py(value: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<Result<(f6
         .collect())
 }
 
-#[allow(clippy::too_many_arguments)]
+/// The worker's side of a run: the plan, with an observer and (when `remote`) an evaluator
+/// that ask the calling thread through `link`.
+fn work(
+    scenario: &Scenario,
+    options: &PlanOptions,
+    threads: Option<usize>,
+    control: &Control,
+    remote: bool,
+    link: Mutex<(mpsc::Sender<Ask>, mpsc::Receiver<Answer>)>,
+) -> Result<PlanResult, TrunkError> {
+    // The observer and the evaluator both talk to the calling thread, one at a time. `link` is
+    // owned here, so the channel closes when the worker ends.
+    let ask = |msg: Ask| -> Option<Answer> {
+        let guard = link.lock().ok()?;
+        guard.0.send(msg).ok()?;
+        guard.1.recv().ok()
+    };
+    let observer = |r: &GenerationReport| match ask(Ask::Report(r.clone())) {
+        Some(Answer::Go(true)) => ControlFlow::Continue(()),
+        _ => ControlFlow::Break(()),
+    };
+    let external = |xs: &[&[f64]]| -> Vec<Result<(f64, f64), String>> {
+        let pts = xs.iter().map(|x| x.to_vec()).collect();
+        match ask(Ask::Evaluate(pts)) {
+            Some(Answer::Scores(v)) => v,
+            _ => vec![Err("interrupted".to_string()); xs.len()],
+        }
+    };
+    let external: Option<&core_plan::BatchEvaluator<'_>> =
+        if remote { Some(&external) } else { None };
+    core_plan::in_pool(threads, || {
+        let hooks = core_plan::Hooks::default()
+            .observer(observer)
+            .control(control)
+            .external(external);
+        core_plan::plan(scenario, options, hooks)
+    })
+    .and_then(|r| r)
+}
+
+/// The calling thread's side of a run: it answers the worker's reports and evaluations with
+/// the GIL held, and watches for signals in between.
+struct Caller<'py> {
+    py: Python<'py>,
+    progress: Option<Bound<'py, PyAny>>,
+    evaluator: Option<Bound<'py, PyAny>>,
+    control: Control,
+    started: Instant,
+    max_generations: usize,
+    stop: Stop,
+    /// The run is ending: no more callbacks or evaluations.
+    stopping: bool,
+}
+
+impl Caller<'_> {
+    /// Stop the run because of `e` (a signal or an exception of a callback).
+    fn fail(&mut self, e: PyErr) {
+        self.stop = classify(self.py, e);
+        self.stopping = true;
+        self.control.cancel();
+    }
+
+    /// Scores of `points` from the Python evaluator (all `interrupted` once stopping).
+    fn evaluate(&mut self, points: Vec<Vec<f64>>) -> Vec<Result<(f64, f64), String>> {
+        let n = points.len();
+        let scored = match (&self.evaluator, self.stopping) {
+            (Some(f), false) => f
+                .call1((points,))
+                .and_then(|v| scores_from_py(&v, n))
+                .map_err(Some),
+            _ => Err(None),
+        };
+        scored.unwrap_or_else(|e| {
+            match e {
+                Some(e) => self.fail(e),
+                None => {
+                    self.stopping = true;
+                    self.control.cancel();
+                }
+            }
+            vec![Err("interrupted".to_string()); n]
+        })
+    }
+
+    /// Whether the run goes on after `report`: no signal, and the progress callback (if any)
+    /// did not return False or raise.
+    fn report(&mut self, report: &GenerationReport) -> bool {
+        if self.stopping {
+            return false;
+        }
+        if let Err(e) = self.py.check_signals() {
+            self.fail(e);
+            return false;
+        }
+        let Some(cb) = &self.progress else {
+            return true;
+        };
+        let elapsed = self.started.elapsed().as_secs_f64();
+        let called = report_dict(self.py, report, self.max_generations, elapsed)
+            .and_then(|d| cb.call1((d,)));
+        match called {
+            Ok(v) => {
+                let go = !matches!(v.extract::<bool>(), Ok(false));
+                self.stopping |= !go;
+                go
+            }
+            Err(e) => {
+                self.fail(e);
+                false
+            }
+        }
+    }
+
+    /// Answer the worker until it ends (its channel closes).
+    fn serve(&mut self, mut ask_rx: mpsc::Receiver<Ask>, answer_tx: mpsc::Sender<Answer>) {
+        loop {
+            // Wait without the GIL; the receiver travels into the closure and back (it is Send
+            // but not Sync).
+            let (msg, rx) = self.py.detach(move || {
+                let m = ask_rx.recv_timeout(Duration::from_millis(50));
+                (m, ask_rx)
+            });
+            ask_rx = rx;
+            // The worker may already have finished; a closed channel is fine.
+            match msg {
+                Ok(Ask::Evaluate(points)) => {
+                    let _ = answer_tx.send(Answer::Scores(self.evaluate(points)));
+                }
+                Ok(Ask::Report(report)) => {
+                    let _ = answer_tx.send(Answer::Go(self.report(&report)));
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => {
+                    if !self.stopping {
+                        if let Err(e) = self.py.check_signals() {
+                            self.fail(e);
+                        }
+                    }
+                }
+                Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            }
+        }
+    }
+}
+
 fn run<'py>(
     py: Python<'py>,
-    scenario: &Scenario,
+    planned: Bound<'py, PyScenario>,
     options: PlanOptions,
     threads: Option<usize>,
     progress: Option<Bound<'py, PyAny>>,
     evaluator: Option<Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyAny>> {
+) -> PyResult<PyPlanResult> {
+    let scenario: &Scenario = &planned.get().inner;
     // Validate the settings up front: clear errors before any thread starts.
     let settings = core_plan::effective_settings(&scenario.plan, &options).map_err(plan_err)?;
     if threads == Some(0) {
@@ -140,144 +281,55 @@ fn run<'py>(
     // time and is discarded; the result is the best of the completed generations.
     let control = Control::new();
     let worker_control = control.clone();
-    let max_generations = settings.generations;
-    let (ask_tx, mut ask_rx) = mpsc::channel::<Ask>();
+    let (ask_tx, ask_rx) = mpsc::channel::<Ask>();
     let (answer_tx, answer_rx) = mpsc::channel::<Answer>();
-    let started = Instant::now();
-    let mut stop = Stop::Normal;
     let remote = evaluator.is_some();
-
+    let mut caller = Caller {
+        py,
+        progress,
+        evaluator,
+        control,
+        started: Instant::now(),
+        max_generations: settings.generations,
+        stop: Stop::Normal,
+        stopping: false,
+    };
     let outcome = std::thread::scope(|s| {
-        let worker = s.spawn(move || {
-            // The observer and the evaluator both talk to the calling thread, one at a time.
-            // Owned here, so the channel closes when the worker ends.
-            let link = Mutex::new((ask_tx, answer_rx));
-            let ask = |msg: Ask| -> Option<Answer> {
-                let guard = link.lock().ok()?;
-                guard.0.send(msg).ok()?;
-                guard.1.recv().ok()
-            };
-            let mut observer = |r: &GenerationReport| match ask(Ask::Report(r.clone())) {
-                Some(Answer::Go(true)) => ControlFlow::Continue(()),
-                _ => ControlFlow::Break(()),
-            };
-            let external = |xs: &[&[f64]]| -> Vec<Result<(f64, f64), String>> {
-                let pts = xs.iter().map(|x| x.to_vec()).collect();
-                match ask(Ask::Evaluate(pts)) {
-                    Some(Answer::Scores(v)) => v,
-                    _ => vec![Err("interrupted".to_string()); xs.len()],
-                }
-            };
-            let external: Option<&core_plan::BatchEvaluator<'_>> =
-                if remote { Some(&external) } else { None };
-            core_plan::in_pool(threads, || {
-                let hooks = core_plan::Hooks::default()
-                    .observer(&mut observer)
-                    .control(&worker_control)
-                    .external(external);
-                core_plan::plan(scenario, &options, hooks)
-            })
-            .and_then(|r| r)
-        });
-
-        let mut stopping = false;
-        loop {
-            // Wait without the GIL; the receiver travels into the closure and back (it is Send
-            // but not Sync).
-            let (msg, rx) = py.detach(move || {
-                let m = ask_rx.recv_timeout(Duration::from_millis(50));
-                (m, ask_rx)
-            });
-            ask_rx = rx;
-            match msg {
-                Ok(Ask::Evaluate(points)) => {
-                    let n = points.len();
-                    let scored = if stopping {
-                        Err(None)
-                    } else {
-                        evaluator
-                            .as_ref()
-                            .ok_or(None)
-                            .and_then(|f| f.call1((points,)).map_err(Some))
-                            .and_then(|v| scores_from_py(&v, n).map_err(Some))
-                    };
-                    let answer = match scored {
-                        Ok(v) => v,
-                        Err(e) => {
-                            if let Some(e) = e {
-                                stop = classify(py, e);
-                            }
-                            stopping = true;
-                            control.cancel();
-                            vec![Err("interrupted".to_string()); n]
-                        }
-                    };
-                    let _ = answer_tx.send(Answer::Scores(answer));
-                }
-                Ok(Ask::Report(report)) => {
-                    let mut go = !stopping;
-                    if go {
-                        if let Err(e) = py.check_signals() {
-                            stop = classify(py, e);
-                            go = false;
-                        }
-                    }
-                    if go {
-                        if let Some(cb) = &progress {
-                            let elapsed = started.elapsed().as_secs_f64();
-                            let called = report_dict(py, &report, max_generations, elapsed)
-                                .and_then(|d| cb.call1((d,)));
-                            match called {
-                                Ok(v) => {
-                                    if let Ok(false) = v.extract::<bool>() {
-                                        go = false;
-                                    }
-                                }
-                                Err(e) => {
-                                    stop = classify(py, e);
-                                    go = false;
-                                }
-                            }
-                        }
-                    }
-                    if !go && !matches!(stop, Stop::Normal) {
-                        control.cancel();
-                    }
-                    stopping |= !go;
-                    // The worker may already have finished; a closed channel is fine.
-                    let _ = answer_tx.send(Answer::Go(go));
-                }
-                Err(mpsc::RecvTimeoutError::Timeout) => {
-                    if !stopping {
-                        if let Err(e) = py.check_signals() {
-                            stop = classify(py, e);
-                            stopping = true;
-                            control.cancel();
-                        }
-                    }
-                }
-                Err(mpsc::RecvTimeoutError::Disconnected) => break,
-            }
-        }
+        let link = Mutex::new((ask_tx, answer_rx));
+        let options = &options;
+        let worker =
+            s.spawn(move || work(scenario, options, threads, &worker_control, remote, link));
+        caller.serve(ask_rx, answer_tx);
         worker.join()
     });
-
     let result = match outcome {
         Ok(Ok(r)) => r,
         Ok(Err(e)) => return Err(plan_err(e)),
         Err(_) => return Err(PyRuntimeError::new_err("the planner thread panicked")),
     };
+    let result = PyPlanResult {
+        inner: result,
+        wall_time_s: caller.started.elapsed().as_secs_f64(),
+        threads,
+        scenario: Some(planned.unbind()),
+    };
+    deliver(py, result, caller.stop)
+}
+
+/// The result of a run that ended by `stop`: returned, the callback's exception re-raised, or
+/// `InterruptedRun` carrying it.
+fn deliver(py: Python<'_>, result: PyPlanResult, stop: Stop) -> PyResult<PyPlanResult> {
     match stop {
-        Stop::Normal => result_dict(py, &result),
+        Stop::Normal => Ok(result),
         Stop::Raise(e) => Err(e),
         Stop::Interrupted => {
             let msg = format!(
                 "planning interrupted after {} generations; the best so far is in .result",
-                result.generations
+                result.inner.generations
             );
             let cls = errors_class(py, "InterruptedRun")?;
             let inst = cls.call1((msg,))?;
-            inst.setattr("result", result_dict(py, &result)?)?;
+            inst.setattr("result", Py::new(py, result)?)?;
             Err(PyErr::from_value(inst))
         }
     }
@@ -341,8 +393,10 @@ fn threads_arg(threads: Option<i64>) -> PyResult<Option<usize>> {
     })
 }
 
-/// Plan the constant base torque and straight start angle that bring the tip closest to the
-/// scenario's target (paper §4.1). Returns the plan result as a dict. `plan_rtol` /
+/// Plan for the scenario's target: `kind` `"torque_angle"` (paper §4.1), the constant base
+/// torque and straight start angle (movable obstacles placed jointly), or `"obstacles"` (paper
+/// §4.3), the positions and radii of the movable obstacles for the scenario's fixed torque and
+/// start. Returns a `PlanResult`. `plan_rtol` /
 /// `plan_atol` override `plan.rtol` / `plan.atol`, the screening tolerances of the GA's
 /// simulations, and `plan_contact_model` (`"penalty"` or `"rigid"`) overrides
 /// `plan.contact_model`, their contact model; the best point is re-simulated at `[sim]`'s
@@ -358,11 +412,12 @@ fn threads_arg(threads: Option<i64>) -> PyResult<Option<usize>> {
 /// evaluations_per_s); returning False stops the run. Ctrl-C raises
 /// `trunkrs.errors.InterruptedRun` whose `result` is the partial result.
 #[pyfunction]
-#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None, plan_rtol=None, plan_atol=None, plan_contact_model=None, screen=None, goal=None, evaluator=None))]
+#[pyo3(signature = (scenario, kind="torque_angle", threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None, plan_rtol=None, plan_atol=None, plan_contact_model=None, screen=None, goal=None, evaluator=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan<'py>(
     py: Python<'py>,
-    scenario: &PyScenario,
+    scenario: Bound<'py, PyScenario>,
+    kind: &str,
     threads: Option<i64>,
     progress: Option<Bound<'py, PyAny>>,
     seed: Option<i64>,
@@ -378,68 +433,25 @@ fn plan<'py>(
     screen: Option<bool>,
     goal: Option<f64>,
     evaluator: Option<Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let o = options(
-        seed,
-        generations,
-        population,
-        stall_generations,
-        direction_weight,
-        target_cost,
-        max_evaluations,
-        (plan_rtol, plan_atol),
-        plan_contact_model,
-        screen,
-        goal,
-    )?;
-    let threads = threads_arg(threads)?;
-    run(py, &scenario.inner, o, threads, progress, evaluator)
-}
-
-/// Plan the positions and radii of the scenario's obstacles (their number is the scenario's
-/// `[[obstacle]]` count) for its fixed torque and start (paper §4.3). Same arguments and result
-/// shape as `plan`.
-#[pyfunction]
-#[pyo3(signature = (scenario, threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None, plan_rtol=None, plan_atol=None, plan_contact_model=None, screen=None, goal=None, evaluator=None))]
-#[allow(clippy::too_many_arguments)]
-fn plan_obstacles<'py>(
-    py: Python<'py>,
-    scenario: &PyScenario,
-    threads: Option<i64>,
-    progress: Option<Bound<'py, PyAny>>,
-    seed: Option<i64>,
-    generations: Option<i64>,
-    population: Option<i64>,
-    stall_generations: Option<i64>,
-    direction_weight: Option<f64>,
-    target_cost: Option<f64>,
-    max_evaluations: Option<i64>,
-    plan_rtol: Option<f64>,
-    plan_atol: Option<f64>,
-    plan_contact_model: Option<&str>,
-    screen: Option<bool>,
-    goal: Option<f64>,
-    evaluator: Option<Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let o = options(
-        seed,
-        generations,
-        population,
-        stall_generations,
-        direction_weight,
-        target_cost,
-        max_evaluations,
-        (plan_rtol, plan_atol),
-        plan_contact_model,
-        screen,
-        goal,
-    )?;
-    let threads = threads_arg(threads)?;
+) -> PyResult<PyPlanResult> {
     let o = PlanOptions {
-        kind: PlanKind::Obstacles,
-        ..o
+        kind: kind_named(kind)?,
+        ..options(
+            seed,
+            generations,
+            population,
+            stall_generations,
+            direction_weight,
+            target_cost,
+            max_evaluations,
+            (plan_rtol, plan_atol),
+            plan_contact_model,
+            screen,
+            goal,
+        )?
     };
-    run(py, &scenario.inner, o, threads, progress, evaluator)
+    let threads = threads_arg(threads)?;
+    run(py, scenario, o, threads, progress, evaluator)
 }
 
 /// The cost landscape (paper Fig. 4a): closest approach for every (torque, angle) of the grid,
@@ -515,8 +527,8 @@ fn cost_map<'py>(
 /// Register the planner functions on the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plan, m)?)?;
-    m.add_function(wrap_pyfunction!(plan_obstacles, m)?)?;
     m.add_function(wrap_pyfunction!(cost_map, m)?)?;
     m.add_class::<crate::plan_problem::PyPlanProblem>()?;
+    m.add_class::<PyPlanResult>()?;
     Ok(())
 }

@@ -30,7 +30,7 @@ pub struct PyPlanProblem {
     inner: CostFunction,
 }
 
-fn kind_named(name: &str) -> PyResult<PlanKind> {
+pub(crate) fn kind_named(name: &str) -> PyResult<PlanKind> {
     match name {
         "torque_angle" => Ok(PlanKind::TorqueAngle),
         "obstacles" => Ok(PlanKind::Obstacles),

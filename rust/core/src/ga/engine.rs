@@ -26,175 +26,249 @@ pub fn minimize<P: Problem + ?Sized>(
     settings.validate()?;
     let bounds = Bounds::of(problem)?;
     settings.validate_initial_population(&bounds)?;
+    let mut xs = initial_population(settings, &bounds);
+    for x in &mut xs {
+        finish(problem, &bounds, x);
+    }
+    let mut search = Search::start(problem, settings, bounds, xs);
+    let stop_reason = loop {
+        let ord = order(&search.outcomes);
+        search.keep_best(ord[0]);
+        let checked_now = search.check_goal();
+        let report = search.record(checked_now);
+        let flow = observer(&report);
+        if let Some(reason) = search.stop_rule(flow) {
+            break reason;
+        }
+        if let Some(reason) = search.next_generation(&ord) {
+            break reason;
+        }
+    };
+    Ok(search.into_result(stop_reason))
+}
 
-    let n = settings.population;
-    let n_elite = settings.resolved_elite_count();
-    let n_cross = settings.crossover_count();
-    let seed = settings.seed;
-    let dim = bounds.dim();
-
-    // Generation 0: the given individuals, then uniform in the bounds.
+/// Generation 0: the given individuals, then uniform in the bounds.
+fn initial_population(settings: &GaSettings, bounds: &Bounds) -> Vec<Vec<f64>> {
     let given = settings.initial_population.as_deref().unwrap_or(&[]);
-    let mut xs: Vec<Vec<f64>> = (0..n)
+    (0..settings.population)
         .map(|i| match given.get(i) {
             Some(row) => row.clone(),
             None => {
-                let mut rng = stream(seed, 0, i, Purpose::Init);
-                (0..dim)
+                let mut rng = stream(settings.seed, 0, i, Purpose::Init);
+                (0..bounds.dim())
                     .map(|j| bounds.lower[j] + uniform(&mut rng) * bounds.width(j))
                     .collect()
             }
         })
-        .collect();
-    for x in &mut xs {
-        finish(problem, &bounds, x);
+        .collect()
+}
+
+/// The state of a run between generations.
+struct Search<'a, P: Problem + ?Sized> {
+    problem: &'a P,
+    settings: &'a GaSettings,
+    bounds: Bounds,
+    n_elite: usize,
+    n_cross: usize,
+    /// The current population and its outcomes.
+    xs: Vec<Vec<f64>>,
+    outcomes: Vec<Outcome>,
+    evaluations: usize,
+    failed: usize,
+    /// Best so far, kept separately so it survives even with elite_count = 0.
+    best: Option<(Vec<f64>, Outcome)>,
+    stall: StallTracker,
+    history: Vec<HistoryEntry>,
+    generation: usize,
+    goal: Option<f64>,
+    /// The good-enough stop's latest check: the verified cost of the best so far, and whether
+    /// it is that of the current best (a new best is checked again).
+    verified: Option<f64>,
+    verified_current: bool,
+    verifications: usize,
+}
+
+impl<'a, P: Problem + ?Sized> Search<'a, P> {
+    /// Assess generation 0 (`xs`, already repaired and clamped).
+    fn start(problem: &'a P, settings: &'a GaSettings, bounds: Bounds, xs: Vec<Vec<f64>>) -> Self {
+        let (outcomes, evaluations, failed) = assess_all(problem, &xs);
+        Search {
+            problem,
+            settings,
+            bounds,
+            n_elite: settings.resolved_elite_count(),
+            n_cross: settings.crossover_count(),
+            xs,
+            outcomes,
+            evaluations,
+            failed,
+            best: None,
+            stall: StallTracker::new(settings.stall_tolerance),
+            history: Vec::new(),
+            generation: 0,
+            goal: settings.goal.filter(|&g| g > 0.0),
+            verified: None,
+            verified_current: false,
+            verifications: 0,
+        }
     }
-    let (mut outcomes, mut evaluations, mut failed) = assess_all(problem, &xs);
 
-    let mut best: Option<(Vec<f64>, Outcome)> = None;
-    let mut stall = StallTracker::new(settings.stall_tolerance);
-    let mut history = Vec::new();
-    let mut generation = 0;
-    let goal = settings.goal.filter(|&g| g > 0.0);
-    // The good-enough stop's latest check: the verified cost of the best so far, and whether
-    // it is that of the current best (a new best is checked again).
-    let mut verified: Option<f64> = None;
-    let mut verified_current = false;
-    let mut verifications = 0;
-
-    let stop_reason = loop {
-        let ord = order(&outcomes);
-        // Best so far, kept separately so it survives even with elite_count = 0. Only a strictly
-        // better point replaces it, so ties keep the earliest.
-        let top = ord[0];
-        let improved = match &best {
+    /// The best so far after this generation, whose best individual is `top`: only a strictly
+    /// better point replaces it, so ties keep the earliest. Updates the stall count.
+    fn keep_best(&mut self, top: usize) {
+        let improved = match &self.best {
             None => true,
-            Some((_, b)) => outcomes[top].deb_cmp(b).is_lt(),
+            Some((_, b)) => self.outcomes[top].deb_cmp(b).is_lt(),
         };
         if improved {
-            best = Some((xs[top].clone(), outcomes[top]));
-            verified_current = false;
+            self.best = Some((self.xs[top].clone(), self.outcomes[top]));
+            self.verified_current = false;
         }
-        let (best_x, best_out) = best.as_ref().expect("set above");
-        stall.update(*best_out);
+        self.stall.update(self.best().1);
+    }
 
-        // Good-enough stop: a best whose own cost is within the goal is checked once (one
-        // verified evaluation on this thread; deterministic, so thread counts agree).
-        let mut checked_now = None;
-        if let (Some(g), Some(c)) = (goal, best_out.cost()) {
-            if c <= g && !verified_current && !problem.cancelled() {
-                verified = problem.verified_cost(best_x);
-                verified_current = true;
-                verifications += 1;
-                checked_now = verified;
-            }
+    fn best(&self) -> (&Vec<f64>, Outcome) {
+        let (x, out) = self.best.as_ref().expect("set by keep_best");
+        (x, *out)
+    }
+
+    /// Good-enough stop: a best whose own cost is within the goal is checked once (one
+    /// verified evaluation on this thread; deterministic, so thread counts agree). The verified
+    /// cost when it was checked now.
+    fn check_goal(&mut self) -> Option<f64> {
+        let (Some(g), Some(c)) = (self.goal, self.best().1.cost()) else {
+            return None;
+        };
+        let due = c <= g && !self.verified_current && !self.problem.cancelled();
+        if !due {
+            return None;
         }
-        let goal_met = verified_current && matches!((goal, verified), (Some(g), Some(v)) if v <= g);
+        self.verified = self.problem.verified_cost(self.best().0);
+        self.verified_current = true;
+        self.verifications += 1;
+        self.verified
+    }
 
-        let (mean_cost, feasible_count) = feasible_mean(&outcomes);
-        history.push(HistoryEntry {
-            best_cost: best_out.cost(),
-            mean_cost,
-            verified_cost: checked_now,
-        });
+    /// The generation's history entry and report.
+    fn record(&mut self, checked_now: Option<f64>) -> GenerationReport {
+        let (mean_cost, feasible_count) = feasible_mean(&self.outcomes);
+        let (best_x, best_out) = self.best();
         let report = GenerationReport {
-            generation,
+            generation: self.generation,
             best_cost: best_out.cost(),
             best_violation: best_out.violation(),
             mean_cost,
             best_x: best_x.clone(),
-            evaluations,
-            failed_evaluations: failed,
+            evaluations: self.evaluations,
+            failed_evaluations: self.failed,
             feasible_count,
-            stall_count: stall.count(),
-            verified_cost: verified,
+            stall_count: self.stall.count(),
+            verified_cost: self.verified,
         };
-        let flow = observer(&report);
+        self.history.push(HistoryEntry {
+            best_cost: best_out.cost(),
+            mean_cost,
+            verified_cost: checked_now,
+        });
+        report
+    }
 
-        let target_hit = matches!(
-            (settings.target_cost, best_out.cost()),
-            (Some(t), Some(c)) if c <= t
-        );
+    /// Why the run stops after this generation (the observer answered `flow`), if it does.
+    fn stop_rule(&self, flow: ControlFlow<()>) -> Option<StopReason> {
+        let s = self.settings;
+        let cost = self.best().1.cost();
+        let target_hit = matches!((s.target_cost, cost), (Some(t), Some(c)) if c <= t);
+        let goal_met = self.verified_current
+            && matches!((self.goal, self.verified), (Some(g), Some(v)) if v <= g);
         if target_hit {
-            break StopReason::TargetReached;
+            Some(StopReason::TargetReached)
+        } else if goal_met {
+            Some(StopReason::Goal)
+        } else if self.problem.cancelled() {
+            Some(StopReason::Interrupted)
+        } else if flow.is_break() {
+            Some(StopReason::Observer)
+        } else if self.stall.count() >= s.stall_generations {
+            Some(StopReason::Stall)
+        } else if self.generation >= s.max_generations {
+            Some(StopReason::Generations)
+        } else {
+            None
         }
-        if goal_met {
-            break StopReason::Goal;
-        }
-        if problem.cancelled() {
-            break StopReason::Interrupted;
-        }
-        if flow.is_break() {
-            break StopReason::Observer;
-        }
-        if stall.count() >= settings.stall_generations {
-            break StopReason::Stall;
-        }
-        if generation >= settings.max_generations {
-            break StopReason::Generations;
-        }
+    }
 
-        // Next generation: elites, then crossover children, then mutation children.
-        generation += 1;
-        let rank = ranks(&ord);
-        let shrink =
-            1.0 - settings.mutation_shrink * generation as f64 / settings.max_generations as f64;
-        let sigma: Vec<f64> = (0..dim)
-            .map(|j| settings.mutation_scale * shrink * bounds.width(j))
+    /// The children of the next generation from the current one (ranked by `ord`): crossover
+    /// children, then mutation children, each repaired and clamped.
+    fn breed(&self, ord: &[usize]) -> Vec<Vec<f64>> {
+        let (s, g) = (self.settings, self.generation);
+        let rank = ranks(ord);
+        let shrink = 1.0 - s.mutation_shrink * g as f64 / s.max_generations as f64;
+        let sigma: Vec<f64> = (0..self.bounds.dim())
+            .map(|j| s.mutation_scale * shrink * self.bounds.width(j))
             .collect();
-        let children: Vec<Vec<f64>> = (n_elite..n)
+        (self.n_elite..s.population)
             .map(|i| {
-                let mut sel = stream(seed, generation, i, Purpose::Selection);
-                let mut x = if i < n_elite + n_cross {
-                    let a = tournament(&mut sel, &rank, settings.tournament_size);
-                    let b = tournament(&mut sel, &rank, settings.tournament_size);
-                    let mut rng = stream(seed, generation, i, Purpose::Crossover);
-                    crossover(settings.crossover, &xs[a], &xs[b], &mut rng)
+                let mut sel = stream(s.seed, g, i, Purpose::Selection);
+                let mut x = if i < self.n_elite + self.n_cross {
+                    let a = tournament(&mut sel, &rank, s.tournament_size);
+                    let b = tournament(&mut sel, &rank, s.tournament_size);
+                    let mut rng = stream(s.seed, g, i, Purpose::Crossover);
+                    crossover(s.crossover, &self.xs[a], &self.xs[b], &mut rng)
                 } else {
-                    let p = tournament(&mut sel, &rank, settings.tournament_size);
-                    let mut rng = stream(seed, generation, i, Purpose::Mutation);
-                    mutate(&xs[p], &sigma, &mut rng)
+                    let p = tournament(&mut sel, &rank, s.tournament_size);
+                    let mut rng = stream(s.seed, g, i, Purpose::Mutation);
+                    mutate(&self.xs[p], &sigma, &mut rng)
                 };
-                reflect_into(&mut x, &bounds);
-                finish(problem, &bounds, &mut x);
+                reflect_into(&mut x, &self.bounds);
+                finish(self.problem, &self.bounds, &mut x);
                 x
             })
-            .collect();
-        let (child_outcomes, e, f) = assess_all(problem, &children);
-        if problem.cancelled() {
-            // Cut-short evaluations would score wrongly: keep the last complete generation.
-            generation -= 1;
-            break StopReason::Interrupted;
-        }
-        evaluations += e;
-        failed += f;
+            .collect()
+    }
 
-        // Elites keep their scores: they are not evaluated again.
-        let mut next_xs: Vec<Vec<f64>> = ord[..n_elite].iter().map(|&i| xs[i].clone()).collect();
-        let mut next_out: Vec<Outcome> = ord[..n_elite].iter().map(|&i| outcomes[i]).collect();
+    /// Breed and assess the next generation: the elites (keeping their scores, not evaluated
+    /// again), then the children. `Interrupted` when cancelled meanwhile: the cut-short
+    /// evaluations would score wrongly, so the last complete generation stays.
+    fn next_generation(&mut self, ord: &[usize]) -> Option<StopReason> {
+        self.generation += 1;
+        let children = self.breed(ord);
+        let (child_outcomes, e, f) = assess_all(self.problem, &children);
+        if self.problem.cancelled() {
+            self.generation -= 1;
+            return Some(StopReason::Interrupted);
+        }
+        self.evaluations += e;
+        self.failed += f;
+        let elites = &ord[..self.n_elite];
+        let mut next_xs: Vec<Vec<f64>> = elites.iter().map(|&i| self.xs[i].clone()).collect();
+        let mut next_out: Vec<Outcome> = elites.iter().map(|&i| self.outcomes[i]).collect();
         next_xs.extend(children);
         next_out.extend(child_outcomes);
-        xs = next_xs;
-        outcomes = next_out;
-    };
+        self.xs = next_xs;
+        self.outcomes = next_out;
+        None
+    }
 
-    let (best_x, best_out) = best.expect("generation 0 always sets it");
-    let mut recorded = settings.clone();
-    recorded.elite_count = Some(n_elite);
-    Ok(GaResult {
-        best_x,
-        best_cost: best_out.cost(),
-        best_violation: best_out.violation(),
-        generations: generation,
-        evaluations,
-        failed_evaluations: failed,
-        verifications,
-        stop_reason,
-        seed,
-        settings: recorded,
-        history,
-        version: env!("CARGO_PKG_VERSION"),
-    })
+    /// The result of the run that stopped for `stop_reason`.
+    fn into_result(self, stop_reason: StopReason) -> GaResult {
+        let (best_x, best_out) = self.best.expect("generation 0 always sets it");
+        let mut recorded = self.settings.clone();
+        recorded.elite_count = Some(self.n_elite);
+        GaResult {
+            best_x,
+            best_cost: best_out.cost(),
+            best_violation: best_out.violation(),
+            generations: self.generation,
+            evaluations: self.evaluations,
+            failed_evaluations: self.failed,
+            verifications: self.verifications,
+            stop_reason,
+            seed: self.settings.seed,
+            settings: recorded,
+            history: self.history,
+            version: env!("CARGO_PKG_VERSION"),
+        }
+    }
 }
 
 /// Repair, then clamp: every assessed point is inside the bounds even if `repair` is careless.

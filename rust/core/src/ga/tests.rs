@@ -464,130 +464,142 @@ fn key_of(e: TrunkError) -> String {
     }
 }
 
-#[test]
-fn bad_settings_name_the_field() {
+/// The key the error of a run of the 2-d sphere with settings `s` names.
+fn settings_error(s: GaSettings) -> String {
     let p = Sphere {
         shift: vec![0.0; 2],
     };
-    let err =
-        |s: GaSettings| key_of(minimize(&p, &s, &mut |_| ControlFlow::Continue(())).unwrap_err());
+    key_of(minimize(&p, &s, &mut |_| ControlFlow::Continue(())).unwrap_err())
+}
+
+#[test]
+fn bad_settings_name_the_field() {
     let d = GaSettings::default;
+    let nan = f64::NAN;
+    let cases = [
+        (
+            GaSettings {
+                population: 1,
+                ..d()
+            },
+            "population",
+        ),
+        (
+            GaSettings {
+                elite_count: Some(50),
+                ..d()
+            },
+            "elite_count",
+        ),
+        (
+            GaSettings {
+                crossover_fraction: 1.5,
+                ..d()
+            },
+            "crossover_fraction",
+        ),
+        (
+            GaSettings {
+                crossover_fraction: nan,
+                ..d()
+            },
+            "crossover_fraction",
+        ),
+        (
+            GaSettings {
+                stall_generations: 0,
+                ..d()
+            },
+            "stall_generations",
+        ),
+        (
+            GaSettings {
+                stall_tolerance: -1.0,
+                ..d()
+            },
+            "stall_tolerance",
+        ),
+        (
+            GaSettings {
+                stall_tolerance: nan,
+                ..d()
+            },
+            "stall_tolerance",
+        ),
+        (
+            GaSettings {
+                tournament_size: 0,
+                ..d()
+            },
+            "tournament_size",
+        ),
+        (
+            GaSettings {
+                mutation_scale: 0.0,
+                ..d()
+            },
+            "mutation_scale",
+        ),
+        (
+            GaSettings {
+                mutation_shrink: 2.0,
+                ..d()
+            },
+            "mutation_shrink",
+        ),
+        (
+            GaSettings {
+                target_cost: Some(nan),
+                ..d()
+            },
+            "target_cost",
+        ),
+        (
+            GaSettings {
+                crossover: Crossover::Blend { alpha: -0.1 },
+                ..d()
+            },
+            "crossover.alpha",
+        ),
+    ];
+    for (settings, key) in cases {
+        assert_eq!(settings_error(settings), key);
+    }
+}
+
+#[test]
+fn a_bad_initial_population_names_the_row_and_column() {
+    let given = |rows: Vec<Vec<f64>>| GaSettings {
+        initial_population: Some(rows),
+        ..GaSettings::default()
+    };
     assert_eq!(
-        err(GaSettings {
-            population: 1,
-            ..d()
-        }),
-        "population"
-    );
-    assert_eq!(
-        err(GaSettings {
-            elite_count: Some(50),
-            ..d()
-        }),
-        "elite_count"
-    );
-    assert_eq!(
-        err(GaSettings {
-            crossover_fraction: 1.5,
-            ..d()
-        }),
-        "crossover_fraction"
-    );
-    assert_eq!(
-        err(GaSettings {
-            crossover_fraction: f64::NAN,
-            ..d()
-        }),
-        "crossover_fraction"
-    );
-    assert_eq!(
-        err(GaSettings {
-            stall_generations: 0,
-            ..d()
-        }),
-        "stall_generations"
-    );
-    assert_eq!(
-        err(GaSettings {
-            stall_tolerance: -1.0,
-            ..d()
-        }),
-        "stall_tolerance"
-    );
-    assert_eq!(
-        err(GaSettings {
-            stall_tolerance: f64::NAN,
-            ..d()
-        }),
-        "stall_tolerance"
-    );
-    assert_eq!(
-        err(GaSettings {
-            tournament_size: 0,
-            ..d()
-        }),
-        "tournament_size"
-    );
-    assert_eq!(
-        err(GaSettings {
-            mutation_scale: 0.0,
-            ..d()
-        }),
-        "mutation_scale"
-    );
-    assert_eq!(
-        err(GaSettings {
-            mutation_shrink: 2.0,
-            ..d()
-        }),
-        "mutation_shrink"
-    );
-    assert_eq!(
-        err(GaSettings {
-            target_cost: Some(f64::NAN),
-            ..d()
-        }),
-        "target_cost"
-    );
-    assert_eq!(
-        err(GaSettings {
-            crossover: Crossover::Blend { alpha: -0.1 },
-            ..d()
-        }),
-        "crossover.alpha"
-    );
-    assert_eq!(
-        err(GaSettings {
-            initial_population: Some(vec![vec![0.0]]),
-            ..d()
-        }),
+        settings_error(given(vec![vec![0.0]])),
         "initial_population[0]"
     );
     assert_eq!(
-        err(GaSettings {
-            initial_population: Some(vec![vec![0.0, 0.0], vec![0.0, 9.0]]),
-            ..d()
-        }),
+        settings_error(given(vec![vec![0.0, 0.0], vec![0.0, 9.0]])),
         "initial_population[1][1]"
     );
+    // More rows than the population (50).
     assert_eq!(
-        err(GaSettings {
-            initial_population: Some(vec![vec![0.0, 0.0]; 51]),
-            ..d()
-        }),
+        settings_error(given(vec![vec![0.0, 0.0]; 51])),
         "initial_population"
     );
-    // Population 2 with the default elite count (1) is the smallest valid run.
-    assert!(minimize(
-        &p,
-        &GaSettings {
-            population: 2,
-            max_generations: 3,
-            ..d()
-        },
-        &mut |_| { ControlFlow::Continue(()) }
-    )
-    .is_ok());
+}
+
+#[test]
+fn population_two_is_the_smallest_valid_run() {
+    // Population 2 with the default elite count (1).
+    let p = Sphere {
+        shift: vec![0.0; 2],
+    };
+    let s = GaSettings {
+        population: 2,
+        max_generations: 3,
+        ..GaSettings::default()
+    };
+    assert!(minimize(&p, &s, &mut |_| ControlFlow::Continue(())).is_ok());
 }
 
 struct BadBounds(Vec<f64>, Vec<f64>);
