@@ -555,3 +555,32 @@ fn cost_map_cap_and_cancel() {
     assert_eq!(m.interrupted, 2);
     assert!(m.distance.iter().all(|d| d.is_nan()));
 }
+
+#[test]
+fn the_summary_names_the_plan_and_the_result_reads_back_from_json() {
+    let sc = small();
+    let opts = PlanOptions {
+        generations: Some(1),
+        ..PlanOptions::default()
+    };
+    let r = plan(&sc, &opts, Hooks::default()).unwrap();
+    let text = r.summary(Some(&sc), 1.5);
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[0].starts_with("stop reason: generations"), "{text}");
+    assert!(lines[1].starts_with("torque ") && lines[1].ends_with("(bounds [-0.05, 0.05])"));
+    let mm = r.distance().unwrap() * 1e3;
+    assert!(text.contains(&format!("closest approach: {mm:.3} mm")), "{text}");
+    assert!(lines[lines.len() - 1].ends_with("seed 1, 1.50 s wall"), "{text}");
+    // The default screening (rigid contact, rtol 1e-4) is not [sim]'s and [contact]'s: named.
+    assert!(text.contains("screening cost") && text.contains("1e-4, atol 1e-6, rigid contact"));
+    assert_eq!(PlanResult::from_json(&r.to_json_pretty()).unwrap(), r);
+    // Without screening there is nothing to name, with or without the scenario.
+    let plain = PlanOptions {
+        screen: Some(false),
+        ..opts
+    };
+    let u = plan(&sc, &plain, Hooks::default()).unwrap();
+    assert_eq!(u.cost, u.screen_cost);
+    assert!(!u.summary(Some(&sc), 0.0).contains("screening cost"));
+    assert!(!u.summary(None, 0.0).contains("screening cost"));
+}
