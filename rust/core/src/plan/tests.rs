@@ -569,8 +569,14 @@ fn the_summary_names_the_plan_and_the_result_reads_back_from_json() {
     assert!(lines[0].starts_with("stop reason: generations"), "{text}");
     assert!(lines[1].starts_with("torque ") && lines[1].ends_with("(bounds [-0.05, 0.05])"));
     let mm = r.distance().unwrap() * 1e3;
-    assert!(text.contains(&format!("closest approach: {mm:.3} mm")), "{text}");
-    assert!(lines[lines.len() - 1].ends_with("seed 1, 1.50 s wall"), "{text}");
+    assert!(
+        text.contains(&format!("closest approach: {mm:.3} mm")),
+        "{text}"
+    );
+    assert!(
+        lines[lines.len() - 1].ends_with("seed 1, 1.50 s wall"),
+        "{text}"
+    );
     // The default screening (rigid contact, rtol 1e-4) is not [sim]'s and [contact]'s: named.
     assert!(text.contains("screening cost") && text.contains("1e-4, atol 1e-6, rigid contact"));
     assert_eq!(PlanResult::from_json(&r.to_json_pretty()).unwrap(), r);
