@@ -30,7 +30,7 @@ fn main() {
         (state >> 11) as f64 / (1u64 << 53) as f64
     };
     let mut ok = 0;
-    let mut sum = trunkrs_core::integrator::system::SolverStats::default();
+    let mut sum = trunkrs_core::stats::SolverStats::default();
     let t0 = std::time::Instant::now();
     for _ in 0..count {
         let sign = if uniform() < 0.5 { -1.0 } else { 1.0 };

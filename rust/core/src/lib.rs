@@ -19,4 +19,5 @@ pub mod params;
 pub mod plan;
 pub mod scalar;
 pub mod scenario;
+pub mod stats;
 pub mod trajectory;

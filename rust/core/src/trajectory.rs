@@ -1,7 +1,7 @@
 //! The result of one simulation (docs/model.md "Output formats") and its CSV form, the common exchange format.
 
 use crate::error::{Result, TrunkError};
-use crate::integrator::system::SolverStats;
+use crate::stats::SolverStats;
 use serde::Serialize;
 use std::fmt::Write as _;
 

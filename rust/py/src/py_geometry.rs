@@ -9,9 +9,9 @@ use numpy::{
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use trunkrs_core::dynamics::geometry::joint_positions_into;
-use trunkrs_core::integrator::system::SolverStats;
 use trunkrs_core::plan::cost::Objective;
 use trunkrs_core::scenario::Target;
+use trunkrs_core::stats::SolverStats;
 use trunkrs_core::trajectory::Trajectory;
 use trunkrs_core::TrunkError;
 

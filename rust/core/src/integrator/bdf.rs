@@ -12,6 +12,7 @@
 //! stages do), so the residual's θ part is zero and the structured solve needs no
 //! finite-difference θ-derivative.
 
+use super::step_control::StepControl;
 use super::system::{initial_step, record_dominant, rms, ErrorWeights, StepFailure, System};
 use crate::dynamics::aba::AbaFactor;
 use crate::integrator::newton::{Jacobian, Scratch};
@@ -158,6 +159,7 @@ pub struct Bdf {
     pub dense: Option<BdfDense>,
     weights: ErrorWeights,
     max_step: f64,
+    control: StepControl,
     newton_tol: f64,
     co: Coeffs,
     order: usize,
@@ -229,6 +231,7 @@ impl Bdf {
                 atol,
             },
             max_step,
+            control: StepControl::new(MIN_FACTOR, MAX_FACTOR),
             newton_tol: (10.0 * f64::EPSILON / rtol).max(0.03f64.min(rtol.sqrt())),
             co: coeffs(),
             order: 1,
@@ -385,11 +388,9 @@ impl Bdf {
 
     /// One accepted step towards `t_bound` (never past it).
     pub fn step(&mut self, sys: &mut System, t_bound: f64) -> Result<(), StepFailure> {
-        let n = sys.model.n;
-        let dim = self.y.len();
         let contacts = sys.active.len();
         let t = self.t;
-        let min_step = 10.0 * (t.abs() * f64::EPSILON).max(1e-300);
+        let min_step = StepControl::min_step(t);
         let mut h_abs = self.h_abs;
         if h_abs > self.max_step {
             self.rescale(self.max_step / h_abs);
@@ -399,57 +400,19 @@ impl Bdf {
             h_abs = min_step;
         }
         let order = self.order;
-        let co = self.co;
         self.have_jac = false;
         let (t_new, error_norm, safety) = loop {
             if h_abs < min_step {
                 return Err(StepFailure::TooSmall { h: h_abs });
             }
-            let mut t_new = t + h_abs;
-            if t_new > t_bound {
-                t_new = t_bound;
+            let (t_new, h, cut) = StepControl::clip(t, h_abs, t_bound);
+            if cut {
                 self.rescale((t_new - t) / h_abs);
             }
-            let h = t_new - t;
             h_abs = h;
-            // Predictor and ψ from the differences.
-            self.ypred.fill(0.0);
-            for row in self.d.iter().take(order + 1) {
-                for (p, v) in self.ypred.iter_mut().zip(row) {
-                    *p += v;
-                }
-            }
-            self.weights.fill(&self.ypred, &self.ypred, &mut self.scale);
-            self.psi.fill(0.0);
-            for j in 1..=order {
-                let w = co.gamma[j] / co.alpha[order];
-                for (p, v) in self.psi.iter_mut().zip(&self.d[j]) {
-                    *p += w * v;
-                }
-            }
-            let c = h / co.alpha[order];
-            let (converged, iters) = loop {
-                self.factor(sys, 1.0 / c);
-                let (ok, it) = self.newton(sys, t_new, c);
-                sys.stats.newton(it, contacts);
-                if ok || self.have_jac {
-                    break (ok, it);
-                }
-                // A stale Jacobian: take one at the predictor and try again.
-                sys.stats.newton_failures += 1;
-                sys.rhs(t_new, &self.ypred, &mut self.fcur);
-                self.jac.update_after_rhs(
-                    sys.model,
-                    &self.ypred,
-                    &self.fcur,
-                    &sys.active,
-                    &mut sys.ws,
-                );
-                sys.stats.jacobian_evaluations += 1;
-                self.fac_lambda = f64::NAN;
-                self.have_jac = true;
-                self.rate = f64::NAN;
-            };
+            self.predict(order);
+            let c = h / self.co.alpha[order];
+            let (converged, iters) = self.solve_implicit(sys, t_new, c);
             if !converged {
                 sys.stats.newton_failures += 1;
                 sys.stats.rejected(true);
@@ -457,21 +420,12 @@ impl Bdf {
                 self.rescale(0.5);
                 continue;
             }
-            let safety =
-                0.9 * (2 * NEWTON_MAXITER + 1) as f64 / (2 * NEWTON_MAXITER + iters) as f64;
-            self.weights.fill(&self.ycur, &self.ycur, &mut self.scale);
-            for (e, v) in self.err.iter_mut().zip(&self.dcur) {
-                *e = co.error_const[order] * v;
-            }
-            let error_norm = rms(&self.err, &self.scale);
-            record_dominant(&self.err, &self.scale, n, &mut sys.stats);
+            let safety = StepControl::newton_safety(NEWTON_MAXITER, iters);
+            let error_norm = self.error_norm(sys, order);
             if !self.fixed && (!error_norm.is_finite() || error_norm > 1.0) {
                 sys.stats.rejected(false);
-                let factor = if error_norm.is_finite() {
-                    (safety * error_norm.powf(-1.0 / (order as f64 + 1.0))).max(MIN_FACTOR)
-                } else {
-                    MIN_FACTOR
-                };
+                let elementary = StepControl::elementary(error_norm, order as f64 + 1.0);
+                let factor = self.control.rejected(error_norm, safety, elementary);
                 h_abs *= factor;
                 self.rescale(factor);
                 continue;
@@ -480,11 +434,75 @@ impl Bdf {
         };
         sys.stats.accepted(h_abs, contacts);
         self.n_equal_steps += 1;
-        let t_old = t;
         self.t = t_new;
         self.y.copy_from_slice(&self.ycur);
         self.h_abs = h_abs;
-        // Update the differences.
+        self.update_differences(order);
+        self.store_dense(t, order);
+        if self.fixed || self.n_equal_steps < order + 1 {
+            return Ok(());
+        }
+        self.change_order(order, error_norm, safety);
+        Ok(())
+    }
+
+    /// The predictor y_pred = Σ D_j, ψ = Σ γ_j D_j / α_k of order `order` from the differences,
+    /// and the error weights at the predictor.
+    fn predict(&mut self, order: usize) {
+        let co = self.co;
+        self.ypred.fill(0.0);
+        for row in self.d.iter().take(order + 1) {
+            for (p, v) in self.ypred.iter_mut().zip(row) {
+                *p += v;
+            }
+        }
+        self.weights.fill(&self.ypred, &self.ypred, &mut self.scale);
+        self.psi.fill(0.0);
+        for j in 1..=order {
+            let w = co.gamma[j] / co.alpha[order];
+            for (p, v) in self.psi.iter_mut().zip(&self.d[j]) {
+                *p += w * v;
+            }
+        }
+    }
+
+    /// The implicit solve at `t_new` with `c = h / α_k`, retried once with a Jacobian at the
+    /// predictor when a stale one fails: (converged, iterations of the last try).
+    fn solve_implicit(&mut self, sys: &mut System, t_new: f64, c: f64) -> (bool, usize) {
+        loop {
+            self.factor(sys, 1.0 / c);
+            let (ok, it) = self.newton(sys, t_new, c);
+            sys.stats.newton(it, sys.active.len());
+            if ok || self.have_jac {
+                return (ok, it);
+            }
+            // A stale Jacobian: take one at the predictor and try again.
+            sys.stats.newton_failures += 1;
+            sys.rhs(t_new, &self.ypred, &mut self.fcur);
+            self.jac
+                .update_after_rhs(sys.model, &self.ypred, &self.fcur, &sys.active, &mut sys.ws);
+            sys.stats.jacobian_evaluations += 1;
+            self.fac_lambda = f64::NAN;
+            self.have_jac = true;
+            self.rate = f64::NAN;
+        }
+    }
+
+    /// The weighted norm of the local error estimate C_k d of the converged solve (weights at
+    /// the new state).
+    fn error_norm(&mut self, sys: &mut System, order: usize) -> f64 {
+        self.weights.fill(&self.ycur, &self.ycur, &mut self.scale);
+        for (e, v) in self.err.iter_mut().zip(&self.dcur) {
+            *e = self.co.error_const[order] * v;
+        }
+        let error_norm = rms(&self.err, &self.scale);
+        record_dominant(&self.err, &self.scale, sys.model.n, &mut sys.stats);
+        error_norm
+    }
+
+    /// The differences after an accepted step of order `order` with correction d:
+    /// D_{k+2} = d − D_{k+1}, D_{k+1} = d, D_i += D_{i+1} for i = k … 0.
+    fn update_differences(&mut self, order: usize) {
         let (lo, hi) = self.d.split_at_mut(order + 2);
         for ((x, dd), prev) in hi[0].iter_mut().zip(&self.dcur).zip(&lo[order + 1]) {
             *x = dd - prev;
@@ -496,19 +514,28 @@ impl Bdf {
                 *x += v;
             }
         }
+    }
+
+    /// The dense output of the step from `t_old` just accepted at order `order`.
+    fn store_dense(&mut self, t_old: f64, order: usize) {
         let dense = self.dense.get_or_insert_with(BdfDense::default);
         dense.t_old = t_old;
-        dense.t = t_new;
-        dense.h = h_abs;
+        dense.t = self.t;
+        dense.h = self.h_abs;
         dense.order = order;
         dense.d.resize(order + 1, Vec::new());
         for (dst, src) in dense.d.iter_mut().zip(&self.d) {
             dst.clear();
             dst.extend_from_slice(src);
         }
-        if self.fixed || self.n_equal_steps < order + 1 {
-            return Ok(());
-        }
+    }
+
+    /// SciPy's order choice after `order + 1` steps of equal size: the order among k − 1, k and
+    /// k + 1 whose error estimate allows the largest step, and that step (factor capped at
+    /// `max_factor`, with Newton's `safety`).
+    fn change_order(&mut self, order: usize, error_norm: f64, safety: f64) {
+        let co = self.co;
+        let dim = self.y.len();
         let norm_of = |k: usize, row: &[f64], err: &mut Vec<f64>, scale: &[f64]| -> f64 {
             err.clear();
             err.extend(row.iter().map(|v| co.error_const[k] * v));
@@ -540,10 +567,9 @@ impl Bdf {
             }
         }
         self.order = order + best - 1;
-        let factor = MAX_FACTOR.min(safety * best_factor);
+        let factor = self.control.limited(safety * best_factor);
         self.h_abs *= factor;
         self.rescale(factor);
-        Ok(())
     }
 }
 
@@ -552,8 +578,8 @@ mod tests {
     use super::*;
     use crate::dynamics::model::Model;
     use crate::integrator::sdirk::{esdirk4, Sdirk};
-    use crate::integrator::system::SolverStats;
     use crate::params::{Chain, ContactLaw, MassModel, Torque};
+    use crate::stats::SolverStats;
 
     fn chain_model() -> Model {
         let chain = Chain::uniform(4, 0.16, 0.012, MassModel::Rod, 2e-3, 0.01).unwrap();

@@ -63,7 +63,7 @@ impl GrazeWatch {
     }
 
     /// Write the counts into `stats`.
-    pub fn report(&self, stats: &mut crate::integrator::system::SolverStats) {
+    pub fn report(&self, stats: &mut crate::stats::SolverStats) {
         stats.grazes = self.count;
         if self.count > 0 {
             (

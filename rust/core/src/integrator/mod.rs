@@ -11,6 +11,7 @@ pub mod radau;
 pub mod rigid_events;
 pub mod sdirk;
 pub mod simulate;
+pub mod step_control;
 pub mod stepper;
 pub mod sweep_bound;
 pub mod system;

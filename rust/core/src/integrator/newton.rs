@@ -376,11 +376,8 @@ impl Jacobian {
         sc: &mut Scratch<T>,
     ) {
         let n = self.n;
-        let inv = T::from(1.0) / lambda;
-        let inv2 = inv * inv;
         let (r_theta, rest) = r.split_at_mut(n);
         let (r_omega, r_xi) = rest.split_at_mut(n);
-        let m = self.contacts.len();
         let zero2 = [T::zero(), T::zero()];
         sc.force.clear();
         sc.force.resize(n, zero2);
@@ -392,40 +389,87 @@ impl Jacobian {
         if rigid {
             self.rigid_rows_of_rhs(model, lambda, r_theta, r_omega, sc);
         }
-        // v = r_ω/λ + a_θ r_θ/λ² and the slip-rate derivative ξ̇_θ r_θ (finite differences,
-        // real and imaginary parts separately).
+        self.rates_with_theta_coupling(model, lambda, r_theta, r_omega, r_xi, ws, sc);
+        let mut jv = std::mem::take(&mut sc.jv);
+        self.inertia_and_spring_forces(model, lambda, r_xi, rigid, &mut jv, sc);
+        self.joint_space_solve(lambda, fac, r_theta, r_omega, sc);
+        if rigid {
+            self.rigid_correction(model, lambda, fac, r_theta, r_omega, sc);
+            let inv = T::from(1.0) / lambda;
+            for x in r_xi.iter_mut() {
+                *x *= inv; // ξ̇ = 0 in the rigid model
+            }
+        } else if !self.contacts.is_empty() {
+            self.slip_rows(model, lambda, r_omega, r_xi, &mut jv);
+        }
+        sc.jv = jv;
+    }
+
+    /// `v = r_ω/λ + a_θ r_θ/λ²` into `sc.v`, and the slip-rate derivative `ξ̇_θ r_θ / λ` added to
+    /// `r_ξ` (finite differences, real and imaginary parts separately; skipped when `r_θ = 0`).
+    #[allow(clippy::too_many_arguments)]
+    fn rates_with_theta_coupling<T: Scalar>(
+        &self,
+        model: &Model,
+        lambda: T,
+        r_theta: &[T],
+        r_omega: &[T],
+        r_xi: &mut [T],
+        ws: &mut Workspace,
+        sc: &mut Scratch<T>,
+    ) {
+        let n = self.n;
+        let m = self.contacts.len();
+        let inv = T::from(1.0) / lambda;
+        let inv2 = inv * inv;
         sc.v.clear();
         sc.v.extend(r_omega.iter().map(|&x| x * inv));
         let theta_zero = r_theta.iter().all(|x| {
             let (a, b) = x.parts();
             a == 0.0 && b == 0.0
         });
-        if !theta_zero {
-            sc.re.clear();
-            sc.re.extend(r_theta.iter().map(|x| x.parts().0));
-            sc.im.clear();
-            sc.im.extend(r_theta.iter().map(|x| x.parts().1));
-            sc.dre.clear();
-            sc.dre.resize(n + m, 0.0);
-            sc.dim.clear();
-            sc.dim.resize(n + m, 0.0);
-            self.theta_derivative(model, &sc.re, ws, &mut sc.yp, &mut sc.fp, &mut sc.dre);
-            if sc.im.iter().any(|&x| x != 0.0) {
-                self.theta_derivative(model, &sc.im, ws, &mut sc.yp, &mut sc.fp, &mut sc.dim);
-            }
-            for i in 0..n {
-                sc.v[i] += T::from_parts(sc.dre[i], sc.dim[i]) * inv2;
-            }
-            for c in 0..m {
-                // r_ξ + ξ̇_θ r_θ / λ enters like r_ξ (its x_ω part is O(ω/λ) and dropped).
-                r_xi[c] += T::from_parts(sc.dre[n + c], sc.dim[n + c]) * inv;
-            }
+        if theta_zero {
+            return;
         }
-        // M v: momenta of the mass points for rates v, plus rotational inertia.
-        let mut jv = std::mem::take(&mut sc.jv);
-        self.joint_rates_into(model, &sc.v, &mut jv);
+        sc.re.clear();
+        sc.re.extend(r_theta.iter().map(|x| x.parts().0));
+        sc.im.clear();
+        sc.im.extend(r_theta.iter().map(|x| x.parts().1));
+        sc.dre.clear();
+        sc.dre.resize(n + m, 0.0);
+        sc.dim.clear();
+        sc.dim.resize(n + m, 0.0);
+        self.theta_derivative(model, &sc.re, ws, &mut sc.yp, &mut sc.fp, &mut sc.dre);
+        if sc.im.iter().any(|&x| x != 0.0) {
+            self.theta_derivative(model, &sc.im, ws, &mut sc.yp, &mut sc.fp, &mut sc.dim);
+        }
         for i in 0..n {
-            let p = self.point_rate(model, i, model.com[i], &sc.v, &jv);
+            sc.v[i] += T::from_parts(sc.dre[i], sc.dim[i]) * inv2;
+        }
+        for c in 0..m {
+            // r_ξ + ξ̇_θ r_θ / λ enters like r_ξ (its x_ω part is O(ω/λ) and dropped).
+            r_xi[c] += T::from_parts(sc.dre[n + c], sc.dim[n + c]) * inv;
+        }
+    }
+
+    /// The forces and moments on the links of `M v` (momenta of the mass points for rates
+    /// `sc.v`, plus rotational inertia) and of `Q_ξ r_ξ/λ²` (the tangential springs of sticking
+    /// penalty contacts), into `sc.force` and `sc.moment`; `jv` is scratch for joint rates.
+    fn inertia_and_spring_forces<T: Scalar>(
+        &self,
+        model: &Model,
+        lambda: T,
+        r_xi: &[T],
+        rigid: bool,
+        jv: &mut Vec<[T; 2]>,
+        sc: &mut Scratch<T>,
+    ) {
+        let n = self.n;
+        let inv = T::from(1.0) / lambda;
+        let inv2 = inv * inv;
+        self.joint_rates_into(model, &sc.v, jv);
+        for i in 0..n {
+            let p = self.point_rate(model, i, model.com[i], &sc.v, jv);
             let mi = model.masses[i];
             let f = [p[0] * mi, p[1] * mi];
             let x = self.mass_points[i];
@@ -433,7 +477,6 @@ impl Jacobian {
             sc.force[i][1] += f[1];
             sc.moment[i] += f[1] * x[0] - f[0] * x[1] + sc.v[i] * model.inertias[i];
         }
-        // Q_ξ r_ξ/λ²: the tangential springs of sticking contacts.
         let k = model.law.stiffness;
         for (ci, c) in self.contacts.iter().enumerate() {
             if c.sticking && !rigid {
@@ -446,7 +489,20 @@ impl Jacobian {
                 sc.moment[c.link] += f[1] * c.q[0] - f[0] * c.q[1];
             }
         }
-        // To joint space (suffix sums), solve, back to absolute rates (prefix sums).
+    }
+
+    /// The link forces to joint space (suffix sums), the articulated-body solve, and back to
+    /// absolute rates (prefix sums): `x_ω` into `r_ω`, `x_θ = (r_θ + x_ω)/λ` into `r_θ`.
+    fn joint_space_solve<T: Scalar>(
+        &self,
+        lambda: T,
+        fac: &AbaFactor<T>,
+        r_theta: &mut [T],
+        r_omega: &mut [T],
+        sc: &mut Scratch<T>,
+    ) {
+        let n = self.n;
+        let inv = T::from(1.0) / lambda;
         let mut fs = [T::zero(), T::zero()];
         let mut ms = T::zero();
         for j in (0..n).rev() {
@@ -463,34 +519,40 @@ impl Jacobian {
             r_omega[j] = acc; // x_ω
             r_theta[j] = (r_theta[j] + acc) * inv; // x_θ
         }
-        if rigid {
-            self.rigid_correction(model, lambda, fac, r_theta, r_omega, sc);
-            for x in r_xi.iter_mut() {
-                *x *= inv; // ξ̇ = 0 in the rigid model
-            }
-        } else if !self.contacts.is_empty() {
-            self.joint_rates_into(model, r_omega, &mut jv);
-            for (ci, c) in self.contacts.iter().enumerate() {
-                if c.sticking {
-                    let w = self.point_rate(model, c.link, c.s, r_omega, &jv);
-                    r_xi[ci] = (r_xi[ci] + (w[0] * c.t[0] + w[1] * c.t[1])) * inv;
-                } else if model.law.friction > 0.0 && model.law.damping > 0.0 {
-                    // Slipping: ξ̇ = (μ F_n σ − k ξ)/c, so ∂ξ̇/∂ξ = −k/c and, through
-                    // F_n = k d − c v_n, ∂ξ̇/∂ω x_ω = −μ σ n·(J x_ω).
-                    let decay = model.law.stiffness / model.law.damping;
-                    let mut rhs = r_xi[ci];
-                    if c.normal_active {
-                        let w = self.point_rate(model, c.link, c.s, r_omega, &jv);
-                        let wn = w[0] * c.n[0] + w[1] * c.n[1];
-                        rhs -= wn * (c.friction * c.slip_sign);
-                    }
-                    r_xi[ci] = rhs / (lambda + T::from(decay));
-                } else {
-                    r_xi[ci] *= inv;
+    }
+
+    /// The slip rows `x_ξ` of penalty contacts from `x_ω` (in `x_omega`): sticking ones follow
+    /// the contact point's tangential rate, slipping ones relax with `k/c` and, while the normal
+    /// force acts, follow its friction share.
+    fn slip_rows<T: Scalar>(
+        &self,
+        model: &Model,
+        lambda: T,
+        x_omega: &[T],
+        r_xi: &mut [T],
+        jv: &mut Vec<[T; 2]>,
+    ) {
+        let inv = T::from(1.0) / lambda;
+        self.joint_rates_into(model, x_omega, jv);
+        for (ci, c) in self.contacts.iter().enumerate() {
+            if c.sticking {
+                let w = self.point_rate(model, c.link, c.s, x_omega, jv);
+                r_xi[ci] = (r_xi[ci] + (w[0] * c.t[0] + w[1] * c.t[1])) * inv;
+            } else if model.law.friction > 0.0 && model.law.damping > 0.0 {
+                // Slipping: ξ̇ = (μ F_n σ − k ξ)/c, so ∂ξ̇/∂ξ = −k/c and, through
+                // F_n = k d − c v_n, ∂ξ̇/∂ω x_ω = −μ σ n·(J x_ω).
+                let decay = model.law.stiffness / model.law.damping;
+                let mut rhs = r_xi[ci];
+                if c.normal_active {
+                    let w = self.point_rate(model, c.link, c.s, x_omega, jv);
+                    let wn = w[0] * c.n[0] + w[1] * c.n[1];
+                    rhs -= wn * (c.friction * c.slip_sign);
                 }
+                r_xi[ci] = rhs / (lambda + T::from(decay));
+            } else {
+                r_xi[ci] *= inv;
             }
         }
-        sc.jv = jv;
     }
 
     /// Store the constraint targets `G x_ω` of the rigid contacts for the right side `r`:

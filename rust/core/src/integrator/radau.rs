@@ -73,6 +73,7 @@ const NEWTON_MAXITER: usize = 6;
 const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 10.0;
 
+use super::step_control::StepControl;
 use super::system::{initial_step, rms};
 use super::system::{StepFailure, System};
 
@@ -115,8 +116,7 @@ pub struct Radau {
     pub y: Vec<f64>,
     f: Vec<f64>,
     h_abs: f64,
-    h_abs_old: Option<f64>,
-    err_old: Option<f64>,
+    control: StepControl,
     jac: Option<Jacobian>,
     current_jac: bool,
     lu: Option<(AbaFactor<f64>, AbaFactor<Complex64>, f64)>,
@@ -153,8 +153,7 @@ impl Radau {
             y: y0,
             f,
             h_abs: h_abs.min(max_step),
-            h_abs_old: None,
-            err_old: None,
+            control: StepControl::new(MIN_FACTOR, MAX_FACTOR),
             jac: None,
             current_jac: false,
             lu: None,
@@ -176,16 +175,14 @@ impl Radau {
     pub fn step(&mut self, sys: &mut System, t_bound: f64) -> Result<(), StepFailure> {
         let n = self.y.len();
         let t = self.t;
-        let min_step = 10.0 * ((t.abs() * f64::EPSILON).max(f64::MIN_POSITIVE));
-        let (mut h_abs, mut h_abs_old, mut err_old) = (self.h_abs, self.h_abs_old, self.err_old);
+        let min_step = StepControl::min_step(t);
+        let mut h_abs = self.h_abs;
         if h_abs > self.max_step {
             h_abs = self.max_step;
-            h_abs_old = None;
-            err_old = None;
+            self.control.forget();
         } else if h_abs < min_step {
             h_abs = min_step;
-            h_abs_old = None;
-            err_old = None;
+            self.control.forget();
         }
         if self.jac.is_none() {
             self.jac = Some(jacobian_at(sys, &self.y));
@@ -194,105 +191,149 @@ impl Radau {
         let mut rejected = false;
         let mut scale = vec![0.0; n];
         let mut z = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
-        let (h, t_new, y_new, err_norm, n_iter, rate) = loop {
+        loop {
             if h_abs < min_step {
                 return Err(StepFailure::TooSmall { h: h_abs });
             }
-            let mut t_new = t + h_abs;
-            if t_new > t_bound {
-                t_new = t_bound;
-            }
-            let h = t_new - t;
+            let (t_new, h, _) = StepControl::clip(t, h_abs, t_bound);
             h_abs = h;
-            // Initial guess: extrapolate the previous collocation polynomial.
-            let mut z0 = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
-            if let Some(d) = &self.dense {
-                for (i, zi) in z0.iter_mut().enumerate() {
-                    d.eval(t + h * C[i], zi);
-                    for k in 0..n {
-                        zi[k] -= self.y[k];
-                    }
-                }
-            }
+            let z0 = self.extrapolated_stages(t, h);
             for k in 0..n {
                 scale[k] = self.atol[k] + self.y[k].abs() * self.rtol;
             }
-            let mut converged = false;
-            let mut out: (usize, Option<f64>);
-            loop {
-                if self.lu.as_ref().is_none_or(|l| l.2 != h) {
-                    let jac = self.jac.as_ref().expect("jacobian set above");
-                    let lr = jac.factor(sys.model, MU_REAL / h);
-                    let lc = jac.factor(sys.model, MU_COMPLEX / h);
-                    sys.stats.factorizations += 2;
-                    self.lu = Some((lr, lc, h));
-                }
-                let (ok, it, rate) = self.solve_collocation(sys, t, h, &z0, &scale, &mut z);
-                sys.stats.newton(it, sys.active.len());
-                out = (it, rate);
-                if ok {
-                    converged = true;
-                    break;
-                }
-                sys.stats.newton_failures += 1;
-                if self.current_jac {
-                    break;
-                }
-                self.jac = Some(jacobian_at(sys, &self.y));
-                self.current_jac = true;
-                self.lu = None;
-            }
-            if !converged {
+            let Some((n_iter, rate)) = self.converged_stages(sys, t, h, &z0, &scale, &mut z) else {
                 h_abs *= 0.5;
                 self.lu = None;
                 rejected = true;
                 sys.stats.rejected(true);
                 continue;
-            }
-            let (n_iter, rate) = out;
+            };
             let y_new: Vec<f64> = (0..n).map(|k| self.y[k] + z[2][k]).collect();
-            // Error estimate (Hairer's, as in SciPy): (μ/h − J)^{-1} (f + Zᵀ E / h).
-            let ze: Vec<f64> = (0..n)
-                .map(|k| (z[0][k] * E[0] + z[1][k] * E[1] + z[2][k] * E[2]) / h)
-                .collect();
-            let mut err: Vec<f64> = (0..n).map(|k| self.f[k] + ze[k]).collect();
-            let (lr, _, _) = self.lu.as_ref().expect("factored above");
-            let jac = self.jac.as_ref().expect("jacobian set above");
-            jac.solve(sys.model, MU_REAL / h, lr, &mut err, &mut sys.ws);
-            for k in 0..n {
-                scale[k] = self.atol[k] + self.y[k].abs().max(y_new[k].abs()) * self.rtol;
-            }
-            let mut err_norm = rms(&err, &scale);
-            let safety =
-                0.9 * (2 * NEWTON_MAXITER + 1) as f64 / (2 * NEWTON_MAXITER + n_iter) as f64;
-            if rejected && err_norm > 1.0 {
-                let yp: Vec<f64> = (0..n).map(|k| self.y[k] + err[k]).collect();
-                let mut fp = vec![0.0; n];
-                sys.rhs(t, &yp, &mut fp);
-                for k in 0..n {
-                    err[k] = fp[k] + ze[k];
-                }
-                jac.solve(sys.model, MU_REAL / h, lr, &mut err, &mut sys.ws);
-                err_norm = rms(&err, &scale);
-            }
+            let err_norm = self.error_norm(sys, t, h, &z, &y_new, rejected, &mut scale);
+            let safety = StepControl::newton_safety(NEWTON_MAXITER, n_iter);
             if !err_norm.is_finite() || err_norm > 1.0 {
-                let factor = if err_norm.is_finite() {
-                    predict_factor(h_abs, h_abs_old, err_norm, err_old)
-                } else {
-                    0.0
-                };
-                h_abs *= MIN_FACTOR.max(safety * factor);
+                let predicted = self.control.predictive(h_abs, err_norm);
+                h_abs *= self.control.rejected(err_norm, safety, predicted);
                 self.lu = None;
                 rejected = true;
                 sys.stats.rejected(false);
                 continue;
             }
-            break (h, t_new, y_new, err_norm, n_iter, (rate, safety));
-        };
-        let (rate, safety) = rate;
+            self.accept(sys, t_new, h, y_new, z, err_norm, (n_iter, rate, safety));
+            return Ok(());
+        }
+    }
+
+    /// Initial guess of the stage increments of a step `h` from `t`: the previous collocation
+    /// polynomial extrapolated (zero before the first step).
+    fn extrapolated_stages(&self, t: f64, h: f64) -> [Vec<f64>; 3] {
+        let n = self.y.len();
+        let mut z0 = [vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        if let Some(d) = &self.dense {
+            for (i, zi) in z0.iter_mut().enumerate() {
+                d.eval(t + h * C[i], zi);
+                for k in 0..n {
+                    zi[k] -= self.y[k];
+                }
+            }
+        }
+        z0
+    }
+
+    /// Newton on the collocation system from `z0` into `z`, factoring for `h` when needed and
+    /// retrying once with a fresh Jacobian when a stale one fails: the iterations and the last
+    /// contraction rate, or None when it does not converge.
+    fn converged_stages(
+        &mut self,
+        sys: &mut System,
+        t: f64,
+        h: f64,
+        z0: &[Vec<f64>; 3],
+        scale: &[f64],
+        z: &mut [Vec<f64>; 3],
+    ) -> Option<(usize, Option<f64>)> {
+        loop {
+            if self.lu.as_ref().is_none_or(|l| l.2 != h) {
+                let jac = self.jac.as_ref().expect("jacobian set above");
+                let lr = jac.factor(sys.model, MU_REAL / h);
+                let lc = jac.factor(sys.model, MU_COMPLEX / h);
+                sys.stats.factorizations += 2;
+                self.lu = Some((lr, lc, h));
+            }
+            let (ok, it, rate) = self.solve_collocation(sys, t, h, z0, scale, z);
+            sys.stats.newton(it, sys.active.len());
+            if ok {
+                return Some((it, rate));
+            }
+            sys.stats.newton_failures += 1;
+            if self.current_jac {
+                return None;
+            }
+            self.jac = Some(jacobian_at(sys, &self.y));
+            self.current_jac = true;
+            self.lu = None;
+        }
+    }
+
+    /// The weighted norm of Hairer's error estimate (as in SciPy), (μ/h − J)^{-1} (f + Zᵀ E / h),
+    /// re-estimated from f at y + err after a rejection in this step; `scale` is set to the
+    /// weights of the step's ends.
+    #[allow(clippy::too_many_arguments)]
+    fn error_norm(
+        &self,
+        sys: &mut System,
+        t: f64,
+        h: f64,
+        z: &[Vec<f64>; 3],
+        y_new: &[f64],
+        rejected: bool,
+        scale: &mut [f64],
+    ) -> f64 {
+        let n = self.y.len();
+        let ze: Vec<f64> = (0..n)
+            .map(|k| (z[0][k] * E[0] + z[1][k] * E[1] + z[2][k] * E[2]) / h)
+            .collect();
+        let mut err: Vec<f64> = (0..n).map(|k| self.f[k] + ze[k]).collect();
+        let (lr, _, _) = self.lu.as_ref().expect("factored above");
+        let jac = self.jac.as_ref().expect("jacobian set above");
+        jac.solve(sys.model, MU_REAL / h, lr, &mut err, &mut sys.ws);
+        for k in 0..n {
+            scale[k] = self.atol[k] + self.y[k].abs().max(y_new[k].abs()) * self.rtol;
+        }
+        let mut err_norm = rms(&err, scale);
+        if rejected && err_norm > 1.0 {
+            let yp: Vec<f64> = (0..n).map(|k| self.y[k] + err[k]).collect();
+            let mut fp = vec![0.0; n];
+            sys.rhs(t, &yp, &mut fp);
+            for k in 0..n {
+                err[k] = fp[k] + ze[k];
+            }
+            jac.solve(sys.model, MU_REAL / h, lr, &mut err, &mut sys.ws);
+            err_norm = rms(&err, scale);
+        }
+        err_norm
+    }
+
+    /// Move to the accepted step's end `t_new` (size `h`, state `y_new`, stage increments `z`,
+    /// error norm `err_norm`; Newton's iterations, last rate and safety factor): the next step
+    /// size, the Jacobian's refresh, f there and the dense output.
+    #[allow(clippy::too_many_arguments)]
+    fn accept(
+        &mut self,
+        sys: &mut System,
+        t_new: f64,
+        h: f64,
+        y_new: Vec<f64>,
+        z: [Vec<f64>; 3],
+        err_norm: f64,
+        (n_iter, rate, safety): (usize, Option<f64>, f64),
+    ) {
+        let n = self.y.len();
+        let t = self.t;
         let recompute_jac = n_iter > 2 && rate.is_some_and(|r| r > 1e-3);
-        let mut factor = predict_factor(h_abs, h_abs_old, err_norm, err_old);
-        factor = MAX_FACTOR.min(safety * factor);
+        let mut factor = self
+            .control
+            .accepted_predictive(self.h_abs, h, err_norm, safety);
         if !recompute_jac && factor < 1.2 {
             factor = 1.0;
         } else {
@@ -307,9 +348,7 @@ impl Radau {
             self.current_jac = false;
         }
         sys.stats.accepted(h, sys.active.len());
-        self.h_abs_old = Some(self.h_abs);
-        self.err_old = Some(err_norm);
-        self.h_abs = h_abs * factor;
+        self.h_abs = h * factor;
         // Dense output from the stage increments.
         let q = (0..n)
             .map(|k| {
@@ -330,7 +369,6 @@ impl Radau {
         self.t = t_new;
         self.f = f_new;
         self.z = z;
-        Ok(())
     }
 
     /// Simplified Newton iteration for the collocation system (SciPy's `solve_collocation_system`).
@@ -429,15 +467,4 @@ impl Radau {
 fn jacobian_at(sys: &mut System, y: &[f64]) -> Jacobian {
     sys.stats.jacobian_evaluations += 1;
     Jacobian::at(sys.model, y, &sys.active, &mut sys.ws)
-}
-
-fn predict_factor(h_abs: f64, h_abs_old: Option<f64>, err: f64, err_old: Option<f64>) -> f64 {
-    let multiplier = match (h_abs_old, err_old) {
-        (Some(ho), Some(eo)) if err != 0.0 => h_abs / ho * (eo / err).powf(0.25),
-        _ => 1.0,
-    };
-    if err == 0.0 {
-        return MAX_FACTOR;
-    }
-    multiplier.min(1.0) * err.powf(-0.25)
 }

@@ -8,6 +8,7 @@
 //! iterate), which the articulated-body factorisation makes affordable (about one right-hand side).
 //! Dense output is the cubic Hermite interpolant through (y, f) at both ends of the step.
 
+use super::step_control::StepControl;
 use super::system::{initial_step, record_dominant, rms, ErrorWeights, StepFailure, System};
 use crate::dynamics::aba::AbaFactor;
 use crate::integrator::newton::{Jacobian, Scratch};
@@ -203,7 +204,7 @@ pub struct Sdirk {
     pub dense: Option<Hermite>,
     weights: ErrorWeights,
     max_step: f64,
-    err_old: Option<f64>,
+    control: StepControl,
     /// Constant step without error control (for convergence-order checks).
     fixed_step: Option<f64>,
     /// Largest step Newton is trusted with after it last failed; grows back while it succeeds.
@@ -257,7 +258,7 @@ impl Sdirk {
                 atol,
             },
             max_step,
-            err_old: None,
+            control: StepControl::new(MIN_FACTOR, MAX_FACTOR),
             fixed_step: None,
             newton_cap: f64::INFINITY,
             jac: Jacobian::default(),
@@ -419,11 +420,8 @@ impl Sdirk {
 
     /// One accepted step towards `t_bound` (never past it).
     pub fn step(&mut self, sys: &mut System, t_bound: f64) -> Result<(), StepFailure> {
-        let d = self.y.len();
-        let n = sys.model.n;
-        let contacts = sys.active.len();
         let t = self.t;
-        let min_step = 10.0 * (t.abs() * f64::EPSILON).max(1e-300);
+        let min_step = StepControl::min_step(t);
         let mut h = self.h.min(self.max_step);
         // After an error rejection the accepted step may not grow (Hairer & Wanner's rule): the
         // rejection showed the error model is optimistic here. Measured on 184 random Fig. 4
@@ -434,43 +432,13 @@ impl Sdirk {
             if h < min_step {
                 return Err(StepFailure::TooSmall { h });
             }
-            let t_new = if t + h > t_bound { t_bound } else { t + h };
-            h = t_new - t;
-            let tab = self.tab;
-            let lambda = 1.0 / (h * tab.gamma);
+            let (t_new, h_try, _) = StepControl::clip(t, h, t_bound);
+            h = h_try;
+            let lambda = 1.0 / (h * self.tab.gamma);
             // One Jacobian and factorisation per attempt, at the step start (y and f known).
             self.refresh(sys, Snapshot::StepStart, lambda);
             self.weights.fill(&self.y, &self.y, &mut self.scale);
-            let mut ok = true;
-            for i in 0..tab.stages {
-                if i == 0 && tab.explicit_first {
-                    // K₁ = f(t, y): the last stage derivative of the previous step (FSAL).
-                    self.k_st[0].copy_from_slice(&self.f);
-                    continue;
-                }
-                // base = y + h Σ_{j<i} a_ij K_j ; stage Y = base + h γ K_i.
-                // One pass per earlier stage (contiguous, vectorisable); per component the sums
-                // run in the same order as a component-wise loop, so the bits are the same.
-                self.base.copy_from_slice(&self.y);
-                for j in 0..i {
-                    let w = h * tab.a[i][j];
-                    for (b, k) in self.base.iter_mut().zip(&self.k_st[j]) {
-                        *b += w * k;
-                    }
-                }
-                let (it, converged) = self.solve_stage(sys, i, t, h);
-                sys.stats.newton(it, contacts);
-                if !converged {
-                    ok = false;
-                    sys.stats.newton_failures += 1;
-                    break;
-                }
-                // K_i from the converged stage (exact for the implicit relation; avoids an extra f).
-                for c in 0..d {
-                    self.k_st[i][c] = (self.ycur[c] - self.base[c]) / (h * tab.gamma);
-                }
-            }
-            if !ok {
+            if !self.solve_stages(sys, t, h) {
                 sys.stats.rejected(true);
                 // Without the cap the error controller, which sees a smooth solution, proposes
                 // the failed size again at the next step and every step pays for one failure.
@@ -478,71 +446,113 @@ impl Sdirk {
                 h *= 0.25;
                 continue;
             }
-            // Error estimate h Σ (b − b̂) K, filtered through (I − hγ J)^{-1} (stiff components).
-            self.err.fill(0.0);
-            for i in 0..tab.stages {
-                let b = tab.b_err[i];
-                for (e, k) in self.err.iter_mut().zip(&self.k_st[i]) {
-                    *e += b * k;
-                }
-            }
-            let lh = lambda * h;
-            for e in self.err.iter_mut() {
-                *e *= lh;
-            }
-            self.jac.solve_with(
-                sys.model,
-                lambda,
-                &self.fac,
-                &mut self.err,
-                &mut sys.ws,
-                &mut self.scratch,
-            );
-            self.weights.fill(&self.y, &self.ycur, &mut self.scale);
-            let e = rms(&self.err, &self.scale);
-            record_dominant(&self.err, &self.scale, n, &mut sys.stats);
+            let e = self.error_norm(sys, lambda, h);
+            let order = self.tab.est_order;
             if self.fixed_step.is_none() && (!e.is_finite() || e > 1.0) {
                 sys.stats.rejected(false);
-                let fac = if e.is_finite() {
-                    (SAFETY * e.powf(-1.0 / tab.est_order)).max(MIN_FACTOR)
-                } else {
-                    MIN_FACTOR
-                };
-                h *= fac;
+                h *= self
+                    .control
+                    .rejected(e, SAFETY, StepControl::elementary(e, order));
                 rejected_here = true;
                 continue;
             }
             // Accept. PI-flavoured controller (Gustafsson) damps step-size oscillation.
-            let mut fac = SAFETY * e.max(1e-10).powf(-1.0 / tab.est_order);
-            if let Some(eo) = self.err_old {
-                fac *= (eo.max(1e-10) / e.max(1e-10)).powf(0.08).min(2.0);
-            }
-            let fac = fac.clamp(MIN_FACTOR, if rejected_here { 1.0 } else { MAX_FACTOR });
-            sys.stats.accepted(h, contacts);
-            let dense = self.dense.get_or_insert_with(Hermite::default);
-            dense.t_old = t;
-            dense.h = h;
-            copy_into(&mut dense.y0, &self.y);
-            copy_into(&mut dense.f0, &self.f);
-            copy_into(&mut dense.y1, &self.ycur);
-            let last = tab.stages - 1;
-            copy_into(&mut dense.f1, &self.k_st[last]);
-            if tab.explicit_first {
-                let dc = (tab.c[last] - tab.c[last - 1]) * h;
-                self.fdot.resize(d, 0.0);
-                for c in 0..d {
-                    self.fdot[c] = (self.k_st[last][c] - self.k_st[last - 1][c]) / dc;
-                }
-            }
-            self.y.copy_from_slice(&self.ycur);
-            self.f.copy_from_slice(&self.k_st[last]);
-            self.t = t_new;
-            self.err_old = Some(e);
+            let fac = self.control.accepted_pi(e, order, SAFETY, rejected_here);
+            self.accept(sys, t, t_new, h);
             self.newton_cap *= NEWTON_CAP_GROWTH;
             let h_next = (h * fac).min(self.max_step).min(self.newton_cap);
             self.h = self.fixed_step.unwrap_or(h_next);
             return Ok(());
         }
+    }
+
+    /// Solve the stages of a step of size `h` from `t` one after another (the explicit first
+    /// one by FSAL); false when a stage's Newton iteration fails.
+    fn solve_stages(&mut self, sys: &mut System, t: f64, h: f64) -> bool {
+        let tab = self.tab;
+        let contacts = sys.active.len();
+        for i in 0..tab.stages {
+            if i == 0 && tab.explicit_first {
+                // K₁ = f(t, y): the last stage derivative of the previous step (FSAL).
+                self.k_st[0].copy_from_slice(&self.f);
+                continue;
+            }
+            // base = y + h Σ_{j<i} a_ij K_j ; stage Y = base + h γ K_i.
+            // One pass per earlier stage (contiguous, vectorisable); per component the sums
+            // run in the same order as a component-wise loop, so the bits are the same.
+            self.base.copy_from_slice(&self.y);
+            for j in 0..i {
+                let w = h * tab.a[i][j];
+                for (b, k) in self.base.iter_mut().zip(&self.k_st[j]) {
+                    *b += w * k;
+                }
+            }
+            let (it, converged) = self.solve_stage(sys, i, t, h);
+            sys.stats.newton(it, contacts);
+            if !converged {
+                sys.stats.newton_failures += 1;
+                return false;
+            }
+            // K_i from the converged stage (exact for the implicit relation; avoids an extra f).
+            for c in 0..self.y.len() {
+                self.k_st[i][c] = (self.ycur[c] - self.base[c]) / (h * tab.gamma);
+            }
+        }
+        true
+    }
+
+    /// The weighted norm of the error estimate h Σ (b − b̂) K, filtered through
+    /// (I − hγ J)^{-1} (the stiff components), of the stages just solved.
+    fn error_norm(&mut self, sys: &mut System, lambda: f64, h: f64) -> f64 {
+        self.err.fill(0.0);
+        for i in 0..self.tab.stages {
+            let b = self.tab.b_err[i];
+            for (e, k) in self.err.iter_mut().zip(&self.k_st[i]) {
+                *e += b * k;
+            }
+        }
+        let lh = lambda * h;
+        for e in self.err.iter_mut() {
+            *e *= lh;
+        }
+        self.jac.solve_with(
+            sys.model,
+            lambda,
+            &self.fac,
+            &mut self.err,
+            &mut sys.ws,
+            &mut self.scratch,
+        );
+        self.weights.fill(&self.y, &self.ycur, &mut self.scale);
+        let e = rms(&self.err, &self.scale);
+        record_dominant(&self.err, &self.scale, sys.model.n, &mut sys.stats);
+        e
+    }
+
+    /// Move to the accepted step's end `t_new` (size `h` from `t`): the dense output, the time
+    /// derivative of f for the next step's predictor, the state and its f.
+    fn accept(&mut self, sys: &mut System, t: f64, t_new: f64, h: f64) {
+        let tab = self.tab;
+        let d = self.y.len();
+        sys.stats.accepted(h, sys.active.len());
+        let dense = self.dense.get_or_insert_with(Hermite::default);
+        dense.t_old = t;
+        dense.h = h;
+        copy_into(&mut dense.y0, &self.y);
+        copy_into(&mut dense.f0, &self.f);
+        copy_into(&mut dense.y1, &self.ycur);
+        let last = tab.stages - 1;
+        copy_into(&mut dense.f1, &self.k_st[last]);
+        if tab.explicit_first {
+            let dc = (tab.c[last] - tab.c[last - 1]) * h;
+            self.fdot.resize(d, 0.0);
+            for c in 0..d {
+                self.fdot[c] = (self.k_st[last][c] - self.k_st[last - 1][c]) / dc;
+            }
+        }
+        self.y.copy_from_slice(&self.ycur);
+        self.f.copy_from_slice(&self.k_st[last]);
+        self.t = t_new;
     }
 }
 
@@ -556,8 +566,8 @@ fn copy_into(dst: &mut Vec<f64>, src: &[f64]) {
 mod tests {
     use super::*;
     use crate::dynamics::model::Model;
-    use crate::integrator::system::SolverStats;
     use crate::params::{Chain, ContactLaw, MassModel, Torque};
+    use crate::stats::SolverStats;
 
     /// Order conditions up to order `p` for b (= last row of A) and `p_hat` for b̂, and the stage
     /// order `q`: Σ_j a_ij c_j^(k−1) = c_i^k / k for k ≤ q.

@@ -9,7 +9,7 @@ use super::*;
 use crate::batch::{simulate_variant, Variant};
 use crate::dynamics::geometry::penetration;
 use crate::ga::{Problem, StopReason};
-use crate::integrator::system::SolverStats;
+use crate::stats::SolverStats;
 use crate::trajectory::Trajectory;
 
 /// A one-link "trajectory" whose tip visits `tips` at `ts` (angles/rates consistent with a unit

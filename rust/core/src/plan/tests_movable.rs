@@ -5,8 +5,8 @@ use super::scene::Roles;
 use super::tests::place;
 use super::*;
 use crate::ga::Problem;
-use crate::integrator::system::SolverStats;
 use crate::params::Obstacle;
+use crate::stats::SolverStats;
 use crate::trajectory::Trajectory;
 
 /// SMALL of tests.rs with a movable obstacle and a gate.
