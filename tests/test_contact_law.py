@@ -242,3 +242,17 @@ def test_the_slip_cap_lets_a_movable_b_layout_through_the_chattering_guard() -> 
         assert traj.t[-1] == pytest.approx(0.5)
         tips.append(traj.tip[-1])
     assert float(np.linalg.norm(tips[0] - tips[1])) < 1e-5
+
+
+def test_the_rigid_model_with_the_slip_cap_is_the_penalty_laws_limit() -> None:
+    # Without the cap the rigid model stops both Fig. 12 motions at the chattering guard (0.347 s
+    # and 0.365 s). With contact.slip_cap = 0.9 motion 1 finishes in both models; measured: the
+    # rigid and the penalty final tips 4e-8 m apart at rtol 1e-10, 2e-7 m at rtol 1e-8.
+    torque, angle = ROLLING_MOTIONS[0]
+    sc = trunkrs.load_scenario(EXAMPLES / "fig1.toml").replace(
+        torque=torque, angle=angle, contact_slip_cap=0.9, rtol=1e-8, atol=1e-9
+    )
+    rigid = trunkrs.simulate(sc.replace(contact_model="rigid"))
+    penalty = trunkrs.simulate(sc)
+    assert rigid.t[-1] == pytest.approx(0.5)
+    assert float(np.linalg.norm(rigid.tip[-1] - penalty.tip[-1])) < 2e-6
