@@ -117,6 +117,9 @@ impl GrazeWatch {
         ws: &mut Workspace,
         y: &mut [f64],
     ) {
+        if g_end.is_empty() {
+            return; // no obstacle, no pair to watch (and no state to interpolate for one)
+        }
         let n = model.n;
         let t_old = dense.t_old();
         // No point of the chain moves faster than Σ |ω_i| L_i (twice the step end's, for the
