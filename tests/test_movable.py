@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,41 +17,10 @@ from trunkrs import _core
 from trunkrs.errors import PlanError, ScenarioError
 from trunkrs.planner.api import plan, plan_obstacles
 
-SCENE = """
-[chain]
-links = 3
-length = 0.3
-mass = 0.01
-damping = 2e-3
-[start]
-angle = 0.3
-[torque]
-value = 0.03
-[[obstacle]]
-x = -0.05
-y = 0.15
-radius = 0.03
-avoid = true
-[[obstacle]]
-x = 0.2
-y = -0.2
-radius = 0.02
-movable = true
-[sim]
-duration = 0.2
-[target]
-x = 0.0
-y = 0.2
-velocity = [-1.0, 0.0]
-[plan]
-population = 8
-generations = 2
-torque_bounds = [-0.05, 0.05]
-angle_bounds = [-1.0, 2.0]
-min_abs_torque = 0.01
-position_bounds = [[-0.3, 0.3], [-0.3, 0.3]]
-radius_bounds = [0.01, 0.03]
-"""
+# Shared with the Rust obstacle-role tests; it ends inside [target].
+SCENE = (Path(__file__).resolve().parent / "scenes" / "plan_movable.toml").read_text() + (
+    "velocity = [-1.0, 0.0]\n"
+)
 
 
 @pytest.fixture

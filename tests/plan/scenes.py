@@ -1,4 +1,5 @@
-"""The small planning scene the planner tests share: 3 links, one obstacle, 0.2 s."""
+"""The small planning scene the planner tests share (``tests/scenes/plan_small.toml``, which the
+Rust planner tests read too): 3 links, one obstacle, 0.2 s."""
 
 from __future__ import annotations
 
@@ -6,33 +7,8 @@ from pathlib import Path
 
 from trunkrs import _core
 
-_SMALL = """
-[chain]
-links = 3
-length = 0.3
-mass = 0.01
-damping = 2e-3
-[start]
-angle = 0.3
-[torque]
-value = 0.03
-[[obstacle]]
-x = -0.05
-y = 0.15
-radius = 0.03
-[sim]
-duration = 0.2
-[target]
-x = {tx}
-y = {ty}
-[plan]
-population = {pop}
-generations = {gens}
-torque_bounds = [-0.05, 0.05]
-angle_bounds = [-1.0, 2.0]
-min_abs_torque = 0.01
-{defaults}{extra}
-"""
+# Shared with the Rust planner tests; it ends inside [plan].
+_SMALL = (Path(__file__).resolve().parent.parent / "scenes" / "plan_small.toml").read_text()
 
 
 def small_plan_toml(
@@ -45,7 +21,10 @@ def small_plan_toml(
     defaults = "".join(
         f"{k} = {v}\n" for k, v in (("screen", "false"), ("goal", "0.0")) if f"{k} =" not in extra
     )
-    return _SMALL.format(tx=tx, ty=ty, pop=pop, gens=gens, extra=extra, defaults=defaults)
+    return (
+        f"{_SMALL}population = {pop}\ngenerations = {gens}\n{defaults}{extra}\n"
+        f"[target]\nx = {tx}\ny = {ty}\n"
+    )
 
 
 def small_plan_scenario(extra: str = "") -> _core.Scenario:

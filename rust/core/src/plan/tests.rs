@@ -44,32 +44,11 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
     (a - b).abs() <= tol
 }
 
-const SMALL: &str = r#"
-[chain]
-links = 3
-length = 0.3
-mass = 0.01
-damping = 2e-3
-[start]
-angle = 0.3
-[torque]
-value = 0.03
-[[obstacle]]
-x = -0.05
-y = 0.15
-radius = 0.03
-[sim]
-duration = 0.2
-[target]
-x = 0.0
-y = 0.2
-[plan]
-population = 12
-generations = 4
-torque_bounds = [-0.05, 0.05]
-angle_bounds = [-1.0, 2.0]
-min_abs_torque = 0.01
-"#;
+/// The shared small scene (`tests/scenes/plan_small.toml`) with its GA size and target.
+const SMALL: &str = concat!(
+    include_str!("../../../../tests/scenes/plan_small.toml"),
+    "population = 12\ngenerations = 4\n[target]\nx = 0.0\ny = 0.2\n"
+);
 
 pub(super) fn small() -> Scenario {
     Scenario::from_toml_str(SMALL, "<small>").expect("valid small scene")

@@ -9,42 +9,12 @@ use crate::params::Obstacle;
 use crate::stats::SolverStats;
 use crate::trajectory::Trajectory;
 
-/// SMALL of tests.rs with a movable obstacle and a gate.
-const SCENE: &str = r#"
-[chain]
-links = 3
-length = 0.3
-mass = 0.01
-damping = 2e-3
-[start]
-angle = 0.3
-[torque]
-value = 0.03
-[[obstacle]]
-x = -0.05
-y = 0.15
-radius = 0.03
-avoid = true
-[[obstacle]]
-x = 0.2
-y = -0.2
-radius = 0.02
-movable = true
-[sim]
-duration = 0.2
-[target]
-x = 0.0
-y = 0.2
-direction_weight = 0.02
-[plan]
-population = 8
-generations = 2
-torque_bounds = [-0.05, 0.05]
-angle_bounds = [-1.0, 2.0]
-min_abs_torque = 0.01
-position_bounds = [[-0.3, 0.3], [-0.3, 0.3]]
-radius_bounds = [0.01, 0.03]
-"#;
+/// The shared scene with a gate and a movable obstacle (`tests/scenes/plan_movable.toml`),
+/// its target weighing the approach direction.
+const SCENE: &str = concat!(
+    include_str!("../../../../tests/scenes/plan_movable.toml"),
+    "direction_weight = 0.02\n"
+);
 
 fn scene() -> Scenario {
     Scenario::from_toml_str(SCENE, "<scene>").expect("valid scene")
