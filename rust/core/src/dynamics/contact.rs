@@ -139,6 +139,30 @@ pub fn mu_for(mu: [f64; 2], x: f64) -> f64 {
     }
 }
 
+/// The law's trial forces at a state: the normal spring-damper `k d − c v_n` and the tangential
+/// one `k ξ + c v_t` (N), with the tangent `t` (n turned +90°) and `v_t = v·t` (m/s) they read.
+struct Trial {
+    t: [f64; 2],
+    vt: f64,
+    normal: f64,
+    tangential: f64,
+}
+
+impl Trial {
+    #[inline]
+    fn at(law: &ContactLaw, depth: f64, n: [f64; 2], v: [f64; 2], xi: f64) -> Self {
+        let t = [-n[1], n[0]];
+        let vn = v[0] * n[0] + v[1] * n[1];
+        let vt = v[0] * t[0] + v[1] * t[1];
+        Trial {
+            t,
+            vt,
+            normal: law.stiffness * depth - law.damping * vn,
+            tangential: law.stiffness * xi + law.damping * vt,
+        }
+    }
+}
+
 /// Regime-switching functions: `(k d − c v_n, μ max(F_n, 0) − |k ξ + c v_t|)`; the first is
 /// positive while the normal law pushes, the second non-negative while the contact sticks.
 #[inline]
@@ -162,17 +186,13 @@ pub fn switching_values_mu(
     v: [f64; 2],
     xi: f64,
 ) -> (f64, f64) {
-    let t = [-n[1], n[0]];
-    let vn = v[0] * n[0] + v[1] * n[1];
-    let vt = v[0] * t[0] + v[1] * t[1];
-    let trial_n = law.stiffness * depth - law.damping * vn;
-    let trial_t = law.stiffness * xi + law.damping * vt;
+    let trial = Trial::at(law, depth, n, v, xi);
     let gt = if law.friction.is_infinite() {
         f64::INFINITY
     } else {
-        mu_for(mu, trial_t) * trial_n.max(0.0) - trial_t.abs()
+        mu_for(mu, trial.tangential) * trial.normal.max(0.0) - trial.tangential.abs()
     };
-    (trial_n, gt)
+    (trial.normal, gt)
 }
 
 /// The regime the law selects at this state (used at contact onset and after each switch).
@@ -223,27 +243,26 @@ pub fn force_in_mu(
     v: [f64; 2],
     xi: f64,
 ) -> ContactForce {
-    let t = [-n[1], n[0]];
-    let vn = v[0] * n[0] + v[1] * n[1];
-    let vt = v[0] * t[0] + v[1] * t[1];
-    let trial_n = law.stiffness * depth - law.damping * vn;
+    let Trial {
+        t,
+        vt,
+        normal: trial_n,
+        tangential: trial_t,
+    } = Trial::at(law, depth, n, v, xi);
     let fn_ = if regime.normal { trial_n } else { 0.0 };
     let (ft, xi_rate) = if law.friction == 0.0 {
         (0.0, 0.0)
+    } else if regime.stick {
+        (-trial_t, vt)
     } else {
-        let trial_t = law.stiffness * xi + law.damping * vt;
-        if regime.stick {
-            (-trial_t, vt)
+        // Slip: Kelvin–Voigt element in series with a Coulomb slider (see `force`).
+        let target = mu_for(mu, trial_t) * fn_.max(0.0) * trial_t.signum();
+        let rate = if law.damping > 0.0 {
+            (target - law.stiffness * xi) / law.damping
         } else {
-            // Slip: Kelvin–Voigt element in series with a Coulomb slider (see `force`).
-            let target = mu_for(mu, trial_t) * fn_.max(0.0) * trial_t.signum();
-            let rate = if law.damping > 0.0 {
-                (target - law.stiffness * xi) / law.damping
-            } else {
-                0.0
-            };
-            (-target, rate)
-        }
+            0.0
+        };
+        (-target, rate)
     };
     ContactForce {
         force: [fn_ * n[0] + ft * t[0], fn_ * n[1] + ft * t[1]],
