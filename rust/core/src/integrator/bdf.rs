@@ -16,7 +16,7 @@ use super::step_control::StepControl;
 use super::system::{initial_step, record_dominant, rms, ErrorWeights, StepFailure, System};
 use crate::dynamics::aba::AbaFactor;
 use crate::integrator::newton::{Jacobian, Scratch};
-use crate::integrator::stepper::DenseOutput;
+use crate::integrator::stepper::{impl_stepper, DenseOutput};
 
 /// Highest order.
 pub const MAX_ORDER: usize = 5;
@@ -572,6 +572,8 @@ impl Bdf {
         self.rescale(factor);
     }
 }
+
+impl_stepper!(Bdf, BdfDense);
 
 #[cfg(test)]
 mod tests {

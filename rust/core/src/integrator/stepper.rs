@@ -1,5 +1,6 @@
-//! The interface the event-driven simulation loop needs from an integrator, so that the SDIRK and
-//! Radau IIA steppers can be swapped (and compared) without touching the loop.
+//! The interface the event-driven simulation loop needs from an integrator, so that the SDIRK,
+//! Radau IIA and BDF steppers can be swapped (and compared) without touching the loop. Each
+//! stepper's file implements it for its own types.
 
 use crate::integrator::system::{StepFailure, System};
 
@@ -28,30 +29,18 @@ pub trait Stepper {
     fn next_step(&self) -> f64;
 }
 
-impl DenseOutput for crate::integrator::sdirk::Hermite {
-    fn t_old(&self) -> f64 {
-        self.t_old
-    }
-    fn eval(&self, t: f64, out: &mut [f64]) {
-        crate::integrator::sdirk::Hermite::eval(self, t, out)
-    }
-}
-
-impl DenseOutput for crate::integrator::radau::Dense {
-    fn t_old(&self) -> f64 {
-        self.t_old
-    }
-    fn eval(&self, t: f64, out: &mut [f64]) {
-        crate::integrator::radau::Dense::eval(self, t, out)
-    }
-}
-
-/// Both steppers keep `t`, `y` and `dense` as public fields and have the same inherent methods.
+/// `Stepper` for a stepper type that keeps `t`, `y` and `dense` as public fields and has inherent
+/// `step` and `next_step` methods (each stepper's file invokes it for its own type, so that this
+/// file uses none of them).
 macro_rules! impl_stepper {
     ($stepper:ty, $dense:ty) => {
-        impl Stepper for $stepper {
+        impl $crate::integrator::stepper::Stepper for $stepper {
             type Dense = $dense;
-            fn step(&mut self, sys: &mut System, t_bound: f64) -> Result<(), StepFailure> {
+            fn step(
+                &mut self,
+                sys: &mut $crate::integrator::system::System,
+                t_bound: f64,
+            ) -> Result<(), $crate::integrator::system::StepFailure> {
                 <$stepper>::step(self, sys, t_bound)
             }
             fn t(&self) -> f64 {
@@ -72,16 +61,4 @@ macro_rules! impl_stepper {
         }
     };
 }
-
-impl_stepper!(
-    crate::integrator::sdirk::Sdirk,
-    crate::integrator::sdirk::Hermite
-);
-impl_stepper!(
-    crate::integrator::radau::Radau,
-    crate::integrator::radau::Dense
-);
-impl_stepper!(
-    crate::integrator::bdf::Bdf,
-    crate::integrator::bdf::BdfDense
-);
+pub(crate) use impl_stepper;
