@@ -7,7 +7,10 @@ import os
 import signal
 import subprocess
 import sys
+import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -79,6 +82,26 @@ def build_binary() -> Path:
     """Build (or confirm up to date) the trunk-plan binary of this checkout."""
     subprocess.run(["cargo", "build", "-q", "-p", "trunkrs-cli"], cwd=ROOT, check=True)
     return ROOT / "target" / "debug" / "trunk-plan"
+
+
+@contextmanager
+def reading_fifo(fifo: Path) -> Iterator[list[bytes]]:
+    """Make the FIFO ``fifo`` and read it to its end in a background thread while the block
+    runs; yields the list the bytes read are appended to. On the way out the reader is given
+    10 s to finish."""
+    os.mkfifo(fifo)
+    got: list[bytes] = []
+
+    def reader() -> None:
+        with open(fifo, "rb") as fh:
+            got.append(fh.read())
+
+    t = threading.Thread(target=reader, daemon=True)
+    t.start()
+    try:
+        yield got
+    finally:
+        t.join(10)
 
 
 @dataclass

@@ -12,11 +12,10 @@ import os
 import stat
 import subprocess
 import sys
-import threading
 from pathlib import Path
 
 import pytest
-from cli_process import build_binary, env, run, scenario, trunkrs_cmd
+from cli_process import build_binary, env, reading_fifo, run, scenario, trunkrs_cmd
 
 
 def _new_file_mode() -> int:
@@ -67,17 +66,8 @@ def test_an_existing_fifo_output_is_written_in_place_not_renamed_over(
     risk to the machine's /dev/null if it regressed."""
     sc = scenario(tmp_path)
     fifo = tmp_path / "pipe.csv"
-    os.mkfifo(fifo)
-    got: list[bytes] = []
-
-    def reader() -> None:
-        with open(fifo, "rb") as fh:
-            got.append(fh.read())
-
-    t = threading.Thread(target=reader, daemon=True)
-    t.start()
-    r = run(_tool(tool, "simulate", sc, "--out", fifo), timeout=120)
-    t.join(10)
+    with reading_fifo(fifo) as got:
+        r = run(_tool(tool, "simulate", sc, "--out", fifo), timeout=120)
     assert r.returncode == 0, r.stderr
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode), "the FIFO was replaced by a regular file"
     assert got and got[0].startswith(b"t,")

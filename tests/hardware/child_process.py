@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from cli_process import TRUNKRS, env
@@ -17,13 +19,28 @@ SLOW_OK_SESSION = SessionConfig(watchdog_s=3.0, motor_on_timeout_s=3.0, stop_tim
 
 def spawn_python(code: str, *args: str) -> subprocess.Popen[str]:
     """Start ``python -c code args...`` with trunkrs importable; stdout/stderr piped."""
+    return spawn([sys.executable, "-c", code, *args])
+
+
+def spawn(cmd: list[str]) -> subprocess.Popen[str]:
+    """Start ``cmd`` with trunkrs importable from this checkout; stdout/stderr piped, as text."""
     return subprocess.Popen(
-        [sys.executable, "-c", code, *args],
-        env=env(),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
+        cmd, env=env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
     )
+
+
+@contextmanager
+def emulated_drive(cmd: list[str]) -> Iterator[tuple[subprocess.Popen[str], str]]:
+    """Start the drive emulator command ``cmd`` (:func:`spawn`) and yield it with the device it
+    prints on its first line; on the way out it is killed if it still runs, and reaped."""
+    emu = spawn(cmd)
+    try:
+        assert emu.stdout is not None
+        yield emu, emu.stdout.readline().strip()
+    finally:
+        if emu.poll() is None:
+            emu.kill()
+        emu.communicate()
 
 
 def drive_cli(device: str, *extra: str) -> subprocess.Popen[str]:
@@ -31,9 +48,7 @@ def drive_cli(device: str, *extra: str) -> subprocess.Popen[str]:
     through the real command-line entry point; stdout/stderr piped."""
     cmd = [*TRUNKRS, "drive", "--port", device, "--torque", "0.03"]
     cmd += ["--timeout", "1"]  # generous: a loaded machine must not fail a healthy run
-    return subprocess.Popen(
-        [*cmd, *extra], env=env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
-    )
+    return spawn([*cmd, *extra])
 
 
 def process_state(pid: int) -> str:

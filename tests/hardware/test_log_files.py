@@ -14,11 +14,10 @@ import shutil
 import signal
 import stat
 import subprocess
-import threading
 from pathlib import Path
 
 import pytest
-from cli_process import TRUNKRS, env
+from cli_process import TRUNKRS, env, reading_fifo
 from trunkrs.hardware import read_drive_log
 from trunkrs.hardware.emulator import DriveEmulator
 
@@ -101,18 +100,11 @@ def test_the_log_of_an_interrupted_run_is_kept_at_its_name(
 
 def test_a_fifo_log_is_written_in_place(emulator: DriveEmulator, tmp_path: Path) -> None:
     fifo = tmp_path / "run.csv"
-    os.mkfifo(fifo)
-    got: list[bytes] = []
-
-    def reader() -> None:
-        with open(fifo, "rb") as fh:
-            got.append(fh.read())
-
-    t = threading.Thread(target=reader, daemon=True)
-    t.start()
-    child = drive_cli(emulator.device, "--duration", "0.3", "--watchdog", "3", "--log", str(fifo))
-    _, err = finish(child)
-    t.join(10)
+    with reading_fifo(fifo) as got:
+        child = drive_cli(
+            emulator.device, "--duration", "0.3", "--watchdog", "3", "--log", str(fifo)
+        )
+        _, err = finish(child)
     assert child.returncode == 0, err
     assert stat.S_ISFIFO(os.lstat(fifo).st_mode), "the FIFO was replaced by a regular file"
     assert got and got[0].startswith(b"t_s,") and got[0].count(b"\n") > 5

@@ -9,11 +9,10 @@ import sys
 from pathlib import Path
 
 import pytest
-from cli_process import env
 from trunkrs.hardware import read_drive_log
 from trunkrs.hardware.emulator import DriveEmulator
 
-from hardware.child_process import spawn_python
+from hardware.child_process import emulated_drive, spawn, spawn_python
 
 CHILD_SESSION = """
 import sys, time
@@ -46,13 +45,7 @@ def test_interpreter_exit_switches_the_motor_off(emulator: DriveEmulator, how: s
 def _drive_cli(device: str, *extra: str) -> subprocess.Popen[str]:
     cmd = [sys.executable, "-m", "trunkrs.cli.cmd_drive", "--port", device, "--torque", "0.03"]
     cmd += ["--timeout", "1"]  # generous: a loaded machine must not fail a healthy run
-    return subprocess.Popen(
-        [*cmd, *extra],
-        env=env(),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    return spawn([*cmd, *extra])
 
 
 def test_sigkill_keeps_every_logged_row(emulator: DriveEmulator, tmp_path: Path) -> None:
@@ -96,16 +89,7 @@ def test_cli_signal_switches_the_motor_off(
 
 
 def test_emulate_drive_command_serves_a_drive(tmp_path: Path) -> None:
-    emu = subprocess.Popen(
-        [sys.executable, "-m", "trunkrs.cli.cmd_emulate_drive"],
-        env=env(),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        assert emu.stdout is not None
-        device = emu.stdout.readline().strip()
+    with emulated_drive([sys.executable, "-m", "trunkrs.cli.cmd_emulate_drive"]) as (emu, device):
         assert device.startswith("/dev/")
         log = tmp_path / "run.csv"
         drive = _drive_cli(device, "--duration", "0.2", "--log", str(log), "--watchdog", "3")
@@ -116,24 +100,12 @@ def test_emulate_drive_command_serves_a_drive(tmp_path: Path) -> None:
         emu.send_signal(signal.SIGTERM)
         _, emu_err = emu.communicate(timeout=30)
         assert emu.returncode == 0 and "motor off" in emu_err
-    finally:
-        if emu.poll() is None:
-            emu.kill()
-            emu.communicate()
 
 
 def test_emulate_drive_fault_option_makes_drive_fail_safely(tmp_path: Path) -> None:
-    emu = subprocess.Popen(
-        [sys.executable, "-m", "trunkrs.cli.cmd_emulate_drive"]
-        + ["--fault", "peak-current", "--fault-after", "5", "--no-echo"],
-        env=env(),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        assert emu.stdout is not None
-        device = emu.stdout.readline().strip()
+    cmd = [sys.executable, "-m", "trunkrs.cli.cmd_emulate_drive"]
+    cmd += ["--fault", "peak-current", "--fault-after", "5", "--no-echo"]
+    with emulated_drive(cmd) as (emu, device):
         drive = _drive_cli(device, "--duration", "30", "--watchdog", "3")
         _, err = drive.communicate(timeout=60)
         assert drive.returncode == 4, err
@@ -141,7 +113,3 @@ def test_emulate_drive_fault_option_makes_drive_fail_safely(tmp_path: Path) -> N
         emu.send_signal(signal.SIGTERM)
         _, emu_err = emu.communicate(timeout=30)
         assert "motor off" in emu_err
-    finally:
-        if emu.poll() is None:
-            emu.kill()
-            emu.communicate()

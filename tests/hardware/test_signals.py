@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 import pytest
-from cli_process import TRUNKRS, env
+from cli_process import TRUNKRS
 from trunkrs.hardware import DriveSession, ElmoDrive, SessionTerminated, load_motor
 from trunkrs.hardware.emulator import DriveEmulator
 from trunkrs.hardware.signals import ENDING_SIGNALS, signal_name
@@ -26,6 +26,7 @@ from trunkrs.hardware.signals import ENDING_SIGNALS, signal_name
 from hardware.child_process import (
     SLOW_OK_SESSION,
     drive_cli,
+    emulated_drive,
     finish,
     process_state,
 )
@@ -146,16 +147,7 @@ def test_sigkill_the_guardian_stops_the_motor(emulator: DriveEmulator) -> None:
 
 
 def test_lost_line_tries_the_stop_warns_and_exits_4(tmp_path: Path) -> None:
-    emu = subprocess.Popen(
-        [*TRUNKRS, "emulate-drive"],
-        env=env(),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
-    try:
-        assert emu.stdout is not None
-        device = emu.stdout.readline().strip()
+    with emulated_drive([*TRUNKRS, "emulate-drive"]) as (emu, device):
         log = tmp_path / "run.csv"
         child = drive_cli(device, "--duration", "60", "--watchdog", "3", "--log", str(log))
         deadline = time.monotonic() + 60
@@ -168,10 +160,6 @@ def test_lost_line_tries_the_stop_warns_and_exits_4(tmp_path: Path) -> None:
             time.sleep(0.05)
         emu.kill()  # the line is gone: the pty's master closes
         _, err = finish(child)
-    finally:
-        if emu.poll() is None:
-            emu.kill()
-        emu.communicate()
     assert child.returncode == 4, err
     assert "WARNING: motor off NOT confirmed" in err and "Traceback" not in err
     assert "switch the drive's power off" in err

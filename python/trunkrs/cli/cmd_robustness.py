@@ -148,18 +148,7 @@ def _inputs(
     from trunkrs.simulation import simulate
 
     t0 = time.perf_counter()
-    study = noise_study(
-        sc,
-        args.noise,
-        runs=args.runs,
-        seed=args.seed,
-        along=args.along,
-        quantity=args.quantity,
-        threads=args.threads,
-        client=client,
-        progress=not args.quiet,
-        max_runs=args.max_runs,
-    )
+    study = noise_study(sc, args.noise, **_study_options(args, client))
     wall = time.perf_counter() - t0
     write_text(out / "table1.csv", study.to_csv())
     write_text(out / "table1.md", study.to_markdown())
@@ -183,10 +172,7 @@ def _inputs(
             layouts=[np.zeros((0, 3))] * k,
             label="no obstacle",
             noise_pct=split_ens.noise_pct,
-            max_runs=args.max_runs,
-            threads=args.threads,
-            client=client,
-            progress=not args.quiet,
+            **_sweep_options(args, client),
         )
         free = free_ens.trajectories
     split = interaction_split(split_ens, free)
@@ -212,6 +198,29 @@ def _inputs(
     return 0
 
 
+def _sweep_options(args: argparse.Namespace, client: Any) -> dict[str, Any]:
+    """The options of every sweep this command runs: ``--threads``, the Dask ``client``, the
+    progress bar (off with ``--quiet``) and ``--max-runs``."""
+    return {
+        "threads": args.threads,
+        "client": client,
+        "progress": not args.quiet,
+        "max_runs": args.max_runs,
+    }
+
+
+def _study_options(args: argparse.Namespace, client: Any) -> dict[str, Any]:
+    """:func:`_sweep_options` and the study's ``--runs``, ``--seed``, ``--along`` and
+    ``--quantity``."""
+    return {
+        "runs": args.runs,
+        "seed": args.seed,
+        "along": args.along,
+        "quantity": args.quantity,
+        **_sweep_options(args, client),
+    }
+
+
 def free_runs_of(args: argparse.Namespace) -> int:
     """The Fig. 11 runs without obstacles that count towards ``--max-runs``."""
     return 0 if args.obstacle_noise is not None else int(args.free_runs)
@@ -229,18 +238,7 @@ def _obstacle(
     from trunkrs.analysis.plots.robustness import plot_cartesian, plot_sd, sd_title
     from trunkrs.simulation import simulate
 
-    res = obstacle_noise_study(
-        sc,
-        args.obstacle_noise,
-        runs=args.runs,
-        seed=args.seed,
-        along=args.along,
-        quantity=args.quantity,
-        threads=args.threads,
-        client=client,
-        progress=not args.quiet,
-        max_runs=args.max_runs,
-    )
+    res = obstacle_noise_study(sc, args.obstacle_noise, **_study_options(args, client))
     write_text(out / "obstacle_noise.csv", res.to_csv())
     ens = res.ensemble
     plot_cartesian(ens, obstacles, out / "fig3a.png", nominal=simulate(sc), max_paths=args.paths)

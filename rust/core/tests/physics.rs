@@ -23,6 +23,19 @@ fn sim(duration: f64, dt: f64, rtol: f64, atol: f64) -> Sim {
     }
 }
 
+/// `chain` among `obstacles` with the default contact law, no gravity and the constant base
+/// torque `tau` (N·m).
+fn model_of(chain: &Chain, obstacles: &[Obstacle], tau: f64) -> Model {
+    Model::new(
+        chain,
+        obstacles,
+        ContactLaw::default(),
+        [0.0, 0.0],
+        Torque::Constant(tau),
+    )
+    .unwrap()
+}
+
 /// Tiny deterministic generator (the tests must not depend on a crate's RNG stream).
 struct Lcg(u64);
 impl Lcg {
@@ -55,14 +68,7 @@ fn one_link_with_damping_matches_the_closed_form() {
     // J ω̇ = τ − b ω  ⇒  ω(t) = (τ/b)(1 − exp(−b t / J)), J = m (L/2)² (centre point mass).
     let (m, l, b, tau) = (0.01, 0.1, 2e-4, 3e-3);
     let chain = Chain::uniform(1, l, m, MassModel::Center, b, 0.0).unwrap();
-    let model = Model::new(
-        &chain,
-        &[],
-        ContactLaw::default(),
-        [0.0, 0.0],
-        Torque::Constant(tau),
-    )
-    .unwrap();
+    let model = model_of(&chain, &[], tau);
     let traj = simulate(
         &model,
         &Start::straight(1, 0.3),
@@ -84,14 +90,7 @@ fn one_link_with_damping_matches_the_closed_form() {
 fn energy_is_conserved_without_torque_damping_or_contact() {
     for model_kind in [MassModel::Center, MassModel::Tip, MassModel::Rod] {
         let chain = Chain::uniform(6, 0.3, 0.02, model_kind, 0.0, 0.0).unwrap();
-        let model = Model::new(
-            &chain,
-            &[],
-            ContactLaw::default(),
-            [0.0, 0.0],
-            Torque::Constant(0.0),
-        )
-        .unwrap();
+        let model = model_of(&chain, &[], 0.0);
         let start = Start {
             angles: vec![0.0, 0.2, 0.5, 0.3, -0.2, 0.1],
             rates: vec![3.0, -2.0, 1.0, 4.0, -1.0, 2.0],
@@ -116,14 +115,7 @@ fn energy_balance_with_damping_and_torque() {
     // dE/dt = τ θ̇₁ − 2D (paper Eq. 3), integrated by the trapezoid rule on a fine output grid.
     let chain = Chain::uniform(5, 0.2, 0.015, MassModel::Center, 2e-3, 0.0).unwrap();
     let tau = 0.02;
-    let model = Model::new(
-        &chain,
-        &[],
-        ContactLaw::default(),
-        [0.0, 0.0],
-        Torque::Constant(tau),
-    )
-    .unwrap();
+    let model = model_of(&chain, &[], tau);
     let traj = simulate(
         &model,
         &Start::straight(5, 0.0),
@@ -222,14 +214,7 @@ fn articulated_body_solver_matches_the_dense_equations() {
 
 fn tip_at_end(rtol: f64) -> [f64; 2] {
     let chain = Chain::uniform(8, 0.32, 0.024, MassModel::Center, 5e-3, 0.0).unwrap();
-    let model = Model::new(
-        &chain,
-        &[],
-        ContactLaw::default(),
-        [0.0, 0.0],
-        Torque::Constant(0.06),
-    )
-    .unwrap();
+    let model = model_of(&chain, &[], 0.06);
     let traj = simulate(
         &model,
         &Start::straight(8, -0.26),
@@ -482,14 +467,7 @@ fn sdirk_and_radau_agree_on_a_contact_scene() {
         radius: 0.04,
     }];
     let chain = Chain::uniform(6, 0.24, 0.018, MassModel::Center, 5e-3, 0.0).unwrap();
-    let model = Model::new(
-        &chain,
-        &obs,
-        ContactLaw::default(),
-        [0.0, 0.0],
-        Torque::Constant(0.04),
-    )
-    .unwrap();
+    let model = model_of(&chain, &obs, 0.04);
     let start = Start {
         angles: vec![0.0; 6],
         rates: vec![4.0; 6],
@@ -518,14 +496,7 @@ fn a_chain_at_rest_without_torque_stays_at_rest() {
     // Zero error estimates must not shrink the step (regression: the step controller divided
     // by a previous error of exactly zero).
     let chain = Chain::uniform(10, 0.4, 0.03, MassModel::Center, 5e-3, 0.0).unwrap();
-    let model = Model::new(
-        &chain,
-        &[],
-        ContactLaw::default(),
-        [0.0, 0.0],
-        Torque::Constant(0.0),
-    )
-    .unwrap();
+    let model = model_of(&chain, &[], 0.0);
     let traj = simulate(
         &model,
         &Start::straight(10, -0.26),
@@ -587,14 +558,7 @@ fn a_contact_whose_regime_flips_rapidly_goes_over_to_the_live_law() {
 #[test]
 fn a_cancel_is_seen_between_steps_even_with_a_coarse_output_grid() {
     let chain = Chain::uniform(10, 0.4, 0.03, MassModel::Center, 5e-3, 0.0).unwrap();
-    let model = Model::new(
-        &chain,
-        &[],
-        ContactLaw::default(),
-        [0.0, 0.0],
-        Torque::Constant(0.05),
-    )
-    .unwrap();
+    let model = model_of(&chain, &[], 0.05);
     let start = Start::straight(10, 0.0);
     let coarse = sim(100.0, 100.0, 1e-10, 1e-12);
     let asked = std::cell::Cell::new(0usize);
@@ -618,14 +582,7 @@ fn a_cancel_is_seen_between_steps_even_with_a_coarse_output_grid() {
 fn the_last_sample_is_at_the_duration_even_when_it_rounds() {
     // 0.35 / 0.001 is 349.99999999999994 in floating point and 350 · 0.001 is above 0.35.
     let chain = Chain::uniform(3, 0.12, 0.01, MassModel::Center, 1e-3, 0.0).unwrap();
-    let model = Model::new(
-        &chain,
-        &[],
-        ContactLaw::default(),
-        [0.0, 0.0],
-        Torque::Constant(0.01),
-    )
-    .unwrap();
+    let model = model_of(&chain, &[], 0.01);
     let start = Start {
         angles: vec![0.0; 3],
         rates: vec![0.0; 3],
@@ -649,14 +606,7 @@ fn spin_past(clearance: f64) -> trunkrs_core::trajectory::Trajectory {
         y: d * phi.sin(),
         radius: r,
     }];
-    let model = Model::new(
-        &chain,
-        &obs,
-        ContactLaw::default(),
-        [0.0, 0.0],
-        Torque::Constant(0.0),
-    )
-    .unwrap();
+    let model = model_of(&chain, &obs, 0.0);
     let start = Start {
         angles: vec![0.0; n],
         rates: vec![w; n],

@@ -139,10 +139,15 @@ fn ok(text: &str) -> Scenario {
     }
 }
 
-/// Asserts an `InvalidInput` error with exactly this key and value, both in the message; returns
-/// the reason.
-fn expect_invalid(text: &str, key: &str, value: &str) -> String {
-    match parse(text) {
+/// Asserts that `r` is an `InvalidInput` error with exactly this key and value, both in its
+/// message; returns the reason. `context` ends the panic message of any other result.
+fn assert_invalid<T: std::fmt::Debug>(
+    r: Result<T>,
+    key: &str,
+    value: &str,
+    context: &str,
+) -> String {
+    match r {
         Err(e @ TrunkError::InvalidInput { .. }) => {
             let msg = e.to_string();
             let TrunkError::InvalidInput {
@@ -158,27 +163,18 @@ fn expect_invalid(text: &str, key: &str, value: &str) -> String {
             assert!(msg.contains(key) && msg.contains(value), "{msg}");
             reason
         }
-        other => panic!("expected InvalidInput for `{key}`, got {other:?}\n--- text ---\n{text}"),
+        other => panic!("expected InvalidInput for `{key}`, got {other:?}{context}"),
     }
 }
 
+/// [`assert_invalid`] on parsing `text`.
+fn expect_invalid(text: &str, key: &str, value: &str) -> String {
+    assert_invalid(parse(text), key, value, &format!("\n--- text ---\n{text}"))
+}
+
+/// [`assert_invalid`] on validating `s`.
 fn expect_validate_error(s: &Scenario, key: &str, value: &str) -> String {
-    match s.validate() {
-        Err(e @ TrunkError::InvalidInput { .. }) => {
-            let msg = e.to_string();
-            let TrunkError::InvalidInput {
-                key: k,
-                value: v,
-                reason,
-            } = e
-            else {
-                unreachable!()
-            };
-            assert_eq!((k.as_str(), v.as_str()), (key, value), "{msg}");
-            reason
-        }
-        other => panic!("expected InvalidInput for `{key}`, got {other:?}"),
-    }
+    assert_invalid(s.validate(), key, value, "")
 }
 
 /// Asserts a `Parse` error whose message contains every needle; returns the message.
@@ -200,6 +196,13 @@ fn expect_parse(text: &str, needles: &[&str]) -> String {
 
 fn with(extra: &str) -> String {
     format!("{CHAIN}{extra}")
+}
+
+/// [`expect_invalid`] on [`with`] of each `(extra, key, value)`, in order.
+fn expect_each_invalid(cases: &[(&str, &str, &str)]) {
+    for (extra, key, value) in cases {
+        expect_invalid(&with(extra), key, value);
+    }
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -776,49 +779,39 @@ fn nan_and_inf_are_rejected() {
         "start.angles[1]",
         "-inf",
     );
-    expect_invalid(&with("[torque]\nvalue = inf\n"), "torque.value", "inf");
-    expect_invalid(
-        &with("[torque]\nkind = \"piecewise\"\ntimes = [0, nan]\nvalues = [0, 1]\n"),
-        "torque.times[1]",
-        "NaN",
-    );
-    expect_invalid(
-        &with("[contact]\nstiffness = inf\n"),
-        "contact.stiffness",
-        "inf",
-    );
-    expect_invalid(
-        &with("[contact]\nfriction = nan\n"),
-        "contact.friction",
-        "NaN",
-    );
-    expect_invalid(
-        &with("[[obstacle]]\nx = nan\ny = 0.2\nradius = 0.05\n"),
-        "obstacle[0].x",
-        "NaN",
-    );
-    expect_invalid(
-        &with("[[obstacle]]\nx = 0\ny = 0.2\nradius = inf\n"),
-        "obstacle[0].radius",
-        "inf",
-    );
-    expect_invalid(&with("[sim]\nduration = inf\n"), "sim.duration", "inf");
-    expect_invalid(
-        &with("[sim]\ngravity = [0, nan]\n"),
-        "sim.gravity[1]",
-        "NaN",
-    );
-    expect_invalid(&with("[target]\nx = inf\ny = 0\n"), "target.x", "inf");
-    expect_invalid(
-        &with("[plan]\ntorque_bounds = [-inf, 0.1]\n"),
-        "plan.torque_bounds[0]",
-        "-inf",
-    );
-    expect_invalid(
-        &with("[plan]\nmin_abs_torque = nan\n"),
-        "plan.min_abs_torque",
-        "NaN",
-    );
+    expect_each_invalid(&[
+        ("[torque]\nvalue = inf\n", "torque.value", "inf"),
+        (
+            "[torque]\nkind = \"piecewise\"\ntimes = [0, nan]\nvalues = [0, 1]\n",
+            "torque.times[1]",
+            "NaN",
+        ),
+        ("[contact]\nstiffness = inf\n", "contact.stiffness", "inf"),
+        ("[contact]\nfriction = nan\n", "contact.friction", "NaN"),
+        (
+            "[[obstacle]]\nx = nan\ny = 0.2\nradius = 0.05\n",
+            "obstacle[0].x",
+            "NaN",
+        ),
+        (
+            "[[obstacle]]\nx = 0\ny = 0.2\nradius = inf\n",
+            "obstacle[0].radius",
+            "inf",
+        ),
+        ("[sim]\nduration = inf\n", "sim.duration", "inf"),
+        ("[sim]\ngravity = [0, nan]\n", "sim.gravity[1]", "NaN"),
+        ("[target]\nx = inf\ny = 0\n", "target.x", "inf"),
+        (
+            "[plan]\ntorque_bounds = [-inf, 0.1]\n",
+            "plan.torque_bounds[0]",
+            "-inf",
+        ),
+        (
+            "[plan]\nmin_abs_torque = nan\n",
+            "plan.min_abs_torque",
+            "NaN",
+        ),
+    ]);
 }
 
 #[test]
@@ -871,21 +864,23 @@ fn inconsistent_list_lengths() {
         "chain.rest_angles",
         "a list of 1 values",
     );
-    expect_invalid(
-        &with("[start]\nangles = [0.1, 0.2]\n"),
-        "start.angles",
-        "a list of 2 values",
-    );
-    expect_invalid(
-        &with("[start]\nrates = [0.0]\n"),
-        "start.rates",
-        "a list of 1 values",
-    );
-    expect_invalid(
-        &with("[torque]\nkind = \"piecewise\"\ntimes = [0, 0.1, 0.2]\nvalues = [0, 0.1]\n"),
-        "torque.values",
-        "a list of 2 values",
-    );
+    expect_each_invalid(&[
+        (
+            "[start]\nangles = [0.1, 0.2]\n",
+            "start.angles",
+            "a list of 2 values",
+        ),
+        (
+            "[start]\nrates = [0.0]\n",
+            "start.rates",
+            "a list of 1 values",
+        ),
+        (
+            "[torque]\nkind = \"piecewise\"\ntimes = [0, 0.1, 0.2]\nvalues = [0, 0.1]\n",
+            "torque.values",
+            "a list of 2 values",
+        ),
+    ]);
 }
 
 #[test]
@@ -905,26 +900,28 @@ fn conflicting_or_misplaced_keys() {
         "start.angles",
         "[0.1, 0.2]",
     );
-    expect_invalid(
-        &with("[torque]\ntimes = [0, 1]\nvalues = [0, 1]\n"),
-        "torque.times",
-        "[0, 1]",
-    );
-    expect_invalid(
-        &with("[torque]\nkind = \"piecewise\"\nvalue = 0.1\ntimes = [0]\nvalues = [0]\n"),
-        "torque.value",
-        "0.1",
-    );
-    expect_invalid(
-        &with("[torque]\nkind = \"piecewise\"\ntimes = [0, 1]\n"),
-        "torque.values",
-        "missing",
-    );
-    expect_invalid(
-        &with("[torque]\nkind = \"piecewise\"\ntimes = [0, 0.2, 0.1]\nvalues = [0, 1, 2]\n"),
-        "torque.times[2]",
-        "0.1",
-    );
+    expect_each_invalid(&[
+        (
+            "[torque]\ntimes = [0, 1]\nvalues = [0, 1]\n",
+            "torque.times",
+            "[0, 1]",
+        ),
+        (
+            "[torque]\nkind = \"piecewise\"\nvalue = 0.1\ntimes = [0]\nvalues = [0]\n",
+            "torque.value",
+            "0.1",
+        ),
+        (
+            "[torque]\nkind = \"piecewise\"\ntimes = [0, 1]\n",
+            "torque.values",
+            "missing",
+        ),
+        (
+            "[torque]\nkind = \"piecewise\"\ntimes = [0, 0.2, 0.1]\nvalues = [0, 1, 2]\n",
+            "torque.times[2]",
+            "0.1",
+        ),
+    ]);
 }
 
 #[test]
@@ -966,32 +963,34 @@ fn start_pose_inside_an_obstacle() {
 
 #[test]
 fn non_positive_duration() {
-    expect_invalid(&with("[sim]\nduration = 0\n"), "sim.duration", "0");
-    expect_invalid(&with("[sim]\nduration = -1\n"), "sim.duration", "-1");
+    expect_each_invalid(&[
+        ("[sim]\nduration = 0\n", "sim.duration", "0"),
+        ("[sim]\nduration = -1\n", "sim.duration", "-1"),
+    ]);
 }
 
 #[test]
 fn non_positive_output_dt() {
-    expect_invalid(&with("[sim]\noutput_dt = 0\n"), "sim.output_dt", "0");
-    expect_invalid(
-        &with("[sim]\noutput_dt = -0.001\n"),
-        "sim.output_dt",
-        "-0.001",
-    );
-    expect_invalid(
-        &with("[sim]\nduration = 0.1\noutput_dt = 0.2\n"),
-        "sim.output_dt",
-        "0.2",
-    );
+    expect_each_invalid(&[
+        ("[sim]\noutput_dt = 0\n", "sim.output_dt", "0"),
+        ("[sim]\noutput_dt = -0.001\n", "sim.output_dt", "-0.001"),
+        (
+            "[sim]\nduration = 0.1\noutput_dt = 0.2\n",
+            "sim.output_dt",
+            "0.2",
+        ),
+    ]);
 }
 
 #[test]
 fn bad_solver_settings() {
-    expect_invalid(&with("[sim]\nrtol = 2\n"), "sim.rtol", "2");
-    expect_invalid(&with("[sim]\natol = 0\n"), "sim.atol", "0");
-    expect_invalid(&with("[sim]\nmax_step = -1\n"), "sim.max_step", "-1");
-    expect_invalid(&with("[sim]\nmax_steps = 0\n"), "sim.max_steps", "0");
-    expect_invalid(&with("[sim]\nmax_steps = -5\n"), "sim.max_steps", "-5");
+    expect_each_invalid(&[
+        ("[sim]\nrtol = 2\n", "sim.rtol", "2"),
+        ("[sim]\natol = 0\n", "sim.atol", "0"),
+        ("[sim]\nmax_step = -1\n", "sim.max_step", "-1"),
+        ("[sim]\nmax_steps = 0\n", "sim.max_steps", "0"),
+        ("[sim]\nmax_steps = -5\n", "sim.max_steps", "-5"),
+    ]);
 }
 
 #[test]
@@ -1146,26 +1145,28 @@ fn screening_contact_model_defaults_to_contact_and_round_trips() {
 
 #[test]
 fn bounds_with_lower_not_below_upper() {
-    expect_invalid(
-        &with("[plan]\ntorque_bounds = [0.1, -0.1]\n"),
-        "plan.torque_bounds",
-        "[0.1, -0.1]",
-    );
-    expect_invalid(
-        &with("[plan]\nangle_bounds = [1, 1]\n"),
-        "plan.angle_bounds",
-        "[1, 1]",
-    );
-    expect_invalid(
-        &with("[plan]\nradius_bounds = [0.05, 0.005]\n"),
-        "plan.radius_bounds",
-        "[0.05, 0.005]",
-    );
-    expect_invalid(
-        &with("[plan]\nposition_bounds = [[-0.4, 0.4], [0.4, -0.4]]\n"),
-        "plan.position_bounds[1]",
-        "[0.4, -0.4]",
-    );
+    expect_each_invalid(&[
+        (
+            "[plan]\ntorque_bounds = [0.1, -0.1]\n",
+            "plan.torque_bounds",
+            "[0.1, -0.1]",
+        ),
+        (
+            "[plan]\nangle_bounds = [1, 1]\n",
+            "plan.angle_bounds",
+            "[1, 1]",
+        ),
+        (
+            "[plan]\nradius_bounds = [0.05, 0.005]\n",
+            "plan.radius_bounds",
+            "[0.05, 0.005]",
+        ),
+        (
+            "[plan]\nposition_bounds = [[-0.4, 0.4], [0.4, -0.4]]\n",
+            "plan.position_bounds[1]",
+            "[0.4, -0.4]",
+        ),
+    ]);
     let reason = expect_invalid(
         &with("[plan]\nradius_bounds = [0, 0.05]\n"),
         "plan.radius_bounds",
@@ -1176,44 +1177,42 @@ fn bounds_with_lower_not_below_upper() {
 
 #[test]
 fn population_below_two() {
-    expect_invalid(&with("[plan]\npopulation = 1\n"), "plan.population", "1");
-    expect_invalid(&with("[plan]\npopulation = -3\n"), "plan.population", "-3");
+    expect_each_invalid(&[
+        ("[plan]\npopulation = 1\n", "plan.population", "1"),
+        ("[plan]\npopulation = -3\n", "plan.population", "-3"),
+    ]);
     ok(&with("[plan]\npopulation = 2\n"));
 }
 
 #[test]
 fn crossover_fraction_outside_unit_interval() {
-    expect_invalid(
-        &with("[plan]\ncrossover_fraction = 1.5\n"),
-        "plan.crossover_fraction",
-        "1.5",
-    );
-    expect_invalid(
-        &with("[plan]\ncrossover_fraction = -0.1\n"),
-        "plan.crossover_fraction",
-        "-0.1",
-    );
+    expect_each_invalid(&[
+        (
+            "[plan]\ncrossover_fraction = 1.5\n",
+            "plan.crossover_fraction",
+            "1.5",
+        ),
+        (
+            "[plan]\ncrossover_fraction = -0.1\n",
+            "plan.crossover_fraction",
+            "-0.1",
+        ),
+    ]);
     ok(&with("[plan]\ncrossover_fraction = 0\n"));
     ok(&with("[plan]\ncrossover_fraction = 1\n"));
 }
 
 #[test]
 fn elite_count_not_below_population() {
-    expect_invalid(
-        &with("[plan]\npopulation = 20\nelite_count = 20\n"),
-        "plan.elite_count",
-        "20",
-    );
-    expect_invalid(
-        &with("[plan]\nelite_count = 60\n"),
-        "plan.elite_count",
-        "60",
-    );
-    expect_invalid(
-        &with("[plan]\nelite_count = -1\n"),
-        "plan.elite_count",
-        "-1",
-    );
+    expect_each_invalid(&[
+        (
+            "[plan]\npopulation = 20\nelite_count = 20\n",
+            "plan.elite_count",
+            "20",
+        ),
+        ("[plan]\nelite_count = 60\n", "plan.elite_count", "60"),
+        ("[plan]\nelite_count = -1\n", "plan.elite_count", "-1"),
+    ]);
     assert_eq!(
         ok(&with("[plan]\nelite_count = 0\n")).plan.elite_count,
         Some(0)
@@ -1258,17 +1257,19 @@ fn generations_below_one() {
 
 #[test]
 fn other_bad_plan_settings() {
-    expect_invalid(&with("[plan]\nseed = -1\n"), "plan.seed", "-1");
-    expect_invalid(
-        &with("[plan]\nstall_tolerance = -1e-6\n"),
-        "plan.stall_tolerance",
-        "-0.000001",
-    );
-    expect_invalid(
-        &with("[plan]\nmin_abs_torque = -0.02\n"),
-        "plan.min_abs_torque",
-        "-0.02",
-    );
+    expect_each_invalid(&[
+        ("[plan]\nseed = -1\n", "plan.seed", "-1"),
+        (
+            "[plan]\nstall_tolerance = -1e-6\n",
+            "plan.stall_tolerance",
+            "-0.000001",
+        ),
+        (
+            "[plan]\nmin_abs_torque = -0.02\n",
+            "plan.min_abs_torque",
+            "-0.02",
+        ),
+    ]);
 }
 
 #[test]
@@ -1284,36 +1285,38 @@ fn angle_bounds_where_every_start_pose_hits_an_obstacle() {
 
 #[test]
 fn bad_target() {
-    expect_invalid(
-        &with("[target]\nx = 0\ny = 0\nvelocity = [0, 0]\n"),
-        "target.velocity",
-        "[0, 0]",
-    );
-    expect_invalid(
-        &with("[target]\nx = 0\ny = 0\norientation = [0.0, -0.0]\n"),
-        "target.orientation",
-        "[0, -0]",
-    );
-    expect_invalid(
-        &with("[target]\nx = 0\ny = 0\nvelocity = [nan, 1]\n"),
-        "target.velocity[0]",
-        "NaN",
-    );
-    expect_invalid(
-        &with("[target]\nx = 0\ny = 0\nwindow = [0.3, 0.2]\n"),
-        "target.window",
-        "[0.3, 0.2]",
-    );
-    expect_invalid(
-        &with("[target]\nx = 0\ny = 0\nwindow = [0.2, 0.2]\n"),
-        "target.window",
-        "[0.2, 0.2]",
-    );
-    expect_invalid(
-        &with("[target]\nx = 0\ny = 0\nwindow = [-0.1, 0.2]\n"),
-        "target.window",
-        "[-0.1, 0.2]",
-    );
+    expect_each_invalid(&[
+        (
+            "[target]\nx = 0\ny = 0\nvelocity = [0, 0]\n",
+            "target.velocity",
+            "[0, 0]",
+        ),
+        (
+            "[target]\nx = 0\ny = 0\norientation = [0.0, -0.0]\n",
+            "target.orientation",
+            "[0, -0]",
+        ),
+        (
+            "[target]\nx = 0\ny = 0\nvelocity = [nan, 1]\n",
+            "target.velocity[0]",
+            "NaN",
+        ),
+        (
+            "[target]\nx = 0\ny = 0\nwindow = [0.3, 0.2]\n",
+            "target.window",
+            "[0.3, 0.2]",
+        ),
+        (
+            "[target]\nx = 0\ny = 0\nwindow = [0.2, 0.2]\n",
+            "target.window",
+            "[0.2, 0.2]",
+        ),
+        (
+            "[target]\nx = 0\ny = 0\nwindow = [-0.1, 0.2]\n",
+            "target.window",
+            "[-0.1, 0.2]",
+        ),
+    ]);
     let reason = expect_invalid(
         &with("[target]\nx = 0\ny = 0\nwindow = [0.6, 0.7]\n"),
         "target.window",
