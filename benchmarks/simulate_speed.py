@@ -129,6 +129,12 @@ def _tolerance_sweep(
     return rows, [(r["err"], r["wall"]) for r in done], best, last_stats
 
 
+def _cheapest_text(best: tuple[float, float, float, float]) -> str:
+    """``rtol …: … wall (… CPU), tip error …`` of a sweep's cheapest run, ``best`` = (rtol,
+    tip error m, wall s, CPU s)."""
+    return f"rtol {best[0]:.0e}: {ms(best[2])} wall ({ms(best[3])} CPU), tip error {mm(best[1])}"
+
+
 def fig1(quick: bool) -> tuple[list[str], dict[str, Any]]:
     """Convergence study of the Fig. 1 scene."""
     sc = trunkrs.load_scenario(EXAMPLES / "fig1.toml")
@@ -158,8 +164,7 @@ def fig1(quick: bool) -> tuple[list[str], dict[str, Any]]:
     headline: dict[str, Any] = {"plot_fig1": points}
     if best:
         out.append(
-            f"Cheapest (by CPU time) at ≤ 0.1 mm: **rtol {best[0]:.0e}: {ms(best[2])} wall "
-            f"({ms(best[3])} CPU), tip error {mm(best[1])}** (target ≤ 1 ms)."
+            f"Cheapest (by CPU time) at ≤ 0.1 mm: **{_cheapest_text(best)}** (target ≤ 1 ms)."
         )
         headline["fig1"] = best
     else:
@@ -178,10 +183,7 @@ def fig1(quick: bool) -> tuple[list[str], dict[str, Any]]:
     headline["plot_fig1_auto"] = points
     if best_auto:
         out.append("")
-        out.append(
-            f"Cheapest auto run at ≤ 0.1 mm: **rtol {best_auto[0]:.0e}: {ms(best_auto[2])} wall "
-            f"({ms(best_auto[3])} CPU), tip error {mm(best_auto[1])}**."
-        )
+        out.append(f"Cheapest auto run at ≤ 0.1 mm: **{_cheapest_text(best_auto)}**.")
         headline["fig1_auto"] = best_auto
     return out, headline
 
@@ -216,8 +218,8 @@ def fig1_rigid(quick: bool) -> tuple[list[str], dict[str, Any]]:
     headline: dict[str, Any] = {"plot_fig1_rigid": points}
     if best:
         out.append(
-            f"Cheapest rigid run (by CPU time) at ≤ 0.1 mm from the penalty reference: **rtol "
-            f"{best[0]:.0e}: {ms(best[2])} wall ({ms(best[3])} CPU), tip error {mm(best[1])}**."
+            "Cheapest rigid run (by CPU time) at ≤ 0.1 mm from the penalty reference: "
+            f"**{_cheapest_text(best)}**."
         )
         headline["fig1_rigid"] = best
     return out, headline
@@ -650,20 +652,28 @@ def diffsol(quick: bool) -> tuple[list[str], dict[str, Any]]:
 # ---------------------------------------------------------------- report
 
 
+def _fig1_row(case: str, best: tuple[float, float, float, float], note: str = "") -> str:
+    """The README table row of a Fig. 1 sweep's cheapest run within 0.1 mm, ``best`` =
+    (rtol, tip error m, wall s, CPU s); ``note`` follows the tip error."""
+    rtol, err, wall, cpu = best
+    return (
+        f"| {case} | {ms(wall)} wall, {ms(cpu)} CPU at rtol {rtol:.0e}, tip error {mm(err)}"
+        f"{note} | ≤ 1 ms at ≤ 0.1 mm |"
+    )
+
+
 def summary(h: dict[str, Any]) -> list[str]:
     """The headline numbers (each with its accuracy) for the README table."""
     out = ["| case | measured | target |", "|---|---|---|"]
     if "fig1" in h:
-        rtol, err, wall, cpu = h["fig1"]
-        out.append(
-            f"| Fig. 1 scene, 0.5 s | {ms(wall)} wall, {ms(cpu)} CPU at rtol {rtol:.0e}, tip "
-            f"error {mm(err)} | ≤ 1 ms at ≤ 0.1 mm |"
-        )
+        out.append(_fig1_row("Fig. 1 scene, 0.5 s", h["fig1"]))
     if "fig1_rigid" in h:
-        rtol, err, wall, cpu = h["fig1_rigid"]
         out.append(
-            f"| Fig. 1 scene, rigid contact model | {ms(wall)} wall, {ms(cpu)} CPU at rtol "
-            f"{rtol:.0e}, tip error {mm(err)} against the penalty reference | ≤ 1 ms at ≤ 0.1 mm |"
+            _fig1_row(
+                "Fig. 1 scene, rigid contact model",
+                h["fig1_rigid"],
+                " against the penalty reference",
+            )
         )
     if "scipy_equal" in h:
         ratio, ours, base = h["scipy_equal"]
@@ -681,11 +691,7 @@ def summary(h: dict[str, Any]) -> list[str]:
             f"{ms(ours['wall'])}; SciPy rtol {theirs['rtol']:.0e} {ms(theirs['wall'])}) | – |"
         )
     if "fig1_auto" in h:
-        rtol, err, wall, cpu = h["fig1_auto"]
-        out.append(
-            f'| Fig. 1 scene, `method = "auto"` | {ms(wall)} wall, {ms(cpu)} CPU at rtol '
-            f"{rtol:.0e}, tip error {mm(err)} | ≤ 1 ms at ≤ 0.1 mm |"
-        )
+        out.append(_fig1_row('Fig. 1 scene, `method = "auto"`', h["fig1_auto"]))
     if "scipy_auto" in h:
         ratio_eq, eq, base, ratio_01, best, theirs = h["scipy_auto"]
         out.append(
