@@ -43,18 +43,30 @@ class TipTracker:
         self._radius = 0.0
         self._saved: tuple = (None, (0.0, 0.0), 0, 0.0)
 
-    def _window(self, frame: np.ndarray, cu: float, cv_: float, half: int) -> Blob | None:
+    def _nearest(
+        self, frame: np.ndarray, at: tuple[float, float], half: int, cu: float, cv_: float
+    ) -> tuple[Blob | None, tuple[int, int, int, int]]:
+        """The blob nearest (cu, cv_) px in the window of half-width ``half`` px around ``at``
+        (u, v) px (None if it has none), and the window (x0, y0, x1, y1) px clipped to the
+        frame."""
         h, w = frame.shape[:2]
-        x0, y0 = max(int(cu) - half, 0), max(int(cv_) - half, 0)
-        x1, y1 = min(int(cu) + half + 1, w), min(int(cv_) + half + 1, h)
+        x0, y0 = max(int(at[0]) - half, 0), max(int(at[1]) - half, 0)
+        x1, y1 = min(int(at[0]) + half + 1, w), min(int(at[1]) + half + 1, h)
         if x0 >= x1 or y0 >= y1:
-            return None
+            return None, (x0, y0, x1, y1)
         roi = frame[y0:y1, x0:x1]
         hsv = cv2.cvtColor(roi, cv2.COLOR_BGR2HSV)
         blobs = blobs_in_mask(_hsv_mask(hsv, self.spec), self.spec, (x0, y0), roi)
         if not blobs:
-            return None
+            return None, (x0, y0, x1, y1)
         best = min(blobs, key=lambda b: (b.u_px - cu) ** 2 + (b.v_px - cv_) ** 2)
+        return best, (x0, y0, x1, y1)
+
+    def _window(self, frame: np.ndarray, cu: float, cv_: float, half: int) -> Blob | None:
+        h, w = frame.shape[:2]
+        best, (x0, y0, x1, y1) = self._nearest(frame, (cu, cv_), half, cu, cv_)
+        if best is None:
+            return None
         # A blob cut by the window edge (not the image edge) has a biased centroid: re-measure
         # in a window centred on it.
         reach = 1.6 * best.radius_px + 2
@@ -66,14 +78,7 @@ class TipTracker:
         )
         if cut:
             half2 = int(max(half, 2.5 * best.radius_px + 4))
-            x0, y0 = max(int(best.u_px) - half2, 0), max(int(best.v_px) - half2, 0)
-            x1, y1 = min(int(best.u_px) + half2 + 1, w), min(int(best.v_px) + half2 + 1, h)
-            roi = frame[y0:y1, x0:x1]
-            hsv = cv2.cvtColor(roi, cv2.COLOR_BGR2HSV)
-            blobs = blobs_in_mask(_hsv_mask(hsv, self.spec), self.spec, (x0, y0), roi)
-            if not blobs:
-                return None
-            best = min(blobs, key=lambda b: (b.u_px - cu) ** 2 + (b.v_px - cv_) ** 2)
+            best, _ = self._nearest(frame, (best.u_px, best.v_px), half2, cu, cv_)
         return best
 
     def _coarse(self, frame: np.ndarray) -> Blob | None:
