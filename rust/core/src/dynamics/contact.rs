@@ -163,147 +163,113 @@ impl Trial {
     }
 }
 
-/// Regime-switching functions: `(k d − c v_n, μ max(F_n, 0) − |k ξ + c v_t|)`; the first is
-/// positive while the normal law pushes, the second non-negative while the contact sticks.
-#[inline]
-pub fn switching_values(
-    law: &ContactLaw,
-    depth: f64,
-    n: [f64; 2],
-    v: [f64; 2],
-    xi: f64,
-) -> (f64, f64) {
-    switching_values_mu(law, [law.friction; 2], depth, n, v, xi)
+/// The contact law with the friction coefficients `mu = [μ₊, μ₋]` of [`capped_friction`]
+/// ([`CappedLaw::uncapped`]: both the law's μ).
+#[derive(Debug, Clone, Copy)]
+pub struct CappedLaw<'a> {
+    pub law: &'a ContactLaw,
+    pub mu: [f64; 2],
 }
 
-/// [`switching_values`] with the friction coefficients `mu` of [`capped_friction`].
-#[inline]
-pub fn switching_values_mu(
-    law: &ContactLaw,
-    mu: [f64; 2],
-    depth: f64,
-    n: [f64; 2],
-    v: [f64; 2],
-    xi: f64,
-) -> (f64, f64) {
-    let trial = Trial::at(law, depth, n, v, xi);
-    let gt = if law.friction.is_infinite() {
-        f64::INFINITY
-    } else {
-        mu_for(mu, trial.tangential) * trial.normal.max(0.0) - trial.tangential.abs()
-    };
-    (trial.normal, gt)
+impl<'a> CappedLaw<'a> {
+    /// `law` without the slip cap: both coefficients are its friction μ.
+    #[inline]
+    pub fn uncapped(law: &'a ContactLaw) -> Self {
+        CappedLaw {
+            law,
+            mu: [law.friction; 2],
+        }
+    }
+
+    /// Regime-switching functions: `(k d − c v_n, μ max(F_n, 0) − |k ξ + c v_t|)`; the first is
+    /// positive while the normal law pushes, the second non-negative while the contact sticks.
+    #[inline]
+    pub fn switching_values(&self, depth: f64, n: [f64; 2], v: [f64; 2], xi: f64) -> (f64, f64) {
+        let trial = Trial::at(self.law, depth, n, v, xi);
+        let gt = if self.law.friction.is_infinite() {
+            f64::INFINITY
+        } else {
+            mu_for(self.mu, trial.tangential) * trial.normal.max(0.0) - trial.tangential.abs()
+        };
+        (trial.normal, gt)
+    }
+
+    /// The regime the law selects at this state (used at contact onset and after each switch).
+    #[inline]
+    pub fn regime(&self, depth: f64, n: [f64; 2], v: [f64; 2], xi: f64) -> Regime {
+        let (gn, gt) = self.switching_values(depth, n, v, xi);
+        Regime {
+            normal: gn > 0.0,
+            stick: self.law.friction > 0.0 && gt >= 0.0,
+            dir: 0,
+        }
+    }
+
+    /// The contact law on a frozen regime (the right-hand side inside an integration segment).
+    #[inline]
+    pub fn force_in(
+        &self,
+        regime: Regime,
+        depth: f64,
+        n: [f64; 2],
+        v: [f64; 2],
+        xi: f64,
+    ) -> ContactForce {
+        let law = self.law;
+        let Trial {
+            t,
+            vt,
+            normal: trial_n,
+            tangential: trial_t,
+        } = Trial::at(law, depth, n, v, xi);
+        let fn_ = if regime.normal { trial_n } else { 0.0 };
+        let (ft, xi_rate) = if law.friction == 0.0 {
+            (0.0, 0.0)
+        } else if regime.stick {
+            (-trial_t, vt)
+        } else {
+            // Slip: Kelvin–Voigt element in series with a Coulomb slider (see `force`).
+            let target = mu_for(self.mu, trial_t) * fn_.max(0.0) * trial_t.signum();
+            let rate = if law.damping > 0.0 {
+                (target - law.stiffness * xi) / law.damping
+            } else {
+                0.0
+            };
+            (-target, rate)
+        };
+        ContactForce {
+            force: [fn_ * n[0] + ft * t[0], fn_ * n[1] + ft * t[1]],
+            normal_force: fn_,
+            tangential_force: ft,
+            xi_rate,
+            normal_active: regime.normal,
+            sticking: regime.stick,
+        }
+    }
+
+    /// The contact law of docs/model.md. `v` is the velocity of the material point at q, `xi`
+    /// the accumulated slip, `n` the outward normal. It is [`CappedLaw::force_in`] on the regime
+    /// the law selects at this state ([`CappedLaw::regime`]), so the frozen and the live law
+    /// cannot drift apart. In slip the spring-damper (Kelvin–Voigt) element sits in series with
+    /// a Coulomb slider and carries exactly the cap, `k ξ + c ξ̇ = μ F_n sgn(T)`: the law stays
+    /// passive and ξ̇ is continuous at the stick/slip boundary. μ = inf never caps (and never
+    /// forms inf × 0 = NaN when F_n = 0).
+    #[inline]
+    pub fn force(&self, depth: f64, n: [f64; 2], v: [f64; 2], xi: f64) -> ContactForce {
+        self.force_in(self.regime(depth, n, v, xi), depth, n, v, xi)
+    }
 }
 
-/// The regime the law selects at this state (used at contact onset and after each switch).
+/// [`CappedLaw::regime`] without the slip cap.
 #[inline]
 pub fn regime_of(law: &ContactLaw, depth: f64, n: [f64; 2], v: [f64; 2], xi: f64) -> Regime {
-    regime_of_mu(law, [law.friction; 2], depth, n, v, xi)
+    CappedLaw::uncapped(law).regime(depth, n, v, xi)
 }
 
-/// [`regime_of`] with the friction coefficients `mu` of [`capped_friction`].
-#[inline]
-pub fn regime_of_mu(
-    law: &ContactLaw,
-    mu: [f64; 2],
-    depth: f64,
-    n: [f64; 2],
-    v: [f64; 2],
-    xi: f64,
-) -> Regime {
-    let (gn, gt) = switching_values_mu(law, mu, depth, n, v, xi);
-    Regime {
-        normal: gn > 0.0,
-        stick: law.friction > 0.0 && gt >= 0.0,
-        dir: 0,
-    }
-}
-
-/// The contact law on a frozen regime (the right-hand side inside an integration segment).
-#[inline]
-pub fn force_in(
-    law: &ContactLaw,
-    regime: Regime,
-    depth: f64,
-    n: [f64; 2],
-    v: [f64; 2],
-    xi: f64,
-) -> ContactForce {
-    force_in_mu(law, [law.friction; 2], regime, depth, n, v, xi)
-}
-
-/// [`force_in`] with the friction coefficients `mu` of [`capped_friction`].
-#[inline]
-pub fn force_in_mu(
-    law: &ContactLaw,
-    mu: [f64; 2],
-    regime: Regime,
-    depth: f64,
-    n: [f64; 2],
-    v: [f64; 2],
-    xi: f64,
-) -> ContactForce {
-    let Trial {
-        t,
-        vt,
-        normal: trial_n,
-        tangential: trial_t,
-    } = Trial::at(law, depth, n, v, xi);
-    let fn_ = if regime.normal { trial_n } else { 0.0 };
-    let (ft, xi_rate) = if law.friction == 0.0 {
-        (0.0, 0.0)
-    } else if regime.stick {
-        (-trial_t, vt)
-    } else {
-        // Slip: Kelvin–Voigt element in series with a Coulomb slider (see `force`).
-        let target = mu_for(mu, trial_t) * fn_.max(0.0) * trial_t.signum();
-        let rate = if law.damping > 0.0 {
-            (target - law.stiffness * xi) / law.damping
-        } else {
-            0.0
-        };
-        (-target, rate)
-    };
-    ContactForce {
-        force: [fn_ * n[0] + ft * t[0], fn_ * n[1] + ft * t[1]],
-        normal_force: fn_,
-        tangential_force: ft,
-        xi_rate,
-        normal_active: regime.normal,
-        sticking: regime.stick,
-    }
-}
-
-/// The contact law of docs/model.md. `v` is the velocity of the material point at q, `xi` the
-/// accumulated slip, `n` the outward normal. It is [`force_in`] on the regime the law selects at
-/// this state ([`regime_of`]), so the frozen and the live law cannot drift apart. In slip the
-/// spring-damper (Kelvin–Voigt) element sits in series with a Coulomb slider and carries exactly
-/// the cap, `k ξ + c ξ̇ = μ F_n sgn(T)`: the law stays passive and ξ̇ is continuous at the
-/// stick/slip boundary. μ = inf never caps (and never forms inf × 0 = NaN when F_n = 0).
+/// [`CappedLaw::force`] without the slip cap.
 #[inline]
 pub fn force(law: &ContactLaw, depth: f64, n: [f64; 2], v: [f64; 2], xi: f64) -> ContactForce {
-    force_mu(law, [law.friction; 2], depth, n, v, xi)
-}
-
-/// [`force`] with the friction coefficients `mu` of [`capped_friction`].
-#[inline]
-pub fn force_mu(
-    law: &ContactLaw,
-    mu: [f64; 2],
-    depth: f64,
-    n: [f64; 2],
-    v: [f64; 2],
-    xi: f64,
-) -> ContactForce {
-    force_in_mu(
-        law,
-        mu,
-        regime_of_mu(law, mu, depth, n, v, xi),
-        depth,
-        n,
-        v,
-        xi,
-    )
+    CappedLaw::uncapped(law).force(depth, n, v, xi)
 }
 
 #[cfg(test)]
@@ -352,7 +318,7 @@ mod tests {
         ] {
             let n = [0.0, 1.0];
             let a = force(&law, d, n, v, xi);
-            let b = force_in(&law, regime_of(&law, d, n, v, xi), d, n, v, xi);
+            let b = CappedLaw::uncapped(&law).force_in(regime_of(&law, d, n, v, xi), d, n, v, xi);
             assert_eq!(a.force, b.force);
             assert_eq!(a.xi_rate, b.xi_rate);
         }
@@ -379,10 +345,10 @@ mod tests {
         // The capped law slips at μ_eff F_n, and sticks only inside that cap.
         let law = ContactLaw::default();
         let (n, v) = ([0.0, 1.0], [-1.0, 0.0]); // v_t = +1: trial force > 0, σ = +1
-        let f = force_mu(&law, mu, 1e-7, n, v, 0.0);
+        let f = CappedLaw { law: &law, mu }.force(1e-7, n, v, 0.0);
         assert!(!f.sticking);
         assert!((f.tangential_force + mu[0] * f.normal_force).abs() < 1e-12);
-        let (_, gt) = switching_values_mu(&law, mu, 1e-7, n, [-1e-5, 0.0], 0.0);
+        let (_, gt) = CappedLaw { law: &law, mu }.switching_values(1e-7, n, [-1e-5, 0.0], 0.0);
         assert!((gt - (mu[0] * 0.5 - 0.5)).abs() < 1e-12, "{gt}");
     }
 

@@ -193,7 +193,8 @@ impl Model {
         let f = omega[a.link] * g.s * self.lengths[a.link];
         let vq = [v[0] - f * ws.sin[a.link], v[1] + f * ws.cos[a.link]];
         let mu = self.contact_friction(a, &g, ws);
-        let (gn, gt) = contact::switching_values_mu(&self.law, mu, g.depth, g.normal, vq, xi);
+        let (gn, gt) =
+            contact::CappedLaw { law: &self.law, mu }.switching_values(g.depth, g.normal, vq, xi);
         (g, gn, gt, vq)
     }
 
@@ -208,7 +209,7 @@ impl Model {
         ws: &Workspace,
     ) -> contact::Regime {
         let mu = self.contact_friction(pair, g, ws);
-        contact::regime_of_mu(&self.law, mu, g.depth, g.normal, v, xi)
+        contact::CappedLaw { law: &self.law, mu }.regime(g.depth, g.normal, v, xi)
     }
 
     /// The friction coefficients `[μ₊, μ₋]` of pair `pair` with geometry `g` at the kinematics
@@ -451,10 +452,11 @@ impl Model {
                 } else {
                     [self.law.friction; 2]
                 };
+                let law = contact::CappedLaw { law: &self.law, mu };
                 let cf = if a.live {
-                    contact::force_mu(&self.law, mu, g.depth, g.normal, v, xi[k])
+                    law.force(g.depth, g.normal, v, xi[k])
                 } else {
-                    contact::force_in_mu(&self.law, mu, a.regime, g.depth, g.normal, v, xi[k])
+                    law.force_in(a.regime, g.depth, g.normal, v, xi[k])
                 };
                 let i = a.pair.link;
                 ws.link_force[i][0] += cf.force[0];
