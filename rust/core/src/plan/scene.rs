@@ -36,6 +36,17 @@ pub struct PlacedObstacle {
     pub avoid: bool,
 }
 
+impl PlacedObstacle {
+    /// The circle without its role.
+    pub fn circle(&self) -> Obstacle {
+        Obstacle {
+            x: self.x,
+            y: self.y,
+            radius: self.radius,
+        }
+    }
+}
+
 /// The roles of a scenario's obstacles for one planning run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Roles {

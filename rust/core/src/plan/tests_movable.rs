@@ -177,14 +177,7 @@ fn movable_obstacles_in_both_planners_respect_bounds_and_threads() {
     let m = layout[1];
     assert!(m.movable && (0.01..=0.03).contains(&m.radius) && m.x.abs() <= 0.3);
     let roles = Roles::of(&sc, true);
-    let obs: Vec<Obstacle> = layout
-        .iter()
-        .map(|o| Obstacle {
-            x: o.x,
-            y: o.y,
-            radius: o.radius,
-        })
-        .collect();
+    let obs: Vec<Obstacle> = layout.iter().map(PlacedObstacle::circle).collect();
     assert!(r.feasible);
     assert_eq!(roles.layout_violation(&obs, &sc.start.angles), 0.0);
     let two = in_pool(Some(2), || place(&sc, &PlanOptions::default()))
