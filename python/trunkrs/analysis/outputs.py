@@ -52,3 +52,13 @@ def save_figure(fig: Any, path: str | Path, **kwargs: Any) -> Path:
     """Save a matplotlib figure as a PNG at ``path`` atomically."""
     p = Path(path)
     return _atomic(p, lambda tmp: fig.savefig(tmp, format="png", **kwargs))
+
+
+def finish_figure(fig: Any, path: str | Path, **kwargs: Any) -> Path:
+    """Lay ``fig`` out tightly, save it (:func:`save_figure`) and close it; returns ``path``."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    out = save_figure(fig, path, **kwargs)
+    plt.close(fig)
+    return out

@@ -16,7 +16,7 @@ import numpy as np  # noqa: E402
 
 from trunkrs.analysis.ensemble import Ensemble  # noqa: E402
 from trunkrs.analysis.interaction import InteractionSplit  # noqa: E402
-from trunkrs.analysis.outputs import save_figure  # noqa: E402
+from trunkrs.analysis.outputs import finish_figure  # noqa: E402
 from trunkrs.trajectory import Trajectory  # noqa: E402
 
 
@@ -75,10 +75,7 @@ def plot_cartesian(
         ax.plot(traj.tip[:, 0], traj.tip[:, 1], "-", color="black", lw=0.6, alpha=0.6)
     shown = min(max_paths, len(ens.trajectories))
     _finish(ax, title or f"{ens.label}: {shown} tip paths")
-    fig.tight_layout()
-    save_figure(fig, path)
-    plt.close(fig)
-    return Path(path)
+    return finish_figure(fig, path)
 
 
 def plot_radius_envelope(ens: Ensemble, path: str | Path, *, title: str | None = None) -> Path:
@@ -97,10 +94,7 @@ def plot_radius_envelope(ens: Ensemble, path: str | Path, *, title: str | None =
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title(title or f"{ens.label}: radius along S ({env.runs} runs)", fontsize=10)
-    fig.tight_layout()
-    save_figure(fig, path)
-    plt.close(fig)
-    return Path(path)
+    return finish_figure(fig, path)
 
 
 def _s_label(ens: Ensemble) -> str:
@@ -133,10 +127,7 @@ def plot_sd(ensembles: Sequence[Ensemble], path: str | Path, *, title: str | Non
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, title="dotted: median first contact", title_fontsize=7)
     ax.set_title(title or "SD along S", fontsize=10)
-    fig.tight_layout()
-    save_figure(fig, path)
-    plt.close(fig)
-    return Path(path)
+    return finish_figure(fig, path)
 
 
 def plot_interaction(
@@ -158,9 +149,7 @@ def plot_interaction(
             ax.plot(*traj.tip.T, color=color, lw=0.7, alpha=0.7, label=label if k == 0 else None)
     _finish(ax, "Tip paths with and without obstacle contact")
     ax.legend(fontsize=8, loc="lower left")
-    fig.tight_layout()
-    save_figure(fig, cartesian_path)
-    plt.close(fig)
+    finish_figure(fig, cartesian_path)
 
     fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=120)
     for trajs, color, label in groups:
@@ -173,7 +162,5 @@ def plot_interaction(
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     ax.set_title("Polar form: angle against radius", fontsize=10)
-    fig.tight_layout()
-    save_figure(fig, polar_path)
-    plt.close(fig)
+    finish_figure(fig, polar_path)
     return Path(cartesian_path), Path(polar_path)

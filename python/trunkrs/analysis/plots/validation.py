@@ -13,7 +13,7 @@ import numpy as np  # noqa: E402
 
 from trunkrs.analysis.mujoco_ensemble import EnsembleValidation  # noqa: E402
 from trunkrs.analysis.mujoco_validate import Validation  # noqa: E402
-from trunkrs.analysis.outputs import save_figure  # noqa: E402
+from trunkrs.analysis.outputs import finish_figure  # noqa: E402
 
 
 def plot_validation(v: Validation, obstacles: np.ndarray, path: str | Path) -> Path:
@@ -45,10 +45,7 @@ def plot_validation(v: Validation, obstacles: np.ndarray, path: str | Path) -> P
         f"{r.max_tip_deviation_before_contact_m * 1e3:.3g} mm",
         fontsize=10,
     )
-    fig.tight_layout()
-    save_figure(fig, path)
-    plt.close(fig)
-    return Path(path)
+    return finish_figure(fig, path)
 
 
 def plot_ensemble_validation(v: EnsembleValidation, path: str | Path) -> Path:
@@ -100,7 +97,4 @@ def plot_ensemble_validation(v: EnsembleValidation, path: str | Path) -> Path:
         f"{dev['free'] * 1e3:.2g} mm without the obstacle",
         fontsize=10,
     )
-    fig.tight_layout()
-    save_figure(fig, path)
-    plt.close(fig)
-    return Path(path)
+    return finish_figure(fig, path)

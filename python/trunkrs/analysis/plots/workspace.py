@@ -12,7 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 
-from trunkrs.analysis.outputs import save_figure  # noqa: E402
+from trunkrs.analysis.outputs import finish_figure  # noqa: E402
 from trunkrs.analysis.workspace import WorkspaceResult  # noqa: E402
 
 
@@ -53,7 +53,4 @@ def plot_workspace(ws: WorkspaceResult, path: str | Path) -> Path:
         f"({ws.samples} motions, {ws.blocked} blocked starts)",
         fontsize=9,
     )
-    fig.tight_layout()
-    save_figure(fig, path)
-    plt.close(fig)
-    return Path(path)
+    return finish_figure(fig, path)
