@@ -220,6 +220,15 @@ def test_the_slip_cap_is_validated() -> None:
     for bad in (1.0, -0.1, float("nan")):
         with pytest.raises(trunkrs.ScenarioError, match=r"contact\.slip_cap"):
             sc.replace(contact_slip_cap=bad)
+    # Without a finite friction > 0 nothing slips, so a cap would silently do nothing.
+    for friction in (0.0, float("inf")):
+        with pytest.raises(trunkrs.ScenarioError, match=r"contact\.slip_cap.*finite"):
+            sc.replace(contact_friction=friction, contact_slip_cap=0.5)
+    doc = sc.to_dict()
+    doc["contact"].update(friction=0.0, slip_cap=0.9)
+    with pytest.raises(trunkrs.ScenarioError, match=r"contact\.slip_cap"):
+        trunkrs.Scenario.from_dict(doc)
+    assert sc.replace(contact_friction=0.0, contact_slip_cap=0.0).contact["slip_cap"] == 0.0
 
 
 def test_the_slip_cap_lets_a_movable_b_layout_through_the_chattering_guard() -> None:

@@ -5,6 +5,7 @@ Every scene is small and cheap (3 links, 0.2 s, a dozen individuals) and written
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import os
@@ -232,3 +233,13 @@ def test_bad_settings_raise_clear_errors(scene, tmp_path):
     )
     with pytest.raises(PlanError, match="obstacle"):
         plan_obstacles(no_obstacle, progress=False)
+
+
+def test_an_empty_kind_is_refused_and_a_result_copies(scene):
+    with pytest.raises(PlanError, match="plan.kind"):
+        plan(scene, kind="", progress=False)
+    r = plan(scene, generations=1, progress=False)
+    assert copy.copy(r) is r and copy.deepcopy(r) is r
+    for bad in ([1, 2], "plan.json", {1: "kind"}):
+        with pytest.raises(PlanError, match="not a plan result"):
+            PlanResult.from_dict(bad)

@@ -377,8 +377,10 @@ def plan(
     settings (wrong types, negative integers, a budget over the cap), ``InterruptedRun`` (with
     ``.result``, the best so far) on Ctrl-C.
     """
+    # Only None means the default: an empty string is a wrong kind, refused by the core.
+    name = str_arg("kind", kind, PlanError)
     return _run(
-        str_arg("kind", kind, PlanError) or "torque_angle",
+        "torque_angle" if name is None else name,
         scenario,
         threads=threads,
         progress=progress,

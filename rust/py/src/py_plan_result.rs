@@ -114,15 +114,22 @@ impl PyPlanResult {
     /// The result from its dict (`to_dict()`, or a plan JSON file's contents); `wall_time_s`
     /// and `threads` are taken when present. A `PlanError` when it is not a plan result.
     #[staticmethod]
-    fn from_dict(d: &Bound<'_, PyDict>) -> PyResult<Self> {
-        let value = from_py(d.as_any())?;
-        let inner: PlanResult = serde_json::from_value(value.clone()).map_err(|e| {
+    fn from_dict(d: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let not_a_result = |why: String| {
             plan_err(TrunkError::invalid(
                 "plan result",
                 "a dict",
-                format!("is not a plan result: {e}"),
+                format!("is not a plan result: {why}"),
             ))
-        })?;
+        };
+        if !d.is_instance_of::<PyDict>() {
+            let type_name = d.get_type().name()?;
+            return Err(not_a_result(format!("a {type_name}, not a dict")));
+        }
+        // A key that is not a string, or a value JSON cannot hold, is the same error.
+        let value = from_py(d).map_err(|e| not_a_result(e.to_string()))?;
+        let inner: PlanResult =
+            serde_json::from_value(value.clone()).map_err(|e| not_a_result(e.to_string()))?;
         Ok(PyPlanResult {
             inner,
             wall_time_s: value["wall_time_s"].as_f64().unwrap_or(f64::NAN),
@@ -465,6 +472,17 @@ impl PyPlanResult {
             .as_ref()
             .map(|s| s.bind(py).get().inner.clone());
         self.inner.summary(sc.as_ref(), self.wall_time_s)
+    }
+
+    /// The result is frozen: a copy is the same object.
+    fn __copy__(slf: Py<Self>) -> Py<Self> {
+        slf
+    }
+
+    /// The result is frozen and holds no mutable state: a deep copy is the same object.
+    fn __deepcopy__(slf: Py<Self>, memo: &Bound<'_, PyAny>) -> Py<Self> {
+        let _ = memo;
+        slf
     }
 
     fn __repr__(&self) -> String {

@@ -57,19 +57,25 @@ pub struct PlanResult {
     pub cost: Option<f64>,
     /// The GA's own cost of the best point, m: from its simulation at the screening tolerances
     /// (`screen_rtol`, `screen_atol`); equal to `cost` when those are `[sim]`'s.
+    #[serde(default)]
     pub screen_cost: Option<f64>,
     /// Relative tolerance of the GA's simulations (`plan.rtol`, else `sim.rtol`).
+    #[serde(default = "unknown", deserialize_with = "null_as_unknown")]
     pub screen_rtol: f64,
     /// Absolute tolerance of the GA's simulations (`plan.atol`, else `sim.atol`).
+    #[serde(default = "unknown", deserialize_with = "null_as_unknown")]
     pub screen_atol: f64,
     /// Contact model of the GA's simulations (`plan.contact_model`, else `contact.model`); the
     /// verification (`cost`, `closest`) always uses the scenario's `contact.model`.
+    #[serde(default)]
     pub screen_contact_model: ContactModel,
     /// Why the re-simulation at the scenario's tolerances failed (a failure kind such as
     /// `step_budget`), when it did; the plan is then reported infeasible.
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(default)]
     pub verify_failure: Option<String>,
     /// Its constraint violation (0 when feasible; includes the verified gate violation).
+    #[serde(default)]
     pub violation: f64,
     /// Closest approach of the best point (time, tip, distance), from re-simulating it at the
     /// scenario's `[sim]` tolerances.
@@ -77,6 +83,7 @@ pub struct PlanResult {
     /// The target aimed at.
     pub target: Target,
     /// Weight of each direction term, m (used only when the target has directions).
+    #[serde(default)]
     pub direction_weight: f64,
     /// Generations run after the initial population.
     pub generations: usize,
@@ -86,11 +93,14 @@ pub struct PlanResult {
     pub failed_evaluations: usize,
     /// Re-simulations of a best point with the scenario's own model and tolerances by the
     /// good-enough stop (`plan.goal`); not counted in `evaluations`.
+    #[serde(default)]
     pub verifications: usize,
     /// Failed simulations by kind (`step_budget`, `diverged`, `chattering`, ...).
+    #[serde(default)]
     pub failures: BTreeMap<String, usize>,
     pub stop_reason: StopReason,
     /// Why it stopped, in words ([`PlanResult::stop_explanation`]).
+    #[serde(default)]
     pub stop_detail: String,
     pub seed: u64,
     /// The scenario's `[plan]` settings with the run's overrides applied.
@@ -101,6 +111,16 @@ pub struct PlanResult {
     pub history: Vec<HistoryEntry>,
     /// Version of trunkrs-core that produced it.
     pub version: String,
+}
+
+/// A tolerance a plan file written before screening existed does not record (NaN).
+fn unknown() -> f64 {
+    f64::NAN
+}
+
+/// JSON writes NaN as `null`; read it back as NaN.
+fn null_as_unknown<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 impl PlanResult {

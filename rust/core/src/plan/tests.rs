@@ -569,3 +569,38 @@ fn the_summary_names_the_plan_and_the_result_reads_back_from_json() {
     assert!(!u.summary(Some(&sc), 0.0).contains("screening cost"));
     assert!(!u.summary(None, 0.0).contains("screening cost"));
 }
+
+#[test]
+fn a_plan_file_from_before_screening_and_the_goal_still_reads() {
+    let sc = small();
+    let opts = PlanOptions {
+        generations: Some(1),
+        ..PlanOptions::default()
+    };
+    let r = plan(&sc, &opts, Hooks::default()).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&r.to_json_pretty()).unwrap();
+    let later = [
+        "screen_cost",
+        "screen_rtol",
+        "screen_atol",
+        "screen_contact_model",
+        "verify_failure",
+        "violation",
+        "direction_weight",
+        "verifications",
+        "failures",
+        "stop_detail",
+    ];
+    for k in later {
+        v.as_object_mut().unwrap().remove(k);
+    }
+    let old = PlanResult::from_json(&v.to_string()).unwrap();
+    assert_eq!(old.torque, r.torque);
+    assert_eq!(old.cost, r.cost);
+    assert!(old.screen_rtol.is_nan() && old.screen_atol.is_nan());
+    assert_eq!((old.verifications, old.failures.len()), (0, 0));
+    // A required field is still required.
+    v.as_object_mut().unwrap().remove("seed");
+    let e = PlanResult::from_json(&v.to_string()).unwrap_err();
+    assert!(e.to_string().contains("seed"), "{e}");
+}

@@ -236,6 +236,18 @@ impl ContactLaw {
                 "must be >= 0 and < 1 (0 = off)",
             ));
         }
+        if self.slip_cap > 0.0 && !(self.friction > 0.0 && self.friction.is_finite()) {
+            // The cap bounds a finite Coulomb friction; without one nothing slips to cap, and
+            // a cap that silently does nothing would mislead.
+            return Err(TrunkError::invalid(
+                "contact.slip_cap",
+                self.slip_cap,
+                format!(
+                    "acts only with a finite contact.friction > 0 (it is {}); use 0 (off)",
+                    self.friction
+                ),
+            ));
+        }
         if self.rigid() && self.friction.is_infinite() {
             // A stuck rigid contact that would have to pull while its release drives the point
             // into the obstacle has no rigid motion at μ = inf (the Fig. 1 scene reaches that
