@@ -569,18 +569,7 @@ impl<'a> Run<'a> {
             (&r.releases, EventKind::Release),
         ] {
             for &pair in pairs {
-                self.graze
-                    .event(model, pair, seg_end, kind == EventKind::Onset);
-                record_event(
-                    model,
-                    &sys.ws,
-                    &mut self.traj,
-                    &mut sys.stats,
-                    &mut self.history,
-                    pair,
-                    seg_end,
-                    kind,
-                )?;
+                self.record_event(sys, pair, seg_end, kind)?;
             }
         }
         self.y = state;
@@ -594,6 +583,43 @@ impl<'a> Run<'a> {
         } else {
             0.0
         };
+        Ok(())
+    }
+
+    /// Record a contact onset or release of `pair` at time `t` (the graze watch, the counter,
+    /// the trajectory's event, and the chattering guard, which turns too many events of one pair
+    /// into an error).
+    fn record_event(
+        &mut self,
+        sys: &mut System,
+        pair: Pair,
+        t: f64,
+        kind: EventKind,
+    ) -> Result<()> {
+        let model = self.model;
+        self.graze.event(model, pair, t, kind == EventKind::Onset);
+        if kind == EventKind::Onset {
+            sys.stats.onsets += 1;
+        } else {
+            sys.stats.releases += 1;
+        }
+        self.traj.events.push(ContactEvent {
+            t,
+            link: pair.link,
+            s: model.pair_geometry(pair, &sys.ws).s,
+            obstacle: pair.obstacle,
+            kind,
+        });
+        let events = count_recent(&mut self.history, pair, t, CHATTER_WINDOW);
+        if events > CHATTER_EVENTS {
+            return Err(TrunkError::Chattering {
+                t,
+                link: pair.link,
+                obstacle: pair.obstacle,
+                events,
+                window: CHATTER_WINDOW,
+            });
+        }
         Ok(())
     }
 
@@ -644,17 +670,7 @@ impl<'a> Run<'a> {
                 } else {
                     EventKind::Release
                 };
-                self.graze.event(model, pair, seg_end, now);
-                record_event(
-                    model,
-                    &sys.ws,
-                    &mut self.traj,
-                    &mut sys.stats,
-                    &mut self.history,
-                    pair,
-                    seg_end,
-                    kind,
-                )?;
+                self.record_event(sys, pair, seg_end, kind)?;
             }
         }
         self.y = ystar[..2 * n].to_vec();
@@ -739,44 +755,6 @@ fn sample(
 ) -> bool {
     record_sample(model, traj, ts, state, active, ws);
     observer(ts, *traj.tip.last().expect("just pushed"))
-}
-
-/// Record a contact onset or release of `pair` at time `t` (counter, trajectory event, and the
-/// chattering guard, which turns too many events of one pair into an error).
-#[allow(clippy::too_many_arguments)]
-fn record_event(
-    model: &Model,
-    ws: &Workspace,
-    traj: &mut Trajectory,
-    stats: &mut SolverStats,
-    history: &mut HashMap<Pair, VecDeque<f64>>,
-    pair: Pair,
-    t: f64,
-    kind: EventKind,
-) -> Result<()> {
-    if kind == EventKind::Onset {
-        stats.onsets += 1;
-    } else {
-        stats.releases += 1;
-    }
-    traj.events.push(ContactEvent {
-        t,
-        link: pair.link,
-        s: model.pair_geometry(pair, ws).s,
-        obstacle: pair.obstacle,
-        kind,
-    });
-    let events = count_recent(history, pair, t, CHATTER_WINDOW);
-    if events > CHATTER_EVENTS {
-        return Err(TrunkError::Chattering {
-            t,
-            link: pair.link,
-            obstacle: pair.obstacle,
-            events,
-            window: CHATTER_WINDOW,
-        });
-    }
-    Ok(())
 }
 
 /// Record an event of `pair` at time `t` and return how many it had within the last `window` s
