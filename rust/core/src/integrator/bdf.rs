@@ -13,7 +13,7 @@
 //! finite-difference θ-derivative.
 
 use super::step_control::StepControl;
-use super::system::{initial_step, record_dominant, rms, ErrorWeights, StepFailure, System};
+use super::system::{record_dominant, rms, start_rhs_and_step, ErrorWeights, StepFailure, System};
 use crate::dynamics::aba::AbaFactor;
 use crate::integrator::newton::{Jacobian, Scratch};
 use crate::integrator::stepper::{impl_stepper, DenseOutput};
@@ -203,14 +203,8 @@ impl Bdf {
         h0: f64,
     ) -> Bdf {
         let dim = y0.len();
-        let mut f = vec![0.0; dim];
-        sys.rhs(t0, &y0, &mut f);
-        let h = if h0 > 0.0 {
-            h0
-        } else {
-            initial_step(sys, t0, &y0, &f, rtol, &atol, max_step)
-        }
-        .min(max_step);
+        let (f, h) = start_rhs_and_step(sys, t0, &y0, rtol, &atol, max_step, h0);
+        let h = h.min(max_step);
         let mut d = vec![vec![0.0; dim]; ROWS];
         d[0].copy_from_slice(&y0);
         for (x, v) in d[1].iter_mut().zip(&f) {

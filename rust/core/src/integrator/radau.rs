@@ -75,7 +75,7 @@ const MIN_FACTOR: f64 = 0.2;
 const MAX_FACTOR: f64 = 10.0;
 
 use super::step_control::StepControl;
-use super::system::{initial_step, rms};
+use super::system::{rms, start_rhs_and_step};
 use super::system::{StepFailure, System};
 
 /// Dense output of the last step: y(t) for t in [t_old, t].
@@ -141,14 +141,8 @@ impl Radau {
         h0: f64,
     ) -> Radau {
         let n = y0.len();
-        let mut f = vec![0.0; n];
-        sys.rhs(t0, &y0, &mut f);
         let newton_tol = (10.0 * f64::EPSILON / rtol).max(0.03f64.min(rtol.sqrt()));
-        let h_abs = if h0 > 0.0 {
-            h0
-        } else {
-            initial_step(sys, t0, &y0, &f, rtol, &atol, max_step)
-        };
+        let (f, h_abs) = start_rhs_and_step(sys, t0, &y0, rtol, &atol, max_step, h0);
         Radau {
             t: t0,
             y: y0,

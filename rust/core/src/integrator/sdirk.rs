@@ -9,7 +9,7 @@
 //! Dense output is the cubic Hermite interpolant through (y, f) at both ends of the step.
 
 use super::step_control::StepControl;
-use super::system::{initial_step, record_dominant, rms, ErrorWeights, StepFailure, System};
+use super::system::{record_dominant, rms, start_rhs_and_step, ErrorWeights, StepFailure, System};
 use crate::dynamics::aba::AbaFactor;
 use crate::integrator::newton::{Jacobian, Scratch};
 use crate::integrator::stepper::{impl_stepper, DenseOutput};
@@ -239,13 +239,7 @@ impl Sdirk {
         h0: f64,
     ) -> Sdirk {
         let d = y0.len();
-        let mut f = vec![0.0; d];
-        sys.rhs(t0, &y0, &mut f);
-        let h = if h0 > 0.0 {
-            h0
-        } else {
-            initial_step(sys, t0, &y0, &f, rtol, &atol, max_step)
-        };
+        let (f, h) = start_rhs_and_step(sys, t0, &y0, rtol, &atol, max_step, h0);
         let z = || vec![0.0; d];
         Sdirk {
             t: t0,

@@ -77,6 +77,27 @@ pub fn record_dominant(v: &[f64], scale: &[f64], n: usize, stats: &mut SolverSta
     }
 }
 
+/// A stepper's start at (t0, y0): f(t0, y0) and the first step size, s (`h0` when positive, else
+/// the starting-step heuristic `initial_step`).
+pub fn start_rhs_and_step(
+    sys: &mut System,
+    t0: f64,
+    y0: &[f64],
+    rtol: f64,
+    atol: &[f64],
+    max_step: f64,
+    h0: f64,
+) -> (Vec<f64>, f64) {
+    let mut f = vec![0.0; y0.len()];
+    sys.rhs(t0, y0, &mut f);
+    let h = if h0 > 0.0 {
+        h0
+    } else {
+        initial_step(sys, t0, y0, &f, rtol, atol, max_step)
+    };
+    (f, h)
+}
+
 /// Hairer–Nørsett–Wanner initial step heuristic (as SciPy's `select_initial_step`, order 3).
 pub fn initial_step(
     sys: &mut System,
