@@ -663,27 +663,32 @@ mod tests {
 
     #[test]
     fn esdirk4_fixed_step_error_falls_with_the_fourth_power_of_h() {
+        assert_fourth_order("ESDIRK4", esdirk4());
+    }
+
+    /// The tip's error after 0.1 s at constant steps 4e-4, 2e-4 and 1e-4 s against a 16× smaller
+    /// step falls with the fourth power of h (a smooth, mildly stiff free chain).
+    fn assert_fourth_order(name: &str, tab: Tableau) {
         let t_end = 0.1;
-        let reference = tip_fixed_with(1e-4 / 16.0, t_end, esdirk4());
+        let reference = tip_fixed_with(1e-4 / 16.0, t_end, tab);
         let errs: Vec<f64> = [4e-4, 2e-4, 1e-4]
             .iter()
             .map(|&h| {
-                let p = tip_fixed_with(h, t_end, esdirk4());
+                let p = tip_fixed_with(h, t_end, tab);
                 ((p[0] - reference[0]).powi(2) + (p[1] - reference[1]).powi(2)).sqrt()
             })
             .collect();
         let orders: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
-        eprintln!("ESDIRK4 fixed-step errors {errs:?}, observed orders {orders:?}");
+        eprintln!("{name} fixed-step errors {errs:?}, observed orders {orders:?}");
         for p in orders {
-            assert!(p > 3.5 && p < 4.6, "observed order {p} (errors {errs:?})");
+            assert!(
+                p > 3.5 && p < 4.6,
+                "{name}: observed order {p} (errors {errs:?})"
+            );
         }
     }
 
     /// Tip position after `t_end` with a constant step `h` (no error control).
-    fn tip_fixed(h: f64, t_end: f64) -> [f64; 2] {
-        tip_fixed_with(h, t_end, SDIRK4)
-    }
-
     fn tip_fixed_with(h: f64, t_end: f64, tab: Tableau) -> [f64; 2] {
         let chain = Chain::uniform(4, 0.16, 0.012, MassModel::Rod, 2e-3, 0.01).unwrap();
         let model = Model::new(
@@ -715,20 +720,6 @@ mod tests {
 
     #[test]
     fn fixed_step_error_falls_with_the_fourth_power_of_h() {
-        // Smooth, mildly stiff free chain; the reference uses a 16× smaller step.
-        let t_end = 0.1;
-        let reference = tip_fixed(1e-4 / 16.0, t_end);
-        let errs: Vec<f64> = [4e-4, 2e-4, 1e-4]
-            .iter()
-            .map(|&h| {
-                let p = tip_fixed(h, t_end);
-                ((p[0] - reference[0]).powi(2) + (p[1] - reference[1]).powi(2)).sqrt()
-            })
-            .collect();
-        let orders: Vec<f64> = errs.windows(2).map(|w| (w[0] / w[1]).log2()).collect();
-        eprintln!("fixed-step errors {errs:?}, observed orders {orders:?}");
-        for p in orders {
-            assert!(p > 3.5 && p < 4.6, "observed order {p} (errors {errs:?})");
-        }
+        assert_fourth_order("SDIRK4", SDIRK4);
     }
 }
