@@ -16,7 +16,7 @@ use super::step_control::StepControl;
 use super::system::{record_dominant, rms, start_rhs_and_step, ErrorWeights, StepFailure, System};
 use crate::dynamics::aba::AbaFactor;
 use crate::integrator::newton::{Jacobian, Scratch};
-use crate::integrator::stepper::{impl_stepper, DenseOutput};
+use crate::integrator::stepper::impl_stepper;
 
 /// Highest order.
 pub const MAX_ORDER: usize = 5;
@@ -139,15 +139,6 @@ impl BdfDense {
                 *o += p * v;
             }
         }
-    }
-}
-
-impl DenseOutput for BdfDense {
-    fn t_old(&self) -> f64 {
-        self.t_old
-    }
-    fn eval(&self, t: f64, out: &mut [f64]) {
-        BdfDense::eval(self, t, out)
     }
 }
 

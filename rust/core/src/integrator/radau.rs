@@ -10,7 +10,7 @@
 
 use crate::dynamics::aba::AbaFactor;
 use crate::integrator::newton::Jacobian;
-use crate::integrator::stepper::{impl_stepper, DenseOutput};
+use crate::integrator::stepper::impl_stepper;
 use num_complex::Complex64;
 
 /// Collocation nodes.
@@ -462,15 +462,6 @@ impl Radau {
 fn jacobian_at(sys: &mut System, y: &[f64]) -> Jacobian {
     sys.stats.jacobian_evaluations += 1;
     Jacobian::at(sys.model, y, &sys.active, &mut sys.ws)
-}
-
-impl DenseOutput for Dense {
-    fn t_old(&self) -> f64 {
-        self.t_old
-    }
-    fn eval(&self, t: f64, out: &mut [f64]) {
-        Dense::eval(self, t, out)
-    }
 }
 
 impl_stepper!(Radau, Dense);

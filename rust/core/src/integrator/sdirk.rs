@@ -12,7 +12,7 @@ use super::step_control::StepControl;
 use super::system::{record_dominant, rms, start_rhs_and_step, ErrorWeights, StepFailure, System};
 use crate::dynamics::aba::AbaFactor;
 use crate::integrator::newton::{Jacobian, Scratch};
-use crate::integrator::stepper::{impl_stepper, DenseOutput};
+use crate::integrator::stepper::impl_stepper;
 
 /// A diagonally implicit Runge–Kutta tableau with diagonal γ, stiffly accurate (b = last row of
 /// A), optionally with an explicit first stage (ESDIRK: K₁ = f(t, y), free by FSAL).
@@ -555,15 +555,6 @@ impl Sdirk {
 fn copy_into(dst: &mut Vec<f64>, src: &[f64]) {
     dst.clear();
     dst.extend_from_slice(src);
-}
-
-impl DenseOutput for Hermite {
-    fn t_old(&self) -> f64 {
-        self.t_old
-    }
-    fn eval(&self, t: f64, out: &mut [f64]) {
-        Hermite::eval(self, t, out)
-    }
 }
 
 impl_stepper!(Sdirk, Hermite);

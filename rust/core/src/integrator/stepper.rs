@@ -30,10 +30,19 @@ pub trait Stepper {
 }
 
 /// `Stepper` for a stepper type that keeps `t`, `y` and `dense` as public fields and has inherent
-/// `step` and `next_step` methods (each stepper's file invokes it for its own type, so that this
-/// file uses none of them).
+/// `step` and `next_step` methods, and `DenseOutput` for its dense type, which keeps `t_old` as a
+/// field and has an inherent `eval` (each stepper's file invokes it for its own types, so that
+/// this file uses none of them).
 macro_rules! impl_stepper {
     ($stepper:ty, $dense:ty) => {
+        impl $crate::integrator::stepper::DenseOutput for $dense {
+            fn t_old(&self) -> f64 {
+                self.t_old
+            }
+            fn eval(&self, t: f64, out: &mut [f64]) {
+                <$dense>::eval(self, t, out)
+            }
+        }
         impl $crate::integrator::stepper::Stepper for $stepper {
             type Dense = $dense;
             fn step(
