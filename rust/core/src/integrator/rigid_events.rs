@@ -178,23 +178,20 @@ fn remove_gap_drift(
     free: &mut [f64],
 ) {
     let n = model.n;
-    let zero = vec![[0.0, 0.0]; pairs.len()];
-    let (mut dp, mut after) = (Vec::new(), Vec::new());
     prob.build(model, t, y, pairs, ws, free);
     let gaps: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.gap, 0.0]).collect();
     let normal_rows = vec![Mode::Slip(1); pairs.len()];
-    if solve_modes(
-        &prob.w,
-        &gaps,
-        &zero,
-        &normal_rows,
-        0.0,
-        0.0,
-        &mut dp,
-        &mut after,
-    ) {
-        // Normal rows only (solved frictionless): dp[c][1] = 0.
-        prob.add_responses(n, &dp, &mut y[..n]);
+    // Normal rows only (solved frictionless): dp[c][1] = 0.
+    project_out(prob, n, &gaps, &normal_rows, &mut y[..n]);
+}
+
+/// The frictionless projection that takes the contact values `v` to zero in the modes `rows`:
+/// its correction, the responses to the solved impulses, is added to `x` (angles or rates).
+fn project_out(prob: &Problem, n: usize, v: &[[f64; 2]], rows: &[Mode], x: &mut [f64]) {
+    let zero = vec![[0.0, 0.0]; v.len()];
+    let (mut dp, mut after) = (Vec::new(), Vec::new());
+    if solve_modes(&prob.w, v, &zero, rows, 0.0, 0.0, &mut dp, &mut after) {
+        prob.add_responses(n, &dp, x);
     }
 }
 
@@ -245,12 +242,8 @@ fn zero_rest_velocities(
         })
         .collect();
     if rows.iter().any(|r| *r != Mode::Off) {
-        let zero = vec![[0.0, 0.0]; pairs.len()];
-        let (mut dp, mut after) = (Vec::new(), Vec::new());
         let v: Vec<[f64; 2]> = prob.points.iter().map(|p| [p.vn, p.vt]).collect();
-        if solve_modes(&prob.w, &v, &zero, &rows, 0.0, 0.0, &mut dp, &mut after) {
-            prob.add_responses(n, &dp, &mut y[n..2 * n]);
-        }
+        project_out(prob, n, &v, &rows, &mut y[n..2 * n]);
     }
 }
 
