@@ -565,33 +565,7 @@ mod tests {
     use super::*;
     use crate::dynamics::model::Model;
     use crate::integrator::sdirk::{esdirk4, Sdirk};
-    use crate::params::{Chain, ContactLaw, MassModel, Torque};
-    use crate::stats::SolverStats;
-
-    fn chain_model() -> Model {
-        let chain = Chain::uniform(4, 0.16, 0.012, MassModel::Rod, 2e-3, 0.01).unwrap();
-        Model::new(
-            &chain,
-            &[],
-            ContactLaw::default(),
-            [0.0, 0.0],
-            Torque::Constant(0.01),
-        )
-        .unwrap()
-    }
-
-    fn y0() -> Vec<f64> {
-        vec![0.0, 0.3, 0.6, 0.9, 2.0, 1.0, 0.0, -1.0]
-    }
-
-    fn system(model: &Model) -> System<'_> {
-        System {
-            model,
-            active: Vec::new(),
-            ws: model.workspace(),
-            stats: SolverStats::default(),
-        }
-    }
+    use crate::integrator::test_chain::{chain_model, system, y0};
 
     /// State at `t_end` with BDF at `rtol` (atol = rtol·1e-2), the accepted steps and the highest
     /// order used.

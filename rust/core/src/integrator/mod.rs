@@ -15,3 +15,5 @@ pub mod step_control;
 pub mod stepper;
 pub mod sweep_bound;
 pub mod system;
+#[cfg(test)]
+pub(crate) mod test_chain;

@@ -703,6 +703,7 @@ fn copy_into<T: Copy>(dst: &mut Vec<T>, src: &[T]) {
 mod tests {
     use super::*;
     use crate::dynamics::contact::Pair;
+    use crate::integrator::test_chain::model_of;
     use crate::params::{Chain, ContactLaw, MassModel, Obstacle, Torque};
 
     /// Finite-difference Jacobian of the right-hand side (dense, for checks).
@@ -755,14 +756,7 @@ mod tests {
     #[test]
     fn structured_solve_inverts_the_stiff_part_of_the_jacobian() {
         let chain = Chain::uniform(6, 0.24, 0.018, MassModel::Center, 5e-3, 0.01).unwrap();
-        let model = Model::new(
-            &chain,
-            &[],
-            ContactLaw::default(),
-            [0.0, 0.0],
-            Torque::Constant(0.05),
-        )
-        .unwrap();
+        let model = model_of(&chain, &[], 0.05);
         let y: Vec<f64> = (0..12)
             .map(|i| {
                 if i < 6 {

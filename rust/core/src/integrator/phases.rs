@@ -126,11 +126,9 @@ impl Stepper for ByPhase {
 
 #[cfg(test)]
 mod tests {
-    use crate::dynamics::model::Model;
     use crate::integrator::simulate::simulate;
-    use crate::params::{
-        Chain, ContactLaw, MassModel, Method, Obstacle, Sim, SolverSettings, Start, Torque,
-    };
+    use crate::integrator::test_chain::model_of;
+    use crate::params::{Chain, MassModel, Method, Obstacle, Sim, SolverSettings, Start};
     use crate::trajectory::{EventKind, Trajectory};
 
     /// The Fig. 1 scene (10 links, one obstacle, 0.5 s) with the given method and rtol.
@@ -141,14 +139,7 @@ mod tests {
             y: 0.2,
             radius: 0.05,
         }];
-        let model = Model::new(
-            &chain,
-            if obstacle { &obstacles[..] } else { &[] },
-            ContactLaw::default(),
-            [0.0, 0.0],
-            Torque::Constant(0.085),
-        )
-        .unwrap();
+        let model = model_of(&chain, if obstacle { &obstacles[..] } else { &[] }, 0.085);
         let sim = Sim {
             solver: SolverSettings {
                 method,

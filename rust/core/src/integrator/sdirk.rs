@@ -562,9 +562,7 @@ impl_stepper!(Sdirk, Hermite);
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dynamics::model::Model;
-    use crate::params::{Chain, ContactLaw, MassModel, Torque};
-    use crate::stats::SolverStats;
+    use crate::integrator::test_chain::{chain_model, system, y0};
 
     /// Order conditions up to order `p` for b (= last row of A) and `p_hat` for b̂, and the stage
     /// order `q`: Σ_j a_ij c_j^(k−1) = c_i^k / k for k ≤ q.
@@ -681,22 +679,9 @@ mod tests {
 
     /// Tip position after `t_end` with a constant step `h` (no error control).
     fn tip_fixed_with(h: f64, t_end: f64, tab: Tableau) -> [f64; 2] {
-        let chain = Chain::uniform(4, 0.16, 0.012, MassModel::Rod, 2e-3, 0.01).unwrap();
-        let model = Model::new(
-            &chain,
-            &[],
-            ContactLaw::default(),
-            [0.0, 0.0],
-            Torque::Constant(0.01),
-        )
-        .unwrap();
-        let mut sys = System {
-            model: &model,
-            active: Vec::new(),
-            ws: model.workspace(),
-            stats: SolverStats::default(),
-        };
-        let y0 = vec![0.0, 0.3, 0.6, 0.9, 2.0, 1.0, 0.0, -1.0];
+        let model = chain_model();
+        let mut sys = system(&model);
+        let y0 = y0();
         let n = y0.len();
         let mut st = Sdirk::new(&mut sys, 0.0, y0, 1e-12, vec![1e-14; n], f64::INFINITY, h)
             .with_tableau(tab)
