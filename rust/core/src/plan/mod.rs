@@ -43,11 +43,11 @@
 //! bit-identical for any thread count.
 
 pub mod cost;
+pub mod cost_map;
 pub mod external;
-pub mod landscape;
 pub mod problems;
 pub mod result;
-pub mod scene;
+pub mod roles;
 
 #[cfg(test)]
 mod tests;
@@ -68,14 +68,14 @@ use crate::scenario::limits::{check_cap, DEFAULT_MAX_EVALUATIONS, DEFAULT_MAX_GR
 use crate::scenario::{PlanSettings, Scenario, Target};
 
 pub use cost::{ClosestApproach, Objective, DEFAULT_DIRECTION_WEIGHT};
+pub use cost_map::CostMap;
 pub use external::{CostFunction, PointScore};
-pub use landscape::CostMap;
 pub use problems::{
     BatchEvaluator, Evaluation, ObstacleProblem, Obstacles, PlanningProblem, TorqueAngle,
     TorqueAngleProblem, Variables,
 };
 pub use result::{PlanKind, PlanResult, Variable};
-pub use scene::{PlacedObstacle, Roles};
+pub use roles::{PlacedObstacle, Roles};
 
 /// Per-run overrides of the scenario's `[plan]` settings (and a few planner-only options).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -431,7 +431,7 @@ fn verify(
     v
 }
 
-/// The Fig. 4a landscape for the scenario's target (see [`landscape::cost_map`]).
+/// The Fig. 4a landscape for the scenario's target (see [`cost_map::cost_map`]).
 pub fn cost_map(scenario: &Scenario, angles: &[f64], torques: &[f64]) -> Result<CostMap> {
     cost_map_with(
         scenario,
@@ -459,7 +459,7 @@ pub fn cost_map_with(
         "--max-points (max_points=)",
     )?;
     let obj = objective(scenario, &PlanOptions::default())?;
-    landscape::cost_map(scenario, &obj, angles, torques, control)
+    cost_map::cost_map(scenario, &obj, angles, torques, control)
 }
 
 /// `n` evenly spaced values from `lo` to `hi` inclusive (`n == 1`: the midpoint).

@@ -34,7 +34,7 @@ use crate::scenario::{PlanSettings, Scenario};
 
 use super::cost::{ClosestApproach, Objective};
 use super::result::PlanKind;
-use super::scene::Roles;
+use super::roles::Roles;
 
 /// Short name of a failure kind (keys of the failure tally).
 pub fn failure_kind(e: &TrunkError) -> &'static str {

@@ -10,7 +10,7 @@ use crate::params::ContactModel;
 use crate::scenario::{PlanSettings, Scenario, Target};
 
 use super::cost::ClosestApproach;
-use super::scene::PlacedObstacle;
+use super::roles::PlacedObstacle;
 
 /// Which problem was solved.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]

@@ -1,7 +1,7 @@
 //! Tests of obstacle roles (`movable`, `avoid`): parsing and validation, the layout and gate
 //! constraints on hand-computed poses and paths, and tiny planning runs (3 links, 0.2 s).
 
-use super::scene::Roles;
+use super::roles::Roles;
 use super::tests::place;
 use super::*;
 use crate::ga::Problem;
