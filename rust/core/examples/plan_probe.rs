@@ -3,7 +3,8 @@
 //! time, and the makespan of that generation on 2 workers in index order (what a parallel loop
 //! that hands out points in order gets) against the longest-first order (LPT):
 //! `cargo run --release -p trunkrs-core --example plan_probe -- FILE`
-//! (`GOAL=0` for the stall-only stop, `SEED=s` for another GA seed).
+//! (`GOAL=0` for the stall-only stop, `SEED=s` for another GA seed, `REFINE=0` without the local
+//! refinement).
 use std::ops::ControlFlow;
 use std::sync::Mutex;
 use std::time::Instant;
@@ -33,6 +34,9 @@ fn main() {
     let mut options = PlanOptions::default();
     if let Ok(g) = std::env::var("GOAL") {
         options.goal = Some(g.parse().expect("GOAL"));
+    }
+    if let Ok(r) = std::env::var("REFINE") {
+        options.refine = Some(r == "1");
     }
     if let Ok(s) = std::env::var("SEED") {
         options.seed = Some(s.parse().expect("SEED"));

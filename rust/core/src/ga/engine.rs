@@ -7,6 +7,7 @@ use crate::error::Result;
 use super::operators::{clamp_into, crossover, mutate, reflect_into, tournament};
 use super::population::{assess_all, feasible_mean, order, ranks, Outcome};
 use super::problem::{Bounds, Problem};
+use super::refine::refine;
 use super::result::{GaResult, GenerationReport, HistoryEntry, StopReason};
 use super::rng::{stream, uniform, Purpose};
 use super::settings::GaSettings;
@@ -32,8 +33,12 @@ pub fn minimize<P: Problem + ?Sized>(
     }
     let mut search = Search::start(problem, settings, bounds, xs);
     let stop_reason = loop {
-        let ord = order(&search.outcomes);
+        let mut ord = order(&search.outcomes);
         search.keep_best(ord[0]);
+        if search.refine_best(&ord) {
+            ord = order(&search.outcomes);
+        }
+        search.stall.update(search.best().1);
         let checked_now = search.check_goal();
         let report = search.record(checked_now);
         let flow = observer(&report);
@@ -86,6 +91,10 @@ struct Search<'a, P: Problem + ?Sized> {
     verified: Option<f64>,
     verified_current: bool,
     verifications: usize,
+    /// Whether the best so far was refined already (a new best from the GA is refined again),
+    /// and the evaluations the refinements ran.
+    refined_current: bool,
+    refinements: usize,
 }
 
 impl<'a, P: Problem + ?Sized> Search<'a, P> {
@@ -110,11 +119,13 @@ impl<'a, P: Problem + ?Sized> Search<'a, P> {
             verified: None,
             verified_current: false,
             verifications: 0,
+            refined_current: false,
+            refinements: 0,
         }
     }
 
     /// The best so far after this generation, whose best individual is `top`: only a strictly
-    /// better point replaces it, so ties keep the earliest. Updates the stall count.
+    /// better point replaces it, so ties keep the earliest.
     fn keep_best(&mut self, top: usize) {
         let improved = match &self.best {
             None => true,
@@ -123,8 +134,44 @@ impl<'a, P: Problem + ?Sized> Search<'a, P> {
         if improved {
             self.best = Some((self.xs[top].clone(), self.outcomes[top]));
             self.verified_current = false;
+            self.refined_current = false;
         }
-        self.stall.update(self.best().1);
+    }
+
+    /// Local refinement ([`GaSettings::refine`]): a best not refined yet, whose cost is within
+    /// [`REFINE_TRIGGER`] × the goal but above [`REFINE_AIM`] × the goal, is refined
+    /// (`super::refine`); an improved point becomes the best and replaces the worst
+    /// individual of the population (ranked by `ord`), so that it is an elite of the next
+    /// generation. Whether the population changed.
+    fn refine_best(&mut self, ord: &[usize]) -> bool {
+        let (Some(g), Some(c)) = (self.goal, self.best().1.cost()) else {
+            return false;
+        };
+        let aim = REFINE_AIM * g;
+        let due = self.settings.refine
+            && !self.refined_current
+            && c > aim
+            && c <= REFINE_TRIGGER * g
+            && !self.problem.cancelled();
+        if !due {
+            return false;
+        }
+        self.refined_current = true;
+        let x0 = self.best().0.clone();
+        let r = refine(self.problem, &self.bounds, &x0, c, aim);
+        self.evaluations += r.evaluations;
+        self.failed += r.failed;
+        self.refinements += r.evaluations;
+        let Some((x, cost)) = r.best else {
+            return false;
+        };
+        let out = Outcome::Feasible { cost };
+        self.best = Some((x.clone(), out));
+        self.verified_current = false;
+        let worst = ord[ord.len() - 1];
+        self.xs[worst] = x;
+        self.outcomes[worst] = out;
+        true
     }
 
     fn best(&self) -> (&Vec<f64>, Outcome) {
@@ -262,6 +309,7 @@ impl<'a, P: Problem + ?Sized> Search<'a, P> {
             evaluations: self.evaluations,
             failed_evaluations: self.failed,
             verifications: self.verifications,
+            refinements: self.refinements,
             stop_reason,
             seed: self.settings.seed,
             settings: recorded,
@@ -271,8 +319,14 @@ impl<'a, P: Problem + ?Sized> Search<'a, P> {
     }
 }
 
+/// The refinement runs when the best cost is at most this many times the goal.
+pub(crate) const REFINE_TRIGGER: f64 = 100.0;
+/// The refinement stops at a cost of at most this fraction of the goal (a margin for the
+/// verification, whose model and tolerances differ from the search's).
+pub(crate) const REFINE_AIM: f64 = 0.5;
+
 /// Repair, then clamp: every assessed point is inside the bounds even if `repair` is careless.
-fn finish<P: Problem + ?Sized>(problem: &P, bounds: &Bounds, x: &mut [f64]) {
+pub(crate) fn finish<P: Problem + ?Sized>(problem: &P, bounds: &Bounds, x: &mut [f64]) {
     problem.repair(x);
     clamp_into(x, bounds);
 }

@@ -32,6 +32,16 @@
 //!   therefore inside the bounds; reflection rather than clamping avoids piling children onto
 //!   the bounds.
 //!
+//! # Local refinement (with a goal)
+//! With [`GaSettings::goal`] and [`GaSettings::refine`], a best point whose cost is within 100 ×
+//! the goal (and above half of it) is refined once, before the goal check: a forward-difference
+//! gradient, then a secant along it to the cost's zero (module `refine`: a cost that is a
+//! distance reaching zero is a V-shaped valley near its zeros). A better point becomes the best
+//! and replaces the worst individual, so the GA goes on from it when the goal is not met. Its
+//! evaluations are counted in `evaluations` and [`GaResult::refinements`]. MATLAB `ga` has the
+//! same idea as `HybridFcn`, run after the GA stops; here it runs as soon as the GA is near.
+//! Off by default: without it the GA is the paper's.
+//!
 //! # Stopping
 //! After each generation, in this order: a feasible cost ≤ `target_cost`
 //! ([`StopReason::TargetReached`]); the observer returned `Break` ([`StopReason::Observer`]);
@@ -65,6 +75,7 @@ mod engine;
 mod operators;
 mod population;
 mod problem;
+mod refine;
 mod result;
 mod rng;
 mod settings;

@@ -80,6 +80,8 @@ pub struct GaResult {
     /// Calls of `Problem::verified_cost` by the good-enough stop (not counted in
     /// `evaluations`).
     pub verifications: usize,
+    /// Of `evaluations`, those of the local refinement ([`super::GaSettings::refine`]).
+    pub refinements: usize,
     pub stop_reason: StopReason,
     pub seed: u64,
     /// The settings used, with `elite_count` resolved.

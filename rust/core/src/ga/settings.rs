@@ -58,6 +58,11 @@ pub struct GaSettings {
     /// [`Problem::verified_cost`] (once per new best), and the run stops when that is ≤ this
     /// too ([`super::StopReason::Goal`]). `None` or 0: no such stop.
     pub goal: Option<f64>,
+    /// With a goal: refine the best point locally once its cost is within 100 × the goal
+    /// (forward-difference gradient, then a secant along it to the cost's zero; the module
+    /// `refine`), its simulations counted in `evaluations` and in `GaResult::refinements`.
+    /// Default false (the GA alone, the paper's method).
+    pub refine: bool,
     /// Individuals to start from (each of length dim, inside the bounds, at most `population`
     /// rows); the rest of the initial population is uniform in the bounds.
     pub initial_population: Option<Vec<Vec<f64>>>,
@@ -79,6 +84,7 @@ impl Default for GaSettings {
             seed: 1,
             target_cost: None,
             goal: None,
+            refine: false,
             initial_population: None,
         }
     }

@@ -701,3 +701,74 @@ fn observer_runs_on_the_calling_thread() {
         .unwrap();
     });
 }
+
+/// A distance to a line of the plane, `|x0 + 0.3·x1 − 0.2|` (a V-shaped valley, zero on the
+/// line), with a slightly curved valley and every evaluated point recorded.
+struct Valley {
+    seen: Mutex<Vec<Vec<f64>>>,
+}
+impl Problem for Valley {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        (vec![-1.0, -1.0], vec![1.0, 1.0])
+    }
+    fn evaluate(&self, x: &[f64]) -> Option<f64> {
+        self.seen.lock().unwrap().push(x.to_vec());
+        Some((x[0] + 0.3 * x[1] + 0.1 * x[1] * x[1] - 0.2).abs())
+    }
+}
+
+#[test]
+fn the_refinement_reaches_the_goal_in_fewer_evaluations_and_is_reproducible() {
+    let goal = 1e-6;
+    let settings = |refine| GaSettings {
+        population: 20,
+        goal: Some(goal),
+        refine,
+        ..quick()
+    };
+    let valley = || Valley {
+        seen: Mutex::new(Vec::new()),
+    };
+    let plain = run(&valley(), &settings(false));
+    let p = valley();
+    let refined = in_pool(1, || run(&p, &settings(true)));
+    assert_eq!(refined.stop_reason, StopReason::Goal);
+    assert!(refined.best_cost.unwrap() <= 0.5 * goal, "{refined:?}");
+    assert!(refined.refinements > 0 && refined.refinements < 20);
+    assert_eq!(plain.refinements, 0);
+    assert!(
+        refined.evaluations < plain.evaluations,
+        "{} against {}",
+        refined.evaluations,
+        plain.evaluations
+    );
+    // Every evaluation is counted, and every evaluated point is inside the bounds.
+    let seen = p.seen.lock().unwrap();
+    assert_eq!(seen.len(), refined.evaluations + refined.verifications);
+    assert!(seen.iter().flatten().all(|v| (-1.0..=1.0).contains(v)));
+    // The same result for any thread count.
+    for threads in [2, 3] {
+        assert_eq!(
+            in_pool(threads, || run(&valley(), &settings(true))),
+            refined
+        );
+    }
+    // Without a goal there is no refinement: the GA alone.
+    let no_goal = GaSettings {
+        goal: None,
+        ..settings(true)
+    };
+    let a = run(&valley(), &no_goal);
+    let b = run(
+        &valley(),
+        &GaSettings {
+            refine: false,
+            ..no_goal.clone()
+        },
+    );
+    assert_eq!(a.refinements, 0);
+    assert_eq!(a.history, b.history);
+}

@@ -103,6 +103,9 @@ pub struct PlanOptions {
     pub screen: Option<bool>,
     /// Override `plan.goal`, m: the good-enough stop (0: off).
     pub goal: Option<f64>,
+    /// Whether the good-enough stop refines the best point locally near the goal (default:
+    /// with a goal and a target without direction terms; docs/planner.md).
+    pub refine: Option<bool>,
 }
 
 /// The observer type of the planning functions: called once per generation on the calling
@@ -295,7 +298,10 @@ fn solve<V: Variables>(
         Some(o) => o,
         None => &mut quiet,
     };
-    let ga = minimize(&problem, &ga_settings(&settings, options), observer)?;
+    let mut ga_set = ga_settings(&settings, options);
+    // The refinement aims at a zero of the cost: a distance, not a cost with direction terms.
+    ga_set.refine = ga_set.goal.is_some() && options.refine.unwrap_or(!obj.has_directions());
+    let ga = minimize(&problem, &ga_set, observer)?;
     let verified = verify(&ga, &screen, |x| {
         problem.score_in(&sc, x, &Control::default())
     });
@@ -353,6 +359,7 @@ fn finish<V: Variables>(
         evaluations: ga.evaluations,
         failed_evaluations: ga.failed_evaluations,
         verifications: ga.verifications,
+        refinements: ga.refinements,
         failures: problem.failures.snapshot(),
         stop_reason: ga.stop_reason,
         stop_detail: String::new(),

@@ -95,6 +95,10 @@ pub struct PlanResult {
     /// good-enough stop (`plan.goal`); not counted in `evaluations`.
     #[serde(default)]
     pub verifications: usize,
+    /// Of `evaluations`, the simulations of the local refinement that the good-enough stop
+    /// runs near the goal (docs/planner.md).
+    #[serde(default)]
+    pub refinements: usize,
     /// Failed simulations by kind (`step_budget`, `diverged`, `chattering`, ...).
     #[serde(default)]
     pub failures: BTreeMap<String, usize>,
@@ -201,8 +205,13 @@ impl PlanResult {
             ));
         }
         lines.extend(self.screening_line(scenario));
+        let refined = if self.refinements > 0 {
+            format!(", {} of them refining the best", self.refinements)
+        } else {
+            String::new()
+        };
         lines.push(format!(
-            "{} generations, {} simulations ({} failed), seed {}, {wall_s:.2} s wall",
+            "{} generations, {} simulations ({} failed{refined}), seed {}, {wall_s:.2} s wall",
             self.generations, self.evaluations, self.failed_evaluations, self.seed
         ));
         lines.join("\n")
