@@ -4,8 +4,9 @@
 //! c = 5e4 N·s/m on gram-scale links gives relaxation rates c/m ≈ 1e7 1/s along the contact normal,
 //! which turns with the links. Radau's simplified Newton shares one Jacobian across three coupled
 //! stages and contracts only for h ≲ 1e-5 s in contact. A DIRK solves its stages one at a time
-//! with one real O(N) factorisation each; in contact it runs full Newton (a Jacobian at every
-//! iterate), which the articulated-body factorisation makes affordable (about one right-hand side).
+//! with one real O(N) factorisation each (about one right-hand side, by the articulated-body
+//! recursion); the matrix is kept over iterates, stages and steps and re-taken where the
+//! contraction is slow.
 //! Dense output is the cubic Hermite interpolant through (y, f) at both ends of the step.
 
 use super::step_control::StepControl;
@@ -156,8 +157,14 @@ const NEWTON_CAP_AFTER_FAILURE: f64 = 0.5;
 /// growth 1.2 gave 152 Newton rejections and 9.5k right-hand sides, 1.05 gave 19 and 7.7k; the
 /// cap is reset at every restart (a new stepper per segment).
 const NEWTON_CAP_GROWTH: f64 = 1.05;
-/// A Newton contraction rate above this refreshes the Jacobian at the current iterate.
+/// A Newton contraction rate above this refreshes the Jacobian at the current iterate (free
+/// chain and rigid contacts: once per stage).
 const SLOW_RATE: f64 = 0.3;
+/// In penalty contact a contraction rate above this re-takes the Jacobian at the next iterate
+/// (as often as the rate stays slow). Measured on Fig. 1 against a Jacobian at every iterate
+/// (docs/integrator.md, "Simplified Newton in penalty contact"): rtol 1e-4 45.6 M → 26.8 M
+/// instructions; 0.03 cost more at the defaults, 0.3 (once per stage) more iterations.
+const SLOW_RATE_CONTACT: f64 = 0.1;
 
 /// Cubic Hermite dense output over the last step.
 #[derive(Debug, Clone, Default)]
@@ -351,17 +358,19 @@ impl Sdirk {
         let mut norm_old: Option<f64> = None;
         let mut diverging = 0;
         let mut refreshed = false;
+        let penalty_contact = !sys.active.is_empty() && !sys.model.law.rigid();
+        let mut refresh_next = false;
         for it in 1..=MAX_NEWTON {
             sys.rhs(ti, &self.ycur, &mut self.fcur);
             if self.fcur.iter().any(|v| !v.is_finite()) {
                 return (it, false);
             }
-            // In contact the stiff direction (the contact normal) turns with the iterate, and a
-            // Jacobian from the step start lets Newton wander (measured: 2-3x the iterations and
-            // a Newton failure on most steps): full Newton there, a Jacobian at every iterate.
-            if it > 1 && !sys.active.is_empty() && !sys.model.law.rigid() {
+            // In penalty contact the stiff direction (the contact normal) turns with the
+            // iterate: a slow contraction re-takes the Jacobian here, right after the iterate's
+            // right-hand side (its kinematics are reused and the snapshot's f is this iterate's).
+            if refresh_next {
                 self.refresh(sys, Snapshot::IterateAfterRhs, lambda);
-                refreshed = true;
+                refresh_next = false;
             }
             // Residual G = Y − base − hγ f(Y); Newton: (λ − J) Δ = −λ G (θ part exactly 0).
             for c in 0..n {
@@ -402,8 +411,13 @@ impl Sdirk {
                         return (it, false);
                     }
                 }
-                // Slow contraction: a Jacobian at the current iterate (once per stage).
-                if rate > SLOW_RATE && !refreshed {
+                if penalty_contact {
+                    // Simplified Newton in contact: the matrix is kept over iterates, stages
+                    // and steps until the contraction is slow (docs/integrator.md, "Simplified
+                    // Newton in penalty contact").
+                    refresh_next = rate > SLOW_RATE_CONTACT;
+                } else if rate > SLOW_RATE && !refreshed {
+                    // Slow contraction: a Jacobian at the current iterate (once per stage).
                     self.refresh(sys, Snapshot::Iterate, lambda);
                     refreshed = true;
                 }
