@@ -79,9 +79,7 @@ pub(super) fn check_toml_int(key: &str, v: u64) -> Result<()> {
 
 /// Finite `[lo, hi]` with lo < hi.
 pub(super) fn check_bounds(key: &str, b: [f64; 2]) -> Result<()> {
-    for (i, v) in b.iter().enumerate() {
-        check_finite(&format!("{key}[{i}]"), *v)?;
-    }
+    check_each(key, &b, check_finite)?;
     if b[0] >= b[1] {
         return invalid(key, fmt_list(&b), "lower bound must be < upper bound");
     }
@@ -90,9 +88,7 @@ pub(super) fn check_bounds(key: &str, b: [f64; 2]) -> Result<()> {
 
 /// A non-zero, finite direction vector.
 pub(super) fn check_direction(key: &str, v: [f64; 2]) -> Result<()> {
-    for (i, c) in v.iter().enumerate() {
-        check_finite(&format!("{key}[{i}]"), *c)?;
-    }
+    check_each(key, &v, check_finite)?;
     if v[0] == 0.0 && v[1] == 0.0 {
         return invalid(key, fmt_list(&v), "must be a non-zero direction vector");
     }
@@ -109,16 +105,26 @@ pub(super) fn model_name(m: MassModel) -> &'static str {
 
 /// [`check_positive`] for every entry, the key naming the index (`chain.link_masses[3]`).
 pub(super) fn check_positive_each(key: &str, values: &[f64]) -> Result<()> {
-    for (i, &v) in values.iter().enumerate() {
-        check_positive(&format!("{key}[{i}]"), v)?;
-    }
-    Ok(())
+    check_each(key, values, check_positive)
 }
 
 /// [`check_non_negative`] for every entry.
 pub(super) fn check_non_negative_each(key: &str, values: &[f64]) -> Result<()> {
+    check_each(key, values, check_non_negative)
+}
+
+/// `check` for every entry; an error names the entry (`key[i]`). The entry's key is formatted
+/// only for a failing entry: a scenario is validated at every simulation, and formatting every
+/// key cost more than a short simulation's setup.
+pub(super) fn check_each(
+    key: &str,
+    values: &[f64],
+    check: fn(&str, f64) -> Result<()>,
+) -> Result<()> {
     for (i, &v) in values.iter().enumerate() {
-        check_non_negative(&format!("{key}[{i}]"), v)?;
+        if check(key, v).is_err() {
+            check(&format!("{key}[{i}]"), v)?;
+        }
     }
     Ok(())
 }
@@ -417,9 +423,7 @@ impl Target {
             check_direction("target.orientation", v)?;
         }
         if let Some(w) = self.window {
-            for (i, t) in w.iter().enumerate() {
-                check_finite(&format!("target.window[{i}]"), *t)?;
-            }
+            check_each("target.window", &w, check_finite)?;
             if !(w[0] >= 0.0 && w[0] < w[1]) {
                 return invalid("target.window", fmt_list(&w), "must satisfy 0 <= t0 < t1");
             }
@@ -489,7 +493,9 @@ impl PlanSettings {
             );
         }
         for (i, b) in self.position_bounds.iter().enumerate() {
-            check_bounds(&format!("plan.position_bounds[{i}]"), *b)?;
+            if check_bounds("plan.position_bounds", *b).is_err() {
+                check_bounds(&format!("plan.position_bounds[{i}]"), *b)?;
+            }
         }
         // The screening tolerances follow `sim.rtol` / `sim.atol`'s rules.
         if let Some(r) = self.rtol {
@@ -609,12 +615,8 @@ impl Scenario {
                 format!("must have one value per link ({n})"),
             );
         }
-        for (i, &a) in s.angles.iter().enumerate() {
-            check_finite(&format!("start.angles[{i}]"), a)?;
-        }
-        for (i, &r) in s.rates.iter().enumerate() {
-            check_finite(&format!("start.rates[{i}]"), r)?;
-        }
+        check_each("start.angles", &s.angles, check_finite)?;
+        check_each("start.rates", &s.rates, check_finite)?;
         Ok(())
     }
 
