@@ -1,12 +1,14 @@
 //! Long core calls that answer Ctrl-C: the work runs on a worker thread with the GIL released,
 //! while the calling (main) thread wakes every 50 ms to run Python's signal handlers and report
-//! progress. A `KeyboardInterrupt` (or an error raised by the progress callback) cancels the
+//! progress (a single simulation instead runs on the calling thread and polls from inside the
+//! core's cancel test, [`run_inline`]). A `KeyboardInterrupt` (or an error raised by the progress callback) cancels the
 //! core's [`Control`]; the core checks it at every output sample of every simulation, so the
 //! worker returns within a fraction of a second with whatever it finished.
 
+use std::cell::{Cell, RefCell};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::mpsc;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -73,6 +75,55 @@ pub(crate) fn run_interruptible<T: Send>(
             }
         }
     })
+}
+
+/// Run `work` on the calling thread with the GIL released, for one simulation: a worker thread
+/// costs more CPU time to start (about 60 µs) than a short simulation takes. `work` gets a
+/// `cancelled` function to ask often (the core asks it before every step); about every [`POLL`]
+/// it takes the GIL back and runs Python's signal handlers, and a `KeyboardInterrupt` cancels
+/// `control` and makes it return true from then on.
+pub(crate) fn run_inline<T: Send>(
+    py: Python<'_>,
+    control: &Control,
+    work: impl FnOnce(&dyn Fn() -> bool) -> T + Send,
+) -> PyResult<Finished<T>> {
+    let (value, mut stopped_by) = py.detach(|| {
+        // (calls since the last clock reading, time of the last signal check)
+        let clock = Cell::new((0u32, Instant::now()));
+        let stopped: RefCell<Option<PyErr>> = RefCell::new(None);
+        let cancelled = || {
+            if control.is_cancelled() {
+                return true;
+            }
+            let (calls, last) = clock.get();
+            // Read the clock every 64th call only (a step takes microseconds).
+            if calls < 63 {
+                clock.set((calls + 1, last));
+                return false;
+            }
+            let now = Instant::now();
+            if now.duration_since(last) < POLL {
+                clock.set((0, last));
+                return false;
+            }
+            clock.set((0, now));
+            if let Err(e) = Python::attach(|py| py.check_signals()) {
+                control.cancel();
+                *stopped.borrow_mut() = Some(e);
+                return true;
+            }
+            false
+        };
+        let value = catch_unwind(AssertUnwindSafe(|| work(&cancelled)));
+        (value, stopped.into_inner())
+    });
+    let value = value.map_err(|_| PyRuntimeError::new_err("the trunkrs run panicked"))?;
+    // As in `run_interruptible`: a Ctrl-C that arrived while the work was finishing still
+    // stops the run.
+    if stopped_by.is_none() {
+        stopped_by = py.check_signals().err();
+    }
+    Ok(Finished { value, stopped_by })
 }
 
 /// An integer argument that must be at least `min`; a negative or too-small value is an
