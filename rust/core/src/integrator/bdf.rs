@@ -77,31 +77,34 @@ fn compute_r(order: usize, factor: f64) -> Square {
     m
 }
 
-/// Rescale the differences `d[..=order]` for a step multiplied by `factor`.
-fn change_d(d: &mut [Vec<f64>], order: usize, factor: f64, tmp: &mut Vec<f64>) {
+/// `compute_r(order, 1)` of every order (index 0 unused): the constant half of `change_d`'s
+/// product.
+fn unit_r() -> [Square; MAX_ORDER + 1] {
+    std::array::from_fn(|order| compute_r(order, 1.0))
+}
+
+/// Rescale the differences (rows `0..=order` of `d`, `dim` values each, row-major) for a step
+/// multiplied by `factor`; `u` is `compute_r(order, 1)` and `tmp` scratch.
+fn change_d(d: &mut [f64], dim: usize, order: usize, factor: f64, u: &Square, tmp: &mut Vec<f64>) {
     let r = compute_r(order, factor);
-    let u = compute_r(order, 1.0);
     let mut ru = [[0.0; MAX_ORDER + 1]; MAX_ORDER + 1];
     for i in 0..=order {
         for j in 0..=order {
             ru[i][j] = (0..=order).map(|k| r[i][k] * u[k][j]).sum();
         }
     }
-    let dim = d[0].len();
-    tmp.resize((order + 1) * dim, 0.0);
-    for i in 0..=order {
-        let row = &mut tmp[i * dim..(i + 1) * dim];
-        row.fill(0.0);
-        for (k, dk) in d.iter().enumerate().take(order + 1) {
+    let rows = (order + 1) * dim;
+    tmp.clear();
+    tmp.resize(rows, 0.0);
+    for (i, row) in tmp.chunks_exact_mut(dim).enumerate() {
+        for (k, dk) in d[..rows].chunks_exact(dim).enumerate() {
             let w = ru[k][i];
             for (x, v) in row.iter_mut().zip(dk) {
                 *x += w * v;
             }
         }
     }
-    for (i, di) in d.iter_mut().enumerate().take(order + 1) {
-        di.copy_from_slice(&tmp[i * dim..(i + 1) * dim]);
-    }
+    d[..rows].copy_from_slice(tmp);
 }
 
 /// Dense output of the last step: the polynomial through the last `order + 1` points.
@@ -111,31 +114,21 @@ pub struct BdfDense {
     t: f64,
     h: f64,
     order: usize,
-    d: Vec<Vec<f64>>,
+    /// The differences D_0 … D_order, `dim` values each, row-major.
+    d: Vec<f64>,
 }
 
 impl BdfDense {
-    /// Copy `other` into `self`, re-using the buffers.
-    pub fn copy_from(&mut self, other: &BdfDense) {
-        self.t_old = other.t_old;
-        self.t = other.t;
-        self.h = other.h;
-        self.order = other.order;
-        self.d.resize(other.d.len(), Vec::new());
-        for (dst, src) in self.d.iter_mut().zip(&other.d) {
-            dst.clear();
-            dst.extend_from_slice(src);
-        }
-    }
-
     /// The whole state at `t` in [t_old, t_new].
     pub fn eval(&self, t: f64, out: &mut [f64]) {
-        out.copy_from_slice(&self.d[0]);
+        let dim = out.len();
+        let mut rows = self.d.chunks_exact(dim);
+        out.copy_from_slice(rows.next().expect("D_0"));
         let mut p = 1.0;
-        for j in 0..self.order {
+        for (j, row) in rows.enumerate().take(self.order) {
             // (t − t_shift_j) / denom_j with t_shift_j = t_new − j h, denom_j = (j + 1) h.
             p *= (t - (self.t - j as f64 * self.h)) / ((j as f64 + 1.0) * self.h);
-            for (o, v) in out.iter_mut().zip(&self.d[j + 1]) {
+            for (o, v) in out.iter_mut().zip(row) {
                 *o += p * v;
             }
         }
@@ -155,7 +148,11 @@ pub struct Bdf {
     co: Coeffs,
     order: usize,
     n_equal_steps: usize,
-    d: Vec<Vec<f64>>,
+    /// The differences D_0 … D_{MAX_ORDER + 2}, `dim` values each, row-major.
+    d: Vec<f64>,
+    dim: usize,
+    /// `compute_r(order, 1)` of every order.
+    unit_r: [Square; MAX_ORDER + 1],
     jac: Jacobian,
     /// Whether `jac` has been taken during the current step (SciPy's `current_jac`).
     have_jac: bool,
@@ -196,9 +193,9 @@ impl Bdf {
         let dim = y0.len();
         let (f, h) = start_rhs_and_step(sys, t0, &y0, rtol, &atol, max_step, h0);
         let h = h.min(max_step);
-        let mut d = vec![vec![0.0; dim]; ROWS];
-        d[0].copy_from_slice(&y0);
-        for (x, v) in d[1].iter_mut().zip(&f) {
+        let mut d = vec![0.0; ROWS * dim];
+        d[..dim].copy_from_slice(&y0);
+        for (x, v) in d[dim..2 * dim].iter_mut().zip(&f) {
             *x = v * h;
         }
         let mut jac = Jacobian::default();
@@ -222,6 +219,8 @@ impl Bdf {
             order: 1,
             n_equal_steps: 0,
             d,
+            dim,
+            unit_r: unit_r(),
             jac,
             have_jac: true,
             rate: f64::NAN,
@@ -248,17 +247,16 @@ impl Bdf {
     pub fn with_fixed_history(mut self, h: f64, order: usize, hist: &[Vec<f64>]) -> Self {
         assert!(hist.len() == order + 1 && (1..=MAX_ORDER).contains(&order));
         // D[j] = ∇^j y_n, the backward differences at the constant step.
+        let dim = self.dim;
         let mut level: Vec<Vec<f64>> = hist.to_vec();
         for j in 0..=order {
-            self.d[j].copy_from_slice(level.last().expect("non-empty"));
+            self.d[j * dim..(j + 1) * dim].copy_from_slice(level.last().expect("non-empty"));
             level = level
                 .windows(2)
                 .map(|w| w[1].iter().zip(&w[0]).map(|(a, b)| a - b).collect())
                 .collect();
         }
-        for row in self.d.iter_mut().skip(order + 1) {
-            row.fill(0.0);
-        }
+        self.d[(order + 1) * dim..].fill(0.0);
         self.y.copy_from_slice(&hist[order]);
         self.h_abs = h;
         self.order = order;
@@ -367,7 +365,9 @@ impl Bdf {
     }
 
     fn rescale(&mut self, factor: f64) {
-        change_d(&mut self.d, self.order, factor, &mut self.tmp);
+        let order = self.order;
+        let u = &self.unit_r[order];
+        change_d(&mut self.d, self.dim, order, factor, u, &mut self.tmp);
         self.n_equal_steps = 0;
     }
 
@@ -435,17 +435,18 @@ impl Bdf {
     /// and the error weights at the predictor.
     fn predict(&mut self, order: usize) {
         let co = self.co;
+        let dim = self.dim;
         self.ypred.fill(0.0);
-        for row in self.d.iter().take(order + 1) {
+        for row in self.d.chunks_exact(dim).take(order + 1) {
             for (p, v) in self.ypred.iter_mut().zip(row) {
                 *p += v;
             }
         }
         self.weights.fill(&self.ypred, &self.ypred, &mut self.scale);
         self.psi.fill(0.0);
-        for j in 1..=order {
+        for (j, row) in self.d.chunks_exact(dim).enumerate().take(order + 1).skip(1) {
             let w = co.gamma[j] / co.alpha[order];
-            for (p, v) in self.psi.iter_mut().zip(&self.d[j]) {
+            for (p, v) in self.psi.iter_mut().zip(row) {
                 *p += w * v;
             }
         }
@@ -488,14 +489,16 @@ impl Bdf {
     /// The differences after an accepted step of order `order` with correction d:
     /// D_{k+2} = d − D_{k+1}, D_{k+1} = d, D_i += D_{i+1} for i = k … 0.
     fn update_differences(&mut self, order: usize) {
-        let (lo, hi) = self.d.split_at_mut(order + 2);
-        for ((x, dd), prev) in hi[0].iter_mut().zip(&self.dcur).zip(&lo[order + 1]) {
-            *x = dd - prev;
+        let dim = self.dim;
+        let (lo, hi) = self.d.split_at_mut((order + 2) * dim);
+        let prev = &mut lo[(order + 1) * dim..];
+        for ((x, dd), p) in hi[..dim].iter_mut().zip(&self.dcur).zip(prev.iter()) {
+            *x = dd - p;
         }
-        lo[order + 1].copy_from_slice(&self.dcur);
+        prev.copy_from_slice(&self.dcur);
         for i in (0..=order).rev() {
-            let (a, b) = self.d.split_at_mut(i + 1);
-            for (x, v) in a[i].iter_mut().zip(&b[0]) {
+            let (a, b) = self.d.split_at_mut((i + 1) * dim);
+            for (x, v) in a[i * dim..].iter_mut().zip(&b[..dim]) {
                 *x += v;
             }
         }
@@ -508,11 +511,8 @@ impl Bdf {
         dense.t = self.t;
         dense.h = self.h_abs;
         dense.order = order;
-        dense.d.resize(order + 1, Vec::new());
-        for (dst, src) in dense.d.iter_mut().zip(&self.d) {
-            dst.clear();
-            dst.extend_from_slice(src);
-        }
+        dense.d.clear();
+        dense.d.extend_from_slice(&self.d[..(order + 1) * self.dim]);
     }
 
     /// SciPy's order choice after `order + 1` steps of equal size: the order among k − 1, k and
@@ -520,23 +520,32 @@ impl Bdf {
     /// `max_factor`, with Newton's `safety`).
     fn change_order(&mut self, order: usize, error_norm: f64, safety: f64) {
         let co = self.co;
-        let dim = self.y.len();
-        let norm_of = |k: usize, row: &[f64], err: &mut Vec<f64>, scale: &[f64]| -> f64 {
-            err.clear();
-            err.extend(row.iter().map(|v| co.error_const[k] * v));
-            rms(err, scale)
+        let dim = self.dim;
+        // rms(C_k D_j) without storing C_k D_j.
+        let norm_of = |k: usize, row: &[f64], scale: &[f64]| -> f64 {
+            let c = co.error_const[k];
+            let s: f64 = row
+                .iter()
+                .zip(scale)
+                .map(|(v, w)| (c * v / w) * (c * v / w))
+                .sum();
+            (s / dim.max(1) as f64).sqrt()
         };
         let error_m_norm = if order > 1 {
-            norm_of(order - 1, &self.d[order], &mut self.err, &self.scale)
+            norm_of(
+                order - 1,
+                &self.d[order * dim..(order + 1) * dim],
+                &self.scale,
+            )
         } else {
             f64::INFINITY
         };
         let error_p_norm = if order < MAX_ORDER {
-            norm_of(order + 1, &self.d[order + 2], &mut self.err, &self.scale)
+            let row = &self.d[(order + 2) * dim..(order + 3) * dim];
+            norm_of(order + 1, row, &self.scale)
         } else {
             f64::INFINITY
         };
-        self.err.resize(dim, 0.0);
         let norms = [error_m_norm, error_norm, error_p_norm];
         let mut best = 0;
         let mut best_factor = f64::NEG_INFINITY;
@@ -590,24 +599,30 @@ mod tests {
 
     #[test]
     fn rescaling_the_differences_there_and_back_is_the_identity() {
-        let mut d: Vec<Vec<f64>> = (0..ROWS)
-            .map(|i| (0..3).map(|k| ((i * 3 + k) as f64).sin()).collect())
-            .collect();
+        let dim = 3;
+        let mut d: Vec<f64> = (0..ROWS * dim).map(|i| (i as f64).sin()).collect();
         let orig = d.clone();
+        let row = |d: &[f64], i: usize| d[i * dim..(i + 1) * dim].to_vec();
+        let u = unit_r();
         let mut tmp = Vec::new();
         for order in 1..=MAX_ORDER {
-            change_d(&mut d, order, 1.0, &mut tmp);
-            assert!(max_diff(&d[0], &orig[0]) < 1e-15);
-            change_d(&mut d, order, 2.5, &mut tmp);
-            change_d(&mut d, order, 0.4, &mut tmp);
+            change_d(&mut d, dim, order, 1.0, &u[order], &mut tmp);
+            assert!(max_diff(&row(&d, 0), &row(&orig, 0)) < 1e-15);
+            change_d(&mut d, dim, order, 2.5, &u[order], &mut tmp);
+            change_d(&mut d, dim, order, 0.4, &u[order], &mut tmp);
             for i in 0..=order {
                 assert!(
-                    max_diff(&d[i], &orig[i]) < 1e-12,
+                    max_diff(&row(&d, i), &row(&orig, i)) < 1e-12,
                     "order {order}, row {i}: {:?} vs {:?}",
-                    d[i],
-                    orig[i]
+                    row(&d, i),
+                    row(&orig, i)
                 );
             }
+            assert_eq!(
+                d[(order + 1) * dim..],
+                orig[(order + 1) * dim..],
+                "rows above order"
+            );
         }
     }
 

@@ -76,10 +76,11 @@ impl Stepper for ByPhase {
         match self {
             ByPhase::Smooth(s, out) => {
                 s.step(sys, t_bound)?;
-                let d = s.dense.as_ref().expect("a step was taken");
+                // BDF only writes its dense output: hand it over and give BDF the old buffer.
+                let d = s.dense.as_mut().expect("a step was taken");
                 match out {
-                    Some(PhaseDense::Bdf(o)) => o.copy_from(d),
-                    _ => *out = Some(PhaseDense::Bdf(d.clone())),
+                    Some(PhaseDense::Bdf(o)) => std::mem::swap(o, d),
+                    _ => *out = s.dense.take().map(PhaseDense::Bdf),
                 }
             }
             ByPhase::Contact(s, out) => {

@@ -883,6 +883,14 @@ fn locate(
 
 fn check_state(model: &Model, y: &[f64], t: f64) -> Result<()> {
     let n = model.n;
+    // The common case in one pass without early exits; the loops below name the culprit.
+    let fine = y.iter().fold(true, |ok, v| ok & v.is_finite())
+        && y[n..2 * n]
+            .iter()
+            .fold(true, |ok, w| ok & (w.abs() <= MAX_RATE));
+    if fine {
+        return Ok(());
+    }
     for (i, v) in y.iter().enumerate() {
         if !v.is_finite() {
             return Err(TrunkError::Diverged {
