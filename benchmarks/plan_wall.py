@@ -377,7 +377,8 @@ def _fresh(
         runs.append((wall, cpu, r))
         print(
             f"fresh scene, {threads} threads: {wall:8.2f} s wall  {cpu:8.2f} s CPU  "
-            f"{r.generations} generations  {r.evaluations} simulations  "
+            f"{r.generations} generations  {r.evaluations} simulations "
+            f"({r.core.get('refinements', 0)} refining)  "
             f"{r.verifications} verifications  screening cost {_mm(r.screen_cost):.4f} mm  "
             f"verified distance {_mm(r.distance):.4f} mm  stop {r.stop_reason}",
             flush=True,
@@ -398,22 +399,27 @@ def _fresh(
         f"rtol 1e-4, one thread, CPU per simulation): {speed0:.2f} ms before, {speed1:.2f} ms "
         "after.",
         "",
-        "| run | wall | CPU | CPU/wall | generations | simulations | verifications | "
-        "screening cost | verified distance | stop |",
+        "| run | wall | CPU | CPU/wall | generations | simulations (refining the best) | "
+        "verifications | screening cost | verified distance | stop |",
         "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for i, (wall, cpu, x) in enumerate(runs, 1):
         lines.append(
             f"| {i} | {wall:.2f} s | {cpu:.2f} s | {cpu / wall:.2f} | {x.generations} | "
-            f"{x.evaluations} | {x.verifications} | {_mm(x.screen_cost):.4f} mm | "
-            f"{_mm(x.distance):.4f} mm | {x.stop_reason} |"
+            f"{x.evaluations} ({x.core.get('refinements', 0)}) | {x.verifications} | "
+            f"{_mm(x.screen_cost):.4f} mm | {_mm(x.distance):.4f} mm | {x.stop_reason} |"
         )
+    if best <= 1:
+        goal = f"the ≤ 1 s goal is met ({best:.2f} s)"
+    else:
+        goal = f"the ≤ 1 s goal is {best:.1f}× away on this machine"
     lines += [
         "",
         f"Identical results over the runs: **{same}**. Best wall **{best:.2f} s** against the "
-        f"≤ 10 s target ({'met' if best <= 10 else 'not met'}); the ≤ 1 s goal is "
-        f"{best:.1f}× away on this machine. Its CPU is {ratio_cpu:.2f} s per core: with "
-        f"{threads} cores to itself the plan would take about that, {ratio_cpu:.1f}× the goal.",
+        f"≤ 10 s target ({'met' if best <= 10 else 'not met'}); {goal}. Its CPU is "
+        f"{ratio_cpu:.2f} s per core: with {threads} cores to itself the plan would take about "
+        "that. The wall and CPU are the plan's own (the call of `trunkrs.plan`), not the "
+        "process's start and imports.",
     ]
     return lines
 
