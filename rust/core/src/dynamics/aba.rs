@@ -171,7 +171,87 @@ impl<T: Scalar> AbaFactor<T> {
     }
 }
 
+/// One joint of [`AbaFactor::factor`] for link `i` of the mass matrix (paper Eq. 5): the body is
+/// a point mass `m` at `x` with rotational inertia `inertia` and the joint, at `p`, has no
+/// armature. `child` is the articulated inertia the links beyond pass on, and is replaced by
+/// this link's. Returns `(S_i, U_i, V_i, 1/D_i)`. The same operations as the general recursion on
+/// the body `add_point(x, m, 0, m)` + `add_rotational(inertia)`, without the products with the
+/// structural zeros and ones (each of which is exact), so the same bits at far fewer operations.
+#[inline(always)]
+pub(crate) fn mass_step(
+    child: &mut [f64; 9],
+    p: [f64; 2],
+    x: [f64; 2],
+    m: f64,
+    inertia: f64,
+) -> ([f64; 3], [f64; 3], [f64; 3], f64) {
+    let c = *child;
+    let (my, mx) = (m * x[1], m * x[0]);
+    let ia = [
+        (m * (x[1] * x[1]) + m * (x[0] * x[0]) + inertia) + c[0],
+        c[1] - my,
+        mx + c[2],
+        c[3] - my,
+        m + c[4],
+        c[5],
+        mx + c[6],
+        c[7],
+        m + c[8],
+    ];
+    let (px, py) = (p[0], p[1]);
+    let u = [
+        (ia[0] + ia[1] * py) - ia[2] * px,
+        (ia[3] + ia[4] * py) - ia[5] * px,
+        (ia[6] + ia[7] * py) - ia[8] * px,
+    ];
+    let v = [
+        (ia[0] + ia[3] * py) - ia[6] * px,
+        (ia[1] + ia[4] * py) - ia[7] * px,
+        (ia[2] + ia[5] * py) - ia[8] * px,
+    ];
+    let inv_d = 1.0 / ((u[0] + u[1] * py) - u[2] * px);
+    for r in 0..3 {
+        let ur = u[r] * inv_d;
+        for k in 0..3 {
+            child[3 * r + k] = ia[3 * r + k] - ur * v[k];
+        }
+    }
+    ([1.0, py, -px], u, v, inv_d)
+}
+
 impl AbaFactor<f64> {
+    /// Size the factor for `n` joints (the entries are left to be written).
+    pub(crate) fn resize(&mut self, n: usize) {
+        self.axes.resize(n, [0.0; 3]);
+        self.u.resize(n, [0.0; 3]);
+        self.v.resize(n, [0.0; 3]);
+        self.inv_d.resize(n, 0.0);
+    }
+
+    /// [`AbaFactor::factor`] of the mass matrix (paper Eq. 5) of a chain with joints `joints`
+    /// whose link i is a point mass `masses[i]` at `points[i]` with rotational inertia
+    /// `inertias[i]` ([`mass_step`]; the same bits as the general recursion).
+    pub fn factor_mass(
+        &mut self,
+        joints: &[[f64; 2]],
+        points: &[[f64; 2]],
+        masses: &[f64],
+        inertias: &[f64],
+    ) {
+        let n = points.len();
+        self.resize(n);
+        let (joints, masses, inertias) = (&joints[..n], &masses[..n], &inertias[..n]);
+        let mut child = [0.0; 9];
+        for i in (0..n).rev() {
+            let (s, u, v, inv_d) =
+                mass_step(&mut child, joints[i], points[i], masses[i], inertias[i]);
+            self.axes[i] = s;
+            self.u[i] = u;
+            self.v[i] = v;
+            self.inv_d[i] = inv_d;
+        }
+    }
+
     /// [`AbaFactor::solve`] for several right-hand sides of length `n` stored one after another
     /// in `taus`, in place. One solve is a chain of dependent multiply-adds, so its speed is set
     /// by their latency; up to four independent chains run side by side here.
@@ -246,6 +326,43 @@ mod tests {
         let mut f = AbaFactor::new();
         f.factor(&bodies, &armature, &axes);
         f
+    }
+
+    #[test]
+    fn the_mass_matrix_factor_is_the_general_one_bit_for_bit() {
+        let mut x = 0.61_f64;
+        let mut next = || {
+            x = (x * 3.7 + 0.13).fract();
+            x
+        };
+        let n = 9;
+        let (mut joints, mut points, mut masses, mut inertias) = (vec![], vec![], vec![], vec![]);
+        let (mut bodies, mut axes) = (vec![], vec![]);
+        let mut p = [0.0, 0.0];
+        for i in 0..n {
+            joints.push(p);
+            axes.push(joint_axis(p));
+            let q = [p[0] + 0.05 * (next() - 0.3), p[1] + 0.05 * (next() - 0.5)];
+            let c = next();
+            let xm = [p[0] + c * (q[0] - p[0]), p[1] + c * (q[1] - p[1])];
+            let (m, rot) = (0.01 + next(), if i % 2 == 0 { 0.0 } else { 1e-4 * next() });
+            let mut b = Inertia3::zero();
+            b.add_point(xm, m, 0.0, m);
+            b.add_rotational(rot);
+            bodies.push(b);
+            points.push(xm);
+            masses.push(m);
+            inertias.push(rot);
+            p = q;
+        }
+        let mut general = AbaFactor::new();
+        general.factor(&bodies, &vec![0.0; n], &axes);
+        let mut mass = AbaFactor::new();
+        mass.factor_mass(&joints, &points, &masses, &inertias);
+        assert_eq!(general.axes, mass.axes);
+        assert_eq!(general.u, mass.u);
+        assert_eq!(general.v, mass.v);
+        assert_eq!(general.inv_d, mass.inv_d);
     }
 
     #[test]

@@ -8,7 +8,7 @@
 //! Generalised forces are gathered as forces at points of links and converted to joint space as
 //! `τ_j = Σ_{i≥j} (x × F + torque)_i − p_j × Σ_{i≥j} F_i` — the Eq. 6 Jacobian transpose, in O(N).
 
-use crate::dynamics::aba::{joint_axis, AbaFactor, Inertia3};
+use crate::dynamics::aba::{mass_step, AbaFactor};
 use crate::dynamics::contact::{self, Active, ContactGeometry, Pair};
 use crate::dynamics::rigid::{self, Point, Problem};
 use crate::error::{Result, TrunkError};
@@ -33,6 +33,10 @@ pub struct Model {
     pub torque: Torque,
     /// `g_k = L_k (Σ_{i>k} m_i + m_k c_k)`.
     g_coef: Vec<f64>,
+    /// `c_k L_k`: the distance from joint k to link k's centre of mass, m.
+    com_lengths: Vec<f64>,
+    /// `m_k g`: the weight of link k, N.
+    weights: Vec<[f64; 2]>,
 }
 
 /// Scratch buffers reused across right-hand-side evaluations (no allocation in the hot loop).
@@ -41,13 +45,13 @@ pub struct Workspace {
     pub sin: Vec<f64>,
     pub cos: Vec<f64>,
     pub joints: Vec<[f64; 2]>,
-    axes: Vec<[f64; 3]>,
-    bodies: Vec<Inertia3<f64>>,
-    armature: Vec<f64>,
+    /// The links' centres of mass (filled by `Model::rhs`, not by `Model::kinematics`).
+    pub(crate) mass_points: Vec<[f64; 2]>,
     pub(crate) factor: AbaFactor<f64>,
     pub(crate) tau: Vec<f64>,
-    link_force: Vec<[f64; 2]>,
     link_moment: Vec<f64>,
+    /// The contact forces of the right-hand side: (link, force, moment about the origin).
+    loads: Vec<(usize, [f64; 2], f64)>,
     joint_vel: Vec<[f64; 2]>,
     /// Rigid contact: the contact problem of the last right-hand side, its free values and
     /// targets, and the forces (F_n, F_t) it found, one per active contact.
@@ -109,6 +113,14 @@ impl Model {
         let g_coef = (0..n)
             .map(|k| chain.lengths[k] * (tail_mass[k] + chain.masses[k] * chain.com_fractions[k]))
             .collect();
+        let com_lengths = (0..n)
+            .map(|k| chain.com_fractions[k] * chain.lengths[k])
+            .collect();
+        let weights = chain
+            .masses
+            .iter()
+            .map(|&m| [m * gravity[0], m * gravity[1]])
+            .collect();
         Ok(Model {
             n,
             lengths: chain.lengths.clone(),
@@ -126,6 +138,8 @@ impl Model {
             gravity,
             torque,
             g_coef,
+            com_lengths,
+            weights,
         })
     }
 
@@ -136,12 +150,9 @@ impl Model {
             sin: vec![0.0; n],
             cos: vec![0.0; n],
             joints: vec![[0.0; 2]; n + 1],
-            axes: vec![[0.0; 3]; n],
-            bodies: vec![Inertia3::zero(); n],
-            armature: vec![0.0; n],
+            mass_points: vec![[0.0; 2]; n],
             factor: AbaFactor::new(),
             tau: vec![0.0; n],
-            link_force: vec![[0.0; 2]; n],
             link_moment: vec![0.0; n],
             joint_vel: vec![[0.0; 2]; n + 1],
             ..Workspace::default()
@@ -221,15 +232,9 @@ impl Model {
             return [mu, mu];
         }
         let n = self.n;
-        let mut axes = vec![[0.0; 3]; n];
-        let mut bodies = vec![Inertia3::zero(); n];
-        let mut armature = vec![0.0; n];
+        let points: Vec<[f64; 2]> = (0..n).map(|i| self.mass_point(i, ws)).collect();
         let mut factor = AbaFactor::new();
-        self.factor_mass(
-            (&ws.joints, &ws.sin, &ws.cos),
-            (&mut axes, &mut bodies, &mut armature),
-            &mut factor,
-        );
+        factor.factor_mass(&ws.joints, &points, &self.masses, &self.inertias);
         let mut z = Vec::new();
         let (w_nn, w_nt) = self.point_mobility(&factor, pair.link, g, ws, &mut z);
         contact::capped_friction(mu, self.law.slip_cap, w_nn, w_nt)
@@ -277,39 +282,10 @@ impl Model {
         (w_nn, w_nt)
     }
 
-    /// Factor the joint-space mass matrix of the kinematics `(joints, sin, cos)` by the
-    /// articulated-body recursion into `factor`, with the buffers `(axes, bodies, armature)`.
-    #[allow(clippy::type_complexity)]
-    fn factor_mass(
-        &self,
-        (joints, sin, cos): (&[[f64; 2]], &[f64], &[f64]),
-        (axes, bodies, armature): (&mut [[f64; 3]], &mut [Inertia3<f64>], &mut [f64]),
-        factor: &mut AbaFactor<f64>,
-    ) {
-        let n = self.n;
-        let (joints, sin, cos) = (&joints[..n], &sin[..n], &cos[..n]);
-        let (axes, bodies) = (&mut axes[..n], &mut bodies[..n]);
-        let (len, com) = (&self.lengths[..n], &self.com[..n]);
-        let (mass, inertia) = (&self.masses[..n], &self.inertias[..n]);
-        for i in 0..n {
-            axes[i] = joint_axis(joints[i]);
-            let mut b = Inertia3::zero();
-            let m = mass[i];
-            // The mass point as `mass_point(i)` computes it.
-            let f = com[i] * len[i];
-            let x = [joints[i][0] + f * cos[i], joints[i][1] + f * sin[i]];
-            b.add_point(x, m, 0.0, m);
-            b.add_rotational(inertia[i]);
-            bodies[i] = b;
-        }
-        armature[..n].fill(0.0);
-        factor.factor(bodies, armature, axes);
-    }
-
     /// Position of link i's centre of mass (after `kinematics`).
     #[inline]
     pub fn mass_point(&self, i: usize, ws: &Workspace) -> [f64; 2] {
-        let f = self.com[i] * self.lengths[i];
+        let f = self.com_lengths[i];
         [
             ws.joints[i][0] + f * ws.cos[i],
             ws.joints[i][1] + f * ws.sin[i],
@@ -356,92 +332,45 @@ impl Model {
         }
     }
 
-    /// Convert per-link forces/moments (about the origin, incl. pure torques) to joint space and
-    /// add to `tau` (paper Eq. 6, as suffix sums).
-    fn to_joint_space<T: Scalar>(
-        &self,
-        force: &[[T; 2]],
-        moment: &[T],
-        joints: &[[f64; 2]],
-        tau: &mut [T],
-    ) {
-        let n = self.n;
-        let (force, moment, joints, tau) = (&force[..n], &moment[..n], &joints[..n], &mut tau[..n]);
-        let mut fs = [T::zero(), T::zero()];
-        let mut ms = T::zero();
-        for j in (0..n).rev() {
-            fs[0] += force[j][0];
-            fs[1] += force[j][1];
-            ms += moment[j];
-            let p = joints[j];
-            tau[j] += ms - (fs[1] * p[0] - fs[0] * p[1]);
-        }
-    }
-
     /// Right-hand side `ẏ = f(t, y)` with the active contact set `active` (ξ in the same order).
-    /// Returns an error only for a non-finite state.
+    /// A non-finite state gives non-finite rates.
+    ///
+    /// Three sweeps over the links: from the base, the kinematics, the bias's prefix sums and
+    /// the joint forces; from the tip, the bias's suffix sums, the link forces to joint space,
+    /// the mass matrix's factor and the first half of its solve; from the base, the second half
+    /// and the absolute accelerations. Each quantity is computed with the same operations, in
+    /// the same order, as the separate passes (`kinematics`, `factor_mass`, `AbaFactor::solve`).
     pub fn rhs(&self, t: f64, y: &[f64], active: &[Active], out: &mut [f64], ws: &mut Workspace) {
         let n = self.n;
         let (theta, rest) = y.split_at(n);
         let (omega, xi) = rest.split_at(n);
-        self.kinematics(theta, ws);
-        ws.link_force[..n].fill([0.0, 0.0]);
-        // Bias (Eq. 5) as pure torques on each absolute angle: prefix sums from the base,
-        // suffix sums from the tip. (Slices of length n first, so the loops run unchecked.)
-        {
-            let (sin, cos) = (&ws.sin[..n], &ws.cos[..n]);
-            let (len, g) = (&self.lengths[..n], &self.g_coef[..n]);
-            let lm = &mut ws.link_moment[..n];
-            let mut cl = 0.0; // Σ_{k<j} L_k cos θ_k ω_k²
-            let mut sl = 0.0;
-            for j in 0..n {
-                let w2 = omega[j] * omega[j];
-                lm[j] = 0.0 - g[j] * (sin[j] * cl - cos[j] * sl);
-                cl += len[j] * cos[j] * w2;
-                sl += len[j] * sin[j] * w2;
-            }
-            let mut cg = 0.0; // Σ_{k>j} g_k cos θ_k ω_k²
-            let mut sg = 0.0;
-            for j in (0..n).rev() {
-                lm[j] -= len[j] * (sin[j] * cg - cos[j] * sg);
-                let w2 = omega[j] * omega[j];
-                cg += g[j] * cos[j] * w2;
-                sg += g[j] * sin[j] * w2;
-            }
-        }
-        if self.gravity != [0.0, 0.0] {
-            for i in 0..n {
-                let f = [
-                    self.masses[i] * self.gravity[0],
-                    self.masses[i] * self.gravity[1],
-                ];
-                let x = self.mass_point(i, ws);
-                ws.link_force[i][0] += f[0];
-                ws.link_force[i][1] += f[1];
-                ws.link_moment[i] += cross(x, f);
-            }
-        }
         let rigid_contacts = self.law.rigid() && !active.is_empty();
+        self.base_sweep(theta, omega, ws);
+        ws.tau[0] += self.torque.at(t);
+        ws.loads.clear();
         if rigid_contacts {
             for k in 0..active.len() {
                 out[2 * n + k] = 0.0; // no slip state: ξ is unused by the rigid model
             }
+            self.tip_sweep::<true, false>(omega, ws);
+            let mut tau = std::mem::take(&mut ws.tau);
+            // The free accelerations are solved in one pass with the contacts' unit responses.
+            self.rigid_constraint_forces(omega, active, &mut tau, out, ws);
+            ws.tau = tau;
+            out[..n].copy_from_slice(omega);
+            return;
         }
-        // Mass matrix in joint space, factored by the articulated-body recursion (before the
-        // contact forces: the slip cap reads the contact points' inverse inertia from it).
-        {
-            let mut factor = std::mem::take(&mut ws.factor);
-            self.factor_mass(
-                (&ws.joints, &ws.sin, &ws.cos),
-                (&mut ws.axes, &mut ws.bodies, &mut ws.armature),
-                &mut factor,
-            );
-            ws.factor = factor;
+        // The slip cap reads the contact points' inverse inertia from the mass factor: then the
+        // factor comes first, and the tip sweep only solves with it.
+        let capped = self.slip_capped();
+        let factor_first = capped && active.iter().any(|a| a.live || !a.regime.stick);
+        if factor_first {
+            ws.factor
+                .factor_mass(&ws.joints, &ws.mass_points, &self.masses, &self.inertias);
         }
-        if !active.is_empty() && !rigid_contacts {
+        if !active.is_empty() {
             let mut jv = std::mem::take(&mut ws.joint_vel);
             let mut z = std::mem::take(&mut ws.cap_z);
-            let capped = self.slip_capped();
             self.joint_velocities(omega, ws, &mut jv);
             for (k, a) in active.iter().enumerate() {
                 let g = self.pair_geometry(a.pair, ws);
@@ -458,44 +387,153 @@ impl Model {
                 } else {
                     law.force_in(a.regime, g.depth, g.normal, v, xi[k])
                 };
-                let i = a.pair.link;
-                ws.link_force[i][0] += cf.force[0];
-                ws.link_force[i][1] += cf.force[1];
-                ws.link_moment[i] += cross(g.q, cf.force);
+                ws.loads.push((a.pair.link, cf.force, cross(g.q, cf.force)));
                 out[2 * n + k] = cf.xi_rate;
             }
             ws.joint_vel = jv;
             ws.cap_z = z;
         }
-        // Joint-space forces: base torque, damping (Eq. 3) and joint springs act per joint.
-        let tau_base = self.torque.at(t);
-        {
-            let (b, k, rest) = (&self.damping[..n], &self.stiffness[..n], &self.rest[..n]);
-            let tau = &mut ws.tau[..n];
-            let (mut w_prev, mut th_prev) = (0.0, 0.0);
-            for j in 0..n {
-                tau[j] = -b[j] * (omega[j] - w_prev) - k[j] * (theta[j] - th_prev - rest[j]);
-                w_prev = omega[j];
-                th_prev = theta[j];
-            }
-        }
-        ws.tau[0] += tau_base;
-        let mut tau = std::mem::take(&mut ws.tau);
-        self.to_joint_space(&ws.link_force, &ws.link_moment, &ws.joints, &mut tau);
-        out[..n].copy_from_slice(omega);
-        if rigid_contacts {
-            // The free accelerations are solved in one pass with the contacts' unit responses.
-            self.rigid_constraint_forces(omega, active, &mut tau, out, ws);
+        if factor_first {
+            self.tip_sweep::<false, true>(omega, ws);
         } else {
-            ws.factor.solve(&mut tau);
-            // Relative accelerations → absolute θ̈ (prefix sums).
-            let mut acc = 0.0;
-            for j in 0..n {
-                acc += tau[j];
-                out[n + j] = acc;
+            self.tip_sweep::<true, true>(omega, ws);
+        }
+        // The solve's second half, and relative accelerations → absolute θ̈ (prefix sums).
+        let f = &ws.factor;
+        let (axes, v, inv_d) = (&f.axes[..n], &f.v[..n], &f.inv_d[..n]);
+        let tau = &ws.tau[..n];
+        let acc_out = &mut out[n..2 * n];
+        let mut a = [0.0; 3];
+        let mut acc = 0.0;
+        for j in 0..n {
+            let (s, vj) = (axes[j], v[j]);
+            let y = (tau[j] - (vj[0] * a[0] + vj[1] * a[1] + vj[2] * a[2])) * inv_d[j];
+            a[0] += y;
+            a[1] += y * s[1];
+            a[2] -= y * -s[2];
+            acc += y;
+            acc_out[j] = acc;
+        }
+        out[..n].copy_from_slice(omega);
+    }
+
+    /// The right-hand side's sweep from the base: sines, cosines, joints and mass points (as
+    /// `kinematics` and `mass_point`), the bias's prefix sums into `ws.link_moment` and the joint
+    /// forces of damping and springs (Eq. 3) into `ws.tau`.
+    #[inline]
+    fn base_sweep(&self, theta: &[f64], omega: &[f64], ws: &mut Workspace) {
+        let n = self.n;
+        let (theta, omega) = (&theta[..n], &omega[..n]);
+        let (len, com_len, g) = (
+            &self.lengths[..n],
+            &self.com_lengths[..n],
+            &self.g_coef[..n],
+        );
+        let (b, k, rest) = (&self.damping[..n], &self.stiffness[..n], &self.rest[..n]);
+        let (sin, cos) = (&mut ws.sin[..n], &mut ws.cos[..n]);
+        let (joints, points) = (&mut ws.joints[..=n], &mut ws.mass_points[..n]);
+        let (lm, tau) = (&mut ws.link_moment[..n], &mut ws.tau[..n]);
+        let mut p = [0.0, 0.0];
+        joints[0] = p;
+        let mut cl = 0.0; // Σ_{k<j} L_k cos θ_k ω_k² (Eq. 5's bias, prefix part)
+        let mut sl = 0.0;
+        let (mut w_prev, mut th_prev) = (0.0, 0.0);
+        for i in 0..n {
+            let (s, c) = libm::sincos(theta[i]);
+            sin[i] = s;
+            cos[i] = c;
+            let f = com_len[i];
+            points[i] = [p[0] + f * c, p[1] + f * s];
+            p = [p[0] + len[i] * c, p[1] + len[i] * s];
+            joints[i + 1] = p;
+            let w = omega[i];
+            let w2 = w * w;
+            lm[i] = 0.0 - g[i] * (s * cl - c * sl);
+            cl += len[i] * c * w2;
+            sl += len[i] * s * w2;
+            tau[i] = -b[i] * (w - w_prev) - k[i] * (theta[i] - th_prev - rest[i]);
+            w_prev = w;
+            th_prev = theta[i];
+        }
+    }
+
+    /// The right-hand side's sweep from the tip: the bias's suffix sums, gravity and the contact
+    /// loads `ws.loads` on each link, the link forces to joint space (Eq. 6, suffix sums) added
+    /// to `ws.tau`; with `FACTOR` the mass matrix's factor into `ws.factor`, with `SOLVE` the
+    /// first half of its solve (`ws.tau` then holds the intermediate `u_i` of
+    /// [`AbaFactor::solve`]).
+    #[inline]
+    fn tip_sweep<const FACTOR: bool, const SOLVE: bool>(&self, omega: &[f64], ws: &mut Workspace) {
+        let n = self.n;
+        let omega = &omega[..n];
+        let (len, g) = (&self.lengths[..n], &self.g_coef[..n]);
+        let (masses, inertias, weights) =
+            (&self.masses[..n], &self.inertias[..n], &self.weights[..n]);
+        let gravity = self.gravity != [0.0, 0.0];
+        let (sin, cos) = (&ws.sin[..n], &ws.cos[..n]);
+        let (joints, points) = (&ws.joints[..n], &ws.mass_points[..n]);
+        let (lm, tau) = (&ws.link_moment[..n], &mut ws.tau[..n]);
+        let loads = &ws.loads[..];
+        let f = &mut ws.factor;
+        if FACTOR {
+            f.resize(n);
+        }
+        let (axes, u, v, inv_d) = (
+            &mut f.axes[..n],
+            &mut f.u[..n],
+            &mut f.v[..n],
+            &mut f.inv_d[..n],
+        );
+        let mut cg = 0.0; // Σ_{k>j} g_k cos θ_k ω_k²
+        let mut sg = 0.0;
+        let mut fs = [0.0, 0.0];
+        let mut ms = 0.0;
+        let mut child = [0.0; 9];
+        let mut pa = [0.0; 3];
+        for j in (0..n).rev() {
+            let (s, c) = (sin[j], cos[j]);
+            let mut mj = lm[j] - len[j] * (s * cg - c * sg);
+            let w2 = omega[j] * omega[j];
+            cg += g[j] * c * w2;
+            sg += g[j] * s * w2;
+            let mut fj = [0.0, 0.0];
+            if gravity {
+                let w = weights[j];
+                fj = [fj[0] + w[0], fj[1] + w[1]];
+                mj += cross(points[j], w);
+            }
+            for &(link, force, moment) in loads {
+                if link == j {
+                    fj[0] += force[0];
+                    fj[1] += force[1];
+                    mj += moment;
+                }
+            }
+            fs[0] += fj[0];
+            fs[1] += fj[1];
+            ms += mj;
+            let p = joints[j];
+            let t = tau[j] + (ms - (fs[1] * p[0] - fs[0] * p[1]));
+            if FACTOR {
+                let (sj, uj, vj, dj) = mass_step(&mut child, p, points[j], masses[j], inertias[j]);
+                axes[j] = sj;
+                u[j] = uj;
+                v[j] = vj;
+                inv_d[j] = dj;
+            }
+            if SOLVE {
+                // Backward half of `AbaFactor::solve`: u_j = τ_j − S_jᵀ pA, pA += U_j u_j / D_j.
+                let (sj, uj) = (axes[j], u[j]);
+                let r = t - ((pa[0] + pa[1] * sj[1]) - pa[2] * -sj[2]);
+                let fr = r * inv_d[j];
+                pa[0] += uj[0] * fr;
+                pa[1] += uj[1] * fr;
+                pa[2] += uj[2] * fr;
+                tau[j] = r;
+            } else {
+                tau[j] = t;
             }
         }
-        ws.tau = tau;
     }
 
     /// Rigid contact: write into `out[n..2n]` the accelerations of the joint-space forces `tau`
