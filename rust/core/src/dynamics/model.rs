@@ -10,6 +10,7 @@
 
 use crate::dynamics::aba::{mass_step, AbaFactor};
 use crate::dynamics::contact::{self, Active, ContactGeometry, Pair};
+use crate::dynamics::geometry::sincos;
 use crate::dynamics::rigid::{self, Point, Problem};
 use crate::error::{Result, TrunkError};
 use crate::params::{Chain, ContactLaw, Obstacle, Torque};
@@ -174,8 +175,8 @@ impl Model {
         let mut p = [0.0, 0.0];
         joints[0] = p;
         for i in 0..n {
-            // libm: about 1.6x faster than glibc's sincos here, within 1 ulp (Cargo.toml).
-            let (s, c) = libm::sincos(theta[i]);
+            // libm's, inlined (`geometry::sincos`): within 1 ulp, the same on every platform.
+            let (s, c) = sincos(theta[i]);
             sin[i] = s;
             cos[i] = c;
             p = [p[0] + len[i] * c, p[1] + len[i] * s];
@@ -439,7 +440,7 @@ impl Model {
         let mut sl = 0.0;
         let (mut w_prev, mut th_prev) = (0.0, 0.0);
         for i in 0..n {
-            let (s, c) = libm::sincos(theta[i]);
+            let (s, c) = sincos(theta[i]);
             sin[i] = s;
             cos[i] = c;
             let f = com_len[i];
