@@ -6,8 +6,11 @@ from __future__ import annotations
 
 import types
 
+import numpy as np
 import pytest
+import trunkrs
 import trunkrs.progress as progress
+from trunkrs import _core
 from trunkrs.planner.api import connect_dask, plan, plan_obstacles
 
 from plan.scenes import small_plan_toml
@@ -41,6 +44,29 @@ def test_default_plans_are_identical_for_1_and_2_threads_and_on_dask(goal_scene)
         client.close()
     assert remote.core == one.core
     assert obst_remote.core == obst_one.core
+
+
+def test_refined_plans_are_identical_for_1_and_2_threads_and_on_dask(tmp_path):
+    """A target on the path of a known motion (0.04 N·m from 0.4 rad, at 0.15 s): the cost has
+    a zero, so the good-enough stop refines the GA's best near it (docs/planner.md)."""
+    extra = "screen = true\ngoal = 1e-5\n"
+    sc = _core.Scenario.from_toml(small_plan_toml(pop=10, gens=12, extra=extra), "s.toml")
+    traj = trunkrs.simulate_batch(sc, torques=[0.04], angles=[0.4], threads=1)[0]
+    tip = traj.tip[int(np.searchsorted(traj.t, 0.15))]
+    path = tmp_path / "reachable.toml"
+    path.write_text(small_plan_toml(float(tip[0]), float(tip[1]), pop=10, gens=12, extra=extra))
+    one = plan(path, threads=1)
+    assert one.stop_reason == "goal" and one.distance <= 1e-5
+    assert 0 < one.core["refinements"] < one.evaluations
+    assert f"{one.core['refinements']} of them refining the best" in one.summary()
+    assert plan(path, threads=2).core == one.core
+    pytest.importorskip("distributed")
+    client = connect_dask("local")
+    try:
+        remote = plan(path, threads=2, client=client)
+    finally:
+        client.close()
+    assert remote.core == one.core
 
 
 def test_progress_off_a_terminal_prints_every_few_seconds(tmp_path, capsys, monkeypatch):

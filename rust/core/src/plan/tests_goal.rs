@@ -159,3 +159,53 @@ fn the_cost_function_scores_as_the_ga_does() {
         vec!["obstacle[0].x", "obstacle[0].y", "obstacle[0].radius"]
     );
 }
+
+#[test]
+fn the_refinement_reaches_a_reachable_target_in_fewer_simulations() {
+    // A target on the path of a known motion (τ = 0.04 N·m from θ₀ = 0.4 rad, at 0.15 s), so
+    // the cost has a zero; the GA's budget is too small to get within the goal by itself.
+    let mut sc = small();
+    sc.plan.generations = 30;
+    sc.plan.stall_generations = 30;
+    let v = TorqueAngleProblem::variant(&[0.04, 0.4]);
+    let traj = crate::batch::simulate_variant(&sc, &v).unwrap();
+    let k = traj.t.iter().position(|&t| t >= 0.15).unwrap();
+    let tip = traj.tip[k];
+    sc.target.as_mut().unwrap().x = tip[0];
+    sc.target.as_mut().unwrap().y = tip[1];
+    let goal = 1e-5;
+    let with = |refine| PlanOptions {
+        goal: Some(goal),
+        refine: Some(refine),
+        ..PlanOptions::default()
+    };
+    let alone = plan(&sc, &with(false), Hooks::default()).unwrap();
+    assert_eq!(alone.refinements, 0);
+    let r = plan_on_one_and_two_threads(&sc, &with(true));
+    assert_eq!(r.stop_reason, StopReason::Goal, "{}", r.stop_explanation());
+    assert!(r.cost.unwrap() <= goal && r.feasible);
+    assert!(r.refinements > 0 && r.refinements < r.evaluations);
+    assert!(
+        r.evaluations < alone.evaluations,
+        "{} against {}",
+        r.evaluations,
+        alone.evaluations
+    );
+    assert!(r
+        .summary(Some(&sc), 0.0)
+        .contains(&format!("{} of them refining the best", r.refinements)));
+    // By default it is on (a target without direction terms), and off without a goal.
+    let default = PlanOptions {
+        refine: None,
+        ..with(true)
+    };
+    assert_eq!(plan(&sc, &default, Hooks::default()).unwrap(), r);
+    let no_goal = PlanOptions {
+        goal: Some(0.0),
+        ..default
+    };
+    assert_eq!(
+        plan(&sc, &no_goal, Hooks::default()).unwrap().refinements,
+        0
+    );
+}
