@@ -305,17 +305,29 @@ impl Jacobian {
         ]
     }
 
+    /// The joint rates `out[j]` (j = 0..=n) of absolute link rates `rates`, by prefix sums.
     fn joint_rates_into<T: Scalar>(&self, model: &Model, rates: &[T], out: &mut Vec<[T; 2]>) {
-        let n = self.n;
+        self.joint_rates_upto(model, rates, self.n, out);
+    }
+
+    /// [`Jacobian::joint_rates_into`] for the joints `0..=upto` only (the same sums in the same
+    /// order, so the same bits).
+    fn joint_rates_upto<T: Scalar>(
+        &self,
+        model: &Model,
+        rates: &[T],
+        upto: usize,
+        out: &mut Vec<[T; 2]>,
+    ) {
+        let (rates, len) = (&rates[..upto], &model.lengths[..upto]);
+        let (sin, cos) = (&self.sin[..upto], &self.cos[..upto]);
         out.clear();
-        out.resize(n + 1, [T::zero(), T::zero()]);
-        let (rates, len) = (&rates[..n], &model.lengths[..n]);
-        let (sin, cos) = (&self.sin[..n], &self.cos[..n]);
         let mut v = [T::zero(), T::zero()];
-        for i in 0..n {
+        out.push(v);
+        for i in 0..upto {
             let f = rates[i] * len[i];
             v = [v[0] - f * sin[i], v[1] + f * cos[i]];
-            out[i + 1] = v;
+            out.push(v);
         }
     }
 
@@ -468,14 +480,22 @@ impl Jacobian {
         let inv = T::from(1.0) / lambda;
         let inv2 = inv * inv;
         self.joint_rates_into(model, &sc.v, jv);
+        // The point rates of `point_rate` at the centres of mass, on slices of length n (no
+        // bounds checks in the loop; the same operations, so the same bits).
+        let (v, jv_n) = (&sc.v[..n], &jv[..n]);
+        let (len, com) = (&model.lengths[..n], &model.com[..n]);
+        let (masses, inertias) = (&model.masses[..n], &model.inertias[..n]);
+        let (sin, cos, points) = (&self.sin[..n], &self.cos[..n], &self.mass_points[..n]);
+        let (force, moment) = (&mut sc.force[..n], &mut sc.moment[..n]);
         for i in 0..n {
-            let p = self.point_rate(model, i, model.com[i], &sc.v, jv);
-            let mi = model.masses[i];
+            let fr = v[i] * (com[i] * len[i]);
+            let p = [jv_n[i][0] - fr * sin[i], jv_n[i][1] + fr * cos[i]];
+            let mi = masses[i];
             let f = [p[0] * mi, p[1] * mi];
-            let x = self.mass_points[i];
-            sc.force[i][0] += f[0];
-            sc.force[i][1] += f[1];
-            sc.moment[i] += f[1] * x[0] - f[0] * x[1] + sc.v[i] * model.inertias[i];
+            let x = points[i];
+            force[i][0] += f[0];
+            force[i][1] += f[1];
+            moment[i] += f[1] * x[0] - f[0] * x[1] + v[i] * inertias[i];
         }
         let k = model.law.stiffness;
         for (ci, c) in self.contacts.iter().enumerate() {
@@ -505,17 +525,22 @@ impl Jacobian {
         let inv = T::from(1.0) / lambda;
         let mut fs = [T::zero(), T::zero()];
         let mut ms = T::zero();
-        for j in (0..n).rev() {
-            fs[0] += sc.force[j][0];
-            fs[1] += sc.force[j][1];
-            ms += sc.moment[j];
-            let p = self.joints[j];
-            sc.tau[j] += ms - (fs[1] * p[0] - fs[0] * p[1]);
+        {
+            let (force, moment) = (&sc.force[..n], &sc.moment[..n]);
+            let (joints, tau) = (&self.joints[..n], &mut sc.tau[..n]);
+            for j in (0..n).rev() {
+                fs[0] += force[j][0];
+                fs[1] += force[j][1];
+                ms += moment[j];
+                let p = joints[j];
+                tau[j] += ms - (fs[1] * p[0] - fs[0] * p[1]);
+            }
         }
         fac.solve(&mut sc.tau);
         let mut acc = T::zero();
+        let (tau, r_omega, r_theta) = (&sc.tau[..n], &mut r_omega[..n], &mut r_theta[..n]);
         for j in 0..n {
-            acc += sc.tau[j];
+            acc += tau[j];
             r_omega[j] = acc; // x_ω
             r_theta[j] = (r_theta[j] + acc) * inv; // x_θ
         }
@@ -533,7 +558,9 @@ impl Jacobian {
         jv: &mut Vec<[T; 2]>,
     ) {
         let inv = T::from(1.0) / lambda;
-        self.joint_rates_into(model, x_omega, jv);
+        // Only the joints up to the farthest contact's link are read.
+        let upto = self.contacts.iter().map(|c| c.link + 1).max().unwrap_or(0);
+        self.joint_rates_upto(model, x_omega, upto, jv);
         for (ci, c) in self.contacts.iter().enumerate() {
             if c.sticking {
                 let w = self.point_rate(model, c.link, c.s, x_omega, jv);

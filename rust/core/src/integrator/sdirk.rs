@@ -342,17 +342,28 @@ impl Sdirk {
             let extrapolate = self.tab.explicit_first
                 && !self.fdot.is_empty()
                 && (!sys.model.law.rigid() || sys.active.is_empty());
-            for c in n..d {
-                let k = match pair {
-                    Some((a, b, w)) => self.k_st[a][c] + w * (self.k_st[b][c] - self.k_st[a][c]),
-                    None if i == 1 && extrapolate => kprev[c] + self.tab.c[1] * h * self.fdot[c],
-                    None => kprev[c],
-                };
-                self.ycur[c] = self.base[c] + hg * k;
+            let (ycur, base) = (&mut self.ycur[..d], &self.base[..d]);
+            match pair {
+                Some((a, b, w)) => {
+                    let (ka, kb) = (&self.k_st[a][..d], &self.k_st[b][..d]);
+                    for c in n..d {
+                        ycur[c] = base[c] + hg * (ka[c] + w * (kb[c] - ka[c]));
+                    }
+                }
+                None if i == 1 && extrapolate => {
+                    let (kp, fdot) = (&kprev[..d], &self.fdot[..d]);
+                    for c in n..d {
+                        ycur[c] = base[c] + hg * (kp[c] + self.tab.c[1] * h * fdot[c]);
+                    }
+                }
+                None => {
+                    let kp = &kprev[..d];
+                    for c in n..d {
+                        ycur[c] = base[c] + hg * kp[c];
+                    }
+                }
             }
-            for c in 0..n {
-                self.ycur[c] = self.base[c] + hg * self.ycur[n + c];
-            }
+            angles_from_rates(ycur, base, n, hg);
         }
         let ti = t + self.tab.c[i] * h;
         let mut norm_old: Option<f64> = None;
@@ -373,11 +384,13 @@ impl Sdirk {
                 refresh_next = false;
             }
             // Residual G = Y − base − hγ f(Y); Newton: (λ − J) Δ = −λ G (θ part exactly 0).
-            for c in 0..n {
-                self.delta[c] = 0.0;
-            }
-            for c in n..d {
-                self.delta[c] = -lambda * (self.ycur[c] - self.base[c] - hg * self.fcur[c]);
+            {
+                let (delta, ycur) = (&mut self.delta[..d], &self.ycur[..d]);
+                let (base, fcur) = (&self.base[..d], &self.fcur[..d]);
+                delta[..n].fill(0.0);
+                for c in n..d {
+                    delta[c] = -lambda * (ycur[c] - base[c] - hg * fcur[c]);
+                }
             }
             self.jac.solve_with(
                 sys.model,
@@ -391,11 +404,12 @@ impl Sdirk {
             if !dn.is_finite() {
                 return (it, false);
             }
-            for c in n..d {
-                self.ycur[c] += self.delta[c];
-            }
-            for c in 0..n {
-                self.ycur[c] = self.base[c] + hg * self.ycur[n + c];
+            {
+                let (ycur, delta) = (&mut self.ycur[..d], &self.delta[..d]);
+                for c in n..d {
+                    ycur[c] += delta[c];
+                }
+                angles_from_rates(ycur, &self.base[..d], n, hg);
             }
             if dn < NEWTON_TOL * 0.1 {
                 return (it, true);
@@ -503,8 +517,9 @@ impl Sdirk {
                 return false;
             }
             // K_i from the converged stage (exact for the implicit relation; avoids an extra f).
-            for c in 0..self.y.len() {
-                self.k_st[i][c] = (self.ycur[c] - self.base[c]) / (h * tab.gamma);
+            let hg = h * tab.gamma;
+            for ((k, y), b) in self.k_st[i].iter_mut().zip(&self.ycur).zip(&self.base) {
+                *k = (y - b) / hg;
             }
         }
         true
@@ -562,6 +577,15 @@ impl Sdirk {
         self.y.copy_from_slice(&self.ycur);
         self.f.copy_from_slice(&self.k_st[last]);
         self.t = t_new;
+    }
+}
+
+/// The linear angle rows of a stage, `θ = base_θ + hγ ω`, from the stage's rates.
+#[inline]
+fn angles_from_rates(y: &mut [f64], base: &[f64], n: usize, hg: f64) {
+    let (theta, rest) = y.split_at_mut(n);
+    for ((t, b), w) in theta.iter_mut().zip(&base[..n]).zip(&rest[..n]) {
+        *t = b + hg * w;
     }
 }
 
