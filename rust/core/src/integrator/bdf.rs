@@ -277,9 +277,21 @@ impl Bdf {
     /// Set the θ part of the iterate so that the linear angle rows hold exactly:
     /// d_θ = c ω − ψ_θ, θ = θ_pred + d_θ.
     fn angle_rows(&mut self, n: usize, c: f64) {
-        for k in 0..n {
-            self.dcur[k] = c * self.ycur[n + k] - self.psi[k];
-            self.ycur[k] = self.ypred[k] + self.dcur[k];
+        let (theta, omega) = self.ycur.split_at_mut(n);
+        let rows = self.dcur[..n].iter_mut().zip(theta).zip(&omega[..n]);
+        for (((d, th), &w), (&p, &tp)) in rows.zip(self.psi[..n].iter().zip(&self.ypred[..n])) {
+            *d = c * w - p;
+            *th = tp + *d;
+        }
+    }
+
+    /// Add the correction's rate and slip part to the iterate and to d (the angle part then
+    /// follows from `angle_rows`).
+    fn add_correction(&mut self, n: usize) {
+        let rows = self.ycur[n..].iter_mut().zip(&mut self.dcur[n..]);
+        for ((y, d), &v) in rows.zip(&self.dy[n..]) {
+            *y += v;
+            *d += v;
         }
     }
 
@@ -287,7 +299,6 @@ impl Bdf {
     /// Returns (converged, iterations).
     fn newton(&mut self, sys: &mut System, t_new: f64, c: f64) -> (bool, usize) {
         let n = sys.model.n;
-        let dim = self.y.len();
         let lambda = 1.0 / c;
         self.ycur.copy_from_slice(&self.ypred);
         self.dcur.fill(0.0);
@@ -297,13 +308,14 @@ impl Bdf {
         let maxiter = if self.fixed { 30 } else { NEWTON_MAXITER };
         for k in 0..maxiter {
             sys.rhs(t_new, &self.ycur, &mut self.fcur);
-            if self.fcur.iter().any(|v| !v.is_finite()) {
+            if !self.fcur.iter().fold(true, |ok, v| ok & v.is_finite()) {
                 return (false, k + 1);
             }
             // (I − cJ) dy = c f − ψ − d  ⇔  (λ − J) dy = λ (c f − ψ − d); θ part exactly 0.
             self.dy[..n].fill(0.0);
-            for i in n..dim {
-                self.dy[i] = lambda * (c * self.fcur[i] - self.psi[i] - self.dcur[i]);
+            let rows = self.dy[n..].iter_mut().zip(&self.fcur[n..]);
+            for ((x, &f), (&p, &d)) in rows.zip(self.psi[n..].iter().zip(&self.dcur[n..])) {
+                *x = lambda * (c * f - p - d);
             }
             self.jac.solve_with(
                 sys.model,
@@ -324,10 +336,7 @@ impl Bdf {
                 // remaining error below the tolerance.
                 let r = self.rate * (c / self.rate_c).max(1.0);
                 if r < 1.0 && r / (1.0 - r) * dy_norm < self.newton_tol {
-                    for i in n..dim {
-                        self.ycur[i] += self.dy[i];
-                        self.dcur[i] += self.dy[i];
-                    }
+                    self.add_correction(n);
                     self.angle_rows(n, c);
                     self.rate_uses += 1;
                     return (true, 1);
@@ -342,10 +351,7 @@ impl Bdf {
                     return (false, k + 1);
                 }
             }
-            for i in n..dim {
-                self.ycur[i] += self.dy[i];
-                self.dcur[i] += self.dy[i];
-            }
+            self.add_correction(n);
             self.angle_rows(n, c);
             if dy_norm == 0.0 || rate.is_some_and(|r| r / (1.0 - r) * dy_norm < self.newton_tol) {
                 return (true, k + 1);

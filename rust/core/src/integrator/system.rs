@@ -42,8 +42,9 @@ pub struct ErrorWeights {
 impl ErrorWeights {
     /// Fill `scale` with the weights for a step between states `y0` and `y1`.
     pub fn fill(&self, y0: &[f64], y1: &[f64], scale: &mut [f64]) {
-        for (k, s) in scale.iter_mut().enumerate() {
-            *s = self.atol[k] + self.rtol * y0[k].abs().max(y1[k].abs());
+        let rows = scale.iter_mut().zip(&self.atol);
+        for ((s, &a), (u, v)) in rows.zip(y0.iter().zip(y1)) {
+            *s = a + self.rtol * u.abs().max(v.abs());
         }
     }
 }
@@ -58,15 +59,12 @@ pub fn rms(v: &[f64], scale: &[f64]) -> f64 {
 /// Count which block dominates `Σ (v / scale)²`.
 pub fn record_dominant(v: &[f64], scale: &[f64], n: usize, stats: &mut SolverStats) {
     let mut blocks = [0.0f64; 3];
-    for (k, (a, b)) in v.iter().zip(scale).enumerate() {
-        let blk = if k < n {
-            0
-        } else if k < 2 * n {
-            1
-        } else {
-            2
-        };
-        blocks[blk] += (a / b) * (a / b);
+    let n = n.min(v.len());
+    let m = (2 * n).min(v.len());
+    for (blk, range) in [0..n, n..m, m..v.len()].into_iter().enumerate() {
+        for (a, b) in v[range.clone()].iter().zip(&scale[range]) {
+            blocks[blk] += (a / b) * (a / b);
+        }
     }
     if blocks[0] >= blocks[1] && blocks[0] >= blocks[2] {
         stats.error_dominated_by_angles += 1;
