@@ -438,6 +438,9 @@ impl<'a> Run<'a> {
         ws: &mut Workspace,
     ) -> Option<(f64, f64)> {
         let model = self.model;
+        if model.obstacles.is_empty() {
+            return None; // no pairs, so no contacts to begin, end or switch
+        }
         let t_old = dense.t_old();
         let mut a = t_old;
         self.ybuf.resize(y_end.len(), 0.0);
