@@ -112,15 +112,12 @@ pub fn prepare(scenario: &Scenario, variant: &Variant) -> Result<(Model, Start)>
 /// ends at the last output sample reached (check [`Control::is_cancelled`] to tell a cancelled
 /// run from a finished one).
 pub fn simulate_scenario(scenario: &Scenario, control: &Control) -> Result<Trajectory> {
-    simulate_scenario_until(scenario, &|| control.is_cancelled())
+    simulate_until(scenario, &|| control.is_cancelled())
 }
 
 /// [`simulate_scenario`] that stops when `cancelled()` returns true; it is asked before every
 /// integrator step and at every output sample (the Python binding polls for Ctrl-C in it).
-pub fn simulate_scenario_until(
-    scenario: &Scenario,
-    cancelled: &dyn Fn() -> bool,
-) -> Result<Trajectory> {
+pub fn simulate_until(scenario: &Scenario, cancelled: &dyn Fn() -> bool) -> Result<Trajectory> {
     let (model, start) = prepare(scenario, &Variant::default())?;
     let mut observer = |_t: f64, _tip: [f64; 2]| !cancelled();
     simulate_cancellable(&model, &start, &scenario.sim, &mut observer, cancelled)

@@ -16,8 +16,8 @@ use numpy::PyReadonlyArray2;
 use py_scenario::PyScenario;
 use pyo3::prelude::*;
 use trunkrs_core::batch::{
-    prepare_batch, simulate_batch as core_batch, simulate_prepared, simulate_scenario_until,
-    Control, Variant,
+    prepare_batch, simulate_batch as core_batch, simulate_prepared, simulate_until, Control,
+    Variant,
 };
 use trunkrs_core::params::Obstacle;
 use trunkrs_core::scenario::limits::{check_cap, DEFAULT_MAX_BATCH};
@@ -84,9 +84,7 @@ fn simulate<'py>(
     };
     let sc = variant.apply(&scenario.inner).map_err(to_py_err)?;
     let control = Control::new();
-    let done = run::run_inline(py, &control, |cancelled| {
-        simulate_scenario_until(&sc, cancelled)
-    })?;
+    let done = run::run_inline(py, &control, |cancelled| simulate_until(&sc, cancelled))?;
     let traj = done.value.map_err(to_py_err)?;
     match done.stopped_by {
         None => py_trajectory::to_dict(py, traj),
