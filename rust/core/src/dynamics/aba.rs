@@ -171,87 +171,138 @@ impl<T: Scalar> AbaFactor<T> {
     }
 }
 
-/// One joint of [`AbaFactor::factor`] for link `i` of the mass matrix (paper Eq. 5): the body is
-/// a point mass `m` at `x` with rotational inertia `inertia` and the joint, at `p`, has no
-/// armature. `child` is the articulated inertia the links beyond pass on, and is replaced by
-/// this link's. Returns `(S_i, U_i, V_i, 1/D_i)`. The same operations as the general recursion on
-/// the body `add_point(x, m, 0, m)` + `add_rotational(inertia)`, without the products with the
-/// structural zeros and ones (each of which is exact), so the same bits at far fewer operations.
-#[inline(always)]
-pub(crate) fn mass_step(
-    child: &mut [f64; 9],
-    p: [f64; 2],
-    x: [f64; 2],
-    m: f64,
-    inertia: f64,
-) -> ([f64; 3], [f64; 3], [f64; 3], f64) {
-    let c = *child;
-    let (my, mx) = (m * x[1], m * x[0]);
-    let ia = [
-        (m * (x[1] * x[1]) + m * (x[0] * x[0]) + inertia) + c[0],
-        c[1] - my,
-        mx + c[2],
-        c[3] - my,
-        m + c[4],
-        c[5],
-        mx + c[6],
-        c[7],
-        m + c[8],
-    ];
-    let (px, py) = (p[0], p[1]);
-    let u = [
-        (ia[0] + ia[1] * py) - ia[2] * px,
-        (ia[3] + ia[4] * py) - ia[5] * px,
-        (ia[6] + ia[7] * py) - ia[8] * px,
-    ];
-    let v = [
-        (ia[0] + ia[3] * py) - ia[6] * px,
-        (ia[1] + ia[4] * py) - ia[7] * px,
-        (ia[2] + ia[5] * py) - ia[8] * px,
-    ];
-    let inv_d = 1.0 / ((u[0] + u[1] * py) - u[2] * px);
-    for r in 0..3 {
-        let ur = u[r] * inv_d;
-        for k in 0..3 {
-            child[3 * r + k] = ia[3 * r + k] - ur * v[k];
-        }
-    }
-    ([1.0, py, -px], u, v, inv_d)
+/// The mass matrix's factor (paper Eq. 5) by the same recursion, in each joint's own frame.
+///
+/// In the mass matrix no joint has armature, so what the links beyond joint i pass on through
+/// its pin is a 2×2 translational inertia `K_i` at the joint (the rotational row and column of
+/// the general recursion's `IA − U Vᵀ/D` vanish there). With the link vector `ρ_i` and the centre
+/// of mass at `r_i` from the joint (`⊥` turns a vector by +90°):
+///
+/// * `q_i = m_i r_i⊥ + K_{i+1} ρ_i⊥`, `D_i = m_i |r_i|² + I_i + ρ_i⊥ · K_{i+1} ρ_i⊥`,
+///   `K_i = K_{i+1} + m_i 1 − q_i q_iᵀ / D_i`;
+/// * the solve, from the tip: `y_i = (τ_i − τ_{i+1} − ρ_i × F_{i+1}) / D_i` and the force
+///   through the joint `F_i = F_{i+1} + q_i y_i`; from the base, the absolute
+///   `θ̈_i = y_i − q_i · a_i / D_i` and the next joint's acceleration `a_{i+1} = a_i + θ̈_i ρ_i⊥`.
+///
+/// Three numbers carried per joint instead of the general recursion's nine, and the solve gives
+/// absolute angular accelerations directly. The same mass matrix; the rounding differs.
+#[derive(Debug, Clone, Default)]
+pub struct MassFactor {
+    /// `ρ_i`, m.
+    pub(crate) rho: Vec<[f64; 2]>,
+    /// `q_i`, kg·m.
+    pub(crate) q: Vec<[f64; 2]>,
+    /// `1/D_i`, 1/(kg·m²).
+    pub(crate) inv_d: Vec<f64>,
 }
 
-impl AbaFactor<f64> {
-    /// Size the factor for `n` joints (the entries are left to be written).
+/// One joint of [`MassFactor`]: `k` holds `K_{i+1}` (xx, xy, yy) and is replaced by `K_i`; `rho`
+/// is `ρ_i`, `mr` is `m_i r_i⊥`, `d0` is `m_i |r_i|² + I_i`. Returns `(q_i, 1/D_i)`.
+#[inline(always)]
+pub(crate) fn mass_step(
+    k: &mut [f64; 3],
+    rho: [f64; 2],
+    mr: [f64; 2],
+    d0: f64,
+    m: f64,
+) -> ([f64; 2], f64) {
+    let rp = [-rho[1], rho[0]];
+    let kr = [k[0] * rp[0] + k[1] * rp[1], k[1] * rp[0] + k[2] * rp[1]];
+    let q = [mr[0] + kr[0], mr[1] + kr[1]];
+    let inv_d = 1.0 / (d0 + (rp[0] * kr[0] + rp[1] * kr[1]));
+    let g = [q[0] * inv_d, q[1] * inv_d];
+    *k = [
+        (k[0] + m) - g[0] * q[0],
+        k[1] - g[0] * q[1],
+        (k[2] + m) - g[1] * q[1],
+    ];
+    (q, inv_d)
+}
+
+impl MassFactor {
+    /// Size for `n` joints (the entries are left to be written).
     pub(crate) fn resize(&mut self, n: usize) {
-        self.axes.resize(n, [0.0; 3]);
-        self.u.resize(n, [0.0; 3]);
-        self.v.resize(n, [0.0; 3]);
+        self.rho.resize(n, [0.0; 2]);
+        self.q.resize(n, [0.0; 2]);
         self.inv_d.resize(n, 0.0);
     }
 
-    /// [`AbaFactor::factor`] of the mass matrix (paper Eq. 5) of a chain with joints `joints`
-    /// whose link i is a point mass `masses[i]` at `points[i]` with rotational inertia
-    /// `inertias[i]` ([`mass_step`]; the same bits as the general recursion).
-    pub fn factor_mass(
-        &mut self,
-        joints: &[[f64; 2]],
-        points: &[[f64; 2]],
-        masses: &[f64],
-        inertias: &[f64],
-    ) {
-        let n = points.len();
+    /// Factor for the link vectors `rho`, `mr[i] = m_i r_i⊥`, `d0[i] = m_i |r_i|² + I_i` and
+    /// the masses.
+    pub fn factor(&mut self, rho: &[[f64; 2]], mr: &[[f64; 2]], d0: &[f64], masses: &[f64]) {
+        let n = rho.len();
         self.resize(n);
-        let (joints, masses, inertias) = (&joints[..n], &masses[..n], &inertias[..n]);
-        let mut child = [0.0; 9];
+        let (mr, d0, masses) = (&mr[..n], &d0[..n], &masses[..n]);
+        let mut k = [0.0; 3];
         for i in (0..n).rev() {
-            let (s, u, v, inv_d) =
-                mass_step(&mut child, joints[i], points[i], masses[i], inertias[i]);
-            self.axes[i] = s;
-            self.u[i] = u;
-            self.v[i] = v;
+            let (q, inv_d) = mass_step(&mut k, rho[i], mr[i], d0[i], masses[i]);
+            self.rho[i] = rho[i];
+            self.q[i] = q;
             self.inv_d[i] = inv_d;
         }
     }
 
+    /// Solve `M θ̈ = τ` in place: `tau` holds joint-space generalised forces (for the joints'
+    /// relative angles) and is replaced by the absolute angular accelerations.
+    pub fn solve(&self, tau: &mut [f64]) {
+        let n = tau.len();
+        let (rho, q, inv_d) = (&self.rho[..n], &self.q[..n], &self.inv_d[..n]);
+        let mut f = [0.0; 2];
+        let mut t_next = 0.0;
+        for i in (0..n).rev() {
+            let t = tau[i];
+            let y = ((t - t_next) - (rho[i][0] * f[1] - rho[i][1] * f[0])) * inv_d[i];
+            f[0] += q[i][0] * y;
+            f[1] += q[i][1] * y;
+            t_next = t;
+            tau[i] = y;
+        }
+        let mut a = [0.0; 2];
+        for i in 0..n {
+            let acc = tau[i] - (q[i][0] * a[0] + q[i][1] * a[1]) * inv_d[i];
+            tau[i] = acc;
+            a[0] -= acc * rho[i][1];
+            a[1] += acc * rho[i][0];
+        }
+    }
+
+    /// [`MassFactor::solve`] for several right-hand sides of length `n` stored one after another
+    /// in `taus`, in place; up to four independent chains of dependent operations side by side.
+    pub fn solve_many(&self, taus: &mut [f64], n: usize) {
+        const LANES: usize = 4;
+        let (rho, q, inv_d) = (&self.rho[..n], &self.q[..n], &self.inv_d[..n]);
+        for group in taus.chunks_mut(LANES * n) {
+            let k = group.len() / n;
+            let mut f = [[0.0f64; 2]; LANES];
+            let mut t_next = [0.0f64; LANES];
+            for i in (0..n).rev() {
+                let (r, qi, d) = (rho[i], q[i], inv_d[i]);
+                for (j, (fj, tj)) in f.iter_mut().zip(t_next.iter_mut()).enumerate().take(k) {
+                    let x = &mut group[j * n + i];
+                    let t = *x;
+                    let y = ((t - *tj) - (r[0] * fj[1] - r[1] * fj[0])) * d;
+                    fj[0] += qi[0] * y;
+                    fj[1] += qi[1] * y;
+                    *tj = t;
+                    *x = y;
+                }
+            }
+            let mut a = [[0.0f64; 2]; LANES];
+            for i in 0..n {
+                let (r, qi, d) = (rho[i], q[i], inv_d[i]);
+                for (j, aj) in a.iter_mut().enumerate().take(k) {
+                    let x = &mut group[j * n + i];
+                    let acc = *x - (qi[0] * aj[0] + qi[1] * aj[1]) * d;
+                    *x = acc;
+                    aj[0] -= acc * r[1];
+                    aj[1] += acc * r[0];
+                }
+            }
+        }
+    }
+}
+
+impl AbaFactor<f64> {
     /// [`AbaFactor::solve`] for several right-hand sides of length `n` stored one after another
     /// in `taus`, in place. One solve is a chain of dependent multiply-adds, so its speed is set
     /// by their latency; up to four independent chains run side by side here.
@@ -328,41 +379,75 @@ mod tests {
         f
     }
 
-    #[test]
-    fn the_mass_matrix_factor_is_the_general_one_bit_for_bit() {
+    /// A random 9-link chain: the general factor of its mass matrix, and the joint-frame one.
+    fn mass_factors() -> (AbaFactor<f64>, MassFactor) {
         let mut x = 0.61_f64;
         let mut next = || {
             x = (x * 3.7 + 0.13).fract();
             x
         };
         let n = 9;
-        let (mut joints, mut points, mut masses, mut inertias) = (vec![], vec![], vec![], vec![]);
+        let (mut rho, mut mr, mut d0, mut masses) = (vec![], vec![], vec![], vec![]);
         let (mut bodies, mut axes) = (vec![], vec![]);
         let mut p = [0.0, 0.0];
         for i in 0..n {
-            joints.push(p);
             axes.push(joint_axis(p));
-            let q = [p[0] + 0.05 * (next() - 0.3), p[1] + 0.05 * (next() - 0.5)];
+            let link = [0.05 * (next() - 0.3), 0.05 * (next() - 0.5)];
             let c = next();
-            let xm = [p[0] + c * (q[0] - p[0]), p[1] + c * (q[1] - p[1])];
+            let r = [c * link[0], c * link[1]];
             let (m, rot) = (0.01 + next(), if i % 2 == 0 { 0.0 } else { 1e-4 * next() });
             let mut b = Inertia3::zero();
-            b.add_point(xm, m, 0.0, m);
+            b.add_point([p[0] + r[0], p[1] + r[1]], m, 0.0, m);
             b.add_rotational(rot);
             bodies.push(b);
-            points.push(xm);
+            rho.push(link);
+            mr.push([-m * r[1], m * r[0]]);
+            d0.push(m * (r[0] * r[0] + r[1] * r[1]) + rot);
             masses.push(m);
-            inertias.push(rot);
-            p = q;
+            p = [p[0] + link[0], p[1] + link[1]];
         }
         let mut general = AbaFactor::new();
         general.factor(&bodies, &vec![0.0; n], &axes);
-        let mut mass = AbaFactor::new();
-        mass.factor_mass(&joints, &points, &masses, &inertias);
-        assert_eq!(general.axes, mass.axes);
-        assert_eq!(general.u, mass.u);
-        assert_eq!(general.v, mass.v);
-        assert_eq!(general.inv_d, mass.inv_d);
+        let mut mass = MassFactor::default();
+        mass.factor(&rho, &mr, &d0, &masses);
+        (general, mass)
+    }
+
+    #[test]
+    fn the_joint_frame_mass_factor_solves_like_the_general_one() {
+        let (general, mass) = mass_factors();
+        let n = general.axes.len();
+        for k in 0..5 {
+            let tau: Vec<f64> = (0..n)
+                .map(|i| (((i + 3 * k) * 7919) % 101) as f64 * 1e-3 - 0.05)
+                .collect();
+            let mut want = tau.clone();
+            general.solve(&mut want);
+            let mut acc = 0.0;
+            for w in want.iter_mut() {
+                acc += *w;
+                *w = acc; // relative → absolute
+            }
+            let mut got = tau.clone();
+            mass.solve(&mut got);
+            let scale = want.iter().fold(0.0f64, |m, w| m.max(w.abs()));
+            for (g, w) in got.iter().zip(&want) {
+                assert!((g - w).abs() <= 1e-12 * scale, "{g} against {w}");
+            }
+        }
+        // Several right-hand sides at once: the same bits as one at a time.
+        for k in 1..=9 {
+            let rhs: Vec<f64> = (0..k * n)
+                .map(|i| ((i * 7919) % 101) as f64 - 50.0)
+                .collect();
+            let mut many = rhs.clone();
+            mass.solve_many(&mut many, n);
+            for (col, want) in rhs.chunks(n).zip(many.chunks(n)) {
+                let mut one = col.to_vec();
+                mass.solve(&mut one);
+                assert_eq!(one, want, "{k} right-hand sides");
+            }
+        }
     }
 
     #[test]

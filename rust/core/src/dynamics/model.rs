@@ -8,7 +8,7 @@
 //! Generalised forces are gathered as forces at points of links and converted to joint space as
 //! `τ_j = Σ_{i≥j} (x × F + torque)_i − p_j × Σ_{i≥j} F_i` — the Eq. 6 Jacobian transpose, in O(N).
 
-use crate::dynamics::aba::{mass_step, AbaFactor};
+use crate::dynamics::aba::{mass_step, MassFactor};
 use crate::dynamics::contact::{self, Active, ContactGeometry, Pair};
 use crate::dynamics::geometry::sincos;
 use crate::dynamics::rigid::{self, Point, Problem};
@@ -38,6 +38,10 @@ pub struct Model {
     com_lengths: Vec<f64>,
     /// `m_k g`: the weight of link k, N.
     weights: Vec<[f64; 2]>,
+    /// `m_k c_k L_k`, kg·m, and `m_k (c_k L_k)² + I_k`, kg·m²: link k's first and second moment
+    /// of mass about its joint.
+    mass_arms: Vec<f64>,
+    joint_inertias: Vec<f64>,
 }
 
 /// Scratch buffers reused across right-hand-side evaluations (no allocation in the hot loop).
@@ -46,9 +50,10 @@ pub struct Workspace {
     pub sin: Vec<f64>,
     pub cos: Vec<f64>,
     pub joints: Vec<[f64; 2]>,
-    /// The links' centres of mass (filled by `Model::rhs`, not by `Model::kinematics`).
+    /// The links' centres of mass (filled by `Model::rhs` under gravity only).
     pub(crate) mass_points: Vec<[f64; 2]>,
-    pub(crate) factor: AbaFactor<f64>,
+    /// The mass matrix's factor of the last right-hand side's angles.
+    pub(crate) factor: MassFactor,
     pub(crate) tau: Vec<f64>,
     link_moment: Vec<f64>,
     /// The contact forces of the right-hand side: (link, force, moment about the origin).
@@ -117,6 +122,15 @@ impl Model {
         let com_lengths = (0..n)
             .map(|k| chain.com_fractions[k] * chain.lengths[k])
             .collect();
+        let mass_arms = (0..n)
+            .map(|k| chain.masses[k] * (chain.com_fractions[k] * chain.lengths[k]))
+            .collect();
+        let joint_inertias = (0..n)
+            .map(|k| {
+                let r = chain.com_fractions[k] * chain.lengths[k];
+                chain.masses[k] * (r * r) + chain.inertias[k]
+            })
+            .collect();
         let weights = chain
             .masses
             .iter()
@@ -141,6 +155,8 @@ impl Model {
             g_coef,
             com_lengths,
             weights,
+            mass_arms,
+            joint_inertias,
         })
     }
 
@@ -152,7 +168,7 @@ impl Model {
             cos: vec![0.0; n],
             joints: vec![[0.0; 2]; n + 1],
             mass_points: vec![[0.0; 2]; n],
-            factor: AbaFactor::new(),
+            factor: MassFactor::default(),
             tau: vec![0.0; n],
             link_moment: vec![0.0; n],
             joint_vel: vec![[0.0; 2]; n + 1],
@@ -232,10 +248,8 @@ impl Model {
         if !self.slip_capped() {
             return [mu, mu];
         }
-        let n = self.n;
-        let points: Vec<[f64; 2]> = (0..n).map(|i| self.mass_point(i, ws)).collect();
-        let mut factor = AbaFactor::new();
-        factor.factor_mass(&ws.joints, &points, &self.masses, &self.inertias);
+        let mut factor = MassFactor::default();
+        self.factor_mass(&ws.sin, &ws.cos, &mut factor);
         let mut z = Vec::new();
         let (w_nn, w_nt) = self.point_mobility(&factor, pair.link, g, ws, &mut z);
         contact::capped_friction(mu, self.law.slip_cap, w_nn, w_nt)
@@ -253,7 +267,7 @@ impl Model {
     /// kinematics in `ws`; `z` is scratch.
     fn point_mobility(
         &self,
-        factor: &AbaFactor<f64>,
+        factor: &MassFactor,
         link: usize,
         g: &ContactGeometry,
         ws: &Workspace,
@@ -271,16 +285,36 @@ impl Model {
             }
         }
         factor.solve_many(z, n);
-        for col in z.chunks_mut(n) {
-            let mut acc = 0.0;
-            for v in col.iter_mut() {
-                acc += *v;
-                *v = acc;
-            }
-        }
         let w_nn = self.contact_row(link, g.s, nrm, &ws.sin, &ws.cos, &z[..n]);
         let w_nt = self.contact_row(link, g.s, nrm, &ws.sin, &ws.cos, &z[n..]);
         (w_nn, w_nt)
+    }
+
+    /// Factor the mass matrix of the angles whose sines and cosines are `sin`, `cos` into
+    /// `factor` (the right-hand side's tip sweep does the same, link by link).
+    fn factor_mass(&self, sin: &[f64], cos: &[f64], factor: &mut MassFactor) {
+        let n = self.n;
+        factor.resize(n);
+        let (sin, cos, len) = (&sin[..n], &cos[..n], &self.lengths[..n]);
+        let (arms, d0, masses) = (
+            &self.mass_arms[..n],
+            &self.joint_inertias[..n],
+            &self.masses[..n],
+        );
+        let (rho, q, inv_d) = (
+            &mut factor.rho[..n],
+            &mut factor.q[..n],
+            &mut factor.inv_d[..n],
+        );
+        let mut k = [0.0; 3];
+        for i in (0..n).rev() {
+            let (s, c) = (sin[i], cos[i]);
+            let r = [len[i] * c, len[i] * s];
+            let (qi, di) = mass_step(&mut k, r, [-(arms[i] * s), arms[i] * c], d0[i], masses[i]);
+            rho[i] = r;
+            q[i] = qi;
+            inv_d[i] = di;
+        }
     }
 
     /// Position of link i's centre of mass (after `kinematics`).
@@ -337,10 +371,9 @@ impl Model {
     /// A non-finite state gives non-finite rates.
     ///
     /// Three sweeps over the links: from the base, the kinematics, the bias's prefix sums and
-    /// the joint forces; from the tip, the bias's suffix sums, the link forces to joint space,
-    /// the mass matrix's factor and the first half of its solve; from the base, the second half
-    /// and the absolute accelerations. Each quantity is computed with the same operations, in
-    /// the same order, as the separate passes (`kinematics`, `factor_mass`, `AbaFactor::solve`).
+    /// the joint forces; from the tip, the bias's suffix sums, the link forces to joint space
+    /// (Eq. 6), the mass matrix's factor ([`MassFactor`]) and the first half of its solve; from
+    /// the base, the second half, which gives the absolute accelerations.
     pub fn rhs(&self, t: f64, y: &[f64], active: &[Active], out: &mut [f64], ws: &mut Workspace) {
         let n = self.n;
         let (theta, rest) = y.split_at(n);
@@ -366,8 +399,9 @@ impl Model {
         let capped = self.slip_capped();
         let factor_first = capped && active.iter().any(|a| a.live || !a.regime.stick);
         if factor_first {
-            ws.factor
-                .factor_mass(&ws.joints, &ws.mass_points, &self.masses, &self.inertias);
+            let mut factor = std::mem::take(&mut ws.factor);
+            self.factor_mass(&ws.sin, &ws.cos, &mut factor);
+            ws.factor = factor;
         }
         if !active.is_empty() {
             let mut jv = std::mem::take(&mut ws.joint_vel);
@@ -399,28 +433,25 @@ impl Model {
         } else {
             self.tip_sweep::<true, true>(omega, ws);
         }
-        // The solve's second half, and relative accelerations → absolute θ̈ (prefix sums).
+        // The solve's second half (`MassFactor::solve`): the absolute θ̈.
         let f = &ws.factor;
-        let (axes, v, inv_d) = (&f.axes[..n], &f.v[..n], &f.inv_d[..n]);
+        let (rho, q, inv_d) = (&f.rho[..n], &f.q[..n], &f.inv_d[..n]);
         let tau = &ws.tau[..n];
         let acc_out = &mut out[n..2 * n];
-        let mut a = [0.0; 3];
-        let mut acc = 0.0;
+        let mut a = [0.0; 2];
         for j in 0..n {
-            let (s, vj) = (axes[j], v[j]);
-            let y = (tau[j] - (vj[0] * a[0] + vj[1] * a[1] + vj[2] * a[2])) * inv_d[j];
-            a[0] += y;
-            a[1] += y * s[1];
-            a[2] -= y * -s[2];
-            acc += y;
+            let acc = tau[j] - (q[j][0] * a[0] + q[j][1] * a[1]) * inv_d[j];
             acc_out[j] = acc;
+            a[0] -= acc * rho[j][1];
+            a[1] += acc * rho[j][0];
         }
         out[..n].copy_from_slice(omega);
     }
 
-    /// The right-hand side's sweep from the base: sines, cosines, joints and mass points (as
-    /// `kinematics` and `mass_point`), the bias's prefix sums into `ws.link_moment` and the joint
-    /// forces of damping and springs (Eq. 3) into `ws.tau`.
+    /// The right-hand side's sweep from the base: sines, cosines, joints, the link vectors (into
+    /// the factor) and, under gravity, the mass points (as `kinematics` and `mass_point`); the
+    /// bias's prefix sums into `ws.link_moment` and the joint forces of damping and springs
+    /// (Eq. 3) into `ws.tau`.
     #[inline]
     fn base_sweep(&self, theta: &[f64], omega: &[f64], ws: &mut Workspace) {
         let n = self.n;
@@ -431,8 +462,11 @@ impl Model {
             &self.g_coef[..n],
         );
         let (b, k, rest) = (&self.damping[..n], &self.stiffness[..n], &self.rest[..n]);
+        let gravity = self.gravity != [0.0, 0.0];
+        ws.factor.resize(n);
         let (sin, cos) = (&mut ws.sin[..n], &mut ws.cos[..n]);
         let (joints, points) = (&mut ws.joints[..=n], &mut ws.mass_points[..n]);
+        let rho = &mut ws.factor.rho[..n];
         let (lm, tau) = (&mut ws.link_moment[..n], &mut ws.tau[..n]);
         let mut p = [0.0, 0.0];
         joints[0] = p;
@@ -440,18 +474,23 @@ impl Model {
         let mut sl = 0.0;
         let (mut w_prev, mut th_prev) = (0.0, 0.0);
         for i in 0..n {
+            // libm's, inlined (`geometry::sincos`): within 1 ulp, the same on every platform.
             let (s, c) = sincos(theta[i]);
             sin[i] = s;
             cos[i] = c;
-            let f = com_len[i];
-            points[i] = [p[0] + f * c, p[1] + f * s];
-            p = [p[0] + len[i] * c, p[1] + len[i] * s];
+            if gravity {
+                let f = com_len[i];
+                points[i] = [p[0] + f * c, p[1] + f * s];
+            }
+            let r = [len[i] * c, len[i] * s];
+            rho[i] = r;
+            p = [p[0] + r[0], p[1] + r[1]];
             joints[i + 1] = p;
             let w = omega[i];
             let w2 = w * w;
             lm[i] = 0.0 - g[i] * (s * cl - c * sl);
-            cl += len[i] * c * w2;
-            sl += len[i] * s * w2;
+            cl += r[0] * w2;
+            sl += r[1] * w2;
             tau[i] = -b[i] * (w - w_prev) - k[i] * (theta[i] - th_prev - rest[i]);
             w_prev = w;
             th_prev = theta[i];
@@ -460,37 +499,34 @@ impl Model {
 
     /// The right-hand side's sweep from the tip: the bias's suffix sums, gravity and the contact
     /// loads `ws.loads` on each link, the link forces to joint space (Eq. 6, suffix sums) added
-    /// to `ws.tau`; with `FACTOR` the mass matrix's factor into `ws.factor`, with `SOLVE` the
-    /// first half of its solve (`ws.tau` then holds the intermediate `u_i` of
-    /// [`AbaFactor::solve`]).
+    /// to `ws.tau`; with `FACTOR` the mass matrix's factor into `ws.factor` (whose link vectors
+    /// the base sweep wrote), with `SOLVE` the first half of its solve (`ws.tau` then holds the
+    /// `y_i` of [`MassFactor::solve`]).
     #[inline]
     fn tip_sweep<const FACTOR: bool, const SOLVE: bool>(&self, omega: &[f64], ws: &mut Workspace) {
         let n = self.n;
         let omega = &omega[..n];
         let (len, g) = (&self.lengths[..n], &self.g_coef[..n]);
-        let (masses, inertias, weights) =
-            (&self.masses[..n], &self.inertias[..n], &self.weights[..n]);
+        let (masses, arms, d0, weights) = (
+            &self.masses[..n],
+            &self.mass_arms[..n],
+            &self.joint_inertias[..n],
+            &self.weights[..n],
+        );
         let gravity = self.gravity != [0.0, 0.0];
         let (sin, cos) = (&ws.sin[..n], &ws.cos[..n]);
         let (joints, points) = (&ws.joints[..n], &ws.mass_points[..n]);
         let (lm, tau) = (&ws.link_moment[..n], &mut ws.tau[..n]);
         let loads = &ws.loads[..];
         let f = &mut ws.factor;
-        if FACTOR {
-            f.resize(n);
-        }
-        let (axes, u, v, inv_d) = (
-            &mut f.axes[..n],
-            &mut f.u[..n],
-            &mut f.v[..n],
-            &mut f.inv_d[..n],
-        );
+        let (rho, q, inv_d) = (&f.rho[..n], &mut f.q[..n], &mut f.inv_d[..n]);
         let mut cg = 0.0; // Σ_{k>j} g_k cos θ_k ω_k²
         let mut sg = 0.0;
         let mut fs = [0.0, 0.0];
         let mut ms = 0.0;
-        let mut child = [0.0; 9];
-        let mut pa = [0.0; 3];
+        let mut kj = [0.0; 3];
+        let mut fj_solve = [0.0; 2];
+        let mut t_next = 0.0;
         for j in (0..n).rev() {
             let (s, c) = (sin[j], cos[j]);
             let mut mj = lm[j] - len[j] * (s * cg - c * sg);
@@ -516,21 +552,19 @@ impl Model {
             let p = joints[j];
             let t = tau[j] + (ms - (fs[1] * p[0] - fs[0] * p[1]));
             if FACTOR {
-                let (sj, uj, vj, dj) = mass_step(&mut child, p, points[j], masses[j], inertias[j]);
-                axes[j] = sj;
-                u[j] = uj;
-                v[j] = vj;
+                let mr = [-(arms[j] * s), arms[j] * c];
+                let (qj, dj) = mass_step(&mut kj, rho[j], mr, d0[j], masses[j]);
+                q[j] = qj;
                 inv_d[j] = dj;
             }
             if SOLVE {
-                // Backward half of `AbaFactor::solve`: u_j = τ_j − S_jᵀ pA, pA += U_j u_j / D_j.
-                let (sj, uj) = (axes[j], u[j]);
-                let r = t - ((pa[0] + pa[1] * sj[1]) - pa[2] * -sj[2]);
-                let fr = r * inv_d[j];
-                pa[0] += uj[0] * fr;
-                pa[1] += uj[1] * fr;
-                pa[2] += uj[2] * fr;
-                tau[j] = r;
+                // The tip half of `MassFactor::solve`.
+                let r = rho[j];
+                let y = ((t - t_next) - (r[0] * fj_solve[1] - r[1] * fj_solve[0])) * inv_d[j];
+                fj_solve[0] += q[j][0] * y;
+                fj_solve[1] += q[j][1] * y;
+                t_next = t;
+                tau[j] = y;
             } else {
                 tau[j] = t;
             }
@@ -831,13 +865,6 @@ impl Problem {
             self.z.extend_from_slice(f);
         }
         ws.factor.solve_many(&mut self.z, n);
-        for col in self.z.chunks_mut(n) {
-            let mut acc = 0.0;
-            for v in col.iter_mut() {
-                acc += *v;
-                *v = acc;
-            }
-        }
         if let Some(f) = free {
             f.copy_from_slice(&self.z[2 * m * n..]);
             self.z.truncate(2 * m * n);
