@@ -442,20 +442,21 @@ impl Bdf {
     fn predict(&mut self, order: usize) {
         let co = self.co;
         let dim = self.dim;
+        let mut rows = self.d.chunks_exact(dim).take(order + 1);
         self.ypred.fill(0.0);
-        for row in self.d.chunks_exact(dim).take(order + 1) {
-            for (p, v) in self.ypred.iter_mut().zip(row) {
+        for (p, v) in self.ypred.iter_mut().zip(rows.next().expect("D_0")) {
+            *p += v;
+        }
+        // Rows 1..=order enter both sums (each in the same order as on its own).
+        self.psi.fill(0.0);
+        for (j, row) in rows.enumerate() {
+            let w = co.gamma[j + 1] / co.alpha[order];
+            for ((p, s), v) in self.ypred.iter_mut().zip(self.psi.iter_mut()).zip(row) {
                 *p += v;
+                *s += w * v;
             }
         }
         self.weights.fill(&self.ypred, &self.ypred, &mut self.scale);
-        self.psi.fill(0.0);
-        for (j, row) in self.d.chunks_exact(dim).enumerate().take(order + 1).skip(1) {
-            let w = co.gamma[j] / co.alpha[order];
-            for (p, v) in self.psi.iter_mut().zip(row) {
-                *p += w * v;
-            }
-        }
     }
 
     /// The implicit solve at `t_new` with `c = h / α_k`, retried once with a Jacobian at the
