@@ -111,6 +111,9 @@ pub fn prepare(scenario: &Scenario, variant: &Variant) -> Result<(Model, Start)>
 /// Simulate a validated scenario. When `control` is cancelled during the run the trajectory
 /// ends at the last output sample reached (check [`Control::is_cancelled`] to tell a cancelled
 /// run from a finished one).
+// Out of line: the instruction counts in docs/integrator.md are taken with callgrind's
+// `--toggle-collect='*simulate_scenario*'` on the `method_probe` example, which calls this.
+#[inline(never)]
 pub fn simulate_scenario(scenario: &Scenario, control: &Control) -> Result<Trajectory> {
     simulate_until(scenario, &|| control.is_cancelled())
 }
