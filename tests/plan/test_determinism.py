@@ -58,6 +58,7 @@ def test_refined_plans_are_identical_for_1_and_2_threads_and_on_dask(tmp_path):
     one = plan(path, threads=1)
     assert one.stop_reason == "goal" and one.distance <= 1e-5
     assert 0 < one.core["refinements"] < one.evaluations
+    assert one.refinements == one.core["refinements"]
     assert f"{one.core['refinements']} of them refining the best" in one.summary()
     assert plan(path, threads=2).core == one.core
     pytest.importorskip("distributed")

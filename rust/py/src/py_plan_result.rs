@@ -275,6 +275,12 @@ impl PyPlanResult {
         self.inner.failed_evaluations
     }
 
+    /// Of `evaluations`, the simulations of the local refinement near the goal.
+    #[getter]
+    fn refinements(&self) -> usize {
+        self.inner.refinements
+    }
+
     /// Failed simulations by kind.
     #[getter]
     fn failures(&self) -> std::collections::BTreeMap<String, usize> {
