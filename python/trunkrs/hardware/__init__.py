@@ -13,30 +13,85 @@ See ``docs/hardware.md``."""
 
 from __future__ import annotations
 
-from trunkrs.hardware.drive import DriveConfig, ElmoDrive
-from trunkrs.hardware.errors import (
-    DriveConnectionError,
-    DriveError,
-    DriveFault,
-    DriveProtocolError,
-    DriveTimeout,
-    MotorConfigError,
-    ProfileError,
-    SessionTerminated,
-    WatchdogTimeout,
-)
-from trunkrs.hardware.execute import RunSummary, run_profile
-from trunkrs.hardware.log import DriveLogWriter, profile_from_log, read_drive_log
-from trunkrs.hardware.motor import MotorModel, default_motor_path, load_motor
-from trunkrs.hardware.plant import InertiaDampingPlant, Plant
-from trunkrs.hardware.profile import (
-    ConstantTorque,
-    PiecewiseLinearTorque,
-    load_profile,
-    piecewise_toml,
-)
-from trunkrs.hardware.protocol import DriveStatus, MotorFaults, decode_mf
-from trunkrs.hardware.session import DriveSession, Sample, SessionConfig, StopReport
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from trunkrs.hardware.drive import DriveConfig, ElmoDrive
+    from trunkrs.hardware.errors import (
+        DriveConnectionError,
+        DriveError,
+        DriveFault,
+        DriveProtocolError,
+        DriveTimeout,
+        MotorConfigError,
+        ProfileError,
+        SessionTerminated,
+        WatchdogTimeout,
+    )
+    from trunkrs.hardware.execute import RunSummary, run_profile
+    from trunkrs.hardware.log import DriveLogWriter, profile_from_log, read_drive_log
+    from trunkrs.hardware.motor import MotorModel, default_motor_path, load_motor
+    from trunkrs.hardware.plant import InertiaDampingPlant, Plant
+    from trunkrs.hardware.profile import (
+        ConstantTorque,
+        PiecewiseLinearTorque,
+        load_profile,
+        piecewise_toml,
+    )
+    from trunkrs.hardware.protocol import DriveStatus, MotorFaults, decode_mf
+    from trunkrs.hardware.session import DriveSession, Sample, SessionConfig, StopReport
+
+# Each name's module, imported on first use: `import trunkrs.hardware.errors` (as the command
+# line's parser does) must not load pyserial and the drive session.
+_MODULE_OF = {
+    "ConstantTorque": "profile",
+    "DriveConfig": "drive",
+    "DriveConnectionError": "errors",
+    "DriveError": "errors",
+    "DriveFault": "errors",
+    "DriveLogWriter": "log",
+    "DriveProtocolError": "errors",
+    "DriveSession": "session",
+    "DriveStatus": "protocol",
+    "DriveTimeout": "errors",
+    "ElmoDrive": "drive",
+    "InertiaDampingPlant": "plant",
+    "MotorConfigError": "errors",
+    "MotorFaults": "protocol",
+    "MotorModel": "motor",
+    "PiecewiseLinearTorque": "profile",
+    "Plant": "plant",
+    "ProfileError": "errors",
+    "RunSummary": "execute",
+    "Sample": "session",
+    "SessionConfig": "session",
+    "SessionTerminated": "errors",
+    "StopReport": "session",
+    "WatchdogTimeout": "errors",
+    "decode_mf": "protocol",
+    "default_motor_path": "motor",
+    "load_motor": "motor",
+    "load_profile": "profile",
+    "piecewise_toml": "profile",
+    "profile_from_log": "log",
+    "read_drive_log": "log",
+    "run_profile": "execute",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f"module 'trunkrs.hardware' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"trunkrs.hardware.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_MODULE_OF))
+
 
 __all__ = [
     "ConstantTorque",

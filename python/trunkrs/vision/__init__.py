@@ -14,44 +14,101 @@ See docs/vision.md for the calibration convention (world frame, board orientatio
 
 from __future__ import annotations
 
-from trunkrs.vision.calibration import Calibration, calibrate, find_board_corners
-from trunkrs.vision.compare import (
-    Comparison,
-    align_start,
-    closest_approach,
-    compare_trajectories,
-    detect_start,
-    resample_arclength,
-    rms_deviation_arclength,
-    rms_deviation_time,
-)
-from trunkrs.vision.errors import (
-    CalibrationError,
-    MarkerError,
-    SceneError,
-    TrackingError,
-    VisionError,
-)
-from trunkrs.vision.markers import (
-    DEFAULT_MARKERS,
-    Blob,
-    MarkerConfig,
-    MarkerSpec,
-    detect_blobs,
-    detect_one,
-    marker_mask,
-    propose_hsv_range,
-)
-from trunkrs.vision.plots import plot_comparison, plot_track
-from trunkrs.vision.scene import (
-    DEFAULT_SCENARIO,
-    Obstacle,
-    Scene,
-    extract_scene,
-    scenario_toml,
-    write_scenario,
-)
-from trunkrs.vision.video_track import TipTrajectory, track_video
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from trunkrs.vision.calibration import Calibration, calibrate, find_board_corners
+    from trunkrs.vision.compare import (
+        Comparison,
+        align_start,
+        closest_approach,
+        compare_trajectories,
+        detect_start,
+        resample_arclength,
+        rms_deviation_arclength,
+        rms_deviation_time,
+    )
+    from trunkrs.vision.errors import (
+        CalibrationError,
+        MarkerError,
+        SceneError,
+        TrackingError,
+        VisionError,
+    )
+    from trunkrs.vision.markers import (
+        DEFAULT_MARKERS,
+        Blob,
+        MarkerConfig,
+        MarkerSpec,
+        detect_blobs,
+        detect_one,
+        marker_mask,
+        propose_hsv_range,
+    )
+    from trunkrs.vision.plots import plot_comparison, plot_track
+    from trunkrs.vision.scene import (
+        DEFAULT_SCENARIO,
+        Obstacle,
+        Scene,
+        extract_scene,
+        scenario_toml,
+        write_scenario,
+    )
+    from trunkrs.vision.video_track import TipTrajectory, track_video
+
+# Each name's module, imported on first use: `import trunkrs.vision.errors` (as the command
+# line's parser does) must not load OpenCV.
+_MODULE_OF = {
+    "DEFAULT_MARKERS": "markers",
+    "DEFAULT_SCENARIO": "scene",
+    "Blob": "markers",
+    "Calibration": "calibration",
+    "CalibrationError": "errors",
+    "Comparison": "compare",
+    "MarkerConfig": "markers",
+    "MarkerError": "errors",
+    "MarkerSpec": "markers",
+    "Obstacle": "scene",
+    "Scene": "scene",
+    "SceneError": "errors",
+    "TipTrajectory": "video_track",
+    "TrackingError": "errors",
+    "VisionError": "errors",
+    "align_start": "compare",
+    "calibrate": "calibration",
+    "closest_approach": "compare",
+    "compare_trajectories": "compare",
+    "detect_blobs": "markers",
+    "detect_one": "markers",
+    "detect_start": "compare",
+    "extract_scene": "scene",
+    "find_board_corners": "calibration",
+    "marker_mask": "markers",
+    "plot_comparison": "plots",
+    "plot_track": "plots",
+    "propose_hsv_range": "markers",
+    "resample_arclength": "compare",
+    "rms_deviation_arclength": "compare",
+    "rms_deviation_time": "compare",
+    "scenario_toml": "scene",
+    "track_video": "video_track",
+    "write_scenario": "scene",
+}
+
+
+def __getattr__(name: str) -> Any:
+    module = _MODULE_OF.get(name)
+    if module is None:
+        raise AttributeError(f"module 'trunkrs.vision' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"trunkrs.vision.{module}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_MODULE_OF))
+
 
 __all__ = [
     "DEFAULT_MARKERS",
