@@ -13,7 +13,9 @@
 //! finite-difference θ-derivative.
 
 use super::step_control::StepControl;
-use super::system::{record_dominant, rms, start_rhs_and_step, ErrorWeights, StepFailure, System};
+use super::system::{
+    record_dominant_of, rms, start_rhs_and_step, ErrorWeights, StepFailure, System,
+};
 use crate::dynamics::aba::AbaFactor;
 use crate::integrator::newton::{Jacobian, Scratch};
 use crate::integrator::stepper::impl_stepper;
@@ -172,7 +174,6 @@ pub struct Bdf {
     fcur: Vec<f64>,
     dy: Vec<f64>,
     scale: Vec<f64>,
-    err: Vec<f64>,
     tmp: Vec<f64>,
     /// Constant step and order, no error control (for verifying the order of the formulas).
     fixed: bool,
@@ -236,7 +237,6 @@ impl Bdf {
             fcur: f,
             dy: z(),
             scale: z(),
-            err: z(),
             tmp: Vec::new(),
             fixed: false,
         }
@@ -485,12 +485,17 @@ impl Bdf {
     /// the new state).
     fn error_norm(&mut self, sys: &mut System, order: usize) -> f64 {
         self.weights.fill(&self.ycur, &self.ycur, &mut self.scale);
-        for (e, v) in self.err.iter_mut().zip(&self.dcur) {
-            *e = self.co.error_const[order] * v;
+        // rms(C_k d) and the dominant block's count in one pass (the same sums, in order).
+        let c = self.co.error_const[order];
+        let n = sys.model.n.min(self.dim);
+        let (mut total, mut blocks) = (0.0f64, [0.0f64; 3]);
+        for (k, (v, w)) in self.dcur.iter().zip(&self.scale).enumerate() {
+            let q = (c * v / w) * (c * v / w);
+            total += q;
+            blocks[usize::from(k >= n) + usize::from(k >= 2 * n)] += q;
         }
-        let error_norm = rms(&self.err, &self.scale);
-        record_dominant(&self.err, &self.scale, sys.model.n, &mut sys.stats);
-        error_norm
+        record_dominant_of(blocks, &mut sys.stats);
+        (total / self.dim.max(1) as f64).sqrt()
     }
 
     /// The differences after an accepted step of order `order` with correction d:

@@ -66,6 +66,11 @@ pub fn record_dominant(v: &[f64], scale: &[f64], n: usize, stats: &mut SolverSta
             blocks[blk] += (a / b) * (a / b);
         }
     }
+    record_dominant_of(blocks, stats);
+}
+
+/// Count which block dominates, from the blocks' sums of squares (angles, rates, slips).
+pub fn record_dominant_of(blocks: [f64; 3], stats: &mut SolverStats) {
     if blocks[0] >= blocks[1] && blocks[0] >= blocks[2] {
         stats.error_dominated_by_angles += 1;
     } else if blocks[1] >= blocks[2] {
