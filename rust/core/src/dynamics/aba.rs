@@ -19,24 +19,24 @@ impl<T: Scalar> Inertia3<T> {
     pub fn zero() -> Self {
         Inertia3([T::zero(); 9])
     }
-    /// `IA s`.
+    /// `IA s` for a joint axis `s = (1, s₁, s₂)` (the product with the 1 is exact and left out).
     #[inline]
     fn mul_vec_real(&self, s: [f64; 3]) -> [T; 3] {
         let m = &self.0;
         [
-            m[0] * s[0] + m[1] * s[1] + m[2] * s[2],
-            m[3] * s[0] + m[4] * s[1] + m[5] * s[2],
-            m[6] * s[0] + m[7] * s[1] + m[8] * s[2],
+            m[0] + m[1] * s[1] + m[2] * s[2],
+            m[3] + m[4] * s[1] + m[5] * s[2],
+            m[6] + m[7] * s[1] + m[8] * s[2],
         ]
     }
-    /// `IAᵀ s`.
+    /// `IAᵀ s` for a joint axis `s = (1, s₁, s₂)`.
     #[inline]
     fn tmul_vec_real(&self, s: [f64; 3]) -> [T; 3] {
         let m = &self.0;
         [
-            m[0] * s[0] + m[3] * s[1] + m[6] * s[2],
-            m[1] * s[0] + m[4] * s[1] + m[7] * s[2],
-            m[2] * s[0] + m[5] * s[1] + m[8] * s[2],
+            m[0] + m[3] * s[1] + m[6] * s[2],
+            m[1] + m[4] * s[1] + m[7] * s[2],
+            m[2] + m[5] * s[1] + m[8] * s[2],
         ]
     }
     /// Add a rotational inertia `i` (about any point: it only enters the ω-ω entry).
@@ -112,7 +112,8 @@ impl<T: Scalar> AbaFactor<T> {
     }
 
     /// Factor: `bodies[i]` is the spatial inertia of link i, `armature[i]` the joint-space diagonal
-    /// term of joint i, `axes[i]` its motion vector.
+    /// term of joint i, `axes[i]` its motion vector ([`joint_axis`]: its first entry is 1, and the
+    /// products with it are left out, as exact).
     pub fn factor(&mut self, bodies: &[Inertia3<T>], armature: &[T], axes: &[[f64; 3]]) {
         let n = bodies.len();
         self.axes.clear();
@@ -126,9 +127,10 @@ impl<T: Scalar> AbaFactor<T> {
             let mut ia = bodies[i];
             ia.add(&child);
             let s = axes[i];
+            debug_assert!(s[0] == 1.0, "a revolute joint's axis (joint_axis)");
             let u = ia.mul_vec_real(s);
             let v = ia.tmul_vec_real(s);
-            let d = u[0] * s[0] + u[1] * s[1] + u[2] * s[2] + armature[i];
+            let d = u[0] + u[1] * s[1] + u[2] * s[2] + armature[i];
             let inv_d = T::from(1.0) / d;
             self.u[i] = u;
             self.v[i] = v;
@@ -152,7 +154,7 @@ impl<T: Scalar> AbaFactor<T> {
         let mut pa = [T::zero(); 3];
         // Backward: u_i = τ_i − S_iᵀ pA_i, then the parent's pA gains U_i u_i / D_i.
         for (((t, s), ui), d) in tau.iter_mut().zip(axes).zip(u).zip(inv_d).rev() {
-            let r = *t - (pa[0] * s[0] + pa[1] * s[1] + pa[2] * s[2]);
+            let r = *t - (pa[0] + pa[1] * s[1] + pa[2] * s[2]);
             *t = r;
             let f = r * *d;
             pa[0] += ui[0] * f;
@@ -164,7 +166,7 @@ impl<T: Scalar> AbaFactor<T> {
         for (((t, s), vi), d) in tau.iter_mut().zip(axes).zip(v).zip(inv_d) {
             let y = (*t - (vi[0] * a[0] + vi[1] * a[1] + vi[2] * a[2])) * *d;
             *t = y;
-            a[0] += y * s[0];
+            a[0] += y;
             a[1] += y * s[1];
             a[2] += y * s[2];
         }
@@ -221,6 +223,7 @@ pub(crate) fn mass_step(
 
 impl MassFactor {
     /// Size for `n` joints (the entries are left to be written).
+    #[inline]
     pub(crate) fn resize(&mut self, n: usize) {
         self.rho.resize(n, [0.0; 2]);
         self.q.resize(n, [0.0; 2]);
@@ -321,7 +324,7 @@ impl AbaFactor<f64> {
                 let (s, ui, d) = (axes[i], u[i], inv_d[i]);
                 for (j, p) in pa.iter_mut().enumerate().take(k) {
                     let t = &mut group[j * n + i];
-                    let r = *t - (p[0] * s[0] + p[1] * s[1] + p[2] * s[2]);
+                    let r = *t - (p[0] + p[1] * s[1] + p[2] * s[2]);
                     *t = r;
                     let f = r * d;
                     p[0] += ui[0] * f;
@@ -336,7 +339,7 @@ impl AbaFactor<f64> {
                     let t = &mut group[j * n + i];
                     let y = (*t - (vi[0] * q[0] + vi[1] * q[1] + vi[2] * q[2])) * d;
                     *t = y;
-                    q[0] += y * s[0];
+                    q[0] += y;
                     q[1] += y * s[1];
                     q[2] += y * s[2];
                 }

@@ -58,7 +58,6 @@ pub struct Workspace {
     link_moment: Vec<f64>,
     /// The contact forces of the right-hand side: (link, force, moment about the origin).
     loads: Vec<(usize, [f64; 2], f64)>,
-    joint_vel: Vec<[f64; 2]>,
     /// Rigid contact: the contact problem of the last right-hand side, its free values and
     /// targets, and the forces (F_n, F_t) it found, one per active contact.
     pub(crate) rigid: rigid::Problem,
@@ -171,7 +170,6 @@ impl Model {
             factor: MassFactor::default(),
             tau: vec![0.0; n],
             link_moment: vec![0.0; n],
-            joint_vel: vec![[0.0; 2]; n + 1],
             ..Workspace::default()
         }
     }
@@ -341,30 +339,18 @@ impl Model {
         )
     }
 
-    /// Velocity of the material point at arc fraction `s` of link `i`, given joint velocities.
+    /// Velocity of the material point at arc fraction `s` of link `i` at rates `omega`: the
+    /// joint velocities as prefix sums up to link `i` only.
     #[inline]
-    fn point_velocity<T: Scalar>(
-        &self,
-        i: usize,
-        s: f64,
-        rates: &[T],
-        jv: &[[T; 2]],
-        ws: &Workspace,
-    ) -> [T; 2] {
-        let f = rates[i] * (s * self.lengths[i]);
-        [jv[i][0] - f * ws.sin[i], jv[i][1] + f * ws.cos[i]]
-    }
-
-    /// Velocities of every joint for angular rates `rates` (generic: also used on Newton vectors).
-    fn joint_velocities<T: Scalar>(&self, rates: &[T], ws: &Workspace, out: &mut Vec<[T; 2]>) {
-        out.clear();
-        let mut v = [T::zero(), T::zero()];
-        out.push(v);
-        for i in 0..self.n {
-            let f = rates[i] * self.lengths[i];
-            v = [v[0] - f * ws.sin[i], v[1] + f * ws.cos[i]];
-            out.push(v);
+    fn material_velocity(&self, i: usize, s: f64, omega: &[f64], ws: &Workspace) -> [f64; 2] {
+        let (len, sin, cos) = (&self.lengths[..=i], &ws.sin[..=i], &ws.cos[..=i]);
+        let mut v = [0.0, 0.0];
+        for j in 0..i {
+            let f = omega[j] * len[j];
+            v = [v[0] - f * sin[j], v[1] + f * cos[j]];
         }
+        let f = omega[i] * (s * len[i]);
+        [v[0] - f * sin[i], v[1] + f * cos[i]]
     }
 
     /// Right-hand side `ẏ = f(t, y)` with the active contact set `active` (ξ in the same order).
@@ -404,12 +390,10 @@ impl Model {
             ws.factor = factor;
         }
         if !active.is_empty() {
-            let mut jv = std::mem::take(&mut ws.joint_vel);
             let mut z = std::mem::take(&mut ws.cap_z);
-            self.joint_velocities(omega, ws, &mut jv);
             for (k, a) in active.iter().enumerate() {
                 let g = self.pair_geometry(a.pair, ws);
-                let v = self.point_velocity(a.pair.link, g.s, omega, &jv, ws);
+                let v = self.material_velocity(a.pair.link, g.s, omega, ws);
                 let mu = if capped && (a.live || !a.regime.stick) {
                     let (w_nn, w_nt) = self.point_mobility(&ws.factor, a.pair.link, &g, ws, &mut z);
                     contact::capped_friction(self.law.friction, self.law.slip_cap, w_nn, w_nt)
@@ -425,7 +409,6 @@ impl Model {
                 ws.loads.push((a.pair.link, cf.force, cross(g.q, cf.force)));
                 out[2 * n + k] = cf.xi_rate;
             }
-            ws.joint_vel = jv;
             ws.cap_z = z;
         }
         if factor_first {
@@ -728,7 +711,7 @@ impl Model {
     pub fn kinetic_energy(&self, theta: &[f64], omega: &[f64], ws: &mut Workspace) -> f64 {
         self.kinematics(theta, ws);
         // One pass: the joint velocity (prefix sum) and the mass point's velocity on it, with
-        // the same operations as `joint_velocities` and `point_velocity`.
+        // the same operations as `material_velocity`.
         let mut jv = [0.0f64, 0.0];
         let mut e = 0.0;
         for i in 0..self.n {
