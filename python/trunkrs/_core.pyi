@@ -126,6 +126,7 @@ def plan(
     plan_contact_model: str | None = None,
     screen: bool | None = None,
     goal: float | None = None,
+    refine: bool | None = None,
     evaluator: Callable[[list[list[float]]], tuple[list[float], list[float], list[str | None]]]
     | None = None,
 ) -> PlanResult: ...

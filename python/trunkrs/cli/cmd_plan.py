@@ -76,6 +76,24 @@ def add_common(p: argparse.ArgumentParser) -> None:
         help="plan.screen = false: the GA simulates as [sim] and [contact] say, without the "
         "default screening (rtol 1e-4, atol 1e-6, rigid contact; none in a scene with gates)",
     )
+    refine = p.add_mutually_exclusive_group()
+    refine.add_argument(
+        "--refine",
+        dest="refine",
+        action="store_const",
+        const=True,
+        default=None,
+        help="plan.refine = true: refine the best point locally near the goal, also for a "
+        "target with direction terms (default, neither flag: plan.refine; absent, on with a "
+        "goal and a target without direction terms)",
+    )
+    refine.add_argument(
+        "--no-refine",
+        dest="refine",
+        action="store_const",
+        const=False,
+        help="plan.refine = false: the GA alone near the goal, no local refinement",
+    )
     p.add_argument(
         "--dask",
         metavar="ADDRESS",
@@ -194,6 +212,7 @@ def execute(args: argparse.Namespace) -> int:
             plan_contact_model=args.plan_contact_model,
             screen=False if args.no_screen else None,
             goal=args.goal,
+            refine=args.refine,
             client=client,
             callback=announce,
             direction_weight=args.direction_weight,

@@ -20,7 +20,8 @@ tolerances. ``[plan] rtol`` /
 ``atol`` (or the ``plan_rtol=`` / ``plan_atol=`` arguments) set their integrator tolerances and
 ``[plan] contact_model`` (or ``plan_contact_model=``) their contact model (``"rigid"`` or
 ``"penalty"``) explicitly; ``screen=False`` simulates as ``[sim]`` and ``[contact]`` say. The run
-stops early once a verified best cost is within ``[plan] goal`` (default 1e-4 m). The best point
+stops early once a verified best cost is within ``[plan] goal`` (default 1e-4 m); near it the
+best point is refined locally (``[plan] refine``, or ``refine=``; docs/planner.md). The best point
 is then re-simulated at the scenario's ``[sim]`` tolerances with its ``[contact]`` model:
 :attr:`PlanResult.cost` and :attr:`PlanResult.distance` come from that verification,
 :attr:`PlanResult.screen_cost` is the GA's own cost of the point.
@@ -111,6 +112,7 @@ def _run(
     plan_contact_model: Any = None,
     screen: Any = None,
     goal: Any = None,
+    refine: Any = None,
     client: Any = None,
     target_keys: dict[str, Any] | None = None,
 ) -> PlanResult:
@@ -135,6 +137,7 @@ def _run(
         "screen": _bool_arg("plan.screen", screen),
         # The core checks it (finite, >= 0), naming plan.goal.
         "goal": float_arg("plan.goal", goal, PlanError),
+        "refine": _bool_arg("plan.refine", refine),
     }
     if callback is not None and not callable(callback):
         raise PlanError(f"callback must be callable, not {type(callback).__name__}")
@@ -326,6 +329,7 @@ def plan(
     plan_contact_model: str | None = None,
     screen: bool | None = None,
     goal: float | None = None,
+    refine: bool | None = None,
     client: Any = None,
     target: tuple[float, float] | None = None,
     velocity: tuple[float, float] | None = None,
@@ -365,7 +369,9 @@ def plan(
     ``goal`` (m)
     overrides ``[plan] goal``, the good-enough stop (default 1e-4): the run stops once its best
     plan, verified with the scenario's own model and tolerances, has a cost within it; 0 keeps
-    only the stall rule.
+    only the stall rule. ``refine`` overrides ``[plan] refine``, the local refinement of the
+    best point near the goal (default: on with a goal and a target without direction terms;
+    ``False``: the GA alone, ``PlanResult.refinements`` is 0).
     ``client``: a ``distributed.Client``; each generation is then simulated on its workers
     (bit-identical to the local plan; see :func:`connect_dask`).
     ``target`` ((x, y) m), ``velocity`` and ``orientation`` (directions) and ``window``
@@ -397,6 +403,7 @@ def plan(
         plan_contact_model=plan_contact_model,
         screen=screen,
         goal=goal,
+        refine=refine,
         client=client,
         target_keys={
             "target": target,

@@ -151,6 +151,14 @@ struct PlanArgs {
     /// screening (rtol 1e-4, rigid contact).
     #[arg(long)]
     no_screen: bool,
+    /// Refine the best point locally near the goal (plan.refine = true), also for a target
+    /// with direction terms. Default (neither flag): plan.refine, absent on with a goal and a
+    /// target without direction terms.
+    #[arg(long, conflicts_with = "no_refine")]
+    refine: bool,
+    /// The GA alone near the goal (plan.refine = false): no local refinement.
+    #[arg(long)]
+    no_refine: bool,
 }
 
 /// `--plan-contact-model`: the values of `contact.model`, refused with the core's message.
@@ -409,6 +417,11 @@ fn run_plan(args: PlanArgs, kind: PlanKind, control: &Control) -> Result<(), Fai
         contact_model: args.plan_contact_model,
         goal: args.goal,
         screen: args.no_screen.then_some(false),
+        refine: match (args.refine, args.no_refine) {
+            (true, _) => Some(true),
+            (_, true) => Some(false),
+            _ => None,
+        },
         ..PlanOptions::default()
     };
     // Validate the settings (and the budget cap) before the first simulation.

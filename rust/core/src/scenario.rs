@@ -152,6 +152,13 @@ pub struct PlanSettings {
     /// and the generation cap stop it.
     #[serde(default = "default_goal")]
     pub goal: f64,
+    /// Local refinement near the goal (docs/planner.md, "Good-enough stop"): once the best cost
+    /// is within 100 × `goal`, refine the best point by a gradient and a secant step. `None`
+    /// (the default): on with a goal and a target without direction terms; `Some(false)`: the
+    /// GA alone; `Some(true)`: on with a goal, also with direction terms. No effect without a
+    /// goal.
+    #[serde(default)]
+    pub refine: Option<bool>,
 }
 
 fn default_true() -> bool {
@@ -191,6 +198,7 @@ impl Default for PlanSettings {
             contact_model: None,
             screen: true,
             goal: DEFAULT_GOAL,
+            refine: None,
         }
     }
 }

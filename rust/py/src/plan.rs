@@ -350,6 +350,7 @@ fn options(
     contact_model: Option<&str>,
     screen: Option<bool>,
     goal: Option<f64>,
+    refine: Option<bool>,
 ) -> PyResult<PlanOptions> {
     let plan_count = |name: &str, v: Option<i64>, min: i64| -> PyResult<Option<usize>> {
         count_arg(name, v, min).map_err(|_| {
@@ -379,6 +380,7 @@ fn options(
         screen,
         // Checked by the core (`effective_settings`), errors naming plan.goal.
         goal,
+        refine,
         ..PlanOptions::default()
     })
 }
@@ -402,7 +404,9 @@ fn threads_arg(threads: Option<i64>) -> PyResult<Option<usize>> {
 /// `plan.contact_model`, their contact model; the best point is re-simulated at `[sim]`'s
 /// tolerances with `[contact]`'s model (`cost`, `closest`), the GA's own cost of it is
 /// `screen_cost`. `screen` overrides `plan.screen` (default screening on or off) and `goal`
-/// `plan.goal` (m; the good-enough stop, 0: off). `evaluator(points)`, if given, computes each
+/// `plan.goal` (m; the good-enough stop, 0: off); `refine` overrides `plan.refine` (the local
+/// refinement near the goal; default: on with a goal and a target without direction terms).
+/// `evaluator(points)`, if given, computes each
 /// generation's simulations instead of the local pool (e.g. on Dask): a list of points in,
 /// `(costs, gate_violations, failures)` out, as `PlanProblem.scores` returns them for the
 /// screening settings. `progress(dict)` is
@@ -412,7 +416,7 @@ fn threads_arg(threads: Option<i64>) -> PyResult<Option<usize>> {
 /// evaluations_per_s); returning False stops the run. Ctrl-C raises
 /// `trunkrs.errors.InterruptedRun` whose `result` is the partial result.
 #[pyfunction]
-#[pyo3(signature = (scenario, kind="torque_angle", threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None, plan_rtol=None, plan_atol=None, plan_contact_model=None, screen=None, goal=None, evaluator=None))]
+#[pyo3(signature = (scenario, kind="torque_angle", threads=None, progress=None, seed=None, generations=None, population=None, stall_generations=None, direction_weight=None, target_cost=None, max_evaluations=None, plan_rtol=None, plan_atol=None, plan_contact_model=None, screen=None, goal=None, refine=None, evaluator=None))]
 #[allow(clippy::too_many_arguments)]
 fn plan<'py>(
     py: Python<'py>,
@@ -432,6 +436,7 @@ fn plan<'py>(
     plan_contact_model: Option<&str>,
     screen: Option<bool>,
     goal: Option<f64>,
+    refine: Option<bool>,
     evaluator: Option<Bound<'py, PyAny>>,
 ) -> PyResult<PyPlanResult> {
     let o = PlanOptions {
@@ -448,6 +453,7 @@ fn plan<'py>(
             plan_contact_model,
             screen,
             goal,
+            refine,
         )?
     };
     let threads = threads_arg(threads)?;

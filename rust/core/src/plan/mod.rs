@@ -103,8 +103,8 @@ pub struct PlanOptions {
     pub screen: Option<bool>,
     /// Override `plan.goal`, m: the good-enough stop (0: off).
     pub goal: Option<f64>,
-    /// Whether the good-enough stop refines the best point locally near the goal (default:
-    /// with a goal and a target without direction terms; docs/planner.md).
+    /// Override `plan.refine`: whether the good-enough stop refines the best point locally near
+    /// the goal (default: with a goal and a target without direction terms; docs/planner.md).
     pub refine: Option<bool>,
 }
 
@@ -143,6 +143,9 @@ pub fn effective_settings(plan: &PlanSettings, options: &PlanOptions) -> Result<
     }
     if let Some(g) = options.goal {
         p.goal = g;
+    }
+    if options.refine.is_some() {
+        p.refine = options.refine;
     }
     p.validate()?;
     let cap = options.max_evaluations.unwrap_or(DEFAULT_MAX_EVALUATIONS);
@@ -300,7 +303,7 @@ fn solve<V: Variables>(
     };
     let mut ga_set = ga_settings(&settings, options);
     // The refinement aims at a zero of the cost: a distance, not a cost with direction terms.
-    ga_set.refine = ga_set.goal.is_some() && options.refine.unwrap_or(!obj.has_directions());
+    ga_set.refine = ga_set.goal.is_some() && settings.refine.unwrap_or(!obj.has_directions());
     let ga = minimize(&problem, &ga_set, observer)?;
     let verified = verify(&ga, &screen, |x| {
         problem.score_in(&sc, x, &Control::default())

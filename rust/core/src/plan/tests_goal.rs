@@ -161,6 +161,23 @@ fn the_cost_function_scores_as_the_ga_does() {
 }
 
 #[test]
+fn refine_option_overrides_the_file_and_the_file_the_default() {
+    let mut sc = small();
+    let eff = |plan: &crate::scenario::PlanSettings, refine| {
+        let o = PlanOptions {
+            refine,
+            ..PlanOptions::default()
+        };
+        effective_settings(plan, &o).unwrap().refine
+    };
+    assert_eq!(eff(&sc.plan, None), None);
+    assert_eq!(eff(&sc.plan, Some(false)), Some(false));
+    sc.plan.refine = Some(false);
+    assert_eq!(eff(&sc.plan, None), Some(false));
+    assert_eq!(eff(&sc.plan, Some(true)), Some(true));
+}
+
+#[test]
 fn the_refinement_reaches_a_reachable_target_in_fewer_simulations() {
     // A target on the path of a known motion (τ = 0.04 N·m from θ₀ = 0.4 rad, at 0.15 s), so
     // the cost has a zero; the GA's budget is too small to get within the goal by itself.
@@ -199,7 +216,21 @@ fn the_refinement_reaches_a_reachable_target_in_fewer_simulations() {
         refine: None,
         ..with(true)
     };
-    assert_eq!(plan(&sc, &default, Hooks::default()).unwrap(), r);
+    // The same run bit for bit; `settings` records where the choice came from.
+    let same = |mut a: PlanResult, b: &PlanResult| {
+        a.settings.refine = b.settings.refine;
+        assert_eq!(&a, b);
+    };
+    same(plan(&sc, &default, Hooks::default()).unwrap(), &r);
+    // `plan.refine = false` in the file: the GA alone, bit for bit; the option overrides it.
+    let mut off = sc.clone();
+    off.plan.refine = Some(false);
+    let file_off = plan(&off, &default, Hooks::default()).unwrap();
+    assert_eq!(file_off.settings.refine, Some(false));
+    same(file_off, &alone);
+    same(plan(&off, &with(true), Hooks::default()).unwrap(), &r);
+    off.plan.refine = Some(true);
+    same(plan(&off, &with(false), Hooks::default()).unwrap(), &alone);
     let no_goal = PlanOptions {
         goal: Some(0.0),
         ..default

@@ -370,5 +370,6 @@ fn plan(raw: Option<RawPlan>) -> Result<PlanSettings> {
         contact_model: p.contact_model,
         screen: p.screen.unwrap_or(dp.screen),
         goal: p.goal.unwrap_or(dp.goal),
+        refine: p.refine,
     })
 }

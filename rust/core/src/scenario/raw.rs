@@ -183,6 +183,8 @@ pub(super) struct RawPlan {
     pub screen: Option<bool>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub goal: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refine: Option<bool>,
 }
 
 /// A per-link quantity: one number for every link, or a list of N.

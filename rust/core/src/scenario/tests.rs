@@ -400,6 +400,7 @@ fn tapered_rod_chain_and_bent_pose() {
             contact_model: Some(crate::params::ContactModel::Rigid),
             screen: true,
             goal: crate::scenario::DEFAULT_GOAL,
+            refine: None,
         }
     );
     assert_eq!(s.plan.elite(), 4);
@@ -1141,6 +1142,28 @@ fn screening_contact_model_defaults_to_contact_and_round_trips() {
     let back = ok(&s.to_toml_string());
     assert_eq!(back.plan.contact_model, Some(ContactModel::Penalty));
     assert_eq!(back.contact.model, ContactModel::Rigid);
+}
+
+#[test]
+fn refine_is_a_bool_absent_by_default_and_round_trips() {
+    // Absent: None (the planner's default by the target), and written back as absent.
+    let s = ok(CHAIN);
+    assert_eq!(s.plan.refine, None);
+    assert!(!s.to_toml_string().contains("refine"));
+    for on in [true, false] {
+        let s = ok(&with(&format!("[plan]\nrefine = {on}\n")));
+        assert_eq!(s.plan.refine, Some(on));
+        let out = s.to_toml_string();
+        assert!(out.contains(&format!("refine = {on}")), "{out}");
+        assert_eq!(ok(&out), s);
+    }
+    // Not a bool: a Parse error naming the key and the value.
+    for bad in ["\"yes\"", "1", "0.5"] {
+        expect_parse(
+            &with(&format!("[plan]\nrefine = {bad}\n")),
+            &["plan.refine", bad, "expected a boolean"],
+        );
+    }
 }
 
 #[test]

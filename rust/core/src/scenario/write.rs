@@ -160,6 +160,8 @@ impl Scenario {
                 contact_model: p.contact_model,
                 screen: Some(p.screen),
                 goal: Some(p.goal),
+                // Absent stays absent: "by the target" must survive a later change of [target].
+                refine: p.refine,
             }),
         }
     }
