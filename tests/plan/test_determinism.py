@@ -4,13 +4,16 @@ every few seconds, not one per generation."""
 
 from __future__ import annotations
 
+import json
 import types
 
 import numpy as np
 import pytest
 import trunkrs
 import trunkrs.progress as progress
+from cli_process import build_binary, run
 from trunkrs import _core
+from trunkrs.errors import PlanError, ScenarioError
 from trunkrs.planner.api import connect_dask, plan, plan_obstacles
 
 from plan.scenes import small_plan_toml
@@ -46,15 +49,27 @@ def test_default_plans_are_identical_for_1_and_2_threads_and_on_dask(goal_scene)
     assert obst_remote.core == obst_one.core
 
 
-def test_refined_plans_are_identical_for_1_and_2_threads_and_on_dask(tmp_path):
+REACHABLE_PLAN = "screen = true\ngoal = 1e-5\n"
+
+
+def _reachable_toml(extra: str = "") -> str:
     """A target on the path of a known motion (0.04 N·m from 0.4 rad, at 0.15 s): the cost has
     a zero, so the good-enough stop refines the GA's best near it (docs/planner.md)."""
-    extra = "screen = true\ngoal = 1e-5\n"
-    sc = _core.Scenario.from_toml(small_plan_toml(pop=10, gens=12, extra=extra), "s.toml")
+    plan_lines = REACHABLE_PLAN + extra
+    sc = _core.Scenario.from_toml(small_plan_toml(pop=10, gens=12, extra=plan_lines), "s.toml")
     traj = trunkrs.simulate_batch(sc, torques=[0.04], angles=[0.4], threads=1)[0]
     tip = traj.tip[int(np.searchsorted(traj.t, 0.15))]
+    return small_plan_toml(float(tip[0]), float(tip[1]), pop=10, gens=12, extra=plan_lines)
+
+
+def _without_settings(core: dict) -> dict:
+    """A result's dict without its ``settings`` (which record where ``refine`` came from)."""
+    return {k: v for k, v in core.items() if k != "settings"}
+
+
+def test_refined_plans_are_identical_for_1_and_2_threads_and_on_dask(tmp_path):
     path = tmp_path / "reachable.toml"
-    path.write_text(small_plan_toml(float(tip[0]), float(tip[1]), pop=10, gens=12, extra=extra))
+    path.write_text(_reachable_toml())
     one = plan(path, threads=1)
     assert one.stop_reason == "goal" and one.distance <= 1e-5
     assert 0 < one.core["refinements"] < one.evaluations
@@ -68,6 +83,70 @@ def test_refined_plans_are_identical_for_1_and_2_threads_and_on_dask(tmp_path):
     finally:
         client.close()
     assert remote.core == one.core
+
+
+def test_refines_by_default_and_the_switch_turns_it_off_at_every_door(tmp_path, capsys):
+    from trunkrs.cli import main
+
+    path = tmp_path / "reachable.toml"
+    path.write_text(_reachable_toml())
+    on = plan(path, threads=1)
+    assert on.refinements > 0 and on.core["settings"]["refine"] is None
+    # Off by keyword: the GA alone with the same goal, no refinement simulations.
+    off = plan(path, threads=1, refine=False)
+    assert off.refinements == 0 and off.core["settings"]["refine"] is False
+    assert off.core != on.core
+    # Off in the file: the same run bit for bit; the keyword overrides the file both ways.
+    file_off = tmp_path / "off.toml"
+    file_off.write_text(_reachable_toml("refine = false\n"))
+    assert plan(file_off, threads=1).core == off.core
+    forced = plan(file_off, threads=1, refine=True)
+    assert _without_settings(forced.core) == _without_settings(on.core)
+    file_on = tmp_path / "on.toml"
+    file_on.write_text(_reachable_toml("refine = true\n"))
+    assert plan(file_on, threads=1, refine=False).core == off.core
+    # The command line: --no-refine over the file's default, --refine over refine = false.
+    out = tmp_path / "cli.json"
+    assert main(["plan", str(path), "-q", "--threads", "1", "--no-refine", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["refinements"] == 0
+    assert (
+        main(["plan", str(file_off), "-q", "--threads", "1", "--refine", "--json", str(out)]) == 0
+    )
+    assert json.loads(out.read_text())["refinements"] == on.refinements
+    capsys.readouterr()
+    with pytest.raises(SystemExit):
+        main(["plan", str(path), "-q", "--refine", "--no-refine"])
+    assert "not allowed with" in capsys.readouterr().err
+    # trunk-plan: the same flags, the same plans.
+    binary = str(build_binary())
+    for args, refinements in (
+        ([str(path), "--no-refine"], 0),
+        ([str(file_off), "--refine"], on.refinements),
+        ([str(file_off)], 0),
+    ):
+        r = run([binary, "plan", *args, "-q", "--json", "--threads", "1"])
+        assert r.returncode == 0, r.stderr
+        assert json.loads(r.stdout)["refinements"] == refinements, args
+    r = run([binary, "plan", str(path), "-q", "--refine", "--no-refine"])
+    assert r.returncode == 2 and "--no-refine" in r.stderr
+
+
+@pytest.mark.parametrize("bad", ["yes", 1, 0, 1.0])
+def test_a_refine_that_is_not_a_bool_is_an_error_naming_plan_refine(tmp_path, bad):
+    path = tmp_path / "reachable.toml"
+    path.write_text(small_plan_toml(pop=4, gens=1))
+    with pytest.raises(PlanError, match=r"plan\.refine") as e:
+        plan(path, threads=1, refine=bad)
+    assert repr(bad) in str(e.value)
+
+
+@pytest.mark.parametrize("bad", ['"yes"', "1", "0.5"])
+def test_a_refine_in_the_file_that_is_not_a_bool_is_an_error_naming_plan_refine(tmp_path, bad):
+    path = tmp_path / "bad.toml"
+    path.write_text(small_plan_toml(pop=4, gens=1, extra=f"refine = {bad}\n"))
+    with pytest.raises(ScenarioError, match=r"plan\.refine") as e:
+        trunkrs.load_scenario(path)
+    assert bad in str(e.value)
 
 
 def test_progress_off_a_terminal_prints_every_few_seconds(tmp_path, capsys, monkeypatch):
