@@ -139,10 +139,12 @@ def test_ctrl_c_is_answered_while_the_scenario_is_read_from_a_pipe(
     assert "Traceback" not in err and "interrupted" in err
 
 
-@pytest.mark.parametrize("delay_s", [0.15, 0.3, 0.6])
+@pytest.mark.parametrize("delay_s", [0.15, 0.3, 0.45, 0.6, 0.75, 0.9, 1.2])
 def test_ctrl_c_during_start_up_is_exit_130_without_a_traceback(
     tmp_path: Path, delay_s: float
 ) -> None:
+    """From start-up to exit: a Ctrl-C that arrives while the finished command's interpreter
+    shuts down used to end it by SIGINT (status -2) instead of 0 or 130."""
     sc = ROOT / "examples" / "fig1.toml"
     child = _popen(trunkrs_cmd("simulate", sc, "--out", tmp_path / "o.csv"))
     time.sleep(delay_s)

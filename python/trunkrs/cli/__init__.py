@@ -117,6 +117,28 @@ def _interrupted() -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``trunkrs`` command. Returns the process exit code."""
+    try:
+        code = _run(argv)
+        _ignore_stop_signals_at_exit()
+    except KeyboardInterrupt:
+        # Arrived between the command's end and the line above.
+        print("trunkrs: interrupted", file=sys.stderr)
+        return _interrupted()
+    return code
+
+
+def _ignore_stop_signals_at_exit() -> None:
+    # The command has finished and written its outputs. A Ctrl-C that arrives now, while the
+    # interpreter shuts down, would surface as an uncaught KeyboardInterrupt, and CPython then
+    # ends the process by SIGINT (status -2) instead of with the command's status.
+    from trunkrs._cli_start import STOP_SIGNALS, started_as_cli
+
+    if started_as_cli():
+        for sig in STOP_SIGNALS:
+            signal.signal(sig, signal.SIG_IGN)
+
+
+def _run(argv: list[str] | None) -> int:
     install_signal_handlers()
     try:
         parser = build_parser()
