@@ -13,8 +13,9 @@ See ``docs/hardware.md``."""
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from trunkrs._lazy import lazy_names
 
 if TYPE_CHECKING:
     from trunkrs.hardware.drive import DriveConfig, ElmoDrive
@@ -80,18 +81,7 @@ _MODULE_OF = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    module = _MODULE_OF.get(name)
-    if module is None:
-        raise AttributeError(f"module 'trunkrs.hardware' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"trunkrs.hardware.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_MODULE_OF))
-
+__getattr__, __dir__ = lazy_names(__name__, _MODULE_OF, globals())
 
 __all__ = [
     "ConstantTorque",

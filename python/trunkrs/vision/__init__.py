@@ -14,8 +14,9 @@ See docs/vision.md for the calibration convention (world frame, board orientatio
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from trunkrs._lazy import lazy_names
 
 if TYPE_CHECKING:
     from trunkrs.vision.calibration import Calibration, calibrate, find_board_corners
@@ -97,18 +98,7 @@ _MODULE_OF = {
 }
 
 
-def __getattr__(name: str) -> Any:
-    module = _MODULE_OF.get(name)
-    if module is None:
-        raise AttributeError(f"module 'trunkrs.vision' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"trunkrs.vision.{module}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(_MODULE_OF))
-
+__getattr__, __dir__ = lazy_names(__name__, _MODULE_OF, globals())
 
 __all__ = [
     "DEFAULT_MARKERS",
