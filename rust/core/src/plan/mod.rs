@@ -168,8 +168,10 @@ pub fn evaluation_budget(plan: &PlanSettings) -> usize {
         .saturating_mul(plan.generations.saturating_add(1))
 }
 
-/// [`GaSettings`] for `[plan]` settings.
-pub fn ga_settings(plan: &PlanSettings, options: &PlanOptions) -> GaSettings {
+/// [`GaSettings`] for `[plan]` settings. `directions`: whether the cost has direction terms;
+/// the refinement aims at a zero of the cost, so by default it runs only on a pure distance.
+pub fn ga_settings(plan: &PlanSettings, options: &PlanOptions, directions: bool) -> GaSettings {
+    let goal = Some(plan.goal).filter(|&g| g > 0.0);
     GaSettings {
         population: plan.population,
         max_generations: plan.generations,
@@ -179,7 +181,8 @@ pub fn ga_settings(plan: &PlanSettings, options: &PlanOptions) -> GaSettings {
         crossover_fraction: plan.crossover_fraction,
         seed: plan.seed,
         target_cost: options.target_cost,
-        goal: Some(plan.goal).filter(|&g| g > 0.0),
+        goal,
+        refine: goal.is_some() && plan.refine.unwrap_or(!directions),
         ..GaSettings::default()
     }
 }
@@ -301,9 +304,7 @@ fn solve<V: Variables>(
         Some(o) => o,
         None => &mut quiet,
     };
-    let mut ga_set = ga_settings(&settings, options);
-    // The refinement aims at a zero of the cost: a distance, not a cost with direction terms.
-    ga_set.refine = ga_set.goal.is_some() && settings.refine.unwrap_or(!obj.has_directions());
+    let ga_set = ga_settings(&settings, options, obj.has_directions());
     let ga = minimize(&problem, &ga_set, observer)?;
     let verified = verify(&ga, &screen, |x| {
         problem.score_in(&sc, x, &Control::default())

@@ -206,7 +206,7 @@ fn every_evaluated_point_respects_bounds_and_the_torque_constraint() {
         inner: TorqueAngleProblem::new(&sc, Objective::new(sc.target.unwrap(), &sc.chain.lengths)),
         seen: Mutex::new(Vec::new()),
     };
-    let settings = ga_settings(&sc.plan, &PlanOptions::default());
+    let settings = ga_settings(&sc.plan, &PlanOptions::default(), false);
     let r = crate::ga::minimize(&p, &settings, &mut quiet()).unwrap();
     let seen = p.seen.into_inner().unwrap();
     assert_eq!(seen.len(), r.evaluations);
